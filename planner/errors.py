@@ -1,0 +1,79 @@
+"""Exception hierarchy: one root `PlannerError`, subclasses carry what explains the failure."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class PlannerError(Exception):
+    """Root of every error the toolkit raises on bad input or an unsolvable request."""
+
+    #: CLI exit code for this kind of error (2 bad input, 3 no solution).
+    exit_code: int = 2
+
+
+class InputError(PlannerError, ValueError):
+    """A value given by the caller is malformed (not a rotation, wrong shape, ...)."""
+
+    exit_code = 2
+
+
+class NotSRSError(PlannerError):
+    """The URDF chain is not a spherical-revolute-spherical 7-DOF arm.
+
+    Attributes:
+        joints: names of the joints whose axes fail the SRS test.
+        miss_mm: by how much they miss [mm] (distance between axes, or the axis
+            misalignment expressed as a distance at 1 m lever).
+    """
+
+    exit_code = 2
+
+    def __init__(self, message: str, joints: Sequence[str] = (), miss_mm: float = float("nan")):
+        super().__init__(message)
+        self.joints = tuple(joints)
+        self.miss_mm = miss_mm
+
+
+class UnreachableError(PlannerError):
+    """A tool pose is out of the arm's reach.
+
+    Attributes:
+        distance_m: how far the wrist centre lies outside the reachable shell [m].
+    """
+
+    exit_code = 3
+
+    def __init__(self, message: str, distance_m: float = float("nan")):
+        super().__init__(message)
+        self.distance_m = distance_m
+
+
+class SceneError(PlannerError):
+    """A scene file is invalid.
+
+    Attributes:
+        field: dotted path of the offending field, e.g. ``obstacles[2].radius``.
+    """
+
+    exit_code = 2
+
+    def __init__(self, message: str, field: str = ""):
+        super().__init__(f"{field}: {message}" if field else message)
+        self.field = field
+
+
+class NoPlanError(PlannerError):
+    """No feasible plan exists or none was found.
+
+    Attributes:
+        s: path parameter in [0, 1] where planning first fails (nan if unknown).
+        reason: short cause, e.g. ``unreachable``, ``joint limits``, ``collision with post``.
+    """
+
+    exit_code = 3
+
+    def __init__(self, message: str, s: float = float("nan"), reason: str = ""):
+        super().__init__(message)
+        self.s = s
+        self.reason = reason

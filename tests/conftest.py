@@ -1,0 +1,48 @@
+"""Shared fixtures: robots loaded once per test session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.robot import Robot, load_robot
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).resolve().parent / "data"
+DRAKE_URDF = DATA / "drake_iiwa14.urdf"  # copy of shared/reference (BSD-3, Drake)
+
+
+def example_robot_data_urdf(rel: str) -> Path:
+    """A URDF shipped by example-robot-data (its 6.x wheel has no Python loader)."""
+    import cmeel  # type: ignore[import-not-found]
+
+    root = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix"
+    path = root / "share" / "example-robot-data" / "robots" / rel
+    if not path.is_file():
+        raise FileNotFoundError(path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def iiwa() -> Robot:
+    return load_robot()
+
+
+@pytest.fixture(scope="session")
+def drake() -> Robot:
+    if not DRAKE_URDF.is_file():
+        raise FileNotFoundError(DRAKE_URDF)
+    return load_robot(DRAKE_URDF)
+
+
+@pytest.fixture(scope="session")
+def panda_urdf() -> Path:
+    return example_robot_data_urdf("panda_description/urdf/panda.urdf")
+
+
+def random_in_limits(robot: Robot, n: int, seed: int, margin: float = 0.0) -> np.ndarray:
+    """n joint vectors uniform within the limits shrunk by margin [rad]."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(robot.lower + margin, robot.upper - margin, size=(n, 7))
