@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -261,6 +262,21 @@ class Robot:
     collision_error: str
     _tip_id: int = field(repr=False)
     _data: Any = field(repr=False)
+    _pre: FloatArray = field(init=False, repr=False)
+    _post: FloatArray = field(init=False, repr=False)
+    _identity_maps: bool = field(init=False, repr=False)
+    _sign_list: list[float] = field(init=False, repr=False)
+    _offset_list: list[float] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        pre = _inv(self.base @ self.srs.T_root_base)
+        post = _inv(self.srs.T_flange_tip)
+        object.__setattr__(self, "_pre", pre)
+        object.__setattr__(self, "_post", post)
+        ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))
+        object.__setattr__(self, "_identity_maps", ident)
+        object.__setattr__(self, "_sign_list", [float(v) for v in self.srs.sign])
+        object.__setattr__(self, "_offset_list", [float(v) for v in self.srs.offset])
 
     # ------------------------------------------------------------------ kinematics
     @property
@@ -292,9 +308,7 @@ class Robot:
 
     def to_canonical_pose(self, T: ArrayLike) -> FloatArray:
         """World tip pose(s) -> canonical flange pose(s) in canonical base frame 0."""
-        T = _ik.check_pose(T)
-        inv_root = _inv(self.base @ self.srs.T_root_base)
-        return inv_root @ T @ _inv(self.srs.T_flange_tip)
+        return self._pre @ _ik.check_pose(T) @ self._post
 
     def ik(self, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
         """Analytic IK (eqs. 1-24): joint angles for a tip pose at arm angle(s) psi.
@@ -312,13 +326,51 @@ class Robot:
             UnreachableError: the wrist centre is out of reach (says by how much).
             InputError: T is not a pose.
         """
-        T = np.asarray(T, dtype=float)
-        if T.shape != (4, 4):
-            raise InputError(f"pose: expected a 4x4 matrix, got shape {T.shape}")
+        if isinstance(psi, (float, int)) and math.isfinite(psi):
+            g = GC.coerce(gc)
+            terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+            qc = _ik.joints_scalar(terms, float(psi), g.arm, g.wrist)
+            tau = 2.0 * math.pi
+            return np.array(
+                [
+                    (s * (a - o) + math.pi) % tau - math.pi
+                    for s, a, o in zip(self._sign_list, qc, self._offset_list, strict=True)
+                ]
+            )
         psi_arr = np.asarray(psi, dtype=float)
         if psi_arr.ndim > 1 or not np.all(np.isfinite(psi_arr)):
             raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
-        return self.ik_batch(T, psi_arr, gc)
+        if psi_arr.ndim == 1:
+            T = np.asarray(T, dtype=float)
+            if T.shape != (4, 4):
+                raise InputError(f"pose: expected a 4x4 matrix, got shape {T.shape}")
+            return self.ik_batch(T, psi_arr, gc)
+        g = GC.coerce(gc)
+        terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+        qc = _ik.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
+        return self.srs.from_canonical(qc)
+
+    def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
+        """One world tip pose -> canonical flange pose as nested lists (the scalar fast path)."""
+        T = np.asarray(T, dtype=float)
+        if T.shape != (4, 4) or not np.isfinite(T).all():
+            return self.to_canonical_pose(T).tolist()  # raises the right InputError
+        r = T.tolist()
+        dev = 0.0
+        for i in range(3):
+            for j in range(i, 3):
+                d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j] - (i == j)
+                dev = max(dev, abs(d))
+        det = (
+            r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+            - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+            + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0])
+        )
+        if dev > 1e-13 or det <= 0:
+            return self.to_canonical_pose(T).tolist()  # projects or raises
+        if self._identity_maps:
+            return r
+        return (self._pre @ T @ self._post).tolist()
 
     def ik_batch(
         self, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC, *, on_unreachable: str = "raise"
