@@ -3,7 +3,7 @@
 Everything here works in the *canonical* chain of Table 1 of the paper: base frame 0 with z along
 joint 1, shoulder S = (0, 0, d_bs), and
 
-    R_7 = Rz(q1) Ry(q2) Rz(q3) · Ry(q4) · Rz(q5) Ry(q6) Rz(q7)                      (eqs. 12, 18, 20)
+    R_7 = Rz(q1) Ry(q2) Rz(q3) · Ry(q4) · Rz(q5) Ry(q6) Rz(q7)              (eqs. 12, 18, 20)
     E = S + d_se R_S e_z,   W = E + d_ew R_S Ry(q4) e_z,   flange = W + d_wt R_7 e_z
 
 `planner.robot` maps a URDF's joints and frames onto this chain (signs, offsets, fixed base and
@@ -22,7 +22,7 @@ Singular sets, handled deliberately:
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -61,7 +61,9 @@ class GC(NamedTuple):
             return gc
         vals = np.asarray(gc).ravel().tolist()
         if len(vals) != 3 or any(v not in (-1, 1) for v in vals):
-            raise InputError(f"gc: expected three values of +1 or -1, got {np.asarray(gc).tolist()}")
+            raise InputError(
+                f"gc: expected three values of +1 or -1, got {np.asarray(gc).tolist()}"
+            )
         return cls(int(vals[0]), int(vals[1]), int(vals[2]))
 
     @classmethod

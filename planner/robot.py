@@ -108,7 +108,11 @@ def _offset_about(v: FloatArray, axis: str) -> tuple[float, float]:
 
 
 def derive_srs_map(
-    axes: FloatArray, points: FloatArray, joint_frames: FloatArray, tip: FloatArray, names: list[str]
+    axes: FloatArray,
+    points: FloatArray,
+    joint_frames: FloatArray,
+    tip: FloatArray,
+    names: list[str],
 ) -> SRSMap:
     """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
 
@@ -178,7 +182,8 @@ def derive_srs_map(
     d_se, d_ew = float(np.linalg.norm(E - S)), float(np.linalg.norm(W - E))
     if d_se < 1e-6 or d_ew < 1e-6:
         raise NotSRSError(
-            f"not an SRS arm: the elbow coincides with the {'shoulder' if d_se < 1e-6 else 'wrist'}",
+            "not an SRS arm: the elbow coincides with the "
+            + ("shoulder" if d_se < 1e-6 else "wrist"),
             joints=[names[3]],
             miss_mm=0.0,
         )
@@ -388,9 +393,7 @@ class Robot:
         """
         g = GC.coerce(gc)
         Tf = self.to_canonical_pose(T)
-        terms, _ = _ik.arm_angle_terms(
-            Tf, self.geometry, g.elbow, on_unreachable=on_unreachable
-        )
+        terms, _ = _ik.arm_angle_terms(Tf, self.geometry, g.elbow, on_unreachable=on_unreachable)
         qc = _ik.joints_from_terms(terms, psi, g.arm, g.wrist)
         return self.srs.from_canonical(qc)
 
@@ -472,7 +475,7 @@ def load_robot(
     """Load a 7-DOF SRS arm from a URDF and derive its canonical-chain geometry.
 
     Args:
-        urdf: URDF file path, a packaged model name (``"iiwa14"``), or None for the packaged iiwa 14.
+        urdf: URDF file path, a packaged model name (``"iiwa14"``), or None (packaged iiwa 14).
         tip: frame that follows the path; default: the last body frame fixed to joint 7.
         base: (4, 4) placement of the URDF root in the world frame (default identity).
 
@@ -534,14 +537,14 @@ def load_robot(
     q0 = np.zeros(model.nq)
     pin.computeJointJacobians(model, data, q0)
     pin.framesForwardKinematics(model, data, q0)
-    axes, points, frames = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
+    axes, points, jframes = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
     for k in range(7):
         J = pin.getJointJacobian(model, data, k + 1, pin.LOCAL_WORLD_ALIGNED)
         w = J[3:, model.joints[k + 1].idx_v]
         axes[k] = w / np.linalg.norm(w)
         points[k] = data.oMi[k + 1].translation
-        frames[k] = data.oMi[k + 1].homogeneous
-    srs = derive_srs_map(axes, points, frames, data.oMf[tip_id].homogeneous, names)
+        jframes[k] = data.oMi[k + 1].homogeneous
+    srs = derive_srs_map(axes, points, jframes, data.oMf[tip_id].homogeneous, names)
     log.debug("SRS map of %s: %s", path.name, srs)
     return Robot(
         model=model,

@@ -27,7 +27,12 @@ def dh_fk(q: np.ndarray) -> np.ndarray:
         a = np.radians(alpha_deg)
         ct, st_, ca, sa = np.cos(th), np.sin(th), np.cos(a), np.sin(a)
         A = np.array(
-            [[ct, -st_ * ca, st_ * sa, 0], [st_, ct * ca, -ct * sa, 0], [0, sa, ca, d], [0, 0, 0, 1]]
+            [
+                [ct, -st_ * ca, st_ * sa, 0],
+                [st_, ct * ca, -ct * sa, 0],
+                [0, sa, ca, d],
+                [0, 0, 0, 1],
+            ]
         )
         T = T @ A
     return T
@@ -58,6 +63,9 @@ def write_tcp_urdf(tmp: Path) -> Path:
     path = tmp / "iiwa_tcp.urdf"
     path.write_text(text)
     return path
+
+
+FIXTURES = {"iiwa": "iiwa", "drake": "drake", "tcp": "tcp_robot"}
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +102,7 @@ def test_geometry_derived_from_urdf(iiwa: Robot, drake: Robot) -> None:
 
 @pytest.mark.parametrize("which", ["iiwa", "drake", "tcp"])
 def test_round_trip_10000_poses_all_gc(which: str, request: pytest.FixtureRequest) -> None:
-    robot: Robot = request.getfixturevalue({"iiwa": "iiwa", "drake": "drake", "tcp": "tcp_robot"}[which])
+    robot: Robot = request.getfixturevalue(FIXTURES[which])
     rng = np.random.default_rng(10)
     n = 10_000
     qs = random_in_limits(robot, n, seed=11)
@@ -130,7 +138,7 @@ def test_mounted_base_argument(iiwa: Robot) -> None:
 
 @pytest.mark.parametrize("which", ["iiwa", "drake", "tcp"])
 def test_arm_angle_inverts_ik(which: str, request: pytest.FixtureRequest) -> None:
-    robot: Robot = request.getfixturevalue({"iiwa": "iiwa", "drake": "drake", "tcp": "tcp_robot"}[which])
+    robot: Robot = request.getfixturevalue(FIXTURES[which])
     qs = random_in_limits(robot, 2000, seed=4)
     qc = robot.srs.to_canonical(qs)
     # away from the singular sets: |sin q2|, |q4|, |sin q6| not small
