@@ -1,0 +1,72 @@
+"""Plots: the feasible (s, Ψ) map with the planned Ψ(s), and joints against time with limits."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_feasibility_map(fmap: Any, out: Path, *, psi_path: Any = None, title: str = "") -> Path:
+    """Draw F(s) (feasible green, joint-limit-only grey) with Ψ(s) on top; write PNG."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    s = fmap.s
+    edges = np.concatenate([[s[0]], 0.5 * (s[1:] + s[:-1]), [s[-1]]])
+    for k in range(s.size):
+        x0, x1 = edges[k], edges[k + 1]
+        for lo, hi in fmap.limits[k].intervals:
+            ax.fill_between([x0, x1], lo, hi, color="0.82", linewidth=0)
+        for lo, hi in fmap.feasible[k].intervals:
+            ax.fill_between([x0, x1], lo, hi, color="tab:green", alpha=0.55, linewidth=0)
+    if psi_path is not None:
+        ss = np.linspace(0.0, 1.0, 1000)
+        psi = (psi_path.psi_at(ss) + np.pi) % (2 * np.pi) - np.pi
+        jumps = np.flatnonzero(np.abs(np.diff(psi)) > np.pi)
+        psi[jumps] = np.nan
+        ax.plot(ss, psi, color="black", lw=1.8, label="planned Ψ(s)")
+        ax.legend(loc="upper right")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(-np.pi, np.pi)
+    ax.set_xlabel("path parameter s")
+    ax.set_ylabel("arm angle Ψ [rad]")
+    ax.set_title(title or f"feasible arm angles, gc {tuple(fmap.gc)} (grey: limits only)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def plot_joints(traj: Any, robot: Any, out: Path) -> Path:
+    """Joint positions and velocities against time, with their limits; write PNG."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(7, 2, figsize=(10, 11), dpi=100, sharex=True)
+    vel = robot.velocity_limits
+    for j in range(7):
+        a, b = axes[j]
+        a.plot(traj.t, traj.q[:, j], color="tab:blue", lw=1.2)
+        for lim in (robot.lower[j], robot.upper[j]):
+            a.axhline(lim, color="tab:red", ls="--", lw=0.8)
+        a.set_ylabel(f"q{j + 1} [rad]")
+        b.plot(traj.t, traj.dq[:, j], color="tab:orange", lw=1.2)
+        for lim in (-vel[j], vel[j]):
+            b.axhline(lim, color="tab:red", ls="--", lw=0.8)
+        b.set_ylabel(f"dq{j + 1} [rad/s]")
+    axes[-1][0].set_xlabel("t [s]")
+    axes[-1][1].set_xlabel("t [s]")
+    axes[0][0].set_title("joint positions (limits dashed)")
+    axes[0][1].set_title("joint velocities (limits dashed)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
