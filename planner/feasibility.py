@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -178,7 +179,7 @@ def build_feasibility_map(
         keys = sorted(slices)
         mids = [
             0.5 * (a + b)
-            for a, b in zip(keys[:-1], keys[1:], strict=True)
+            for a, b in itertools.pairwise(keys)
             if b - a > 1e-4 and _changed(slices[a][1], slices[b][1], change_tol)
         ]
         if not mids:
