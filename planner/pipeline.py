@@ -149,11 +149,11 @@ def plan_scene(
         NoPlanError: no configuration can follow the path (names s, pose and reason), or the
             search found nothing in the time limit.
     """
+    import toppra  # noqa: F401  (imported here so its import time is not counted as timing)
+
     from .collision import CollisionModel
     from .search import SearchSettings, search_psi
     from .timing import check_continuity, time_parameterize
-
-    import toppra  # noqa: F401  (imported here so its import time is not counted as timing)
 
     if scene.task is None or scene.task.path is None:
         raise SceneError("a path task is required for `plan` (task.path)", field="task.path")

@@ -14,10 +14,9 @@ import pytest
 import yaml
 
 from planner.cli import main
-from planner.collision import CollisionModel
-from planner.errors import NoPlanError
-from planner.pipeline import PlanResult, plan_scene, robot_for_scene
+from planner.pipeline import PlanResult, plan_scene
 from planner.scene import Scene, load_scene, packaged_scene_path, packaged_scenes
+
 
 def _has_path(name: str) -> bool:
     task = load_scene(packaged_scene_path(name)).task

@@ -1,0 +1,89 @@
+"""Benchmark `planner plan` per shipped path scene: map, search, toppra and total time; success rate.
+
+Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH]
+
+For every scene with a path task, the robot and collision model are built once (not timed), then
+the plan is run once per seed; the table reports medians (and p95 of the total) of the stage times
+that make up `planning_time_s` (feasibility map + search + toppra; imports, the final step-by-step
+check, plotting and file output excluded) and the success count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from planner.collision import CollisionModel
+from planner.errors import PlannerError
+from planner.pipeline import plan_scene, robot_for_scene
+from planner.scene import load_scene, packaged_scene_path, packaged_scenes
+
+
+def bench_scene(name: str, seeds: int) -> dict[str, object]:
+    """Plan one scene with seeds 0..seeds-1 and collect stage times."""
+    scene = load_scene(packaged_scene_path(name))
+    robot = robot_for_scene(scene)
+    collision = CollisionModel.from_scene(scene, robot)
+    rows = []
+    failures: list[str] = []
+    for seed in range(seeds):
+        t0 = time.perf_counter()
+        try:
+            res = plan_scene(scene, robot=robot, collision=collision, seed=seed)
+        except PlannerError as exc:
+            failures.append(f"seed {seed}: {exc}")
+            continue
+        wall = time.perf_counter() - t0
+        rows.append({**res.stage_times, "total": res.planning_time_s, "wall": wall,
+                     "duration": res.trajectory.duration, "gc": list(res.gc)})  # fmt: skip
+    out: dict[str, object] = {"scene": name, "seeds": seeds, "success": len(rows),
+                              "failures": failures}  # fmt: skip
+    for key in ("map", "search", "timing", "check", "total", "wall", "duration"):
+        vals = np.array([r[key] for r in rows], dtype=float)
+        out[key] = float(np.median(vals)) if vals.size else float("nan")
+        if key == "total":
+            out["total_p95"] = float(np.percentile(vals, 95)) if vals.size else float("nan")
+    out["gcs"] = sorted({tuple(r["gc"]) for r in rows})  # type: ignore[arg-type]
+    return out
+
+
+def main() -> None:
+    """Run the benchmark and print a markdown table."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--scenes", nargs="*", help="scene names (default: every path scene)")
+    ap.add_argument("--json", help="write the numbers to this file")
+    args = ap.parse_args()
+    names = args.scenes or [
+        n
+        for n in packaged_scenes()
+        if (t := load_scene(packaged_scene_path(n)).task) is not None and t.path is not None
+    ]
+    print(f"# bench_plan: {' '.join(sys.argv)}")
+    print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()},"
+          f" numpy {np.__version__}")  # fmt: skip
+    results = []
+    print("\n| scene | success | map [s] | search [s] | toppra [s] | total [s] (median) | "
+          "total p95 [s] | trajectory [s] | GC used |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name in names:
+        r = bench_scene(name, args.seeds)
+        results.append(r)
+        print(f"| {name} | {r['success']}/{r['seeds']} | {r['map']:.3f} | {r['search']:.3f} | "
+              f"{r['timing']:.3f} | {r['total']:.3f} | {r['total_p95']:.3f} | "
+              f"{r['duration']:.2f} | {r['gcs']} |", flush=True)  # fmt: skip
+        for f in r["failures"]:  # type: ignore[attr-defined]
+            print(f"  - {name}: {f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(results, fh, indent=2, default=str)
+
+
+if __name__ == "__main__":
+    main()
