@@ -1,4 +1,4 @@
-"""Benchmark `planner plan` per shipped path scene: map, search, toppra and total time; success rate.
+"""Benchmark `planner plan` per shipped path scene: stage times and success rate over seeds.
 
 Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH]
 

@@ -32,10 +32,8 @@ def test_public_api_resolves() -> None:
 
 
 def test_ik_json_round_trip() -> None:
-    code, out, err = run(
-        "ik", "--pose", "0.5", "0.1", "0.6", "3.14159", "0", "0", "--psi", "0.3", "--gc", "1", "1", "1",
-        "--json",
-    )  # fmt: skip
+    pose = ["--pose", "0.5", "0.1", "0.6", "3.14159", "0", "0"]
+    code, out, err = run("ik", *pose, "--psi", "0.3", *GC1, "--json")
     assert code == 0 and err == ""
     data = json.loads(out)
     assert set(data) >= {"q", "gc", "psi"} and data["gc"] == [1, 1, 1]
@@ -67,24 +65,28 @@ def test_intervals_json_matches_paper() -> None:
     assert data["feasible"] == data["joint_limits"]
 
 
+POSE = ["--pose", "0.5", "0", "0.5", "0", "0", "0"]
+FAR = ["--pose", "2.5", "0", "0.5", "0", "0", "0"]
+GC1 = ["--gc", "1", "1", "1"]
+
+
 @pytest.mark.parametrize(
     ("argv", "code", "needle"),
     [
         (["ik", "--psi", "1"], 2, "--matrix"),
-        (["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "x", "--gc", "1", "1", "1"], 2, "psi"),
-        (["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "0", "--gc", "1", "0", "1"], 2, "--gc"),
-        (["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "0"], 2, "--gc"),
-        (["ik", "--pose", "2.5", "0", "0.5", "0", "0", "0", "--psi", "0", "--gc", "1", "1", "1"], 3, "out of reach"),
-        (["ik", "--matrix", *["1"] * 16, "--psi", "0", "--gc", "1", "1", "1"], 2, "last row"),
-        (["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "0", "--gc", "1", "1", "1",
-          "--urdf", "/nonexistent.urdf"], 2, "not found"),
-        (["intervals", "--pose", "2.5", "0", "0.5", "0", "0", "0", "--gc", "1", "1", "1"], 3, "out of reach"),
+        (["ik", *POSE, "--psi", "x", *GC1], 2, "psi"),
+        (["ik", *POSE, "--psi", "0", "--gc", "1", "0", "1"], 2, "--gc"),
+        (["ik", *POSE, "--psi", "0"], 2, "--gc"),
+        (["ik", *FAR, "--psi", "0", *GC1], 3, "out of reach"),
+        (["ik", "--matrix", *["1"] * 16, "--psi", "0", *GC1], 2, "last row"),
+        (["ik", *POSE, "--psi", "0", *GC1, "--urdf", "/nonexistent.urdf"], 2, "not found"),
+        (["intervals", *FAR, *GC1], 3, "out of reach"),
         (["plan", "/nonexistent/scene.yaml"], 2, "not found"),
         (["frobnicate"], 2, "invalid choice"),
     ],
-)  # fmt: skip
+)
 def test_errors_are_one_line(argv: list[str], code: int, needle: str) -> None:
-    got, out, err = run(*argv)
+    got, _, err = run(*argv)
     assert got == code, err
     assert err.count("\n") == 1 and needle in err and "Traceback" not in err
 
