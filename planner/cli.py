@@ -221,7 +221,7 @@ class _ProgressBar:
         self.stream, self.width, self.label = stream, width, ""
 
     def __call__(self, label: str, fraction: float) -> None:
-        n = round((self.width * min(max(fraction, 0.0), 1.0)))
+        n = round(self.width * min(max(fraction, 0.0), 1.0))
         bar = "#" * n + "." * (self.width - n)
         self.stream.write(f"\r{label:<24} [{bar}] {100 * fraction:5.1f}%")
         self.stream.flush()
