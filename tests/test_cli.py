@@ -115,3 +115,30 @@ def test_python_dash_m_is_the_same_command() -> None:
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     assert len(json.loads(proc.stdout)["q"]) == 7
+
+
+def test_intervals_with_scene_fills_collision_free() -> None:
+    from planner.collision import CollisionModel
+    from planner.intervals import IntervalSet
+    from planner.poses import pose_from_xyz_rpy
+    from planner.scene import load_scene, packaged_scene_path
+
+    scene_path = packaged_scene_path("default")
+    pose = ["--pose", "0.55", "0.0", "0.35", "3.14159", "0", "0"]
+    code, out, _ = run("intervals", *pose, *GC1, "--scene", str(scene_path), "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) == {"gc", "per_joint", "joint_limits", "collision_free", "feasible"}
+    lim, free = IntervalSet(data["joint_limits"]), IntervalSet(data["collision_free"])
+    feas = IntervalSet(data["feasible"])
+    assert feas.isclose(lim & free, atol=1e-12)
+    assert 0 < free.measure() < 2 * np.pi  # the obstacles really cut the circle here
+    scene = load_scene(scene_path)
+    robot = load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
+    cm = CollisionModel.from_scene(scene, robot)
+    T = pose_from_xyz_rpy([0.55, 0.0, 0.35], [3.14159, 0, 0])
+    inside = feas.sample(50)
+    q = robot.ik(T, inside, (1, 1, 1))
+    assert np.all(robot.within_limits(q)) and np.all(cm.clearance_q(q).free)
+    outside = (~free).sample(50)
+    assert not np.any(cm.clearance(T, (1, 1, 1), outside).free[5:-5])
