@@ -54,38 +54,15 @@ from planner.data import data_path
 from planner.errors import InputError, PlannerError, SceneError
 from planner.paths import PATH_TYPES, PathInputError, PathSpec
 from planner.poses import make_pose, quat_to_matrix, rpy_to_matrix
+from planner.search import available_algorithms
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
-_PLANNER_CANDIDATES = (
-    "RRTConnect",
-    "RRT",
-    "RRTstar",
-    "PRM",
-    "KPIECE1",
-    "BITstar",
-    "LazyPRM",
-    "EST",
-    "BiEST",
-    "SBL",
-)
-
-
-def _available_planners() -> tuple[str, ...]:
-    try:
-        import ompl.geometric as og
-    except ImportError:  # pragma: no cover - ompl is a hard dependency
-        logger.warning("ompl not importable; planner names are not checked against it")
-        return _PLANNER_CANDIDATES
-    return tuple(name for name in _PLANNER_CANDIDATES if hasattr(og, name))
-
-
-#: OMPL geometric planners accepted by ``planner.algorithm`` (those of the candidate list
-#: RRTConnect, RRT, RRTstar, PRM, KPIECE1, BITstar, LazyPRM, EST, BiEST, SBL that exist in
-#: the installed ``ompl.geometric``).
-KNOWN_PLANNERS: tuple[str, ...] = _available_planners()
+#: OMPL geometric planners accepted by ``planner.algorithm``: those `planner.search` drives and
+#: the installed ``ompl.geometric`` offers.
+KNOWN_PLANNERS: tuple[str, ...] = available_algorithms()
 
 #: Default joint acceleration limits [rad/s^2] (DESIGN.md).
 DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72, 15.72)

@@ -451,8 +451,9 @@ def test_scientific_notation_is_a_number(tmp_path: Path) -> None:
 def test_known_planners_exist_in_ompl() -> None:
     import ompl.geometric as og
 
-    candidates = {"RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BITstar"}
-    candidates |= {"LazyPRM", "EST", "BiEST", "SBL"}
+    from planner.search import SUPPORTED_ALGORITHMS
+
+    candidates = set(SUPPORTED_ALGORITHMS)
     assert "RRTConnect" in KNOWN_PLANNERS
     assert set(KNOWN_PLANNERS) <= candidates
     for name in candidates:
