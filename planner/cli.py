@@ -289,6 +289,8 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
         return exc.exit_code
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
+        return EXIT_OK
     except KeyboardInterrupt:
         print("planner: interrupted", file=err)
         return 130
