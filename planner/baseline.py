@@ -527,6 +527,7 @@ class JointPath:
 
 
 def _empty_path(method: str, t0: float, reason: str, **kw: Any) -> JointPath:
+    kw.setdefault("fraction", 0.0)
     return JointPath(
         success=False,
         s=np.zeros(0),
