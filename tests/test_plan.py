@@ -178,3 +178,17 @@ def test_joint_limit_gap_for_every_gc_exits_3(tmp_path: Path) -> None:
     d_min = np.sqrt(0.42**2 + 0.40**2 - 2 * 0.42 * 0.40 * np.cos(np.radians(60)))
     y = np.sqrt(d_min**2 - 0.25**2 - (0.2 + 0.126 - 0.36) ** 2)
     assert s == pytest.approx((0.5 - y) / 1.0, abs=0.011)
+
+
+def test_plan_subprocess_output_is_clean(tmp_path: Path) -> None:
+    """No OMPL / nanobind chatter ("leaked instances") on stderr, JSON alone on stdout."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "planner", "plan", "--out", str(tmp_path), "--json"],
+        capture_output=True, text=True, check=False, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert json.loads(proc.stdout)["success"] is True
