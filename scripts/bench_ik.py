@@ -28,16 +28,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
-import shlex
-import sys
 import time
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from _bench import machine_info, print_machine
 
 from planner.baseline import numerical_ik
 from planner.ik import GC
@@ -46,21 +43,6 @@ from planner.robot import Robot, load_robot
 TOL = 1e-9
 TARGET_SCALAR_US = 20.0
 TARGET_BATCH_US = 0.5
-
-
-def machine_info() -> dict[str, Any]:
-    """Where and how the benchmark ran."""
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or "unknown",
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "pinocchio": pin.__version__,
-        "command": " ".join(shlex.quote(a) for a in [sys.executable, *sys.argv]),
-        "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
-    }
 
 
 class Timing(NamedTuple):
@@ -321,12 +303,7 @@ def main() -> None:
     if args.poses < 1 or args.repeats < 1 or args.batch < 1:
         parser.error("--poses, --repeats and --batch must be positive")
     info = machine_info()
-    print(
-        f"Machine: {info['platform']} ({info['machine']}, {info['cpu_count']} CPUs); "
-        f"Python {info['python']}, numpy {info['numpy']}, pinocchio {info['pinocchio']}"
-    )
-    print(f"Command: {info['command']}")
-    print(f"Load average (1 min) at start: {info['load_average_1min']}\n")
+    print_machine(info)
     t0 = time.perf_counter()
     res = run(args.poses, args.seed, args.repeats, args.batch)
     res["wall_time_s"] = time.perf_counter() - t0

@@ -25,15 +25,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
-import shlex
-import sys
 import time
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
+from _bench import machine_info, print_machine
 
 from planner.ik import GC
 from planner.intervals import IntervalSet
@@ -41,21 +37,6 @@ from planner.robot import Robot, load_robot
 
 TARGET_CLOSED_FORM_US = 100.0
 SCAN_SIZES = (16, 32, 64)
-
-
-def machine_info() -> dict[str, Any]:
-    """Where and how the benchmark ran."""
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or "unknown",
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "pinocchio": pin.__version__,
-        "command": " ".join(shlex.quote(a) for a in [sys.executable, *sys.argv]),
-        "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
-    }
 
 
 def uniform_grid(n: int) -> np.ndarray:
@@ -250,12 +231,7 @@ def main() -> None:
     if args.poses < 1 or args.repeats < 1 or not 1 <= args.dense_poses <= args.poses:
         parser.error("need --poses >= 1, --repeats >= 1 and 1 <= --dense-poses <= --poses")
     info = machine_info()
-    print(
-        f"Machine: {info['platform']} ({info['machine']}, {info['cpu_count']} CPUs); "
-        f"Python {info['python']}, numpy {info['numpy']}, pinocchio {info['pinocchio']}"
-    )
-    print(f"Command: {info['command']}")
-    print(f"Load average (1 min) at start: {info['load_average_1min']}\n")
+    print_machine(info)
     t0 = time.perf_counter()
     res = run(args.poses, args.dense_poses, args.seed, args.repeats)
     res["wall_time_s"] = time.perf_counter() - t0
