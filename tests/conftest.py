@@ -6,8 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from planner.robot import Robot, load_robot
+
+# Property tests draw the same examples on every run (seeded randomness, reproducible CI).
+settings.register_profile("repro", derandomize=True, print_blob=True)
+settings.load_profile("repro")
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
