@@ -818,20 +818,16 @@ def test_scene_against_brute_force(name: str) -> None:
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_scene_boundaries_against_brute_force(name: str) -> None:
-    """100 poses x 8 GC per scene: 1e-3 grid within 0.012 rad of every reported boundary (where
-    errors would show) and a 0.05 rad grid over the rest of the circle."""
+    """100 random poses x 8 GC per scene, the whole circle on a 1e-3 grid, full-arm coal queries
+    (the issue's acceptance test): agreement everywhere except within 2e-3 rad of a boundary."""
     _, m = scene_and_model(name)
     bf = brute_for(name)
     robot = m.robot
-    coarse = np.arange(-math.pi, math.pi, 0.05)
     for T in poses_near_obstacles(m, 100, seed=7 + len(name)):
         for gc in GC.all():
             F = m.collision_free_intervals(T, gc)
-            b = boundaries(F)
-            fine = GRID[near_any(GRID, b, 0.012)] if b.size else np.array([])
-            grid = np.union1d(coarse, fine)
-            truth, dmin = bf.classify(robot.ik(T, grid, gc))
-            _check_against_truth(F, grid, truth, dmin, np.array([]))
+            truth, dmin = bf.classify(robot.ik(T, GRID, gc))
+            _check_against_truth(F, GRID, truth, dmin, np.array([]))
 
 
 #: Poses per scene of the full-grid brute-force comparison (x 8 GC each).
