@@ -94,17 +94,17 @@ def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -
     return dist, 0.5 * (p1 + t * a1 + p2 + u * a2)
 
 
-def _offset_about(v: FloatArray, axis: str) -> tuple[float, float]:
+def _offset_about(v: FloatArray, axis: str) -> float:
     """Smallest rotation o about `axis` (z or y) turning the next canonical axis onto ±v.
 
     For axis z the next axis is e_y (Rz(o) e_y = (-sin o, cos o, 0)); for axis y it is e_z
-    (Ry(o) e_z = (sin o, 0, cos o)). Returns (o, sign) with o in (-pi/2, pi/2].
+    (Ry(o) e_z = (sin o, 0, cos o)). Returns o in (-pi/2, pi/2]; the next joint's sign is then
+    read from its own axis.
     """
     o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
-    sign = 1.0
     if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
-        o, sign = float(_ik.wrap(o + np.pi)), -1.0
-    return float(o), sign
+        o = _ik.wrap(o + np.pi)
+    return float(o)
 
 
 def derive_srs_map(
@@ -131,17 +131,12 @@ def derive_srs_map(
 
     def meet(i: int, j: int, what: str) -> Any:
         dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
-        if pt is None or dist > AXIS_TOL_M:
-            problems.append(
-                (
-                    f"axes of {names[i]} and {names[j]} miss each other by {dist * 1e3:.1f} mm "
-                    f"({what})"
-                    if pt is not None or dist > AXIS_TOL_M
-                    else f"axes of {names[i]} and {names[j]} are parallel ({what})",
-                    [names[i], names[j]],
-                    dist * 1e3,
-                )
-            )
+        pair = f"axes of {names[i]} and {names[j]}"
+        if pt is None:  # parallel lines never meet in one point, whatever their distance
+            problems.append((f"{pair} are parallel ({what})", [names[i], names[j]], dist * 1e3))
+        elif dist > AXIS_TOL_M:
+            msg = f"{pair} miss each other by {dist * 1e3:.1f} mm ({what})"
+            problems.append((msg, [names[i], names[j]], dist * 1e3))
         return pt
 
     for i in range(6):
@@ -150,8 +145,8 @@ def derive_srs_map(
             problems.append(
                 (
                     f"axes of {names[i]} and {names[i + 1]} are not perpendicular "
-                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg apart; miss {c * 1e3:.1f} mm "
-                    "at 1 m)",
+                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg instead of 90; "
+                    f"{c * 1e3:.1f} mm off at 1 m)",
                     [names[i], names[i + 1]],
                     c * 1e3,
                 )
@@ -207,21 +202,20 @@ def derive_srs_map(
         canon_axis = R_prev @ (_EZ if kind == "z" else _EY)
         sign[j] = 1.0 if axes[j] @ canon_axis > 0 else -1.0
         if j in (0, 2, 4):  # choose the turn about this axis that aligns the next one
-            o, s_next = _offset_about(R_prev.T @ axes[j + 1], kind)
+            o = _offset_about(R_prev.T @ axes[j + 1], kind)
         elif j == 1:  # the upper arm must point from S to E
             u = R_prev.T @ (E - S) / d_se
-            o, s_next = float(np.arctan2(u[0], u[2])), 1.0
+            o = float(np.arctan2(u[0], u[2]))
         elif j == 3:  # the forearm must point from E to W
             u = R_prev.T @ (W - E) / d_ew
-            o, s_next = float(np.arctan2(u[0], u[2])), 1.0
+            o = float(np.arctan2(u[0], u[2]))
         elif j == 5:
-            o, s_next = _offset_about(R_prev.T @ axes[6], "y")
+            o = _offset_about(R_prev.T @ axes[6], "y")
         else:
-            o, s_next = 0.0, 1.0
+            o = 0.0
         offset[j] = o
         R_j = R_prev @ (_ik.rot_z(o) if kind == "z" else _ik.rot_y(o))
         rot.append(R_j)
-        del s_next  # the next joint's sign is read from its axis directly
     T_rb = _hom(R0, B)
     geo = ChainGeometry(d_bs, d_se, d_ew, float((tip[:3, 3] - W) @ rot[7][:, 2]))
     frames = _ik.canonical_frames(offset, geo)  # in canonical base coordinates

@@ -305,3 +305,20 @@ def test_link_placements_match_pinocchio(drake: Robot, tcp_robot: Robot) -> None
             for j in range(8):
                 np.testing.assert_allclose(L[j], robot.base @ data.oMi[j].homogeneous, atol=1e-12)
             np.testing.assert_allclose(robot.fk_batch(q), robot.fk(q), atol=1e-12)
+
+
+def test_not_srs_when_shoulder_axes_parallel(tmp_path: Path) -> None:
+    text = packaged_urdf().read_text()
+    # joint 2 turned about z instead of the horizontal axis: parallel to joint 1, no shoulder
+    text = text.replace(
+        '<origin xyz="0 0 0.36" rpy="-1.5707963267948966 0 0"/>',
+        '<origin xyz="0 0 0.36" rpy="0 0 0"/>',
+    )
+    path = tmp_path / "flat.urdf"
+    path.write_text(text)
+    with pytest.raises(NotSRSError) as err:
+        load_robot(path)
+    msg = str(err.value)
+    assert "iiwa_joint_1 and iiwa_joint_2 are parallel (shoulder)" in msg
+    assert "not perpendicular (0.00 deg instead of 90" in msg
+    assert {"iiwa_joint_1", "iiwa_joint_2"} <= set(err.value.joints)
