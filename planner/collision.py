@@ -688,6 +688,18 @@ def _sin_window(theta: float, h: float) -> float:
     return min(math.sin(lo), math.sin(hi))
 
 
+def _query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> float:
+    """One coal distance query [m], signed; contact with a surface-only mesh or an EPA failure
+    (penetration of unknown depth) counts as -CONTACT_EPS."""
+    res.clear()  # coal keeps the minimum of earlier queries otherwise
+    d = coal.distance(*args, req, res)
+    if surface_only and d <= 0.0:
+        d = min(d, -CONTACT_EPS)
+    if not -_EPA_FAIL < d < math.inf:
+        d = -CONTACT_EPS
+    return float(d)
+
+
 # ------------------------------------------------------------------------------------------
 # the model
 
@@ -928,22 +940,8 @@ class CollisionModel:
 
     def _pair_distance(self, i: int) -> float:
         p = self.pairs[i]
-        self._res.clear()  # coal keeps the minimum of earlier queries otherwise
-        d = coal.distance(
-            self._shapes[p.a],
-            self._tfs[p.a],
-            self._shapes[p.b],
-            self._tfs[p.b],
-            self._req,
-            self._res,
-        )
         self.n_queries += 1
-        if p.surface_only and d <= 0.0:
-            d = min(d, -CONTACT_EPS)
-        if not -_EPA_FAIL < d < math.inf:  # EPA failure: penetrating, depth unknown
-            log.debug("coal distance failed for %s: %r", p.geometry_names, d)
-            d = -CONTACT_EPS
-        return d
+        return _query(self._qargs[i], self._req, self._res, p.surface_only)
 
     def _distances_at(self, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
         """Distances of pairs with robot geometry at world placements X (G, 4, 4)."""
@@ -1049,7 +1047,7 @@ class CollisionModel:
         kinds = [self.pairs[i].kind == "obstacle" for i in ids]
         R, t = X[..., :3, :3], X[..., :3, 3]
         tfs, qargs, surface, pairs = self._tfs, self._qargs, self._surface, self.pairs
-        req, res, dist = self._req, self._res, coal.distance
+        req, res = self._req, self._res
         G = len(self.geometries)
         n_queries = 0
         for n in range(N):
@@ -1071,13 +1069,8 @@ class CollisionModel:
                         tf.setRotation(Rn[k])
                         tf.setTranslation(tn[k])
                         done.add(k)
-                res.clear()  # coal keeps the minimum of earlier queries otherwise
-                d = dist(*qargs[i], req, res)
+                d = _query(qargs[i], req, res, surface[i])
                 n_queries += 1
-                if surface[i] and d <= 0.0:
-                    d = min(d, -CONTACT_EPS)
-                if not -_EPA_FAIL < d < math.inf:
-                    d = -CONTACT_EPS
                 if ob:
                     if d < bo:
                         bo, io = d, i
@@ -1324,7 +1317,7 @@ class CollisionModel:
         out: list[tuple[int, float, set[int]]] = []
         tfs, col, qargs, movers = self._tfs, self._col, self._qargs, self._movers
         surface, pspeed = self._surface, pose.pair_speed
-        req, res, dist = self._req, self._res, coal.distance
+        req, res = self._req, self._res
         n_queries = 0
         for m in range(len(psis)):
             half = halves[m]
@@ -1353,13 +1346,8 @@ class CollisionModel:
                         tf.setRotation(Rm[sl])
                         tf.setTranslation(tm[sl])
                         done.add(k)
-                res.clear()  # coal keeps the minimum of earlier queries otherwise
-                d = dist(*qargs[i], req, res)
+                d = _query(qargs[i], req, res, surface[i])
                 n_queries += 1
-                if surface[i] and d <= 0.0:
-                    d = min(d, -CONTACT_EPS)
-                if not -_EPA_FAIL < d < math.inf:
-                    d = -CONTACT_EPS
                 e = d - rq
                 if speed is None:
                     r = abs(e) / s if s > 0.0 else math.inf
