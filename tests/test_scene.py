@@ -476,6 +476,7 @@ def test_parse_scene_from_python_objects(tmp_path: Path) -> None:
 def test_packaged_scenes_and_data_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     names = packaged_scenes()
     assert isinstance(names, tuple) and list(names) == sorted(names)
+    assert {"default", "tabletop", "shelf", "mesh_bin", "paper_fig27"} <= set(names)
     for name in names:  # every shipped scene must be valid
         assert isinstance(load_scene(packaged_scene_path(name)), Scene)
     with pytest.raises(SceneError, match="unknown packaged scene 'no_such_scene' \\(available:"):
