@@ -169,13 +169,13 @@ def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
     collision = None
     if args.scene:
         from .collision import CollisionModel
-        from .robot import load_robot
+        from .pipeline import robot_for_scene
         from .scene import load_scene
 
         if args.urdf or args.tip:
             raise _UsageError("--scene: the scene names the robot; drop --urdf/--tip")
         scene = load_scene(args.scene)
-        robot = load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
+        robot = robot_for_scene(scene)
         collision = CollisionModel.from_scene(scene, robot)
     else:
         robot = _robot_from_args(args)

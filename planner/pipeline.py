@@ -6,7 +6,6 @@ import csv
 import json
 import logging
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import NoPlanError, PlannerError, SceneError
-from .feasibility import FeasibilityMap, build_feasibility_map, limits_only_screen
+from .feasibility import FeasibilityMap, Progress, build_feasibility_map, limits_only_screen
 from .ik import GC
 from .paths import CartesianPath
 from .robot import Robot, load_robot
@@ -23,7 +22,6 @@ from .scene import Scene
 
 log = logging.getLogger(__name__)
 
-Progress = Callable[[str, float], None]
 
 #: Joint-path sampling step in s before timing (the spline through these points is timed).
 JOINT_PATH_DS = 0.002
