@@ -1,7 +1,16 @@
-"""Analytic arm-angle IK, exact feasible arm-angle sets and path planning for 7-DOF SRS arms."""
+"""Analytic arm-angle IK, exact feasible arm-angle sets and path planning for 7-DOF SRS arms.
 
-from .collision import CollisionModel
-from .errors import (
+The public names are imported lazily on first use, so ``import planner`` loads neither
+Pinocchio, coal, OMPL nor matplotlib.
+"""
+
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+from planner.errors import (
     InputError,
     NoPlanError,
     NotSRSError,
@@ -9,22 +18,49 @@ from .errors import (
     SceneError,
     UnreachableError,
 )
-from .feasibility import FeasibilityMap, build_feasibility_map
-from .ik import GC
-from .intervals import IntervalSet
-from .paths import CirclePath, EllipsePath, LinePath, WaypointsPath
-from .pipeline import PlanResult, plan_scene
-from .robot import Robot, load_robot
-from .scene import Scene, load_scene
-from .search import PsiPath, SearchSettings, search_psi
-from .timing import Trajectory, time_parameterize
+
+if TYPE_CHECKING:
+    from planner.app.pipeline import PlanResult, plan_scene
+    from planner.app.scene import Scene, load_scene
+    from planner.core.intervals import IntervalSet
+    from planner.planning.feasibility import FeasibilityMap, build_feasibility_map
+    from planner.planning.paths import CirclePath, EllipsePath, LinePath, WaypointsPath
+    from planner.planning.search import PsiPath, SearchSettings, search_psi
+    from planner.planning.timing import Trajectory, time_parameterize
+    from planner.robot.ik import GC
+    from planner.robot.model import Robot, load_robot
+    from planner.sets.collision import CollisionModel
+
+#: Public name -> module that defines it.
+_LAZY: dict[str, str] = {
+    "CirclePath": "planner.planning.paths",
+    "CollisionModel": "planner.sets.collision",
+    "EllipsePath": "planner.planning.paths",
+    "FeasibilityMap": "planner.planning.feasibility",
+    "GC": "planner.robot.ik",
+    "IntervalSet": "planner.core.intervals",
+    "LinePath": "planner.planning.paths",
+    "PlanResult": "planner.app.pipeline",
+    "PsiPath": "planner.planning.search",
+    "Robot": "planner.robot.model",
+    "Scene": "planner.app.scene",
+    "SearchSettings": "planner.planning.search",
+    "Trajectory": "planner.planning.timing",
+    "WaypointsPath": "planner.planning.paths",
+    "build_feasibility_map": "planner.planning.feasibility",
+    "load_robot": "planner.robot.model",
+    "load_scene": "planner.app.scene",
+    "plan_scene": "planner.app.pipeline",
+    "search_psi": "planner.planning.search",
+    "time_parameterize": "planner.planning.timing",
+}
 
 __all__ = [
+    "GC",
     "CirclePath",
     "CollisionModel",
     "EllipsePath",
     "FeasibilityMap",
-    "GC",
     "InputError",
     "IntervalSet",
     "LinePath",
@@ -47,4 +83,21 @@ __all__ = [
     "search_psi",
     "time_parameterize",
 ]
-__version__ = "0.1.0"
+
+try:
+    __version__ = version("planner")  # written once, in pyproject.toml
+except PackageNotFoundError:  # pragma: no cover - running from a checkout that is not installed
+    __version__ = "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'planner' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip this hook
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,5 +1,5 @@
 """`python -m planner`: the same as the `planner` command."""
 
-from .cli import main_entry
+from planner.app.cli import main_entry
 
 main_entry()

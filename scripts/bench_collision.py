@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from planner.collision import CollisionModel
-from planner.ik import GC
-from planner.scene import load_scene
+from planner.app.scene import load_scene
+from planner.robot.ik import GC
+from planner.sets.collision import CollisionModel
 
 REPO = Path(__file__).resolve().parents[1]
 SCENES = ("tabletop", "shelf")

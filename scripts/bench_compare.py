@@ -5,10 +5,10 @@ Every method runs on the same scenes with the same coal collision model (one
 same velocity / acceleration limits; each joint path is timed with toppra and checked at every
 control step by the same clearance query.
 
-Methods (see ``planner.baseline`` for the baselines' details and parameters):
+Methods (see ``bench.baselines`` for the baselines' details and parameters):
 
 path tasks (follow the scene's Cartesian tool path)
-    armangle               ``planner.pipeline.plan_scene``: feasible (s, Ψ) maps + OMPL search
+    armangle               ``planner.app.pipeline.plan_scene``: feasible (s, Ψ) maps + OMPL search
     ladder                 sampled numerical-IK solutions per waypoint + DP (Descartes-style)
     greedy                 greedy seeded numerical IK with a jump threshold (computeCartesianPath)
 reach tasks (move from a start configuration to a goal pose among obstacles)
@@ -210,7 +210,7 @@ def load_suite(path: Path) -> Suite:
     Raises:
         SceneError: a missing file, bad YAML or a field that does not fit (names the field).
     """
-    from planner.scene import parse_pose
+    from planner.app.scene import parse_pose
 
     path = Path(path).resolve()
     if not path.is_file():
@@ -333,7 +333,7 @@ _GREEDY_KEYS = (
 
 
 def _parse_start(value: Any, field_: str) -> dict[str, Any]:
-    from planner.scene import parse_pose
+    from planner.app.scene import parse_pose
 
     if value is None:
         raise _err(field_, "a reach task needs a start configuration ({q: [...]} or {pose, gc})")
@@ -465,7 +465,7 @@ def _init_worker(suite: Suite, verbose: bool = False) -> None:
     _CONTEXTS.clear()
     from ompl import base  # noqa: F401  (first import costs ~0.3 s: keep it out of the timings)
 
-    from planner.timing import time_parameterize
+    from planner.planning.timing import time_parameterize
 
     q = np.zeros((2, 7))
     q[1] = 0.1
@@ -480,9 +480,9 @@ def task_context(task: TaskDef) -> TaskContext:
     """
     if task.name in _CONTEXTS:
         return _CONTEXTS[task.name]
-    from planner.collision import CollisionModel
-    from planner.pipeline import robot_for_scene
-    from planner.scene import load_scene
+    from planner.app.pipeline import robot_for_scene
+    from planner.app.scene import load_scene
+    from planner.sets.collision import CollisionModel
 
     scene = load_scene(task.scene)
     robot = robot_for_scene(scene)
@@ -508,7 +508,7 @@ def task_context(task: TaskDef) -> TaskContext:
 
 
 def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarray:
-    from planner.baseline import JointSpaceChecker
+    from bench.baselines import JointSpaceChecker
 
     spec = task.start or {}
     f = f"task {task.name}: start"
@@ -561,7 +561,7 @@ class Outcome:
 
 
 def _time(ctx: TaskContext, s: np.ndarray, q: np.ndarray) -> Any:
-    from planner.timing import time_parameterize
+    from planner.planning.timing import time_parameterize
 
     return time_parameterize(
         s,
@@ -575,21 +575,21 @@ def _time(ctx: TaskContext, s: np.ndarray, q: np.ndarray) -> Any:
 
 
 def _ik_params(suite: Suite) -> Any:
-    from planner.baseline import NumIKParams
+    from bench.baselines import NumIKParams
 
     return NumIKParams(limit_margin=suite.baselines.ik_limit_margin)
 
 
 def _checker(ctx: TaskContext, suite: Suite) -> Any:
-    from planner.baseline import JointSpaceChecker
+    from bench.baselines import JointSpaceChecker
 
     return JointSpaceChecker(ctx.robot, ctx.collision, resolution=suite.baselines.motion_resolution)
 
 
 def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     """The toolkit's planner: `plan_scene` (maps, OMPL over (s, Ψ), toppra)."""
+    from planner.app.pipeline import plan_scene
     from planner.errors import NoPlanError
-    from planner.pipeline import plan_scene
 
     t0 = time.perf_counter()
     try:
@@ -612,12 +612,13 @@ def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 
 def _run_cartesian_7d(ctx: TaskContext, suite: Suite, seed: int, which: str) -> Outcome:
-    from planner.baseline import (
+    from bench.baselines import (
         GreedyParams,
         LadderParams,
         greedy_cartesian_path,
         ladder_graph_path,
     )
+
     from planner.errors import NoPlanError
 
     chk = _checker(ctx, suite)
@@ -670,7 +671,8 @@ def run_greedy(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 
 def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: str) -> Outcome:
-    from planner.baseline import densify_joint_path, exact_goal, numerical_goal, plan_joint_motion
+    from bench.baselines import densify_joint_path, exact_goal, numerical_goal, plan_joint_motion
+
     from planner.errors import NoPlanError
 
     if ctx.goal is None or ctx.q_start is None:
@@ -751,7 +753,7 @@ def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
     A trajectory that leaves the joint limits or comes closer to an obstacle than the margin
     (or to itself than self_margin) at a control step turns the run into a failure.
     """
-    from planner.poses import pose_error
+    from planner.core.poses import pose_error
 
     row: dict[str, Any] = {k: None for k in SUCCESS_NUMERIC}
     traj = out.traj
@@ -1208,7 +1210,7 @@ def write_markdown(
 def _params(cls_name: str, overrides: dict[str, Any]) -> str:
     from dataclasses import asdict
 
-    import planner.baseline as bl
+    import bench.baselines as bl
 
     p = asdict(getattr(bl, cls_name)(**overrides))
     return ", ".join(f"{k} {v}" for k, v in p.items())
@@ -1360,7 +1362,7 @@ def _main(args: argparse.Namespace) -> int:
         if args.seeds is not None and args.seeds < 1:
             raise _err("--seeds", f"expected at least 1, got {args.seeds}")
         if args.suite is None:
-            from planner.data import data_path
+            from planner.core.data import data_path
 
             suite_path = data_path(*DEFAULT_SUITE)
         else:

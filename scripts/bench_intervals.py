@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 from _bench import machine_info, print_machine
 
-from planner.ik import GC
-from planner.intervals import IntervalSet
-from planner.robot import Robot, load_robot
+from planner.core.intervals import IntervalSet
+from planner.robot.ik import GC
+from planner.robot.model import Robot, load_robot
 
 TARGET_CLOSED_FORM_US = 100.0
 SCAN_SIZES = (16, 32, 64)

@@ -19,10 +19,10 @@ import time
 
 import numpy as np
 
-from planner.collision import CollisionModel
+from planner.app.pipeline import plan_scene, robot_for_scene
+from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
 from planner.errors import PlannerError
-from planner.pipeline import plan_scene, robot_for_scene
-from planner.scene import load_scene, packaged_scene_path, packaged_scenes
+from planner.sets.collision import CollisionModel
 
 
 def bench_scene(name: str, seeds: int) -> dict[str, object]:

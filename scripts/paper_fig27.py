@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from planner.collision import CollisionModel, arm_points
-from planner.ik import GC
-from planner.scene import load_scene
+from planner.app.scene import load_scene
+from planner.robot.ik import GC
+from planner.sets.collision import CollisionModel, arm_points
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER_INTERVAL = (1.5584, 2.1784)

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from planner.intervals import IntervalSet
-from planner.robot import Robot, load_robot
+from planner.core.intervals import IntervalSet
+from planner.robot.model import Robot, load_robot
 
 T43 = np.array(
     [

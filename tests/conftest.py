@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import settings
 
-from planner.robot import Robot, load_robot
+from planner.robot.model import Robot, load_robot
 
 # Property tests draw the same examples on every run (seeded randomness, reproducible CI).
 settings.register_profile("repro", derandomize=True, print_blob=True)
@@ -17,6 +18,10 @@ settings.load_profile("repro")
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 DRAKE_URDF = DATA / "drake_iiwa14.urdf"  # copy of shared/reference (BSD-3, Drake)
+
+# tests/bench imports the benchmark package `bench` from scripts/ (it is not in the wheel).
+if str(REPO / "scripts") not in sys.path:
+    sys.path.insert(0, str(REPO / "scripts"))
 
 
 def example_robot_data_urdf(rel: str) -> Path:

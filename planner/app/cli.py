@@ -1,0 +1,308 @@
+"""The `planner` command: `ik`, `intervals` and `plan` (DESIGN.md, "Command line")."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from planner.errors import PlannerError
+from planner.robot.ik import GC
+
+log = logging.getLogger(__name__)
+
+EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_NO_SOLUTION = 0, 1, 2, 3
+
+
+class _UsageError(Exception):
+    """argparse rejected the command line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser that raises instead of printing usage and exiting."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+def _add_pose_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--matrix", nargs=16, type=float, metavar="M", help="4x4 pose, row-major [m]")
+    g.add_argument(
+        "--pose",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="position [m] and fixed-axis roll-pitch-yaw, R = Rz(yaw) Ry(pitch) Rx(roll)",
+    )
+    p.add_argument("--degrees", action="store_true", help="--pose angles are in degrees")
+
+
+def _add_robot_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--urdf", help="URDF of an SRS arm (default: the packaged iiwa14)")
+    p.add_argument("--tip", help="frame that follows the pose (default: last link of the chain)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the `planner` command."""
+    ap = _Parser(prog="planner", description=__doc__)
+    ap.add_argument("--debug", action="store_true", help="show tracebacks and debug logging")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    ik = sub.add_parser("ik", help="analytic IK at an arm angle")
+    _add_pose_args(ik)
+    ik.add_argument("--psi", type=float, required=True, help="arm angle [rad] (deg with --degrees)")
+    ik.add_argument("--gc", nargs=3, type=int, metavar=("ARM", "ELBOW", "WRIST"))
+    ik.add_argument("--all", action="store_true", help="all eight configurations")
+    _add_robot_args(ik)
+    ik.add_argument("--json", action="store_true", help="JSON on stdout")
+
+    iv = sub.add_parser("intervals", help="feasible arm-angle sets of a pose")
+    _add_pose_args(iv)
+    iv.add_argument("--gc", nargs=3, type=int, required=True, metavar=("ARM", "ELBOW", "WRIST"))
+    iv.add_argument("--scene", help="scene YAML: robot, obstacles and margin")
+    _add_robot_args(iv)
+    iv.add_argument("--json", action="store_true", help="JSON on stdout")
+
+    pl = sub.add_parser("plan", help="plan a scene's task (default: the packaged default scene)")
+    pl.add_argument("scene", nargs="?", help="scene YAML (default: the packaged default.yaml)")
+    pl.add_argument("--out", help="folder for trajectory.csv, summary.json and plots")
+    pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return ap
+
+
+def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
+    if args.matrix is not None:
+        T = np.array(args.matrix, dtype=float).reshape(4, 4)
+        if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
+            raise _UsageError("--matrix: the last row must be 0 0 0 1")
+        return T
+    from planner.core.poses import pose_from_xyz_rpy
+
+    x, y, z, *rpy = args.pose
+    if args.degrees:
+        rpy = [math.radians(v) for v in rpy]
+    return pose_from_xyz_rpy([x, y, z], rpy)
+
+
+def _gc_from_args(values: Sequence[int] | None) -> GC:
+    if values is None:
+        raise _UsageError("--gc ARM ELBOW WRIST is required (or --all)")
+    if any(v not in (-1, 1) for v in values):
+        raise _UsageError(f"--gc: expected three values of +1 or -1, got {list(values)}")
+    return GC(*values)
+
+
+def _robot_from_args(args: argparse.Namespace) -> Any:
+    from planner.robot.model import load_robot
+
+    if args.tip and not args.urdf:
+        return load_robot(tip=args.tip)
+    if args.urdf:
+        path = Path(args.urdf)
+        if not path.is_file():
+            raise _UsageError(f"--urdf: file not found: {path}")
+        return load_robot(path, tip=args.tip)
+    return load_robot()
+
+
+def _fmt_q(q: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v: .6f}" for v in q) + "]"
+
+
+def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
+    robot = _robot_from_args(args)
+    T = _pose_from_args(args)
+    psi = math.radians(args.psi) if args.degrees else args.psi
+    if not math.isfinite(psi):
+        raise _UsageError(f"--psi: expected a finite angle, got {args.psi}")
+    if args.all:
+        sols = robot.ik_all(T, psi)
+        if args.json:
+            payload = {
+                "psi": psi,
+                "solutions": [
+                    {
+                        "gc": list(g),
+                        "q": q.tolist(),
+                        "within_limits": bool(robot.within_limits(q)),
+                    }
+                    for g, q in sols
+                ],
+            }
+            print(json.dumps(payload), file=out)
+        else:
+            print(f"psi = {psi:.6f} rad; joint angles [rad]:", file=out)
+            for g, q in sols:
+                flag = "" if robot.within_limits(q) else "  (outside limits)"
+                print(f"  gc {tuple(g)!s:>12}: {_fmt_q(q)}{flag}", file=out)
+        return EXIT_OK
+    gc = _gc_from_args(args.gc)
+    q = robot.ik(T, psi, gc)
+    ok = bool(robot.within_limits(q))
+    if args.json:
+        print(
+            json.dumps({"q": q.tolist(), "gc": list(gc), "psi": psi, "within_limits": ok}), file=out
+        )
+    else:
+        print(f"q [rad]  = {_fmt_q(q)}", file=out)
+        print(f"q [deg]  = {_fmt_q(np.degrees(q))}", file=out)
+        print(f"gc = {tuple(gc)}, psi = {psi:.6f} rad", file=out)
+        if not ok:
+            bad = [robot.joint_names[j] for j in np.flatnonzero(~robot.within_limits(q[:, None]))]
+            print(f"note: outside the joint limits: {', '.join(bad)}", file=out)
+    return EXIT_OK
+
+
+def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
+    T = _pose_from_args(args)
+    gc = _gc_from_args(args.gc)
+    collision = None
+    if args.scene:
+        from planner.app.pipeline import robot_for_scene
+        from planner.app.scene import load_scene
+        from planner.sets.collision import CollisionModel
+
+        if args.urdf or args.tip:
+            raise _UsageError("--scene: the scene names the robot; drop --urdf/--tip")
+        scene = load_scene(args.scene)
+        robot = robot_for_scene(scene)
+        collision = CollisionModel.from_scene(scene, robot)
+    else:
+        robot = _robot_from_args(args)
+    per = robot.joint_limit_intervals(T, gc, per_joint=True)
+    from planner.core.intervals import IntervalSet
+
+    limits = IntervalSet.intersect_all(per.values())
+    payload: dict[str, Any] = {
+        "gc": list(gc),
+        "per_joint": {str(j): s.to_list() for j, s in per.items()},
+        "joint_limits": limits.to_list(),
+    }
+    feasible = limits
+    if collision is not None:
+        free = collision.collision_free_intervals(T, gc)
+        payload["collision_free"] = free.to_list()
+        feasible = limits & free
+    payload["feasible"] = feasible.to_list()
+    if args.json:
+        print(json.dumps(payload), file=out)
+    else:
+        print(f"arm-angle sets [rad] for gc {tuple(gc)}:", file=out)
+        for j, s in per.items():
+            print(f"  joint {j} ({robot.joint_names[j - 1]}): {_fmt_set(s)}", file=out)
+        print(f"  joint limits:   {_fmt_set(limits)}", file=out)
+        if collision is not None:
+            print(f"  collision-free: {_fmt_set(IntervalSet(payload['collision_free']))}", file=out)
+        print(f"  feasible:       {_fmt_set(feasible)}", file=out)
+        print(f"  feasible measure: {feasible.measure():.4f} rad", file=out)
+    return EXIT_OK if not feasible.is_empty else EXIT_NO_SOLUTION
+
+
+def _fmt_set(s: Any) -> str:
+    if s.is_empty:
+        return "(empty)"
+    return " U ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in s.intervals)
+
+
+class _ProgressBar:
+    """A one-line progress bar on a terminal (stderr)."""
+
+    def __init__(self, stream: Any, width: int = 30) -> None:
+        self.stream, self.width, self.label = stream, width, ""
+
+    def __call__(self, label: str, fraction: float) -> None:
+        n = round(self.width * min(max(fraction, 0.0), 1.0))
+        bar = "#" * n + "." * (self.width - n)
+        self.stream.write(f"\r{label:<24} [{bar}] {100 * fraction:5.1f}%")
+        self.stream.flush()
+        self.label = label
+
+    def close(self) -> None:
+        if self.label:
+            self.stream.write("\r" + " " * (self.width + 36) + "\r")
+            self.stream.flush()
+
+
+def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
+    from planner.app.pipeline import plan_scene
+    from planner.app.scene import load_scene, packaged_scene_path
+
+    path = Path(args.scene) if args.scene else packaged_scene_path("default")
+    if args.scene and not path.is_file():
+        raise _UsageError(f"scene: file not found: {path}")
+    scene = load_scene(path)
+    show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
+    bar = _ProgressBar(err) if show else None
+    try:
+        result = plan_scene(
+            scene,
+            out_dir=Path(args.out) if args.out else None,
+            plots=not args.no_plots,
+            progress=bar,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary), file=out)
+    else:
+        print(result.report(), file=out)
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None) -> int:
+    """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug)."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    logging.basicConfig(
+        level=logging.DEBUG if debug else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+        stream=err,
+    )
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "plan":
+            return _cmd_plan(args, out, err)
+        cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals}[args.command]
+        return cmd(args, out)
+    except _UsageError as exc:
+        print(f"planner: error: {exc}".replace("planner: error: planner", "planner"), file=err)
+        return EXIT_INPUT
+    except PlannerError as exc:
+        if debug:
+            raise
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"planner: error: {first}", file=err)
+        return exc.exit_code
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
+        return EXIT_OK
+    except KeyboardInterrupt:
+        print("planner: interrupted", file=err)
+        return 130
+    except Exception as exc:  # a bug: one line, exit 1 (--debug shows the traceback)
+        if debug:
+            raise
+        print(
+            f"planner: internal error ({type(exc).__name__}: {exc}); rerun with --debug", file=err
+        )
+        return EXIT_BUG
+
+
+def main_entry() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

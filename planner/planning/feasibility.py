@@ -1,0 +1,240 @@
+"""Feasible arm-angle maps F(s) along a Cartesian path: build once, query exactly, plot."""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.core.intervals import IntervalSet
+from planner.errors import UnreachableError
+from planner.planning.paths import CartesianPath
+from planner.robot.ik import GC
+from planner.robot.model import Robot
+
+log = logging.getLogger(__name__)
+
+#: Reasons a slice of the map is empty.
+UNREACHABLE, JOINT_LIMITS = "unreachable", "joint limits"
+
+Progress = Callable[[str, float], None]
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityMap:
+    """Feasible Ψ sets F(s) = joint limits ∩ collision-free on a grid of s, for one GC.
+
+    The grid is adaptive: refined where consecutive sets differ by more than a tolerance. The
+    sets are for display, start/goal selection and diagnosis; `is_valid` and `is_valid_batch`
+    test a state (s, Ψ) exactly, at that s, with the IK, the joint limits and coal.
+
+    Attributes:
+        gc: the configuration.
+        s: (M,) increasing grid in [0, 1].
+        limits: joint-limit sets at each s.
+        feasible: F(s) at each s (limits ∩ collision-free).
+        reasons: why F(s) is empty ("" where it is not): unreachable, joint limits, or
+            "collision with NAME" (the obstacle or link pair that blocks most often).
+    """
+
+    robot: Robot
+    path: CartesianPath
+    collision: Any
+    gc: GC
+    s: NDArray[np.float64]
+    limits: tuple[IntervalSet, ...]
+    feasible: tuple[IntervalSet, ...]
+    reasons: tuple[str, ...]
+    build_time_s: float = 0.0
+    stats: dict[str, int] = field(default_factory=dict)
+
+    # ----------------------------------------------------------------- queries on the grid
+    def first_gap(self) -> int | None:
+        """Index of the first s whose feasible set is empty, or None."""
+        for i, f in enumerate(self.feasible):
+            if f.is_empty:
+                return i
+        return None
+
+    @property
+    def complete(self) -> bool:
+        """Whether every grid slice has a non-empty feasible set."""
+        return self.first_gap() is None
+
+    def min_measure(self) -> float:
+        """Smallest feasible-set measure over the grid [rad]."""
+        return min(f.measure() for f in self.feasible)
+
+    def start_set(self) -> list[tuple[float, float]]:
+        """Feasible pieces at s = 0."""
+        return self.feasible[0].intervals
+
+    def goal_set(self) -> list[tuple[float, float]]:
+        """Feasible pieces at s = 1."""
+        return self.feasible[-1].intervals
+
+    # ----------------------------------------------------------------- exact state tests
+    def joints(self, s: ArrayLike, psi: ArrayLike) -> NDArray[np.float64]:
+        """Joint angles (N, 7) at states (s_k, Ψ_k); NaN rows where the pose is unreachable."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        psi = np.atleast_1d(np.asarray(psi, dtype=float))
+        poses = self.path.pose(np.clip(s, 0.0, 1.0))
+        return self.robot.ik_batch(poses, psi, self.gc, on_unreachable="nan")
+
+    def is_valid_batch(self, s: ArrayLike, psi: ArrayLike) -> NDArray[np.bool_]:
+        """Exact validity of states (s_k, Ψ_k): reachable, within limits, clearance >= margin."""
+        q = self.joints(s, psi)
+        ok = np.all(np.isfinite(q), axis=1)
+        ok[ok] = self.robot.within_limits(q[ok])
+        if self.collision is not None and np.any(ok):
+            idx = np.flatnonzero(ok)
+            ok[idx] = self.collision.clearance_q(q[idx]).free
+        self.stats["state_checks"] = self.stats.get("state_checks", 0) + int(ok.size)
+        return ok
+
+    def is_valid(self, s: float, psi: float) -> bool:
+        """Exact validity of one state (s, Ψ)."""
+        return bool(self.is_valid_batch([s], [psi])[0])
+
+
+def _slice(
+    robot: Robot, collision: Any, T: NDArray[np.float64], gc: GC
+) -> tuple[IntervalSet, IntervalSet, str]:
+    """(joint-limit set, feasible set, reason if empty) at one pose."""
+    try:
+        lim = robot.joint_limit_intervals(T, gc)
+    except UnreachableError:
+        return IntervalSet.empty(), IntervalSet.empty(), UNREACHABLE
+    if lim.is_empty:
+        return lim, lim, JOINT_LIMITS
+    if collision is None:
+        return lim, lim, ""
+    res = collision.collision_free(T, gc, within=lim)
+    if res.free.is_empty:
+        return lim, res.free, blocking_reason(collision, res.blocking)
+    return lim, res.free, ""
+
+
+def blocking_reason(collision: Any, names: tuple[str, str] | None) -> str:
+    """`collision with NAME` (an obstacle) or `self-collision A / B` for a blocking pair."""
+    if names is None:
+        return "collision"
+    obstacles = {p.name for p in collision.parts}
+    for n in names:
+        if n in obstacles:
+            return f"collision with {n}"
+    return f"self-collision {names[0]} / {names[1]}"
+
+
+def _changed(a: IntervalSet, b: IntervalSet, tol: float) -> bool:
+    if a.is_empty != b.is_empty or len(a) != len(b):
+        return True
+    if a.is_empty:
+        return False
+    return a.hausdorff(b) > tol
+
+
+def build_feasibility_map(
+    robot: Robot,
+    path: CartesianPath,
+    gc: GC,
+    collision: Any = None,
+    *,
+    n_initial: int = 41,
+    change_tol: float = 0.2,
+    max_points: int = 321,
+    progress: Progress | None = None,
+) -> FeasibilityMap:
+    """Build F(s) for one configuration on an adaptive grid of s.
+
+    Args:
+        robot: the arm.
+        path: the tool path, pose(s) in the world frame.
+        gc: the configuration.
+        collision: a `CollisionModel` (None: joint limits only).
+        n_initial: points of the initial uniform grid.
+        change_tol: refine between neighbours whose sets differ by more than this [rad]
+            (Hausdorff distance), or differ in emptiness or number of pieces.
+        max_points: cap on the grid size.
+        progress: callback (label, fraction done).
+    """
+    import time
+
+    t0 = time.perf_counter()
+    s_grid = list(np.linspace(0.0, 1.0, n_initial))
+    poses = path.pose(np.asarray(s_grid))
+    slices = {}
+    label = f"map gc {tuple(gc)}"
+    for k, (s, T) in enumerate(zip(s_grid, poses, strict=True)):
+        slices[s] = _slice(robot, collision, T, gc)
+        if progress is not None:
+            progress(label, 0.5 * (k + 1) / n_initial)
+    # Refine breadth-first where neighbouring sets differ.
+    while len(slices) < max_points:
+        keys = sorted(slices)
+        mids = [
+            0.5 * (a + b)
+            for a, b in itertools.pairwise(keys)
+            if b - a > 1e-4 and _changed(slices[a][1], slices[b][1], change_tol)
+        ]
+        if not mids:
+            break
+        mids = mids[: max_points - len(slices)]
+        for s, T in zip(mids, path.pose(np.asarray(mids)), strict=True):
+            slices[s] = _slice(robot, collision, T, gc)
+        if progress is not None:
+            progress(label, 0.5 + 0.5 * len(slices) / max_points)
+    keys = sorted(slices)
+    if progress is not None:
+        progress(label, 1.0)
+    fmap = FeasibilityMap(
+        robot=robot,
+        path=path,
+        collision=collision,
+        gc=gc,
+        s=np.asarray(keys),
+        limits=tuple(slices[k][0] for k in keys),
+        feasible=tuple(slices[k][1] for k in keys),
+        reasons=tuple(slices[k][2] for k in keys),
+        build_time_s=time.perf_counter() - t0,
+    )
+    log.info(
+        "feasibility map gc %s: %d slices, min measure %.3f rad, %.3f s",
+        tuple(gc),
+        len(keys),
+        fmap.min_measure(),
+        fmap.build_time_s,
+    )
+    return fmap
+
+
+def limits_only_screen(
+    robot: Robot, path: CartesianPath, gcs: tuple[GC, ...], n: int = 101
+) -> dict[GC, tuple[float, str]]:
+    """Cheap screen of configurations by joint limits alone.
+
+    Returns:
+        {gc: (first s where the joint-limit set is empty (inf if none), reason)}, so that the
+        configurations that cannot follow the path are skipped before any collision query.
+    """
+    s = np.linspace(0.0, 1.0, n)
+    poses = path.pose(s)
+    out: dict[GC, tuple[float, str]] = {}
+    for gc in gcs:
+        first, why = float("inf"), ""
+        for sk, T in zip(s, poses, strict=True):
+            try:
+                empty = robot.joint_limit_intervals(T, gc).is_empty
+                reason = JOINT_LIMITS
+            except UnreachableError:
+                empty, reason = True, UNREACHABLE
+            if empty:
+                first, why = float(sk), reason
+                break
+        out[gc] = (first, why)
+    return out

@@ -1,0 +1,569 @@
+"""URDF -> Robot: Pinocchio model, SRS geometry derived from the URDF, FK and the arm-angle IK."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from planner.errors import InputError, NotSRSError, PlannerError
+from planner.robot import ik as _ik
+from planner.robot.ik import GC, ChainGeometry, FloatArray
+
+log = logging.getLogger(__name__)
+
+#: Distance [m] within which joint axes count as intersecting.
+AXIS_TOL_M = 1e-5
+#: Tolerance on |cos| between consecutive joint axes for them to count as perpendicular.
+PERP_TOL = 1e-6
+_EY = np.array([0.0, 1.0, 0.0])
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def packaged_urdf(name: str = "iiwa14") -> Path:
+    """Path of a robot model shipped with the package (``urdf/<name>.urdf``)."""
+    from planner.core.data import data_path
+
+    return data_path("urdf", f"{name}.urdf")
+
+
+@dataclass(frozen=True)
+class SRSMap:
+    """How a URDF chain maps onto the canonical SRS chain of the paper.
+
+    q_canonical = sign * q_urdf + offset (per joint); the URDF root holds the canonical base
+    frame at `T_root_base`; the URDF tip frame is `T_flange_tip` in the canonical flange frame.
+
+    Attributes:
+        geometry: link lengths d_bs, d_se, d_ew, d_wt [m].
+        sign: (7,) ±1.
+        offset: (7,) [rad].
+        T_root_base: (4, 4) canonical base frame 0 in the URDF root frame.
+        T_flange_tip: (4, 4) tip frame in the canonical flange frame.
+        link_in_frame: (8, 4, 4) URDF joint (link) frame j in canonical frame F_j, j = 0..7
+            (j = 0: the root in canonical base frame 0).
+    """
+
+    geometry: ChainGeometry
+    sign: FloatArray
+    offset: FloatArray
+    T_root_base: FloatArray
+    T_flange_tip: FloatArray
+    link_in_frame: FloatArray
+
+    def to_canonical(self, q: ArrayLike) -> FloatArray:
+        """URDF joint angles (..., 7) -> canonical joint angles."""
+        return self.sign * np.asarray(q, dtype=float) + self.offset
+
+    def from_canonical(self, qc: ArrayLike) -> FloatArray:
+        """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
+        return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
+
+
+def _hom(R: FloatArray, p: ArrayLike) -> FloatArray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def _inv(T: FloatArray) -> FloatArray:
+    Ti = np.eye(4)
+    Ti[:3, :3] = T[:3, :3].T
+    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return Ti
+
+
+def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
+    """Distance between two lines and the midpoint of their closest points (None if parallel)."""
+    n = np.cross(a1, a2)
+    nn = float(np.linalg.norm(n))
+    d = p2 - p1
+    if nn < 1e-9:
+        return float(np.linalg.norm(d - (d @ a1) * a1)), None
+    dist = abs(float(d @ n)) / nn
+    # Solve p1 + t a1 ~ p2 + u a2 in the least-squares sense.
+    A = np.stack([a1, -a2], axis=1)
+    t, u = np.linalg.lstsq(A, d, rcond=None)[0]
+    return dist, 0.5 * (p1 + t * a1 + p2 + u * a2)
+
+
+def _offset_about(v: FloatArray, axis: str) -> float:
+    """Smallest rotation o about `axis` (z or y) turning the next canonical axis onto ±v.
+
+    For axis z the next axis is e_y (Rz(o) e_y = (-sin o, cos o, 0)); for axis y it is e_z
+    (Ry(o) e_z = (sin o, 0, cos o)). Returns o in (-pi/2, pi/2]; the next joint's sign is then
+    read from its own axis.
+    """
+    o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
+    if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
+        o = _ik.wrap(o + np.pi)
+    return float(o)
+
+
+def derive_srs_map(
+    axes: FloatArray,
+    points: FloatArray,
+    joint_frames: FloatArray,
+    tip: FloatArray,
+    names: list[str],
+) -> SRSMap:
+    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
+
+    Args:
+        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
+        points: (7, 3) a point on each axis [m] (the joint frame origin).
+        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
+        tip: (4, 4) tip frame in the root frame at q = 0.
+        names: the seven joint names, for error messages.
+
+    Raises:
+        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
+            or consecutive axes are not perpendicular; names the joints and the miss [mm].
+    """
+    problems: list[tuple[str, list[str], float]] = []
+
+    def meet(i: int, j: int, what: str) -> Any:
+        dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
+        pair = f"axes of {names[i]} and {names[j]}"
+        if pt is None:  # parallel lines never meet in one point, whatever their distance
+            problems.append((f"{pair} are parallel ({what})", [names[i], names[j]], dist * 1e3))
+        elif dist > AXIS_TOL_M:
+            msg = f"{pair} miss each other by {dist * 1e3:.1f} mm ({what})"
+            problems.append((msg, [names[i], names[j]], dist * 1e3))
+        return pt
+
+    for i in range(6):
+        c = abs(float(axes[i] @ axes[i + 1]))
+        if c > PERP_TOL:
+            problems.append(
+                (
+                    f"axes of {names[i]} and {names[i + 1]} are not perpendicular "
+                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg instead of 90; "
+                    f"{c * 1e3:.1f} mm off at 1 m)",
+                    [names[i], names[i + 1]],
+                    c * 1e3,
+                )
+            )
+    s12, s23 = meet(0, 1, "shoulder"), meet(1, 2, "shoulder")
+    e34, e45 = meet(2, 3, "elbow"), meet(3, 4, "elbow")
+    w56, w67 = meet(4, 5, "wrist"), meet(5, 6, "wrist")
+    for a, b, ja, what in ((s12, s23, (0, 1, 2), "shoulder"), (e34, e45, (2, 3, 4), "elbow"),
+                           (w56, w67, (4, 5, 6), "wrist")):  # fmt: skip
+        if a is not None and b is not None and np.linalg.norm(a - b) > AXIS_TOL_M:
+            problems.append(
+                (
+                    f"axes of {', '.join(names[k] for k in ja)} do not meet in one point "
+                    f"({what}; {np.linalg.norm(a - b) * 1e3:.1f} mm apart)",
+                    [names[k] for k in ja],
+                    float(np.linalg.norm(a - b)) * 1e3,
+                )
+            )
+    if problems:
+        joints = sorted({j for _, js, _ in problems for j in js}, key=names.index)
+        raise NotSRSError(
+            "not an SRS arm (spherical shoulder, revolute elbow, spherical wrist): "
+            + "; ".join(p[0] for p in problems),
+            joints=joints,
+            miss_mm=max(p[2] for p in problems),
+        )
+    S, E, W = 0.5 * (s12 + s23), 0.5 * (e34 + e45), 0.5 * (w56 + w67)
+    d_se, d_ew = float(np.linalg.norm(E - S)), float(np.linalg.norm(W - E))
+    if d_se < 1e-6 or d_ew < 1e-6:
+        raise NotSRSError(
+            "not an SRS arm: the elbow coincides with the "
+            + ("shoulder" if d_se < 1e-6 else "wrist"),
+            joints=[names[3]],
+            miss_mm=0.0,
+        )
+    # Canonical base frame: z along joint 1, origin = root origin projected on axis 1, x along the
+    # root x axis projected onto the plane normal to z (root y if x is parallel to z).
+    z0 = axes[0]
+    B = S - (S @ z0) * z0
+    x0 = np.eye(3)[0] - z0[0] * z0
+    if np.linalg.norm(x0) < 1e-6:
+        x0 = np.eye(3)[1] - z0[1] * z0
+    x0 /= np.linalg.norm(x0)
+    R0 = np.stack([x0, np.cross(z0, x0), z0], axis=1)
+    d_bs = float((S - B) @ z0)
+
+    sign = np.ones(7)
+    offset = np.zeros(7)
+    rot = [R0]  # rot[j]: canonical frame F_j's rotation at q_canonical = offset
+    for j in range(7):
+        R_prev = rot[j]
+        kind = "z" if j % 2 == 0 else "y"
+        canon_axis = R_prev @ (_EZ if kind == "z" else _EY)
+        sign[j] = 1.0 if axes[j] @ canon_axis > 0 else -1.0
+        if j in (0, 2, 4):  # choose the turn about this axis that aligns the next one
+            o = _offset_about(R_prev.T @ axes[j + 1], kind)
+        elif j == 1:  # the upper arm must point from S to E
+            u = R_prev.T @ (E - S) / d_se
+            o = float(np.arctan2(u[0], u[2]))
+        elif j == 3:  # the forearm must point from E to W
+            u = R_prev.T @ (W - E) / d_ew
+            o = float(np.arctan2(u[0], u[2]))
+        elif j == 5:
+            o = _offset_about(R_prev.T @ axes[6], "y")
+        else:
+            o = 0.0
+        offset[j] = o
+        R_j = R_prev @ (_ik.rot_z(o) if kind == "z" else _ik.rot_y(o))
+        rot.append(R_j)
+    T_rb = _hom(R0, B)
+    geo = ChainGeometry(d_bs, d_se, d_ew, float((tip[:3, 3] - W) @ rot[7][:, 2]))
+    frames = _ik.canonical_frames(offset, geo)  # in canonical base coordinates
+    frames_root = T_rb @ frames
+    link_in_frame = np.empty((8, 4, 4))
+    link_in_frame[0] = _inv(T_rb)
+    for j in range(7):
+        link_in_frame[j + 1] = _inv(frames_root[j]) @ joint_frames[j]
+    T_ft = _inv(frames_root[7]) @ tip
+    return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame)
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A 7-DOF SRS arm loaded from a URDF, with analytic arm-angle IK.
+
+    Poses are 4x4 tip poses in the world frame [m]; the URDF root sits at `base` in the world
+    (identity unless given). Joint vectors are the URDF's joint angles [rad], in chain order.
+
+    Attributes:
+        model: Pinocchio model of the 7-joint chain (other joints locked at zero).
+        collision_model: Pinocchio collision GeometryModel of that chain.
+        urdf_path: the URDF file.
+        tip_frame: name of the frame that follows the path.
+        joint_names: the seven joint names.
+        lower, upper: joint position limits (7,) [rad].
+        velocity_limits: (7,) [rad/s] from the URDF.
+        base: (4, 4) URDF root in the world frame.
+        srs: the map onto the canonical chain of the paper.
+        collision_error: why the collision geometry could not be loaded ("" if it was).
+    """
+
+    model: Any
+    collision_model: Any
+    urdf_path: Path
+    tip_frame: str
+    joint_names: tuple[str, ...]
+    lower: FloatArray
+    upper: FloatArray
+    velocity_limits: FloatArray
+    base: FloatArray
+    srs: SRSMap
+    collision_error: str
+    _tip_id: int = field(repr=False)
+    _data: Any = field(repr=False)
+    _pre: FloatArray = field(init=False, repr=False)
+    _post: FloatArray = field(init=False, repr=False)
+    _identity_maps: bool = field(init=False, repr=False)
+    _sign_list: list[float] = field(init=False, repr=False)
+    _offset_list: list[float] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        pre = _inv(self.base @ self.srs.T_root_base)
+        post = _inv(self.srs.T_flange_tip)
+        object.__setattr__(self, "_pre", pre)
+        object.__setattr__(self, "_post", post)
+        ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))
+        object.__setattr__(self, "_identity_maps", ident)
+        object.__setattr__(self, "_sign_list", [float(v) for v in self.srs.sign])
+        object.__setattr__(self, "_offset_list", [float(v) for v in self.srs.offset])
+
+    # ------------------------------------------------------------------ kinematics
+    @property
+    def geometry(self) -> ChainGeometry:
+        """Link lengths d_bs, d_se, d_ew, d_wt [m] of the canonical chain."""
+        return self.srs.geometry
+
+    def fk(self, q: ArrayLike) -> FloatArray:
+        """Tip pose (4, 4) in the world frame by Pinocchio, for joint angles q (7,) [rad]."""
+        q = self._check_q(q)
+        pin.framesForwardKinematics(self.model, self._data, q)
+        return self.base @ self._data.oMf[self._tip_id].homogeneous
+
+    def fk_batch(self, q: ArrayLike) -> FloatArray:
+        """Tip poses (..., 4, 4) in the world frame, vectorised with numpy (canonical chain)."""
+        qc = self.srs.to_canonical(q)
+        Tf = _ik.canonical_fk(qc, self.geometry)
+        return self.base @ self.srs.T_root_base @ Tf @ self.srs.T_flange_tip
+
+    def link_placements(self, q: ArrayLike) -> FloatArray:
+        """World placements (..., 8, 4, 4) of the joint frames 0..7 (0 = root), vectorised."""
+        qc = self.srs.to_canonical(q)
+        F = _ik.canonical_frames(qc, self.geometry)[..., :7, :, :]
+        root = self.base @ self.srs.T_root_base
+        out = np.empty(F.shape[:-3] + (8, 4, 4))
+        out[..., 0, :, :] = self.base
+        out[..., 1:, :, :] = root @ F @ self.srs.link_in_frame[1:]
+        return out
+
+    def to_canonical_pose(self, T: ArrayLike) -> FloatArray:
+        """World tip pose(s) -> canonical flange pose(s) in canonical base frame 0."""
+        return self._pre @ _ik.check_pose(T) @ self._post
+
+    def ik(self, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
+        """Analytic IK (eqs. 1-24): joint angles for a tip pose at arm angle(s) psi.
+
+        Args:
+            T: (4, 4) tip pose in the world frame [m].
+            psi: arm angle [rad], scalar or 1-D array (N,).
+            gc: configuration (arm, elbow, wrist), each ±1.
+
+        Returns:
+            (7,) for scalar psi, (N, 7) for an array [rad]; URDF joint angles wrapped to
+            [-pi, pi). Joint limits are not enforced (see `joint_limit_intervals`).
+
+        Raises:
+            UnreachableError: the wrist centre is out of reach (says by how much).
+            InputError: T is not a pose.
+        """
+        if isinstance(psi, (float, int)) and math.isfinite(psi):
+            g = GC.coerce(gc)
+            terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+            qc = _ik.joints_scalar(terms, float(psi), g.arm, g.wrist)
+            tau = 2.0 * math.pi
+            return np.array(
+                [
+                    (s * (a - o) + math.pi) % tau - math.pi
+                    for s, a, o in zip(self._sign_list, qc, self._offset_list, strict=True)
+                ]
+            )
+        psi_arr = np.asarray(psi, dtype=float)
+        if psi_arr.ndim > 1 or not np.all(np.isfinite(psi_arr)):
+            raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
+        if psi_arr.ndim == 1:
+            T = np.asarray(T, dtype=float)
+            if T.shape != (4, 4):
+                raise InputError(f"pose: expected a 4x4 matrix, got shape {T.shape}")
+            return self.ik_batch(T, psi_arr, gc)
+        g = GC.coerce(gc)
+        terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+        qc = _ik.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
+        return self.srs.from_canonical(qc)
+
+    def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
+        """One world tip pose -> canonical flange pose as nested lists (the scalar fast path)."""
+        T = np.asarray(T, dtype=float)
+        if T.shape != (4, 4) or not np.isfinite(T).all():
+            return self.to_canonical_pose(T).tolist()  # raises the right InputError
+        r = T.tolist()
+        dev = 0.0
+        for i in range(3):
+            for j in range(i, 3):
+                d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j] - (i == j)
+                dev = max(dev, abs(d))
+        det = (
+            r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+            - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+            + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0])
+        )
+        if dev > 1e-13 or det <= 0:
+            return self.to_canonical_pose(T).tolist()  # projects or raises
+        if self._identity_maps:
+            return r
+        return (self._pre @ T @ self._post).tolist()
+
+    def ik_batch(
+        self, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC, *, on_unreachable: str = "raise"
+    ) -> FloatArray:
+        """Vectorised IK over poses and arm angles.
+
+        Args:
+            T: (..., 4, 4) tip poses in the world frame (batch shape P).
+            psi: arm angles broadcastable to P + (N,) (N angles per pose) or P (one per pose).
+            gc: configuration (arm, elbow, wrist).
+            on_unreachable: "raise", or "nan" to return NaN joints for unreachable poses.
+
+        Returns:
+            Joint angles of shape psi.shape + (7,) [rad] (URDF convention).
+        """
+        g = GC.coerce(gc)
+        Tf = self.to_canonical_pose(T)
+        terms, _ = _ik.arm_angle_terms(Tf, self.geometry, g.elbow, on_unreachable=on_unreachable)
+        qc = _ik.joints_from_terms(terms, psi, g.arm, g.wrist)
+        return self.srs.from_canonical(qc)
+
+    def ik_all(self, T: ArrayLike, psi: float) -> list[tuple[GC, FloatArray]]:
+        """All eight IK solutions at one arm angle: list of (GC, q (7,)), (+1, +1, +1) first.
+
+        Solutions that coincide (e.g. both elbow signs with the arm stretched) are all listed.
+        """
+        return [(g, self.ik(T, psi, g)) for g in GC.all()]
+
+    def arm_angle(self, q: ArrayLike) -> tuple[Any, Any]:
+        """Arm angle Ψ [rad] and configuration of joint vector(s) q (..., 7).
+
+        Returns:
+            (psi, GC) for a single (7,) vector; (psi (N,), gc (N, 3) int array) for a batch.
+            ``ik(fk(q), *arm_angle(q))`` returns q (away from the singular sets of `robot.ik`).
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1:] != (7,):
+            raise InputError(f"q: expected 7 joint angles, got shape {q.shape}")
+        psi, gc = _ik.arm_angle_canonical(self.srs.to_canonical(q), self.geometry)
+        if q.ndim == 1:
+            return float(psi), GC(*(int(v) for v in gc))
+        return psi, gc
+
+    def reach_excess(self, T: ArrayLike) -> FloatArray:
+        """Signed distance [m] of the wrist centre outside the reach shell (<= 0 reachable)."""
+        return _ik.reach_excess(self.to_canonical_pose(T), self.geometry)
+
+    # ------------------------------------------------------------------ limits
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
+        """Whether joint vector(s) (..., 7) lie within the position limits (to tol [rad])."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+    def joint_limit_intervals(
+        self, T: ArrayLike, gc: ArrayLike | GC, per_joint: bool = False
+    ) -> Any:
+        """Exact arm-angle set keeping every joint within its limits (paper section III).
+
+        Args:
+            T: (4, 4) tip pose in the world frame [m].
+            gc: configuration (arm, elbow, wrist).
+            per_joint: if True, return {1: IntervalSet, ..., 7: IntervalSet}.
+
+        Returns:
+            IntervalSet of Ψ [rad] (eq. 34), or the per-joint dict.
+        """
+        from planner.robot.limits import joint_limit_intervals
+
+        return joint_limit_intervals(self, T, gc, per_joint=per_joint)
+
+    # ------------------------------------------------------------------ helpers
+    def _check_q(self, q: ArrayLike) -> FloatArray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise InputError(f"q: expected 7 finite joint angles, got {np.asarray(q).tolist()}")
+        return q
+
+
+def _chain_joints(model: Any, frame_id: int) -> list[int]:
+    """Joint ids from the root to the frame's parent joint (excluding the universe)."""
+    chain = []
+    j = model.frames[frame_id].parentJoint
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    return chain[::-1]
+
+
+def _is_revolute(jm: Any) -> bool:
+    name = jm.shortname()
+    return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
+
+
+def load_robot(
+    urdf: str | Path | None = None, *, tip: str | None = None, base: ArrayLike | None = None
+) -> Robot:
+    """Load a 7-DOF SRS arm from a URDF and derive its canonical-chain geometry.
+
+    Args:
+        urdf: URDF file path, a packaged model name (``"iiwa14"``), or None (packaged iiwa 14).
+        tip: frame that follows the path; default: the last body frame fixed to joint 7.
+        base: (4, 4) placement of the URDF root in the world frame (default identity).
+
+    Raises:
+        PlannerError: the file is missing or does not parse; the tip frame is unknown.
+        NotSRSError: the chain to the tip is not 7 revolute joints in SRS arrangement.
+    """
+    if urdf is None:
+        path = packaged_urdf()
+    elif isinstance(urdf, str) and "/" not in urdf and not urdf.endswith(".urdf"):
+        path = packaged_urdf(urdf)
+    else:
+        path = Path(urdf)
+    if not path.is_file():
+        raise PlannerError(f"urdf: file not found: {path}")
+    try:
+        full = pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
+        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+    base_T = np.eye(4) if base is None else _ik.check_pose(base)
+
+    if tip is None:
+        tip_id = _default_tip(full)
+        if tip_id is None:
+            raise NotSRSError(
+                f"not an SRS arm: {path.name} has no chain of 7 revolute joints", joints=[]
+            )
+    else:
+        if not full.existFrame(tip):
+            frames = ", ".join(f.name for f in full.frames if f.type == pin.BODY)
+            raise PlannerError(f"tip: no frame named {tip!r} in {path.name} (links: {frames})")
+        tip_id = full.getFrameId(tip)
+    chain = _chain_joints(full, tip_id)
+    names = [full.names[j] for j in chain]
+    non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
+    if non_rev or len(chain) != 7:
+        raise NotSRSError(
+            f"not an SRS arm: expected 7 revolute joints from the root to "
+            f"{full.frames[tip_id].name}, found {len(chain)}"
+            + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
+            joints=non_rev,
+        )
+    # package://name/... resolves against every folder above the URDF.
+    package_dirs = [str(p) for p in path.resolve().parents]
+    try:
+        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
+        geom_error = ""
+    except Exception as exc:  # a missing mesh must not block the IK
+        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
+        log.warning("no collision geometry for %s: %s", path.name, geom_error)
+    lock = [j for j in range(1, full.njoints) if j not in chain]
+    if lock:
+        model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
+    else:
+        model, geom = full, full_geom
+    data = model.createData()
+    tip_name = full.frames[tip_id].name
+    tip_id = model.getFrameId(tip_name)
+    q0 = np.zeros(model.nq)
+    pin.computeJointJacobians(model, data, q0)
+    pin.framesForwardKinematics(model, data, q0)
+    axes, points, jframes = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
+    for k in range(7):
+        J = pin.getJointJacobian(model, data, k + 1, pin.LOCAL_WORLD_ALIGNED)
+        w = J[3:, model.joints[k + 1].idx_v]
+        axes[k] = w / np.linalg.norm(w)
+        points[k] = data.oMi[k + 1].translation
+        jframes[k] = data.oMi[k + 1].homogeneous
+    srs = derive_srs_map(axes, points, jframes, data.oMf[tip_id].homogeneous, names)
+    log.debug("SRS map of %s: %s", path.name, srs)
+    return Robot(
+        model=model,
+        collision_model=geom,
+        urdf_path=path,
+        tip_frame=tip_name,
+        joint_names=tuple(names),
+        lower=np.array(model.lowerPositionLimit, dtype=float),
+        upper=np.array(model.upperPositionLimit, dtype=float),
+        velocity_limits=np.array(model.velocityLimit, dtype=float),
+        base=base_T,
+        srs=srs,
+        collision_error=geom_error,
+        _tip_id=tip_id,
+        _data=data,
+    )
+
+
+def _default_tip(model: Any) -> int | None:
+    """The last body frame attached to the 7th revolute joint of a chain, if any."""
+    best = None
+    for fid, fr in enumerate(model.frames):
+        if fr.type != pin.BODY or fr.parentJoint == 0:
+            continue
+        chain = _chain_joints(model, fid)
+        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
+            best = fid
+    return best

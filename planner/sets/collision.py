@@ -1,0 +1,1465 @@
+"""Robot-obstacle and self-collision distances per arm angle, and certified collision-free Ψ sets.
+
+Model
+-----
+The robot's collision geometry (Pinocchio ``GeometryModel``, coal shapes) is checked against the
+scene's obstacles and, for link pairs that are not adjacent, against itself, with coal signed
+distance queries. A pair is *clear* when its distance is at least the required clearance: the
+obstacle margin for robot-obstacle pairs, ``self_margin`` (default 0) for self pairs.
+
+What moves with Ψ (for a fixed tip pose)
+----------------------------------------
+The shoulder centre S and the wrist centre W are fixed by the pose, and the canonical frames
+satisfy R_S(Ψ) = Rot(u, Ψ) R_S(0) with u the unit S->W direction (eqs. 10-11). Hence:
+
+* link 0 (base) never moves; link 7 (and everything fixed to it) is fixed by the tip pose;
+* links 3 and 4 (upper arm after joint 3, forearm before joint 5) *swing* rigidly about the
+  S-W line at unit angular rate: a point at distance r from the line moves at speed r;
+* links 1, 2 and 5, 6 move too, with joint rates q1', q3', q5', q7' that are unbounded near the
+  shoulder / wrist singularities (q2 = 0, q6 = 0).
+
+A geometry whose shape is symmetric about a joint axis does not change as that joint turns
+(a sphere centred on the axis, a cylinder / capsule / cone coaxial with it), so as a *set* it
+rides on the neighbouring link. Every robot geometry is given a *carrier*: the first link among
+0, 7 (fixed), 3, 4 (swing) and its own link relative to which its set is invariant (tested
+numerically on random configurations). For the packaged iiwa all moving geometry swings rigidly
+(link 1's and 2's spheres / cylinders are coaxial with joints 1 and 3, link 5's cylinder with
+joint 5, link 6's sphere is centred at W), so placements at any Ψ are one rotation about S-W.
+
+Lipschitz bound and what `collision_free_intervals` guarantees
+--------------------------------------------------------------
+For each moving geometry k a speed bound s_k [m/rad] bounds how far any point of its set moves
+per radian of Ψ (a Hausdorff-distance rate), so every pair distance d_p(Ψ) is Lipschitz with
+constant s_a + s_b. With c the centre and ρ the bounding radius of the shape about c:
+
+* swing (carrier 3, 4):  s = dist(c, S-W line) + ρ                         (exact rigid rotation)
+* carrier 1:              s = |q1'| (dist(c, axis 1) + ρ)
+* carrier 2:              s = |c - S| + ρ + |q3'| (dist(c, axis 3) + ρ)
+* carrier 5:              s = |c - W| + ρ + |q5'| (dist(c, axis 5) + ρ)
+* carrier 6:              s = |q7'| (dist(c, axis 7) + ρ)
+
+The joint rates follow from the ZYZ Euler angles of R_S (spatial angular velocity u, |u| = 1) and
+of R_W = R_4^T R_07 (angular velocity -R_4^T u): |q3'|, |q7'| <= 1 / sin θ and |q1'|, |q5'| <=
+1 + 1 / sin θ with θ = |q2| (resp. |q6|). θ itself changes at most at unit rate, so over a window
+of half-width h, sin θ >= min(sin(θ0 - h), sin(θ0 + h)) (0 if the window reaches 0 or pi).
+
+The scan evaluates pair distances at sample points. A sample where every pair is clear by an
+excess e_p certifies the window |ΔΨ| <= min_p e_p / s_p as collision-free; a sample where a pair
+lacks clearance by e_p certifies |ΔΨ| <= e_p / s_p as colliding. Per pair certificates are
+inherited by sub-windows, so far-away pairs are not queried again, and a pair whose
+bounding-volume lower bound (ball about the robot shape, world box around the obstacle piece)
+already certifies it needs no coal query at all. Starting from a grid of spacing
+`INITIAL_STEP` (including the ends of every scanned piece), each uncertified gap gets `SPLIT`
+evenly spaced samples (bisection for 1) per level, until every gap is at most `tol` wide. All
+samples of a level are placed with one vectorised call. With exact distances this gives:
+
+1. every Ψ of a certified window has the reported status (free windows: all pairs clear);
+2. the uncertified rest is a set of *windows* each at most `tol` wide; a window between free
+   and colliding windows is reported colliding (so each reported boundary is a certified free
+   point within `tol` of a true boundary), a window between two free windows is reported free;
+3. hence no free or colliding interval wider than `tol` is missed, reported boundaries lie
+   within `tol` of true ones, and a reported free Ψ can only lack clearance inside a window
+   between two free ones, by at most L·tol/2 (L the largest pair speed bound; < 5e-5 m for
+   the iiwa at tol = 1e-4). Distances are coal's: positive ones to `GJK_TOLERANCE` (1e-9),
+   penetration depths to EPA's default 1e-6 (a tighter EPA tolerance makes coal fail with
+   -DBL_MAX on penetrating cylinders; such failures are read as a contact of unknown depth).
+
+Two coal 3.0.3 facts this module relies on: ``coal.distance`` does not reset the
+``DistanceResult`` (it returns the minimum over earlier queries for some shape pairs), so the
+result is cleared before every query; and signed distances are returned for penetrating
+primitives and convex meshes (GJK/EPA), not for BVH meshes.
+
+Meshes
+------
+Mesh obstacles are split into connected components; a convex component becomes a
+``coal.Convex`` (true signed distance), a non-convex one stays a BVH whose distance is the
+distance to its surface: coal reports 0 (or a crossing depth) on contact, which is replaced by
+``-CONTACT_EPS`` so that a contact always counts as a collision. A robot part wholly inside a
+closed non-convex mesh component without touching its surface is not detected.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+import weakref
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import coal
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.core.intervals import IntervalSet
+from planner.errors import InputError, PlannerError, SceneError, UnreachableError
+from planner.robot import ik as _ik
+from planner.robot.ik import GC, FloatArray
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "CONTACT_EPS",
+    "Clearance",
+    "CollisionFreeResult",
+    "CollisionModel",
+    "Feasibility",
+    "GeometryInfo",
+    "ObstaclePart",
+    "Pair",
+    "ScanStats",
+    "always_touching_pairs",
+    "arm_points",
+    "classify_geometry",
+    "link_motion",
+    "obstacle_parts",
+]
+
+#: Distance [m] reported for a contact with a non-convex mesh (coal gives no depth there).
+CONTACT_EPS = 1e-9
+#: Default boundary tolerance [rad] of `CollisionModel.collision_free_intervals`.
+DEFAULT_TOL = 1e-4
+#: Grid spacing [rad] of the first pass of the scan (the ends of every piece are sampled too).
+INITIAL_STEP = 0.5
+#: Samples placed evenly inside every uncertified gap per refinement level.
+SPLIT = 1
+#: Configurations sampled to find link pairs that always touch.
+SELF_SAMPLES = 2000
+#: coal GJK tolerance used for every distance query (EPA keeps coal's default 1e-6).
+GJK_TOLERANCE = 1e-9
+#: coal signals an EPA failure with -DBL_MAX; anything below -1e6 m is treated as one.
+_EPA_FAIL = 1e6
+#: Tolerance [m] of the numerical tests of set invariance (carrier detection).
+INVARIANCE_TOL = 1e-9
+
+_FREE, _COLL = 1, 0
+_FIXED_CARRIERS = (0, 7)
+_SWING_CARRIERS = (3, 4)
+_MOTION = {
+    0: "fixed",
+    7: "fixed",
+    3: "swing",
+    4: "swing",
+    1: "link1",
+    2: "link2",
+    5: "link5",
+    6: "link6",
+}
+#: Rate bound used by each general carrier: (which singular angle, constant term, 1/sin term).
+_RATE = {1: (0, 1.0), 2: (0, 0.0), 5: (1, 1.0), 6: (1, 0.0)}
+_BVH_TYPES = tuple(
+    getattr(coal, n)
+    for n in (
+        "BVHModelOBBRSS",
+        "BVHModelOBB",
+        "BVHModelAABB",
+        "BVHModelRSS",
+        "BVHModelkIOS",
+        "BVHModelKDOP16",
+        "BVHModelKDOP18",
+        "BVHModelKDOP24",
+    )
+    if hasattr(coal, n)
+)
+
+
+# ------------------------------------------------------------------------------------------
+# results
+
+
+class _PairError(InputError):
+    """A bad entry of ``allowed_collision_pairs`` (field name kept for SceneError)."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+        self.message = message
+
+
+class Clearance(NamedTuple):
+    """Minimum signed distances at a batch of configurations.
+
+    Attributes:
+        psi: (N,) arm angles [rad] (None for `CollisionModel.clearance_q`).
+        distance: (N,) minimum signed distance over all checked pairs [m] (negative:
+            penetration); +inf when no pair is checked.
+        pair: per configuration, the names (link or obstacle) of the pair attaining it.
+        obstacle_distance: (N,) minimum over robot-obstacle pairs [m] (+inf if none).
+        self_distance: (N,) minimum over checked self pairs [m] (+inf if none).
+        free: (N,) obstacle_distance >= margin and self_distance >= self_margin.
+        pair_index: (N,) index into `CollisionModel.pairs` of the attaining pair (-1 if none).
+    """
+
+    psi: FloatArray | None
+    distance: FloatArray
+    pair: tuple[tuple[str, str], ...]
+    obstacle_distance: FloatArray
+    self_distance: FloatArray
+    free: NDArray[np.bool_]
+    pair_index: NDArray[np.int64]
+
+
+class ScanStats(NamedTuple):
+    """Work done by one collision scan.
+
+    Attributes:
+        n_queries: coal distance queries.
+        n_samples: arm angles evaluated.
+        n_levels: bisection levels after the first grid.
+        n_windows: uncertified windows left (each at most `tol` wide).
+        time_s: wall time [s].
+    """
+
+    n_queries: int
+    n_samples: int
+    n_levels: int
+    n_windows: int
+    time_s: float
+
+
+class CollisionFreeResult(NamedTuple):
+    """Collision-free arm angles of one pose and configuration.
+
+    Attributes:
+        free: the set of Ψ with every pair clear (within the scanned set).
+        scanned: the set that was scanned (the whole circle unless restricted).
+        stats: work counters.
+        blocking: names of the pair that blocks most of the scanned set (None if none does).
+    """
+
+    free: IntervalSet
+    scanned: IntervalSet
+    stats: ScanStats
+    blocking: tuple[str, str] | None
+
+
+class Feasibility(NamedTuple):
+    """Feasible arm angles of one pose and configuration, with the reason when empty.
+
+    Attributes:
+        feasible: joint limits ∩ collision-free.
+        joint_limits: the closed-form joint-limit set.
+        collision_free: collision-free set, computed inside the joint-limit set only.
+        reason: "" if feasible is non-empty, else "unreachable: ...", "joint limits", or
+            "collision: A - B" (the blocking pair).
+        unreachable: the pose is out of reach.
+    """
+
+    feasible: IntervalSet
+    joint_limits: IntervalSet
+    collision_free: IntervalSet
+    reason: str
+    unreachable: bool
+
+
+@dataclass(frozen=True, eq=False)
+class GeometryInfo:
+    """One robot collision geometry and how its set moves with Ψ.
+
+    Attributes:
+        index: index in ``robot.collision_model.geometryObjects``.
+        name: geometry name.
+        link: name of the link (body frame) it is attached to.
+        joint: Pinocchio joint (link) index 0..7 it is attached to.
+        carrier: link 0..7 relative to which its *set* is fixed (see module docstring).
+        motion: "fixed", "swing", "link1", "link2", "link5" or "link6".
+        placement: (4, 4) set-equivalent placement in the carrier's joint frame.
+        radius: bounding radius of the shape about its local origin [m].
+        speed_const: A of the speed bound A + B·rate [m/rad] (carriers 2, 5; 0 otherwise).
+        speed_rate: B of the speed bound [m] (carriers 1, 2, 5, 6; 0 otherwise).
+    """
+
+    index: int
+    name: str
+    link: str
+    joint: int
+    carrier: int
+    motion: str
+    placement: FloatArray
+    radius: float
+    speed_const: float
+    speed_rate: float
+
+
+class ObstaclePart(NamedTuple):
+    """A convex (or surface-only) piece of an obstacle, placed in the world.
+
+    Attributes:
+        name: name of the obstacle it belongs to.
+        geometry: coal collision geometry in the obstacle's local frame.
+        placement: (4, 4) world placement.
+        surface_only: True for a non-convex mesh piece (distance to its surface).
+    """
+
+    name: str
+    geometry: Any
+    placement: FloatArray
+    surface_only: bool
+
+
+@dataclass(frozen=True)
+class Pair:
+    """A checked pair. Objects 0..G-1 are robot geometries, G.. are obstacle parts.
+
+    Attributes:
+        a, b: object indices.
+        kind: "obstacle" or "self".
+        names: (link or obstacle name, link or obstacle name).
+        geometry_names: the two geometry (or obstacle) names.
+        surface_only: a member is a BVH (no penetration depth from coal).
+    """
+
+    a: int
+    b: int
+    kind: str
+    names: tuple[str, str]
+    geometry_names: tuple[str, str]
+    surface_only: bool
+
+
+# ------------------------------------------------------------------------------------------
+# geometry helpers
+
+
+def _inv(T: FloatArray) -> FloatArray:
+    """Inverse of rigid transforms (..., 4, 4)."""
+    R = np.swapaxes(T[..., :3, :3], -1, -2)
+    out = np.zeros(T.shape)
+    out[..., :3, :3] = R
+    out[..., :3, 3] = -(R @ T[..., :3, 3:4])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _symmetry(shape: Any) -> str:
+    """ "point" (sphere), "axis" (about local z: cylinder, capsule, cone) or "none"."""
+    if isinstance(shape, coal.Sphere):
+        return "point"
+    if isinstance(shape, (coal.Cylinder, coal.Capsule, coal.Cone)):
+        return "axis"
+    return "none"
+
+
+def _bounding_radius(shape: Any) -> float:
+    """Radius [m] of a ball about the shape's local origin that contains the shape."""
+    if isinstance(shape, coal.Sphere):
+        return float(shape.radius)
+    if isinstance(shape, (coal.Cylinder, coal.Cone)):
+        return math.hypot(float(shape.radius), float(shape.halfLength))
+    if isinstance(shape, coal.Capsule):
+        return float(shape.radius) + float(shape.halfLength)
+    if isinstance(shape, coal.Box):
+        return float(np.linalg.norm(np.asarray(shape.halfSide, dtype=float)))
+    shape.computeLocalAABB()
+    lo = np.asarray(shape.aabb_local.min_, dtype=float)
+    hi = np.asarray(shape.aabb_local.max_, dtype=float)
+    corners = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    return float(np.max(np.linalg.norm(corners, axis=1)))
+
+
+def _line_distance(p: FloatArray, o: FloatArray, a: FloatArray) -> float:
+    """Distance of point p from the line through o along unit a."""
+    v = p - o
+    return float(np.linalg.norm(v - (v @ a) * a))
+
+
+def _invariant(Y: FloatArray, sym: str) -> bool:
+    """Whether the shape set placed at Y (K, 4, 4) (relative to a candidate carrier) is fixed."""
+    t = Y[:, :3, 3]
+    if np.max(np.abs(t - t[0])) > INVARIANCE_TOL:
+        return False
+    if sym == "point":
+        return True
+    if sym == "axis":
+        z = Y[:, :3, 2]
+        return bool(np.max(np.linalg.norm(np.cross(z, z[0]), axis=1)) <= INVARIANCE_TOL)
+    return bool(np.max(np.abs(Y[:, :3, :3] - Y[0, :3, :3])) <= INVARIANCE_TOL)
+
+
+def _rng_configs(robot: Any, n: int, seed: int) -> FloatArray:
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -math.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, math.pi)
+    return rng.uniform(lo, hi, size=(n, 7))
+
+
+def _world_frames(robot: Any, q: FloatArray) -> FloatArray:
+    """Canonical frames F_1..F_7, flange (..., 8, 4, 4) in the world frame."""
+    F = _ik.canonical_frames(robot.srs.to_canonical(q), robot.geometry)
+    return robot.base @ robot.srs.T_root_base @ F
+
+
+def arm_points(robot: Any, q: ArrayLike) -> FloatArray:
+    """Shoulder S, elbow E, wrist W and tip positions (..., 4, 3) [m], world frame.
+
+    Args:
+        robot: the arm.
+        q: URDF joint angles (..., 7) [rad].
+    """
+    q = np.asarray(q, dtype=float)
+    F = _world_frames(robot, q)
+    tip = robot.fk_batch(q)[..., :3, 3]
+    return np.stack([F[..., 0, :3, 3], F[..., 3, :3, 3], F[..., 4, :3, 3], tip], axis=-2)
+
+
+def _link_names(robot: Any) -> dict[int, str]:
+    """Name of each joint's body: its first body frame (the URDF child link of the joint)."""
+    import pinocchio as pin
+
+    names: dict[int, str] = {}
+    for fr in robot.model.frames:
+        if fr.type == pin.BODY and fr.parentJoint not in names:
+            names[int(fr.parentJoint)] = str(fr.name)
+    return names
+
+
+_CACHE: weakref.WeakKeyDictionary[Any, dict[Any, Any]] = weakref.WeakKeyDictionary()
+
+
+def _cached(robot: Any, key: Any, make: Any) -> Any:
+    store = _CACHE.setdefault(robot, {})
+    if key not in store:
+        store[key] = make()
+    return store[key]
+
+
+def link_motion(robot: Any, n_poses: int = 6, seed: int = 0) -> tuple[bool, ...]:
+    """Which links (joint frames 0..7) move when Ψ changes with the tip pose fixed.
+
+    Derived numerically: for random in-limit configurations, the link placements at the
+    configuration's own arm angle are compared with those at Ψ + 0.7 rad and Ψ - 1.3 rad.
+
+    Returns:
+        8 booleans, True for a link that moves (for an SRS arm: links 1-6).
+    """
+    q = _rng_configs(robot, n_poses, seed)
+    T = robot.fk_batch(q)
+    psi, gcs = robot.arm_angle(q)
+    moved = np.zeros(8, dtype=bool)
+    for k in range(n_poses):
+        gc = GC(*(int(v) for v in gcs[k]))
+        qs = robot.ik(T[k], np.array([psi[k], psi[k] + 0.7, psi[k] - 1.3]), gc)
+        L = robot.link_placements(qs)
+        moved |= np.max(np.abs(L[1:] - L[0]), axis=(0, 2, 3)) > 1e-9
+    return tuple(bool(v) for v in moved)
+
+
+def classify_geometry(
+    robot: Any, n_configs: int = 16, seed: int = 12345
+) -> tuple[GeometryInfo, ...]:
+    """Carrier, motion class, bounding radius and speed constants of every robot geometry.
+
+    Raises:
+        PlannerError: the robot's collision geometry could not be loaded.
+    """
+    if getattr(robot, "collision_error", ""):
+        raise PlannerError(
+            f"collision geometry of {robot.urdf_path.name} could not be loaded: "
+            f"{robot.collision_error}"
+        )
+    return _cached(robot, ("classify", n_configs, seed), lambda: _classify(robot, n_configs, seed))
+
+
+def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]:
+    Q = _rng_configs(robot, n_configs, seed)
+    L = robot.link_placements(Q)  # (K, 8, 4, 4)
+    Linv = _inv(L)
+    Fw = _world_frames(robot, Q[0])
+    S, W = Fw[0, :3, 3], Fw[4, :3, 3]
+    axis = {
+        1: (Fw[0, :3, 3], Fw[0, :3, 2]),
+        2: (S, Fw[2, :3, 2]),
+        5: (W, Fw[4, :3, 2]),
+        6: (W, Fw[6, :3, 2]),
+    }
+    link_names = _link_names(robot)
+    frames = robot.model.frames
+    out = []
+    for k, go in enumerate(robot.collision_model.geometryObjects):
+        j = int(go.parentJoint)
+        P = np.asarray(go.placement.homogeneous, dtype=float)
+        X = L[:, j] @ P
+        sym = _symmetry(go.geometry)
+        order = [e for e in (*_FIXED_CARRIERS, *_SWING_CARRIERS) if e != j] + [j]
+        carrier = j
+        for e in order:
+            if _invariant(Linv[:, e] @ X, sym):
+                carrier = e
+                break
+        Pc = Linv[0, carrier] @ X[0]
+        rho = _bounding_radius(go.geometry)
+        c = X[0, :3, 3]
+        a_const = b_rate = 0.0
+        if carrier in _RATE:
+            o, d = axis[carrier]
+            b_rate = _line_distance(c, o, d) + rho
+            if carrier == 2:
+                a_const = float(np.linalg.norm(c - S)) + rho
+            elif carrier == 5:
+                a_const = float(np.linalg.norm(c - W)) + rho
+        try:
+            link = str(frames[int(go.parentFrame)].name)
+        except (IndexError, AttributeError):  # pragma: no cover - Pinocchio always sets it
+            link = link_names.get(j, f"link{j}")
+        out.append(
+            GeometryInfo(
+                k, str(go.name), link, j, carrier, _MOTION[carrier], Pc, rho, a_const, b_rate
+            )
+        )
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------------------------
+# coal helpers
+
+
+def _request() -> Any:
+    req = coal.DistanceRequest()
+    req.gjk_tolerance = GJK_TOLERANCE  # EPA keeps its default: at 1e-9 it fails (-DBL_MAX)
+    return req
+
+
+def _transform(T: FloatArray) -> Any:
+    return coal.Transform3s(np.array(T[:3, :3], dtype=float), np.array(T[:3, 3], dtype=float))
+
+
+def _world_aabb(shape: Any, placement: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """World axis-aligned box (lo, hi) containing a shape placed at `placement`."""
+    shape.computeLocalAABB()
+    lo = np.asarray(shape.aabb_local.min_, dtype=float)
+    hi = np.asarray(shape.aabb_local.max_, dtype=float)
+    corners = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    w = corners @ placement[:3, :3].T + placement[:3, 3]
+    return w.min(axis=0), w.max(axis=0)
+
+
+def _is_bvh(shape: Any) -> bool:
+    return isinstance(shape, _BVH_TYPES)
+
+
+def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
+    """Split an obstacle into coal pieces: one per primitive, one per mesh component.
+
+    Args:
+        obstacle: has ``name``, ``placement`` (4, 4) and ``geometry()``; a mesh obstacle may
+            also carry ``vertices`` (V, 3) and ``faces`` (F, 3) (as `planner.app.scene.Obstacle`).
+    """
+    name = str(obstacle.name)
+    placement = np.asarray(obstacle.placement, dtype=float)
+    vertices = getattr(obstacle, "vertices", None)
+    faces = getattr(obstacle, "faces", None)
+    if getattr(obstacle, "type", None) == "mesh" and vertices is None:
+        geom = obstacle.geometry()
+        vertices = np.array([geom.vertices(i) for i in range(geom.num_vertices)])
+        faces = np.array(
+            [[t[0], t[1], t[2]] for t in (geom.tri_indices(i) for i in range(geom.num_tris))]
+        )
+    if vertices is None or faces is None:
+        return [ObstaclePart(name, obstacle.geometry(), placement, False)]
+    import trimesh
+
+    mesh = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces, np.int64), process=True)
+    parts = []
+    for comp in mesh.split(only_watertight=False):
+        if comp.is_watertight and comp.is_convex:
+            pts = coal.StdVec_Vec3s()
+            for v in np.asarray(comp.vertices, dtype=float):
+                pts.append(v)
+            geom = coal.Convex.convexHull(pts, True, None)
+            parts.append(ObstaclePart(name, geom, placement, False))
+        else:
+            bvh = coal.BVHModelOBBRSS()
+            bvh.beginModel(len(comp.faces), len(comp.vertices))
+            bvh.addVertices(np.ascontiguousarray(comp.vertices, dtype=float))
+            bvh.addTriangles(np.ascontiguousarray(comp.faces, dtype=np.int64))
+            bvh.endModel()
+            parts.append(ObstaclePart(name, bvh, placement, True))
+    log.debug(
+        "obstacle %s: %d piece(s), %d non-convex",
+        name,
+        len(parts),
+        sum(p.surface_only for p in parts),
+    )
+    return parts
+
+
+def always_touching_pairs(
+    robot: Any, n_samples: int = SELF_SAMPLES, seed: int = 0
+) -> tuple[tuple[str, str], ...]:
+    """Non-adjacent link pairs whose geometries touch in every sampled configuration.
+
+    Args:
+        robot: the arm.
+        n_samples: random in-limit configurations to test (seeded).
+        seed: random seed.
+
+    Returns:
+        (link name, link name) pairs, in joint order; such pairs are never checked.
+    """
+    return _cached(
+        robot, ("touching", n_samples, seed), lambda: _always_touching(robot, n_samples, seed)
+    )
+
+
+def _candidate_link_pairs(robot: Any) -> dict[tuple[int, int], list[tuple[int, int]]]:
+    """Non-adjacent joint pairs (i < j, j - i > 1) -> geometry index pairs."""
+    by_joint: dict[int, list[int]] = {}
+    for k, go in enumerate(robot.collision_model.geometryObjects):
+        by_joint.setdefault(int(go.parentJoint), []).append(k)
+    joints = sorted(by_joint)
+    out: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for x, i in enumerate(joints):
+        for j in joints[x + 1 :]:
+            if j - i > 1:
+                out[(i, j)] = [(a, b) for a in by_joint[i] for b in by_joint[j]]
+    return out
+
+
+def _always_touching(robot: Any, n_samples: int, seed: int) -> tuple[tuple[str, str], ...]:
+    geoms = robot.collision_model.geometryObjects
+    P = np.array([np.asarray(g.placement.homogeneous) for g in geoms])
+    joint = [int(g.parentJoint) for g in geoms]
+    Q = _rng_configs(robot, n_samples, seed)
+    L = robot.link_placements(Q)
+    req, res = _request(), coal.DistanceResult()
+    names = _link_names(robot)
+    touching = []
+    for (i, j), gpairs in _candidate_link_pairs(robot).items():
+        always = True
+        for t in range(n_samples):
+            dmin = math.inf
+            for a, b in gpairs:
+                res.clear()
+                d = coal.distance(
+                    geoms[a].geometry,
+                    _transform(L[t, joint[a]] @ P[a]),
+                    geoms[b].geometry,
+                    _transform(L[t, joint[b]] @ P[b]),
+                    req,
+                    res,
+                )
+                dmin = min(dmin, d)
+            if dmin > 0.0:
+                always = False
+                break
+        if always:
+            touching.append((names.get(i, f"link{i}"), names.get(j, f"link{j}")))
+    if touching:
+        log.info("link pairs touching in all %d samples (not checked): %s", n_samples, touching)
+    return tuple(touching)
+
+
+# ------------------------------------------------------------------------------------------
+# per-pose context
+
+
+@dataclass(eq=False)
+class _Pose:
+    """What one (pose, configuration) fixes: S, u, reference placements, constant distances."""
+
+    T: FloatArray
+    gc: GC
+    terms: Any  # ArmAngleTerms (batch path) for general carriers, else None
+    S: FloatArray
+    u: FloatArray
+    X0: FloatArray  # (G, 4, 4) set-equivalent world placements at Ψ = 0
+    speed: list[float]  # per robot geometry: constant speed [m/rad] (swing) or A (general)
+    const_dist: dict[int, float]  # pair index -> distance, for pairs constant in Ψ
+    pair_speed: list[float]  # per pair: speed bound [m/rad] when it does not depend on Ψ
+
+
+def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:
+    """Rotations (M, 3, 3) by angles psi about unit axis u."""
+    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    s, c = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def _sin_window(theta: float, h: float) -> float:
+    """min of sin over [theta - h, theta + h] for theta in [0, pi]; 0 if it reaches 0 or pi."""
+    lo, hi = theta - h, theta + h
+    if lo <= 0.0 or hi >= math.pi:
+        return 0.0
+    return min(math.sin(lo), math.sin(hi))
+
+
+def _query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> float:
+    """One coal distance query [m], signed; contact with a surface-only mesh or an EPA failure
+    (penetration of unknown depth) counts as -CONTACT_EPS."""
+    res.clear()  # coal keeps the minimum of earlier queries otherwise
+    d = coal.distance(*args, req, res)
+    if surface_only and d <= 0.0:
+        d = min(d, -CONTACT_EPS)
+    if not -_EPA_FAIL < d < math.inf:
+        d = -CONTACT_EPS
+    return float(d)
+
+
+# ------------------------------------------------------------------------------------------
+# the model
+
+
+class CollisionModel:
+    """Robot collision geometry against obstacles and itself, with certified Ψ scans.
+
+    Build once per scene, then query per pose. Distances are coal signed distances [m];
+    obstacle pairs need ``margin``, self pairs ``self_margin``. Per pose and configuration:
+    `clearance` (distances at given Ψ), `collision_free_intervals` / `collision_free`
+    (certified set of clear Ψ), `feasible_intervals` / `feasibility` (joint limits ∩ clear),
+    `uniform_scan` (the paper's fixed grid, for comparison); `clearance_q` for joint vectors.
+
+    Args:
+        robot: a `planner.robot.model.Robot` with collision geometry.
+        obstacles: objects with ``name``, ``placement`` (4, 4) and ``geometry()`` (e.g.
+            `planner.app.scene.Obstacle`); meshes are split as in `obstacle_parts`.
+        margin: required clearance between robot and obstacles [m], >= 0.
+        self_margin: required clearance between robot links [m], >= 0.
+        self_collision: check self-collisions at all.
+        allowed_collision_pairs: link-name pairs never checked; when given (even empty) it
+            replaces the automatically found always-touching pairs (adjacent links are never
+            checked in any case).
+        n_self_samples: configurations sampled to find always-touching link pairs.
+        seed: seed of that sampling.
+
+    Raises:
+        PlannerError: the robot's collision meshes could not be loaded.
+        InputError: a negative margin or an unknown link name in ``allowed_collision_pairs``.
+
+    Attributes:
+        robot, margin, self_margin: as given.
+        geometries: `GeometryInfo` of every robot geometry.
+        parts: obstacle pieces (`ObstaclePart`).
+        pairs: every checked `Pair` (obstacle pairs first, then self pairs).
+        skipped_link_pairs: non-adjacent link pairs not checked (override or always touching).
+        n_queries: coal distance queries made so far (all methods).
+        last_stats: `ScanStats` of the last scan.
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        obstacles: Iterable[Any] = (),
+        margin: float = 0.0,
+        *,
+        self_margin: float = 0.0,
+        self_collision: bool = True,
+        allowed_collision_pairs: Sequence[Sequence[str]] | None = None,
+        n_self_samples: int = SELF_SAMPLES,
+        seed: int = 0,
+    ) -> None:
+        for label, value in (("margin", margin), ("self_margin", self_margin)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise InputError(f"{label}: expected a finite clearance >= 0 [m], got {value!r}")
+        self.robot = robot
+        self.margin = float(margin)
+        self.self_margin = float(self_margin)
+        self.geometries = classify_geometry(robot)
+        self.parts = [p for ob in obstacles for p in obstacle_parts(ob)]
+        self.n_queries = 0
+        self.last_stats = ScanStats(0, 0, 0, 0, 0.0)
+        self._req, self._res = _request(), coal.DistanceResult()
+
+        G = len(self.geometries)
+        gobj = robot.collision_model.geometryObjects
+        self._shapes: list[Any] = [g.geometry for g in gobj] + [p.geometry for p in self.parts]
+        self._tfs: list[Any] = [coal.Transform3s() for _ in range(G)] + [
+            _transform(p.placement) for p in self.parts
+        ]
+        bvh = [_is_bvh(s) for s in self._shapes]
+        bvh[G:] = [p.surface_only for p in self.parts]
+        group = [g.motion for g in self.geometries] + ["fixed"] * len(self.parts)
+
+        pairs: list[Pair] = []
+        for gi, g in enumerate(self.geometries):
+            for pi, p in enumerate(self.parts):
+                o = G + pi
+                pairs.append(
+                    Pair(gi, o, "obstacle", (g.link, p.name), (g.name, p.name), bvh[gi] or bvh[o])
+                )
+        self.skipped_link_pairs: tuple[tuple[str, str], ...] = ()
+        if self_collision:
+            for a, b in self._self_pairs(allowed_collision_pairs, n_self_samples, seed):
+                ga, gb = self.geometries[a], self.geometries[b]
+                pairs.append(
+                    Pair(a, b, "self", (ga.link, gb.link), (ga.name, gb.name), bvh[a] or bvh[b])
+                )
+        self.pairs: tuple[Pair, ...] = tuple(pairs)
+        self._req_clear = [self.margin if p.kind == "obstacle" else self.self_margin for p in pairs]
+        self._constant = [group[p.a] == group[p.b] for p in pairs]
+        self._scan_pairs = [i for i, c in enumerate(self._constant) if not c]
+        self._moving = [g.index for g in self.geometries if g.motion != "fixed"]
+        self._slot = {k: s for s, k in enumerate(self._moving)}
+        self._col = {i: c for c, i in enumerate(self._scan_pairs)}
+        self._qargs = [
+            (self._shapes[p.a], self._tfs[p.a], self._shapes[p.b], self._tfs[p.b]) for p in pairs
+        ]
+        self._surface = [p.surface_only for p in pairs]
+        self._movers = [
+            tuple((k, self._slot[k]) for k in (p.a, p.b) if k in self._slot) for p in pairs
+        ]
+        self._radius = np.array([g.radius for g in self.geometries])
+        boxes = [_world_aabb(p.geometry, p.placement) for p in self.parts]
+        self._aabb_lo = np.array([b[0] for b in boxes]).reshape(-1, 3)
+        self._aabb_hi = np.array([b[1] for b in boxes]).reshape(-1, 3)
+        self._lb_scan = self._lb_tables(self._scan_pairs)
+        self._lb_all = self._lb_tables(list(range(len(pairs))))
+        self._swing = [g.index for g in self.geometries if g.motion == "swing"]
+        self._general = [g.index for g in self.geometries if g.motion not in ("fixed", "swing")]
+        self._all_swing = self._swing == self._moving
+        log.debug(
+            "collision model: %d geometries (%d moving, %d general), %d obstacle pieces, "
+            "%d pairs (%d vary with psi)",
+            G,
+            len(self._moving),
+            len(self._general),
+            len(self.parts),
+            len(pairs),
+            len(self._scan_pairs),
+        )
+
+    @property
+    def stats(self) -> ScanStats:
+        """Work counters of the last scan (same as `last_stats`)."""
+        return self.last_stats
+
+    # ---------------------------------------------------------------- construction helpers
+    @classmethod
+    def from_scene(cls, scene: Any, robot: Any | None = None, **kwargs: Any) -> CollisionModel:
+        """Model of a `planner.app.scene.Scene` (robot loaded from the scene unless given).
+
+        Raises:
+            SceneError: ``robot.allowed_collision_pairs`` names an unknown link.
+        """
+        spec = scene.robot
+        if robot is None:
+            from planner.robot.model import load_robot
+
+            robot = load_robot(spec.urdf, tip=spec.tip, base=spec.base)
+        kwargs.setdefault("margin", spec.margin)
+        kwargs.setdefault("self_collision", spec.self_collision)
+        kwargs.setdefault("allowed_collision_pairs", spec.allowed_collision_pairs)
+        try:
+            return cls(robot, scene.obstacles, **kwargs)
+        except _PairError as exc:
+            raise SceneError(exc.message, field=f"robot.{exc.field}") from None
+
+    def _self_pairs(
+        self, allowed: Sequence[Sequence[str]] | None, n_samples: int, seed: int
+    ) -> list[tuple[int, int]]:
+        robot = self.robot
+        model = robot.model
+        if allowed is None:
+            skip_names = always_touching_pairs(robot, n_samples, seed)
+        else:
+            skip_names = tuple((str(p[0]), str(p[1])) for p in allowed)
+        skip: set[tuple[int, int]] = set()
+        for i, names in enumerate(skip_names):
+            where = f"allowed_collision_pairs[{i}]"
+            if len(names) != 2:
+                raise _PairError(where, f"expected [linkA, linkB], got {list(names)}")
+            js = []
+            for nm in names:
+                if not model.existFrame(nm):
+                    known = ", ".join(sorted({g.link for g in self.geometries}))
+                    raise _PairError(where, f"unknown link {nm!r} (links with geometry: {known})")
+                js.append(int(model.frames[model.getFrameId(nm)].parentJoint))
+            skip.add((min(js), max(js)))
+        self.skipped_link_pairs = tuple(skip_names)
+        out = []
+        for (i, j), gp in _candidate_link_pairs(robot).items():
+            if (i, j) not in skip:
+                out.extend(gp)
+        return out
+
+    # ---------------------------------------------------------------- per-pose context
+    def _pose(self, T: ArrayLike, gc: ArrayLike | GC) -> _Pose:
+        robot = self.robot
+        g = GC.coerce(gc)
+        T = _ik.check_pose(T)
+        q0 = robot.ik(T, 0.0, g)  # raises UnreachableError
+        L0 = robot.link_placements(q0)
+        Fw = _world_frames(robot, q0)
+        S, W = Fw[0, :3, 3], Fw[4, :3, 3]
+        u = (W - S) / np.linalg.norm(W - S)
+        X0 = np.array([L0[gi.carrier] @ gi.placement for gi in self.geometries]).reshape(-1, 4, 4)
+        speed = [0.0] * len(self.geometries)
+        for k in self._swing:
+            speed[k] = _line_distance(X0[k, :3, 3], S, u) + self.geometries[k].radius
+        for k in self._general:
+            speed[k] = self.geometries[k].speed_const
+        terms = None
+        if self._general:
+            terms, _ = _ik.arm_angle_terms(robot.to_canonical_pose(T), robot.geometry, g.elbow)
+        G = len(speed)
+        pair_speed = [speed[p.a] + (speed[p.b] if p.b < G else 0.0) for p in self.pairs]
+        pose = _Pose(T, g, terms, S, u, X0, speed, {}, pair_speed)
+        const = [i for i, c in enumerate(self._constant) if c]
+        if const:
+            self._set_all(X0)
+            pose.const_dist = {i: self._pair_distance(i) for i in const}
+        return pose
+
+    def _placements(
+        self, pose: _Pose, psi: FloatArray
+    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+        """Set-equivalent world placements (M, n_moving, 4, 4) and θ_s, θ_w (M,) at psi."""
+        M = psi.shape[0]
+        X = np.empty((M, len(self._moving), 4, 4))
+        if self._swing:
+            R = _rodrigues(pose.u, psi)
+            X0 = pose.X0[self._swing]
+            Xs = X if self._all_swing else np.empty((M, len(self._swing), 4, 4))
+            Xs[:, :, :3, :3] = R[:, None] @ X0[None, :, :3, :3]
+            Xs[:, :, :3, 3] = pose.S + np.einsum("mij,kj->mki", R, X0[:, :3, 3] - pose.S)
+            Xs[:, :, 3, :] = (0.0, 0.0, 0.0, 1.0)
+            if not self._all_swing:
+                X[:, [self._slot[k] for k in self._swing]] = Xs
+        th_s = th_w = None
+        if self._general:
+            robot = self.robot
+            qc = _ik.joints_from_terms(pose.terms, psi, pose.gc.arm, pose.gc.wrist)
+            L = robot.link_placements(robot.srs.from_canonical(qc))
+            for k in self._general:
+                gi = self.geometries[k]
+                X[:, self._slot[k]] = L[:, gi.carrier] @ gi.placement
+            th_s, th_w = np.abs(qc[:, 1]), np.abs(qc[:, 5])
+        return X, th_s, th_w
+
+    # ---------------------------------------------------------------- coal evaluation
+    def _set_all(self, X: FloatArray) -> None:
+        """Set every robot geometry's transform from placements X (G, 4, 4)."""
+        for k in range(len(self.geometries)):
+            tf = self._tfs[k]
+            tf.setRotation(X[k, :3, :3])
+            tf.setTranslation(X[k, :3, 3])
+
+    def _pair_distance(self, i: int) -> float:
+        p = self.pairs[i]
+        self.n_queries += 1
+        return _query(self._qargs[i], self._req, self._res, p.surface_only)
+
+    def _distances_at(self, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
+        """Distances of pairs with robot geometry at world placements X (G, 4, 4)."""
+        self._set_all(X)
+        return [self._pair_distance(i) for i in pair_ids]
+
+    def _speed_fn(self, pose: _Pose, th_s: float, th_w: float) -> Any:
+        """Per-pair speed bound as a function of the window half-width h."""
+        geoms = self.geometries
+        spd = pose.speed
+
+        def member(k: int, h: float) -> float:
+            if k >= len(geoms):
+                return 0.0
+            gi = geoms[k]
+            if gi.carrier not in _RATE:
+                return spd[k]
+            which, const = _RATE[gi.carrier]
+            s = _sin_window(th_s if which == 0 else th_w, h)
+            return math.inf if s <= 0.0 else spd[k] + gi.speed_rate * (const + 1.0 / s)
+
+        def speed(i: int, h: float) -> float:
+            p = self.pairs[i]
+            return member(p.a, h) + member(p.b, h)
+
+        return speed
+
+    # ---------------------------------------------------------------- clearance
+    def clearance(self, T: ArrayLike, gc: ArrayLike | GC, psi: ArrayLike) -> Clearance:
+        """Minimum signed distance over all checked pairs at arm angles psi.
+
+        Args:
+            T: (4, 4) tip pose in the world frame [m].
+            gc: configuration (arm, elbow, wrist).
+            psi: (N,) arm angles [rad] (a scalar is treated as (1,)).
+
+        Raises:
+            UnreachableError: the pose is out of reach.
+        """
+        psi_arr = np.atleast_1d(np.asarray(psi, dtype=float))
+        if psi_arr.ndim != 1 or not np.all(np.isfinite(psi_arr)):
+            raise InputError("psi: expected a finite 1-D array of arm angles [rad]")
+        pose = self._pose(T, gc)
+        N = psi_arr.shape[0]
+        seed = {"obstacle": (math.inf, -1), "self": (math.inf, -1)}
+        for i, d in pose.const_dist.items():
+            kind = self.pairs[i].kind
+            if d < seed[kind][0]:
+                seed[kind] = (d, i)
+        Xall = np.broadcast_to(pose.X0, (N, *pose.X0.shape)).copy()
+        if self._moving:
+            Xall[:, self._moving] = self._placements(pose, psi_arr)[0]
+        mins = self._minima(Xall, self._scan_pairs, self._lb_scan, seed["obstacle"], seed["self"])
+        return self._summarise(psi_arr, *mins)
+
+    def clearance_q(self, q: ArrayLike) -> Clearance:
+        """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
+
+        Uses the true (Pinocchio-equivalent) placements of every geometry.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            q = q[None]
+        if q.ndim != 2 or q.shape[1] != 7 or not np.all(np.isfinite(q)):
+            raise InputError(f"q: expected (N, 7) finite joint angles, got shape {q.shape}")
+        L = self.robot.link_placements(q)
+        gobj = self.robot.collision_model.geometryObjects
+        P = np.array([np.asarray(g.placement.homogeneous) for g in gobj]).reshape(-1, 4, 4)
+        J = [int(g.parentJoint) for g in gobj]
+        X = L[:, J] @ P  # (N, G, 4, 4)
+        ids = list(range(len(self.pairs)))
+        inf = (math.inf, -1)
+        return self._summarise(None, *self._minima(X, ids, self._lb_all, inf, inf))
+
+    def _minima(
+        self,
+        X: FloatArray,
+        ids: list[int],
+        tables: tuple[Any, Any],
+        seed_obs: tuple[float, int],
+        seed_self: tuple[float, int],
+    ) -> tuple[FloatArray, NDArray[np.int64], FloatArray, NDArray[np.int64]]:
+        """Exact minimum distance and attaining pair of the obstacle and self pairs among ids.
+
+        Pairs are visited in order of their bounding-volume lower bound; a pair whose bound is
+        not below the best distance of its kind found so far cannot attain the minimum.
+
+        Args:
+            X: (N, G, 4, 4) world placements of every robot geometry.
+            ids: pair indices; tables: their lower-bound tables (`_lb_tables`).
+            seed_obs, seed_self: (distance, pair index) known beforehand (inf, -1 if none).
+        """
+        N = X.shape[0]
+        obs_d, obs_i = np.full(N, seed_obs[0]), np.full(N, seed_obs[1], dtype=np.int64)
+        slf_d, slf_i = np.full(N, seed_self[0]), np.full(N, seed_self[1], dtype=np.int64)
+        if not ids or N == 0:
+            return obs_d, obs_i, slf_d, slf_i
+        LB = self._bounds(X[..., :3, 3], tables, len(ids))
+        LB[LB <= 0.0] = -math.inf  # overlapping bounding volumes: no bound on the penetration
+        order = np.argsort(LB, axis=1)
+        lbs = np.take_along_axis(LB, order, axis=1).tolist()
+        order_l = order.tolist()
+        kinds = [self.pairs[i].kind == "obstacle" for i in ids]
+        R, t = X[..., :3, :3], X[..., :3, 3]
+        tfs, qargs, surface, pairs = self._tfs, self._qargs, self._surface, self.pairs
+        req, res = self._req, self._res
+        G = len(self.geometries)
+        n_queries = 0
+        for n in range(N):
+            bo, bs = float(obs_d[n]), float(slf_d[n])
+            io, js = int(obs_i[n]), int(slf_i[n])
+            done: set[int] = set()
+            Rn, tn = R[n], t[n]
+            for c, lb in zip(order_l[n], lbs[n], strict=True):
+                if lb >= bo and lb >= bs:
+                    break
+                ob = kinds[c]
+                if lb >= (bo if ob else bs):
+                    continue
+                i = ids[c]
+                p = pairs[i]
+                for k in (p.a, p.b):
+                    if k < G and k not in done:
+                        tf = tfs[k]
+                        tf.setRotation(Rn[k])
+                        tf.setTranslation(tn[k])
+                        done.add(k)
+                d = _query(qargs[i], req, res, surface[i])
+                n_queries += 1
+                if ob:
+                    if d < bo:
+                        bo, io = d, i
+                elif d < bs:
+                    bs, js = d, i
+            obs_d[n], obs_i[n], slf_d[n], slf_i[n] = bo, io, bs, js
+        self.n_queries += n_queries
+        return obs_d, obs_i, slf_d, slf_i
+
+    def _summarise(
+        self,
+        psi: FloatArray | None,
+        obs: FloatArray,
+        obs_i: NDArray[np.int64],
+        slf: FloatArray,
+        slf_i: NDArray[np.int64],
+    ) -> Clearance:
+        use_obs = obs <= slf
+        dist = np.where(use_obs, obs, slf)
+        idx = np.where(use_obs, obs_i, slf_i).astype(np.int64)
+        free = (obs >= self.margin) & (slf >= self.self_margin)
+        names = tuple(self.pairs[i].names if i >= 0 else ("", "") for i in idx.tolist())
+        return Clearance(psi, dist, names, obs, slf, free, idx)
+
+    # ---------------------------------------------------------------- collision-free sets
+    def collision_free_intervals(
+        self,
+        T: ArrayLike,
+        gc: ArrayLike | GC,
+        *,
+        margin: float | None = None,
+        tol: float = DEFAULT_TOL,
+        within: IntervalSet | None = None,
+    ) -> IntervalSet:
+        """The set of Ψ where every pair is clear (see the module docstring for guarantees).
+
+        Args:
+            T: (4, 4) tip pose in the world frame [m].
+            gc: configuration (arm, elbow, wrist).
+            margin: obstacle clearance [m]; None for the model's.
+            tol: width [rad] below which uncertified windows are not split further.
+            within: scan only this set (e.g. the joint-limit set); None for the whole circle.
+
+        Raises:
+            UnreachableError: the pose is out of reach.
+        """
+        return self.collision_free(T, gc, margin=margin, tol=tol, within=within).free
+
+    def collision_free(
+        self,
+        T: ArrayLike,
+        gc: ArrayLike | GC,
+        *,
+        margin: float | None = None,
+        tol: float = DEFAULT_TOL,
+        within: IntervalSet | None = None,
+    ) -> CollisionFreeResult:
+        """Like `collision_free_intervals`, with the scanned set, work counters and blocker."""
+        if not (math.isfinite(tol) and tol > 0):
+            raise InputError(f"tol: expected a positive width [rad], got {tol!r}")
+        t0 = time.perf_counter()
+        q0 = self.n_queries
+        req_clear = self._req_clear
+        if margin is not None:
+            if not (math.isfinite(margin) and margin >= 0):
+                raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
+            req_clear = [margin if p.kind == "obstacle" else self.self_margin for p in self.pairs]
+        scanned = IntervalSet.full() if within is None else within
+        pose = self._pose(T, gc)
+        blocking: tuple[str, str] | None = None
+        bad = [i for i, d in pose.const_dist.items() if d < req_clear[i]]
+        if bad or scanned.is_empty:
+            if bad:
+                blocking = self.pairs[min(bad, key=lambda i: pose.const_dist[i])].names
+            stats = ScanStats(self.n_queries - q0, 0, 0, 0, time.perf_counter() - t0)
+            self.last_stats = stats
+            return CollisionFreeResult(IntervalSet.empty(), scanned, stats, blocking)
+        pieces, n_samples, n_levels, n_windows, blocker = self._scan(
+            pose, scanned.intervals, tol, req_clear
+        )
+        free = IntervalSet(pieces)
+        if blocker is not None:
+            blocking = self.pairs[blocker].names
+        stats = ScanStats(
+            self.n_queries - q0, n_samples, n_levels, n_windows, time.perf_counter() - t0
+        )
+        self.last_stats = stats
+        return CollisionFreeResult(free, scanned, stats, blocking)
+
+    def _scan(
+        self, pose: _Pose, ranges: list[tuple[float, float]], tol: float, req_clear: list[float]
+    ) -> tuple[list[tuple[float, float]], int, int, int, int | None]:
+        """Certified bisection scan over the ranges; returns free pieces and counters."""
+        scan = self._scan_pairs
+        if not scan:
+            return list(ranges), 0, 0, 0, None
+        blockers: dict[int, int] = {}
+        segments: list[tuple[float, float, int]] = []
+        windows: list[tuple[float, float, int, int]] = []
+        n_samples = 0
+
+        def evaluate(
+            psis: list[float], needs: list[list[int]], halves: list[float]
+        ) -> list[tuple[int, float, set[int]]]:
+            nonlocal n_samples
+            n_samples += len(psis)
+            return self._evaluate(pose, psis, needs, halves, req_clear, blockers)
+
+        # level 0: a grid including the ends of every range
+        grid: list[float] = []
+        spans: list[tuple[int, int]] = []
+        for lo, hi in ranges:
+            n = max(1, math.ceil((hi - lo) / INITIAL_STEP)) if hi > lo else 0
+            pts = [lo + (hi - lo) * t / n for t in range(n)] + [hi] if n else [lo]
+            spans.append((len(grid), len(grid) + len(pts)))
+            grid.extend(pts)
+        step = [INITIAL_STEP] * len(grid)
+        res0 = evaluate(grid, [scan] * len(grid), step)
+        gaps: list[tuple[float, float, list[int], int, int]] = []
+        for (lo, hi), (s0, s1) in zip(ranges, spans, strict=True):
+            prev_end, prev_st = lo, res0[s0][0]
+            for t in range(s0, s1):
+                st, r, _ = res0[t]
+                a, b = max(lo, grid[t] - r), min(hi, grid[t] + r)
+                segments.append((a, b, st))
+                if t > s0 and a > prev_end:
+                    cov = res0[t - 1][2] | res0[t][2]
+                    need = [i for i in scan if i not in cov]
+                    gaps.append((prev_end, a, need, prev_st, st))
+                if b >= prev_end:
+                    prev_end, prev_st = b, st
+        # refinement levels: SPLIT evenly spaced samples inside every gap wider than tol
+        n_levels = 0
+        while gaps:
+            todo = [g for g in gaps if g[1] - g[0] > tol]
+            windows.extend((g[0], g[1], g[3], g[4]) for g in gaps if g[1] - g[0] <= tol)
+            if not todo:
+                break
+            n_levels += 1
+            psis: list[float] = []
+            needs: list[list[int]] = []
+            halves: list[float] = []
+            ks: list[int] = []
+            for a, b, need, _, _ in todo:
+                k = max(1, min(SPLIT, math.ceil((b - a) / tol) - 1))
+                h = (b - a) / (k + 1)
+                ks.append(k)
+                psis.extend(a + h * (j + 1) for j in range(k))
+                needs.extend([need] * k)
+                halves.extend([h] * k)
+            res = evaluate(psis, needs, halves)
+            gaps = []
+            at = 0
+            for (a, b, need, ls, rs), k in zip(todo, ks, strict=True):
+                prev_end, prev_st = a, ls
+                prev_cov: set[int] = set()
+                for j in range(at, at + k):
+                    st, r, cov = res[j]
+                    lo_c, hi_c = max(a, psis[j] - r), min(b, psis[j] + r)
+                    segments.append((lo_c, hi_c, st))
+                    if lo_c > prev_end:
+                        child = [i for i in need if i not in prev_cov and i not in cov]
+                        gaps.append((prev_end, lo_c, child, prev_st, st))
+                    if hi_c >= prev_end:
+                        prev_end, prev_st = hi_c, st
+                    prev_cov = cov
+                if b > prev_end:
+                    gaps.append((prev_end, b, [i for i in need if i not in prev_cov], prev_st, rs))
+                at += k
+        pieces = [(a, b) for a, b, st in segments if st == _FREE and b >= a]
+        pieces += [(a, b) for a, b, ls, rs in windows if ls == _FREE and rs == _FREE]
+        blocker = max(blockers, key=lambda i: blockers[i]) if blockers else None
+        return pieces, n_samples, n_levels, len(windows), blocker
+
+    def _lb_tables(self, ids: list[int]) -> tuple[Any, Any]:
+        """Index tables of `_bounds` for the pairs ids (columns in that order)."""
+        G = len(self.geometries)
+        sp = [self.pairs[i] for i in ids]
+        pa = np.array([p.a for p in sp], dtype=np.int64)
+        pb = np.array([p.b for p in sp], dtype=np.int64)
+        obs = np.array([p.kind == "obstacle" for p in sp], dtype=bool)
+        t_obs = t_self = None
+        if obs.any():
+            part = pb[obs] - G
+            t_obs = (
+                np.flatnonzero(obs),
+                pa[obs],
+                self._aabb_lo[part],
+                self._aabb_hi[part],
+                self._radius[pa[obs]],
+            )
+        if (~obs).any():
+            a, b = pa[~obs], pb[~obs]
+            t_self = (np.flatnonzero(~obs), a, b, self._radius[a] + self._radius[b])
+        return t_obs, t_self
+
+    @staticmethod
+    def _bounds(C: FloatArray, tables: tuple[Any, Any], n: int) -> FloatArray:
+        """Lower bounds (M, n) on pair distances [m] from geometry origins C (M, G, 3).
+
+        Robot geometries are bounded by balls about their local origins, obstacle pieces by
+        world axis-aligned boxes. Only positive values are bounds: where the bounding volumes
+        overlap (value <= 0) the signed distance can be anything below it.
+        """
+        out = np.empty((C.shape[0], n))
+        t_obs, t_self = tables
+        if t_obs is not None:
+            cols, a, lo, hi, rad = t_obs
+            ca = C[:, a]
+            v = ca - np.minimum(np.maximum(ca, lo), hi)
+            out[:, cols] = np.sqrt(np.einsum("mkj,mkj->mk", v, v)) - rad
+        if t_self is not None:
+            cols, a, b, rad = t_self
+            v = C[:, a] - C[:, b]
+            out[:, cols] = np.sqrt(np.einsum("mkj,mkj->mk", v, v)) - rad
+        return out
+
+    def _lower_bounds(self, pose: _Pose, X: FloatArray) -> FloatArray:
+        """Lower bounds (M, n_scan) on the scan pairs' distances, moving placements X."""
+        C = np.empty((X.shape[0], len(self.geometries), 3))
+        C[:] = pose.X0[:, :3, 3]
+        if self._moving:
+            C[:, self._moving] = X[:, :, :3, 3]
+        return self._bounds(C, self._lb_scan, len(self._scan_pairs))
+
+    def _evaluate(
+        self,
+        pose: _Pose,
+        psis: list[float],
+        needs: list[list[int]],
+        halves: list[float],
+        req_clear: list[float],
+        blockers: dict[int, int],
+    ) -> list[tuple[int, float, set[int]]]:
+        """Status, certified radius [rad] and the pairs certified free over ±half, per sample.
+
+        Only the pairs in needs[m] are examined at sample m; a pair whose bounding-volume
+        bound already certifies it over ±half needs no coal query. A colliding sample stops
+        as soon as one pair certifies the whole ±half window as colliding.
+        """
+        X, th_s, th_w = self._placements(pose, np.asarray(psis))
+        LB = self._lower_bounds(pose, X).tolist()
+        R, t = X[..., :3, :3], X[..., :3, 3]
+        out: list[tuple[int, float, set[int]]] = []
+        tfs, col, qargs, movers = self._tfs, self._col, self._qargs, self._movers
+        surface, pspeed = self._surface, pose.pair_speed
+        req, res = self._req, self._res
+        n_queries = 0
+        for m in range(len(psis)):
+            half = halves[m]
+            lb = LB[m]
+            Rm, tm = R[m], t[m]
+            speed = (
+                self._speed_fn(pose, float(th_s[m]), float(th_w[m]))
+                if th_s is not None and th_w is not None
+                else None
+            )
+            done: set[int] = set()
+            coll_r, free_r, worst = -1.0, math.inf, -1
+            covered: set[int] = set()
+            for i in needs[m]:
+                s = pspeed[i] if speed is None else speed(i, half)
+                rq = req_clear[i]
+                e_lb = lb[col[i]] - rq
+                if e_lb > 0.0 and e_lb >= half * s:
+                    covered.add(i)
+                    if e_lb < free_r * s:
+                        free_r = e_lb / s
+                    continue
+                for k, sl in movers[i]:
+                    if k not in done:
+                        tf = tfs[k]
+                        tf.setRotation(Rm[sl])
+                        tf.setTranslation(tm[sl])
+                        done.add(k)
+                d = _query(qargs[i], req, res, surface[i])
+                n_queries += 1
+                e = d - rq
+                if speed is None:
+                    r = abs(e) / s if s > 0.0 else math.inf
+                else:
+                    r = 0.0
+                    for h in (half, half / 4, half / 16, half / 64):
+                        sh = speed(i, h)
+                        r = max(r, min(h, abs(e) / sh if sh > 0.0 else math.inf))
+                if e < 0.0:
+                    if r > coll_r:
+                        coll_r, worst = r, i
+                    if coll_r >= half:
+                        break
+                else:
+                    if r < free_r:
+                        free_r = r
+                    if r >= half:
+                        covered.add(i)
+            if coll_r >= 0.0:
+                blockers[worst] = blockers.get(worst, 0) + 1
+                out.append((_COLL, coll_r, covered))
+            else:
+                out.append((_FREE, free_r, covered))
+        self.n_queries += n_queries
+        return out
+
+    def uniform_scan(
+        self,
+        T: ArrayLike,
+        gc: ArrayLike | GC,
+        n: int = 3600,
+        *,
+        margin: float | None = None,
+        within: IntervalSet | None = None,
+    ) -> CollisionFreeResult:
+        """The paper's fixed discretisation: every pair at n equally spaced Ψ (for comparison).
+
+        Samples are -pi + 2 pi k / n, k = 0..n-1 (only those inside `within`); every pair that
+        varies with Ψ is queried at each. Runs of free samples [first, last] form the reported
+        set, so each boundary is off by up to one spacing; features narrower than the spacing
+        can be missed.
+        """
+        t0 = time.perf_counter()
+        q0 = self.n_queries
+        mg = self.margin if margin is None else float(margin)
+        req_clear = [mg if p.kind == "obstacle" else self.self_margin for p in self.pairs]
+        scanned = IntervalSet.full() if within is None else within
+        pose = self._pose(T, gc)
+        psi = -math.pi + 2.0 * math.pi * np.arange(n) / n
+        if within is not None:
+            psi = psi[within.contains(psi)]
+        ok = np.ones(psi.shape[0], dtype=bool)
+        if any(d < req_clear[i] for i, d in pose.const_dist.items()):
+            ok[:] = False
+        elif self._scan_pairs and psi.size:
+            X, _, _ = self._placements(pose, psi)
+            Xall = np.broadcast_to(pose.X0, (psi.shape[0], *pose.X0.shape)).copy()
+            Xall[:, self._moving] = X
+            for m in range(psi.shape[0]):
+                d = self._distances_at(self._scan_pairs, Xall[m])
+                ok[m] = all(dd >= req_clear[i] for dd, i in zip(d, self._scan_pairs, strict=True))
+        pieces = []
+        start = None
+        for m in range(psi.shape[0]):
+            if ok[m] and start is None:
+                start = m
+            if start is not None and (
+                not ok[m] or m == psi.shape[0] - 1 or psi[m + 1] - psi[m] > 1.5 * 2 * math.pi / n
+            ):
+                end = m if ok[m] else m - 1
+                pieces.append((float(psi[start]), float(psi[end])))
+                start = None
+        free = IntervalSet(pieces).intersection(scanned)
+        stats = ScanStats(self.n_queries - q0, int(psi.shape[0]), 0, 0, time.perf_counter() - t0)
+        return CollisionFreeResult(free, scanned, stats, None)
+
+    # ---------------------------------------------------------------- feasibility
+    def feasibility(
+        self,
+        T: ArrayLike,
+        gc: ArrayLike | GC,
+        *,
+        margin: float | None = None,
+        tol: float = DEFAULT_TOL,
+    ) -> Feasibility:
+        """Joint-limit set ∩ collision-free set, with the reason when it is empty.
+
+        Unreachable poses give empty sets (no exception); the reason says why.
+        """
+        g = GC.coerce(gc)
+        empty = IntervalSet.empty()
+        try:
+            limits = self.robot.joint_limit_intervals(T, g)
+        except UnreachableError as exc:
+            return Feasibility(empty, empty, empty, f"unreachable: {exc}", True)
+        if limits.is_empty:
+            return Feasibility(empty, limits, empty, "joint limits", False)
+        res = self.collision_free(T, g, margin=margin, tol=tol, within=limits)
+        feasible = res.free.intersection(limits)
+        reason = ""
+        if feasible.is_empty:
+            who = " - ".join(res.blocking) if res.blocking else "unknown pair"
+            reason = f"collision: {who}"
+        return Feasibility(feasible, limits, res.free, reason, False)
+
+    def feasible_intervals(
+        self,
+        T: ArrayLike,
+        gc: ArrayLike | GC,
+        *,
+        margin: float | None = None,
+        tol: float = DEFAULT_TOL,
+    ) -> IntervalSet:
+        """Joint-limit set ∩ collision-free set (empty for an unreachable pose)."""
+        return self.feasibility(T, gc, margin=margin, tol=tol).feasible
