@@ -56,11 +56,11 @@ _LAZY: dict[str, str] = {
 }
 
 __all__ = [
-    "GC",
     "CirclePath",
     "CollisionModel",
     "EllipsePath",
     "FeasibilityMap",
+    "GC",
     "InputError",
     "IntervalSet",
     "LinePath",
