@@ -510,6 +510,8 @@ def task_context(task: TaskDef) -> TaskContext:
 def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarray:
     from bench.baselines import JointSpaceChecker
 
+    from planner.sets.feasible import feasible_set
+
     spec = task.start or {}
     f = f"task {task.name}: start"
     if "q" in spec:
@@ -520,12 +522,10 @@ def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarra
         if "psi" in spec:
             psi = float(spec["psi"])
         else:
-            feasible = collision.feasible_intervals(T, gc)
+            feasible = feasible_set(robot, collision, T, gc).feasible
             if feasible.is_empty:
                 raise _err(f, f"no feasible arm angle for the start pose with gc {list(gc)}")
-            lo, hi = feasible.widest()
-            width = (hi - lo) % (2 * math.pi) if lo > hi else hi - lo
-            psi = (lo + 0.5 * width + math.pi) % (2 * math.pi) - math.pi
+            psi = feasible.arc_midpoint()
         q = np.asarray(robot.ik(T, psi, gc), dtype=float)
     if not JointSpaceChecker(robot, collision).valid(q):
         raise _err(

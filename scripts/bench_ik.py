@@ -80,13 +80,6 @@ def errors(robot: Robot, data: Any, fid: int, q: np.ndarray, T: np.ndarray) -> t
     return dp, dr
 
 
-def arc_middle(lo: float, hi: float) -> float:
-    """Middle of the counter-clockwise arc from lo to hi (an arc across ±pi has lo > hi)."""
-    length = hi - lo if lo <= hi else hi - lo + 2.0 * math.pi
-    mid = lo + 0.5 * length
-    return mid - 2.0 * math.pi if mid > math.pi else mid
-
-
 def analytic_solve(
     robot: Robot, data: Any, fid: int, T: np.ndarray
 ) -> tuple[np.ndarray | None, GC | None]:
@@ -98,7 +91,7 @@ def analytic_solve(
         s = robot.joint_limit_intervals(T, gc)
         if s.is_empty:
             continue
-        psi = arc_middle(*s.widest())
+        psi = s.arc_midpoint()
         q = robot.ik(T, psi, gc)
         if robot.within_limits(q) and max(errors(robot, data, fid, q, T)) < TOL:
             return q, gc

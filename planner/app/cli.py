@@ -179,20 +179,18 @@ def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
         collision = CollisionModel.from_scene(scene, robot)
     else:
         robot = _robot_from_args(args)
-    per = robot.joint_limit_intervals(T, gc, per_joint=True)
-    from planner.core.intervals import IntervalSet
+    from planner.sets.feasible import feasible_set
 
-    limits = IntervalSet.intersect_all(per.values())
+    per = robot.joint_limit_intervals(T, gc, per_joint=True)  # raises UnreachableError
+    fs = feasible_set(robot, collision, T, gc, free_everywhere=True)
+    limits, feasible = fs.limits, fs.feasible
     payload: dict[str, Any] = {
         "gc": list(gc),
         "per_joint": {str(j): s.to_list() for j, s in per.items()},
         "joint_limits": limits.to_list(),
     }
-    feasible = limits
     if collision is not None:
-        free = collision.collision_free_intervals(T, gc)
-        payload["collision_free"] = free.to_list()
-        feasible = limits & free
+        payload["collision_free"] = fs.free.to_list()
     payload["feasible"] = feasible.to_list()
     if args.json:
         print(json.dumps(payload), file=out)
@@ -202,7 +200,7 @@ def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
             print(f"  joint {j} ({robot.joint_names[j - 1]}): {_fmt_set(s)}", file=out)
         print(f"  joint limits:   {_fmt_set(limits)}", file=out)
         if collision is not None:
-            print(f"  collision-free: {_fmt_set(IntervalSet(payload['collision_free']))}", file=out)
+            print(f"  collision-free: {_fmt_set(fs.free)}", file=out)
         print(f"  feasible:       {_fmt_set(feasible)}", file=out)
         print(f"  feasible measure: {feasible.measure():.4f} rad", file=out)
     return EXIT_OK if not feasible.is_empty else EXIT_NO_SOLUTION

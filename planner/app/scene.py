@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
 
-import coal
 import numpy as np
 import yaml
 from numpy.typing import NDArray
@@ -55,6 +54,7 @@ from planner.core.poses import make_pose, quat_to_matrix, rpy_to_matrix
 from planner.errors import InputError, PlannerError, SceneError
 from planner.planning.paths import PATH_TYPES, PathInputError, PathSpec
 from planner.planning.search import available_algorithms
+from planner.sets.obstacles import OBSTACLE_TYPES, Obstacle, load_mesh
 
 logger = logging.getLogger(__name__)
 
@@ -70,7 +70,6 @@ DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72
 #: Default robot model (packaged name).
 DEFAULT_ROBOT = "iiwa14"
 
-OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh")
 
 _OBSTACLE_COMMON = ("name", "type", "pose")
 _OBSTACLE_FIELDS: dict[str, tuple[str, ...]] = {
@@ -298,73 +297,6 @@ class RobotSpec:
 
 
 @dataclass(frozen=True, eq=False)
-class Obstacle:
-    """A static obstacle.
-
-    Attributes:
-        name: unique name.
-        type: ``box``, ``cylinder``, ``sphere``, ``capsule`` or ``mesh``.
-        pose: placement of the shape's local frame in the world (4, 4).
-        size: box full side lengths [m].
-        radius: cylinder / sphere / capsule radius [m].
-        length: cylinder / capsule length along local z [m] (capsule: cylindrical part).
-        file: mesh file (absolute).
-        scale: mesh scale per local axis.
-        vertices: mesh vertices after scaling, local frame [m], (V, 3) (loaded when parsing).
-        faces: mesh triangles as vertex indices, (F, 3).
-    """
-
-    name: str
-    type: str
-    pose: FloatArray = field(default_factory=_identity_pose)
-    size: tuple[float, float, float] | None = None
-    radius: float | None = None
-    length: float | None = None
-    file: Path | None = None
-    scale: tuple[float, float, float] | None = None
-    vertices: FloatArray | None = field(default=None, repr=False)
-    faces: NDArray[np.int64] | None = field(default=None, repr=False)
-
-    @property
-    def placement(self) -> FloatArray:
-        """World pose of the shape's local frame (4, 4)."""
-        return self.pose
-
-    def coal_transform(self) -> coal.Transform3s:
-        """:attr:`placement` as a ``coal.Transform3s``."""
-        return coal.Transform3s(np.array(self.pose[:3, :3]), np.array(self.pose[:3, 3]))
-
-    def geometry(self) -> coal.CollisionGeometry:
-        """A new coal collision geometry in the obstacle's local frame.
-
-        Raises:
-            SceneError: the obstacle's fields do not fit its type (only for hand-built objects;
-                parsed scenes are validated).
-        """
-        t = self.type
-        if t == "box" and self.size is not None:
-            return coal.Box(*map(float, self.size))
-        if t == "sphere" and self.radius is not None:
-            return coal.Sphere(float(self.radius))
-        if t in ("cylinder", "capsule") and self.radius is not None and self.length is not None:
-            cls = coal.Cylinder if t == "cylinder" else coal.Capsule
-            return cls(float(self.radius), float(self.length))
-        if t == "mesh":
-            vertices, faces = self.vertices, self.faces
-            if vertices is None or faces is None:
-                if self.file is None:
-                    _err(self.name, "mesh obstacle without file or vertices")
-                vertices, faces = _load_mesh(self.file, self.scale or (1.0, 1.0, 1.0), self.name)
-            model = coal.BVHModelOBBRSS()
-            model.beginModel(len(faces), len(vertices))
-            model.addVertices(np.ascontiguousarray(vertices, dtype=float))
-            model.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
-            model.endModel()
-            return model
-        _err(self.name, f"obstacle of type {t!r} lacks the fields it needs")
-
-
-@dataclass(frozen=True, eq=False)
 class TaskSpec:
     """What the tool must do: follow ``path`` or reach ``goal`` (exactly one is set).
 
@@ -500,25 +432,6 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
 
 
-def _load_mesh(
-    path: Path, scale: Sequence[float], field_: str
-) -> tuple[FloatArray, NDArray[np.int64]]:
-    import trimesh
-
-    try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # trimesh raises many exception types for unreadable files
-        _err(field_, f"cannot load mesh {path}: {str(exc).splitlines()[0] if str(exc) else exc!r}")
-    vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
-    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
-    if faces.ndim != 2 or faces.shape[0] == 0 or faces.shape[1] != 3:
-        _err(field_, f"mesh {path} has no triangles")
-    vertices = vertices * np.asarray(scale, dtype=float)
-    vertices.flags.writeable = False
-    faces.flags.writeable = False
-    return vertices, faces
-
-
 def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
     data = _mapping(value, f)
     otype = data.get("type")
@@ -559,7 +472,10 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
         else:
             k = _number(raw, _join(f, "scale"), gt=0.0)
             scale = (k, k, k)
-        vertices, faces = _load_mesh(path, scale, _join(f, "file"))
+        try:
+            vertices, faces = load_mesh(path, scale)
+        except InputError as exc:
+            _err(_join(f, "file"), str(exc))
         kw.update(file=path, scale=scale, vertices=vertices, faces=faces)
     return Obstacle(name=name, type=otype, pose=pose, **kw)
 

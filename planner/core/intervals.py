@@ -605,6 +605,53 @@ class IntervalSet:
             return arcs[0]
         return max(arcs, key=lambda a: _arc_length(*a))
 
+    def arc_midpoint(self) -> float:
+        """Middle [rad] of the widest arc (the arc across ±pi counts as one), wrapped to [-pi, pi].
+
+        Raises:
+            InputError: the set is empty.
+        """
+        lo, hi = self.widest()
+        return float(wrap_angle(lo + 0.5 * _arc_length(lo, hi)))
+
+    def central_point(self, near: float, inner: float = 0.5) -> float:
+        """The point [rad] nearest `near` within the central part of the arc nearest `near`.
+
+        The central part of an arc of width w is the sub-arc of width ``inner * w`` centred on
+        it (for ``inner = 0.5``, the middle half: a quarter of the width away from either end).
+        Of the arcs, the one whose central part is nearest `near` wins (the wider on a tie);
+        `near` itself is returned when it lies in that central part, or when the set is the
+        whole circle.
+
+        Args:
+            near: the angle to stay close to [rad].
+            inner: fraction of each arc's width that counts as central, in [0, 1].
+
+        Raises:
+            InputError: the set is empty, or `inner` is not in [0, 1].
+        """
+        if not 0.0 <= inner <= 1.0:
+            raise InputError(f"inner: expected a fraction in [0, 1], got {inner!r}")
+        arcs = self.arcs()
+        if not arcs:
+            raise InputError("central_point: the interval set is empty, it has no arcs")
+        best: tuple[float, float, float] = (math.inf, 0.0, 0.0)  # (distance, -width, psi)
+        for lo, hi in arcs:
+            width = _arc_length(lo, hi)
+            if width >= TWO_PI - 1e-12:
+                return float(near)
+            a, b = 0.5 * (1.0 - inner) * width, 0.5 * (1.0 + inner) * width
+            t = (near - lo) % TWO_PI  # position of `near` along the arc, measured from lo
+            if a <= t <= b:
+                cand, dist = near, 0.0
+            else:
+                da = min(abs(t - a), TWO_PI - abs(t - a))
+                db = min(abs(t - b), TWO_PI - abs(t - b))
+                cand, dist = (lo + a, da) if da <= db else (lo + b, db)
+            if (dist, -width) < best[:2]:
+                best = (dist, -width, float(wrap_angle(cand)))
+        return best[2]
+
     def prune(self, min_width: float) -> IntervalSet:
         """Drop arcs narrower than `min_width` [rad] (e.g. isolated points and slivers)."""
         if self._p is _FULL_P or not self._p:

@@ -16,11 +16,9 @@ from planner.errors import UnreachableError
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
 from planner.robot.model import Robot
+from planner.sets.feasible import Blocker, BlockerKind, feasible_set
 
 log = logging.getLogger(__name__)
-
-#: Reasons a slice of the map is empty.
-UNREACHABLE, JOINT_LIMITS = "unreachable", "joint limits"
 
 Progress = Callable[[str, float], None]
 
@@ -38,8 +36,7 @@ class FeasibilityMap:
         s: (M,) increasing grid in [0, 1].
         limits: joint-limit sets at each s.
         feasible: F(s) at each s (limits ∩ collision-free).
-        reasons: why F(s) is empty ("" where it is not): unreachable, joint limits, or
-            "collision with NAME" (the obstacle or link pair that blocks most often).
+        blockers: why F(s) is empty at each s (None where it is not).
     """
 
     robot: Robot
@@ -49,9 +46,16 @@ class FeasibilityMap:
     s: NDArray[np.float64]
     limits: tuple[IntervalSet, ...]
     feasible: tuple[IntervalSet, ...]
-    reasons: tuple[str, ...]
+    blockers: tuple[Blocker | None, ...]
     build_time_s: float = 0.0
     stats: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def reasons(self) -> tuple[str, ...]:
+        """Why F(s) is empty at each s as text ("" where it is not): ``unreachable``,
+        ``joint limits`` (``joint limits (joint j)``), ``collision with NAME`` or
+        ``self-collision A / B`` (the pair that blocks most of the joint-limit set)."""
+        return tuple("" if b is None else str(b) for b in self.blockers)
 
     # ----------------------------------------------------------------- queries on the grid
     def first_gap(self) -> int | None:
@@ -104,31 +108,10 @@ class FeasibilityMap:
 
 def _slice(
     robot: Robot, collision: Any, T: NDArray[np.float64], gc: GC
-) -> tuple[IntervalSet, IntervalSet, str]:
-    """(joint-limit set, feasible set, reason if empty) at one pose."""
-    try:
-        lim = robot.joint_limit_intervals(T, gc)
-    except UnreachableError:
-        return IntervalSet.empty(), IntervalSet.empty(), UNREACHABLE
-    if lim.is_empty:
-        return lim, lim, JOINT_LIMITS
-    if collision is None:
-        return lim, lim, ""
-    res = collision.collision_free(T, gc, within=lim)
-    if res.free.is_empty:
-        return lim, res.free, blocking_reason(collision, res.blocking)
-    return lim, res.free, ""
-
-
-def blocking_reason(collision: Any, names: tuple[str, str] | None) -> str:
-    """`collision with NAME` (an obstacle) or `self-collision A / B` for a blocking pair."""
-    if names is None:
-        return "collision"
-    obstacles = {p.name for p in collision.parts}
-    for n in names:
-        if n in obstacles:
-            return f"collision with {n}"
-    return f"self-collision {names[0]} / {names[1]}"
+) -> tuple[IntervalSet, IntervalSet, Blocker | None]:
+    """(joint-limit set, feasible set, blocker if empty) at one pose."""
+    fs = feasible_set(robot, collision, T, gc)
+    return fs.limits, fs.feasible, fs.blocker
 
 
 def _changed(a: IntervalSet, b: IntervalSet, tol: float) -> bool:
@@ -200,7 +183,7 @@ def build_feasibility_map(
         s=np.asarray(keys),
         limits=tuple(slices[k][0] for k in keys),
         feasible=tuple(slices[k][1] for k in keys),
-        reasons=tuple(slices[k][2] for k in keys),
+        blockers=tuple(slices[k][2] for k in keys),
         build_time_s=time.perf_counter() - t0,
     )
     log.info(
@@ -230,9 +213,9 @@ def limits_only_screen(
         for sk, T in zip(s, poses, strict=True):
             try:
                 empty = robot.joint_limit_intervals(T, gc).is_empty
-                reason = JOINT_LIMITS
+                reason = BlockerKind.JOINT_LIMITS.value
             except UnreachableError:
-                empty, reason = True, UNREACHABLE
+                empty, reason = True, BlockerKind.UNREACHABLE.value
             if empty:
                 first, why = float(sk), reason
                 break

@@ -93,7 +93,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
-from planner.errors import InputError, PlannerError, SceneError, UnreachableError
+from planner.errors import InputError, PlannerError, SceneError
 from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
 
@@ -104,7 +104,6 @@ __all__ = [
     "Clearance",
     "CollisionFreeResult",
     "CollisionModel",
-    "Feasibility",
     "GeometryInfo",
     "ObstaclePart",
     "Pair",
@@ -189,6 +188,7 @@ class Clearance(NamedTuple):
         self_distance: (N,) minimum over checked self pairs [m] (+inf if none).
         free: (N,) obstacle_distance >= margin and self_distance >= self_margin.
         pair_index: (N,) index into `CollisionModel.pairs` of the attaining pair (-1 if none).
+        n_queries: coal distance queries this call made.
     """
 
     psi: FloatArray | None
@@ -198,6 +198,7 @@ class Clearance(NamedTuple):
     self_distance: FloatArray
     free: NDArray[np.bool_]
     pair_index: NDArray[np.int64]
+    n_queries: int = 0
 
 
 class ScanStats(NamedTuple):
@@ -226,31 +227,14 @@ class CollisionFreeResult(NamedTuple):
         scanned: the set that was scanned (the whole circle unless restricted).
         stats: work counters.
         blocking: names of the pair that blocks most of the scanned set (None if none does).
+        blocking_pair: that pair (its kind says obstacle or self), None if none does.
     """
 
     free: IntervalSet
     scanned: IntervalSet
     stats: ScanStats
     blocking: tuple[str, str] | None
-
-
-class Feasibility(NamedTuple):
-    """Feasible arm angles of one pose and configuration, with the reason when empty.
-
-    Attributes:
-        feasible: joint limits ∩ collision-free.
-        joint_limits: the closed-form joint-limit set.
-        collision_free: collision-free set, computed inside the joint-limit set only.
-        reason: "" if feasible is non-empty, else "unreachable: ...", "joint limits", or
-            "collision: A - B" (the blocking pair).
-        unreachable: the pose is out of reach.
-    """
-
-    feasible: IntervalSet
-    joint_limits: IntervalSet
-    collision_free: IntervalSet
-    reason: str
-    unreachable: bool
+    blocking_pair: Pair | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -547,7 +531,7 @@ def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
 
     Args:
         obstacle: has ``name``, ``placement`` (4, 4) and ``geometry()``; a mesh obstacle may
-            also carry ``vertices`` (V, 3) and ``faces`` (F, 3) (as `planner.app.scene.Obstacle`).
+            also carry ``vertices`` (V, 3) and ``faces`` (F, 3) (as `sets.obstacles.Obstacle`).
     """
     name = str(obstacle.name)
     placement = np.asarray(obstacle.placement, dtype=float)
@@ -673,6 +657,10 @@ class _Pose:
     pair_speed: list[float]  # per pair: speed bound [m/rad] when it does not depend on Ψ
 
 
+def _names(pair: Pair | None) -> tuple[str, str] | None:
+    return None if pair is None else pair.names
+
+
 def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:
     """Rotations (M, 3, 3) by angles psi about unit axis u."""
     K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
@@ -710,13 +698,13 @@ class CollisionModel:
     Build once per scene, then query per pose. Distances are coal signed distances [m];
     obstacle pairs need ``margin``, self pairs ``self_margin``. Per pose and configuration:
     `clearance` (distances at given Ψ), `collision_free_intervals` / `collision_free`
-    (certified set of clear Ψ), `feasible_intervals` / `feasibility` (joint limits ∩ clear),
+    (certified set of clear Ψ; `planner.sets.feasible` intersects it with the joint limits),
     `uniform_scan` (the paper's fixed grid, for comparison); `clearance_q` for joint vectors.
 
     Args:
         robot: a `planner.robot.model.Robot` with collision geometry.
         obstacles: objects with ``name``, ``placement`` (4, 4) and ``geometry()`` (e.g.
-            `planner.app.scene.Obstacle`); meshes are split as in `obstacle_parts`.
+            `planner.sets.obstacles.Obstacle`); meshes are split as in `obstacle_parts`.
         margin: required clearance between robot and obstacles [m], >= 0.
         self_margin: required clearance between robot links [m], >= 0.
         self_collision: check self-collisions at all.
@@ -984,6 +972,7 @@ class CollisionModel:
         psi_arr = np.atleast_1d(np.asarray(psi, dtype=float))
         if psi_arr.ndim != 1 or not np.all(np.isfinite(psi_arr)):
             raise InputError("psi: expected a finite 1-D array of arm angles [rad]")
+        q0 = self.n_queries
         pose = self._pose(T, gc)
         N = psi_arr.shape[0]
         seed = {"obstacle": (math.inf, -1), "self": (math.inf, -1)}
@@ -995,7 +984,7 @@ class CollisionModel:
         if self._moving:
             Xall[:, self._moving] = self._placements(pose, psi_arr)[0]
         mins = self._minima(Xall, self._scan_pairs, self._lb_scan, seed["obstacle"], seed["self"])
-        return self._summarise(psi_arr, *mins)
+        return self._summarise(psi_arr, *mins, n_queries=self.n_queries - q0)
 
     def clearance_q(self, q: ArrayLike) -> Clearance:
         """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
@@ -1007,6 +996,7 @@ class CollisionModel:
             q = q[None]
         if q.ndim != 2 or q.shape[1] != 7 or not np.all(np.isfinite(q)):
             raise InputError(f"q: expected (N, 7) finite joint angles, got shape {q.shape}")
+        q0 = self.n_queries
         L = self.robot.link_placements(q)
         gobj = self.robot.collision_model.geometryObjects
         P = np.array([np.asarray(g.placement.homogeneous) for g in gobj]).reshape(-1, 4, 4)
@@ -1014,7 +1004,8 @@ class CollisionModel:
         X = L[:, J] @ P  # (N, G, 4, 4)
         ids = list(range(len(self.pairs)))
         inf = (math.inf, -1)
-        return self._summarise(None, *self._minima(X, ids, self._lb_all, inf, inf))
+        mins = self._minima(X, ids, self._lb_all, inf, inf)
+        return self._summarise(None, *mins, n_queries=self.n_queries - q0)
 
     def _minima(
         self,
@@ -1087,13 +1078,15 @@ class CollisionModel:
         obs_i: NDArray[np.int64],
         slf: FloatArray,
         slf_i: NDArray[np.int64],
+        *,
+        n_queries: int,
     ) -> Clearance:
         use_obs = obs <= slf
         dist = np.where(use_obs, obs, slf)
         idx = np.where(use_obs, obs_i, slf_i).astype(np.int64)
         free = (obs >= self.margin) & (slf >= self.self_margin)
         names = tuple(self.pairs[i].names if i >= 0 else ("", "") for i in idx.tolist())
-        return Clearance(psi, dist, names, obs, slf, free, idx)
+        return Clearance(psi, dist, names, obs, slf, free, idx, n_queries)
 
     # ---------------------------------------------------------------- collision-free sets
     def collision_free_intervals(
@@ -1140,25 +1133,27 @@ class CollisionModel:
             req_clear = [margin if p.kind == "obstacle" else self.self_margin for p in self.pairs]
         scanned = IntervalSet.full() if within is None else within
         pose = self._pose(T, gc)
-        blocking: tuple[str, str] | None = None
+        blocking_pair: Pair | None = None
         bad = [i for i, d in pose.const_dist.items() if d < req_clear[i]]
         if bad or scanned.is_empty:
             if bad:
-                blocking = self.pairs[min(bad, key=lambda i: pose.const_dist[i])].names
+                blocking_pair = self.pairs[min(bad, key=lambda i: pose.const_dist[i])]
             stats = ScanStats(self.n_queries - q0, 0, 0, 0, time.perf_counter() - t0)
             self.last_stats = stats
-            return CollisionFreeResult(IntervalSet.empty(), scanned, stats, blocking)
+            return CollisionFreeResult(
+                IntervalSet.empty(), scanned, stats, _names(blocking_pair), blocking_pair
+            )
         pieces, n_samples, n_levels, n_windows, blocker = self._scan(
             pose, scanned.intervals, tol, req_clear
         )
         free = IntervalSet(pieces)
         if blocker is not None:
-            blocking = self.pairs[blocker].names
+            blocking_pair = self.pairs[blocker]
         stats = ScanStats(
             self.n_queries - q0, n_samples, n_levels, n_windows, time.perf_counter() - t0
         )
         self.last_stats = stats
-        return CollisionFreeResult(free, scanned, stats, blocking)
+        return CollisionFreeResult(free, scanned, stats, _names(blocking_pair), blocking_pair)
 
     def _scan(
         self, pose: _Pose, ranges: list[tuple[float, float]], tol: float, req_clear: list[float]
@@ -1423,43 +1418,3 @@ class CollisionModel:
         free = IntervalSet(pieces).intersection(scanned)
         stats = ScanStats(self.n_queries - q0, int(psi.shape[0]), 0, 0, time.perf_counter() - t0)
         return CollisionFreeResult(free, scanned, stats, None)
-
-    # ---------------------------------------------------------------- feasibility
-    def feasibility(
-        self,
-        T: ArrayLike,
-        gc: ArrayLike | GC,
-        *,
-        margin: float | None = None,
-        tol: float = DEFAULT_TOL,
-    ) -> Feasibility:
-        """Joint-limit set ∩ collision-free set, with the reason when it is empty.
-
-        Unreachable poses give empty sets (no exception); the reason says why.
-        """
-        g = GC.coerce(gc)
-        empty = IntervalSet.empty()
-        try:
-            limits = self.robot.joint_limit_intervals(T, g)
-        except UnreachableError as exc:
-            return Feasibility(empty, empty, empty, f"unreachable: {exc}", True)
-        if limits.is_empty:
-            return Feasibility(empty, limits, empty, "joint limits", False)
-        res = self.collision_free(T, g, margin=margin, tol=tol, within=limits)
-        feasible = res.free.intersection(limits)
-        reason = ""
-        if feasible.is_empty:
-            who = " - ".join(res.blocking) if res.blocking else "unknown pair"
-            reason = f"collision: {who}"
-        return Feasibility(feasible, limits, res.free, reason, False)
-
-    def feasible_intervals(
-        self,
-        T: ArrayLike,
-        gc: ArrayLike | GC,
-        *,
-        margin: float | None = None,
-        tol: float = DEFAULT_TOL,
-    ) -> IntervalSet:
-        """Joint-limit set ∩ collision-free set (empty for an unreachable pose)."""
-        return self.feasibility(T, gc, margin=margin, tol=tol).feasible

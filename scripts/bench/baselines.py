@@ -29,10 +29,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from planner.core.intervals import IntervalSet, wrap_angle
 from planner.core.poses import rotation_distance
 from planner.errors import InputError
 from planner.robot.ik import GC, check_pose
+from planner.sets.feasible import feasible_set
 
 if TYPE_CHECKING:
     from planner.planning.paths import CartesianPath
@@ -628,34 +628,6 @@ def numerical_goal(
     )
 
 
-def _pick_psi(feasible: IntervalSet, psi0: float | None) -> float:
-    """Arm angle in the middle half of the feasible arc nearest psi0 (nearest psi0 in it).
-
-    Without psi0: the middle of the widest arc.
-    """
-    arcs = feasible.arcs()
-    if psi0 is None:
-        lo, hi = feasible.widest()
-        width = (hi - lo) % TWO_PI if lo > hi else hi - lo
-        return float(wrap_angle(lo + 0.5 * width))
-    best: tuple[float, float, float] = (math.inf, 0.0, 0.0)  # (distance, -width, psi)
-    for lo, hi in arcs:
-        width = (hi - lo) % TWO_PI if lo > hi else hi - lo
-        if width >= TWO_PI - 1e-12:
-            return float(psi0)
-        a, b = 0.25 * width, 0.75 * width
-        t = (psi0 - lo) % TWO_PI  # position of psi0 along the arc, measured from lo
-        if a <= t <= b:
-            cand, dist = psi0, 0.0
-        else:
-            da = min(abs(t - a), TWO_PI - abs(t - a))
-            db = min(abs(t - b), TWO_PI - abs(t - b))
-            cand, dist = (lo + a, da) if da <= db else (lo + b, db)
-        if (dist, -width) < best[:2]:
-            best = (dist, -width, float(wrap_angle(cand)))
-    return best[2]
-
-
 def exact_goal(
     robot: Robot,
     collision: Any,
@@ -669,7 +641,7 @@ def exact_goal(
 
     For each configuration GC in turn (the start configuration's first when `q_start` is
     given, then the others of `gcs`, default `GC.all()`), the exact feasible set of the pose,
-    joint-limit set ∩ collision-free set (``collision.feasible_intervals``), is computed: one
+    joint-limit set ∩ collision-free set (`planner.sets.feasible.feasible_set`), is computed: one
     set computation. The first non-empty set gives the goal: in its arc nearest to the start's
     arm angle, the arm angle nearest to it within the middle half of the arc (a quarter of the
     arc's width away from either end, for clearance); without a start, the middle of the widest
@@ -678,7 +650,7 @@ def exact_goal(
 
     Args:
         robot: the arm.
-        collision: the scene's `CollisionModel` (``feasible_intervals``).
+        collision: the scene's `CollisionModel`.
         T: (4, 4) goal tool pose in the world frame [m].
         checker: validity of configurations (default: a new `JointSpaceChecker`).
         q_start: (7,) start configuration [rad] (its GC is tried first, its Ψ is aimed at).
@@ -704,10 +676,10 @@ def exact_goal(
     rejected = 0
     for g in order:
         sets += 1
-        feasible = collision.feasible_intervals(Tw, g)
+        feasible = feasible_set(robot, collision, Tw, g).feasible
         if feasible.is_empty:
             continue
-        psi = _pick_psi(feasible, psi0)
+        psi = feasible.arc_midpoint() if psi0 is None else feasible.central_point(psi0)
         q = np.asarray(robot.ik(Tw, psi, g), dtype=float)
         if chk.valid(q):
             return GoalResult(

@@ -17,7 +17,6 @@ import planner.core.data as pdata
 from planner.app.scene import (
     DEFAULT_ACCELERATION,
     KNOWN_PLANNERS,
-    Obstacle,
     Scene,
     load_scene,
     packaged_scene_path,
@@ -27,6 +26,7 @@ from planner.app.scene import (
 from planner.core.poses import pose_from_xyz_rpy, quat_to_matrix, rpy_to_matrix
 from planner.errors import PlannerError, SceneError
 from planner.planning.paths import CirclePath, EllipsePath, LinePath, PathSpec, WaypointsPath
+from planner.sets.obstacles import Obstacle
 
 DESIGN_EXAMPLE = """
 robot:

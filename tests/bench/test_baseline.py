@@ -13,7 +13,6 @@ from bench.baselines import (
     JointSpaceChecker,
     LadderParams,
     NumIKParams,
-    _pick_psi,
     densify_joint_path,
     exact_goal,
     greedy_cartesian_path,
@@ -28,13 +27,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.app.scene import Scene, load_scene, parse_scene
-from planner.core.intervals import IntervalSet
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError
 from planner.planning.paths import LinePath
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
+from planner.sets.feasible import feasible_set
 
 REPO = Path(__file__).resolve().parents[2]
 PI = math.pi
@@ -220,26 +219,10 @@ def test_exact_goal_is_feasible_and_prefers_the_start(
     assert g.set_computations == 1 and g.collision_checks == 1 and g.ik_solves == 0
     assert g.adjustments == 2
     assert max(pose_error(robot, g.q, POSE_B)) < 1e-9 and chk.valid(g.q)
-    feasible = walled.feasible_intervals(POSE_B, g.gc)
+    feasible = feasible_set(walled.robot, walled, POSE_B, g.gc).feasible
     assert feasible.contains(g.psi)
     psi, gc = robot.arm_angle(g.q)
     assert gc == g.gc and abs(math.remainder(psi - g.psi, 2 * PI)) < 1e-9
-
-
-def test_pick_psi_stays_in_the_middle_half_nearest_the_start() -> None:
-    F = IntervalSet([(0.0, 1.0), (2.0, 2.4)])
-    assert _pick_psi(F, 0.5) == pytest.approx(0.5)  # inside the middle half: itself
-    assert _pick_psi(F, 0.1) == pytest.approx(0.25)
-    assert _pick_psi(F, 1.3) == pytest.approx(0.75)  # 0.55 from [0.25, 0.75], 0.8 from 2.1
-    assert _pick_psi(F, 1.6) == pytest.approx(2.1)  # 0.5 from [2.1, 2.3], 0.85 from 0.75
-    assert _pick_psi(F, 2.1) == pytest.approx(2.1)
-    assert _pick_psi(F, None) == pytest.approx(0.5)  # widest arc's middle
-    wrap = IntervalSet([(3.0, -3.0)])  # an arc across ±pi, width 2 pi - 6
-    w = 2 * PI - 6.0
-    assert abs(math.remainder(_pick_psi(wrap, None) - (3.0 + w / 2), 2 * PI)) < 1e-12
-    assert abs(math.remainder(_pick_psi(wrap, 2.0) - (3.0 + 0.25 * w), 2 * PI)) < 1e-12
-    assert abs(math.remainder(_pick_psi(wrap, -2.0) - (3.0 + 0.75 * w), 2 * PI)) < 1e-12
-    assert -PI <= _pick_psi(wrap, -2.0) <= PI
 
 
 # ------------------------------------------------------------------------------ OMPL motions

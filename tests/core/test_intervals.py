@@ -785,3 +785,24 @@ def test_sinusoid_geq_batch() -> None:
         sinusoid_geq_batch([1.0, 2.0], [1.0, 2.0, 3.0], 0.0)
     with pytest.raises(InputError, match="finite"):
         sinusoid_geq_batch([1.0], [math.nan], [0.0])
+
+
+def test_central_point_stays_in_the_middle_half_nearest_the_start() -> None:
+    F = IntervalSet([(0.0, 1.0), (2.0, 2.4)])
+    assert F.central_point(0.5) == pytest.approx(0.5)  # inside the middle half: itself
+    assert F.central_point(0.1) == pytest.approx(0.25)
+    assert F.central_point(1.3) == pytest.approx(0.75)  # 0.55 from [0.25, 0.75], 0.8 from 2.1
+    assert F.central_point(1.6) == pytest.approx(2.1)  # 0.5 from [2.1, 2.3], 0.85 from 0.75
+    assert F.central_point(2.1) == pytest.approx(2.1)
+    assert F.arc_midpoint() == pytest.approx(0.5)  # widest arc's middle
+    wrap = IntervalSet([(3.0, -3.0)])  # an arc across ±pi, width 2 pi - 6
+    w = 2 * math.pi - 6.0
+    assert abs(math.remainder(wrap.arc_midpoint() - (3.0 + w / 2), 2 * math.pi)) < 1e-12
+    assert abs(math.remainder(wrap.central_point(2.0) - (3.0 + 0.25 * w), 2 * math.pi)) < 1e-12
+    assert abs(math.remainder(wrap.central_point(-2.0) - (3.0 + 0.75 * w), 2 * math.pi)) < 1e-12
+    assert -math.pi <= wrap.central_point(-2.0) <= math.pi
+    # inner = 0: the arc's exact middle; inner = 1: anywhere in the arc
+    assert F.central_point(0.1, inner=0.0) == pytest.approx(0.5)
+    assert F.central_point(0.1, inner=1.0) == pytest.approx(0.1)
+    with pytest.raises(InputError, match="inner"):
+        F.central_point(0.1, inner=1.5)

@@ -15,7 +15,7 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.app.scene import Obstacle, Scene, load_scene
+from planner.app.scene import Scene, load_scene
 from planner.core.intervals import IntervalSet
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError, PlannerError, SceneError, UnreachableError
@@ -30,6 +30,8 @@ from planner.sets.collision import (
     link_motion,
     obstacle_parts,
 )
+from planner.sets.feasible import BlockerKind, feasible_set
+from planner.sets.obstacles import Obstacle
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "configs" / "scenes"
@@ -624,9 +626,9 @@ def test_errors(iiwa: Robot, tmp_path: Path) -> None:
         m.clearance(far, (1, 1, 1), [0.0])
     with pytest.raises(UnreachableError):
         m.collision_free_intervals(far, (1, 1, 1))
-    f = m.feasibility(far, (1, 1, 1))
-    assert f.unreachable and f.feasible.is_empty and f.reason.startswith("unreachable: pose out")
-    assert m.feasible_intervals(far, (1, 1, 1)).is_empty
+    f = feasible_set(iiwa, m, far, (1, 1, 1))
+    assert f.blocker is not None and f.blocker.kind is BlockerKind.UNREACHABLE
+    assert f.feasible.is_empty and f.blocker.detail.startswith("pose out")
     with pytest.raises(InputError):
         m.clearance_q(np.zeros((2, 6)))
     with pytest.raises(InputError, match="tol"):
@@ -692,17 +694,18 @@ def test_feasible_is_limits_intersect_free(iiwa: Robot, obstacles3: list[Obstacl
     m = CollisionModel(iiwa, obstacles3, margin=0.02)
     for T in poses_near_obstacles(m, 4, seed=9):
         for gc in GC.all():
-            f = m.feasibility(T, gc)
+            f = feasible_set(iiwa, m, T, gc)
             lim = iiwa.joint_limit_intervals(T, gc)
-            assert f.joint_limits == lim
+            assert f.limits == lim
             assert (f.feasible - lim).measure() == 0.0
             full = m.collision_free_intervals(T, gc)
             expect = full & lim
             assert abs(f.feasible.measure() - expect.measure()) < 4 * len(expect) * 1e-4 + 1e-9
             if f.feasible.is_empty:
-                assert f.reason in ("joint limits",) or f.reason.startswith("collision: ")
+                assert f.blocker is not None
+                assert f.blocker.kind in (BlockerKind.JOINT_LIMITS, BlockerKind.OBSTACLE)
             else:
-                assert f.reason == ""
+                assert f.blocker is None
 
 
 @settings(deadline=None, max_examples=15)
@@ -739,11 +742,11 @@ def test_scene_loads_and_path_is_feasible(name: str) -> None:
     blocked = 0.0
     for gc in gcs:
         for k, T in enumerate(Ts):
-            f = m.feasibility(T, gc)
-            assert not f.unreachable
+            f = feasible_set(m.robot, m, T, gc)
+            assert f.blocker is None or f.blocker.kind is not BlockerKind.UNREACHABLE
             ok[k] |= not f.feasible.is_empty
-            if not f.joint_limits.is_empty:
-                blocked = max(blocked, 1.0 - f.feasible.measure() / f.joint_limits.measure())
+            if not f.limits.is_empty:
+                blocked = max(blocked, 1.0 - f.feasible.measure() / f.limits.measure())
     assert ok.all(), f"infeasible at s = {s[~ok]}"
     assert blocked > 0.3, "obstacles should block a good part of some feasible set"
 
@@ -769,7 +772,7 @@ def test_default_scene_is_feasible_and_connected() -> None:
     Ts = sc.task.path.build().pose(np.linspace(0.0, 1.0, 200))
     good = []
     for gc in GC.all():
-        sets = [m.feasible_intervals(T, gc) for T in Ts]
+        sets = [feasible_set(m.robot, m, T, gc).feasible for T in Ts]
         if all(not S.is_empty for S in sets) and connected_along(sets):
             good.append(gc)
             # the obstacles matter: somewhere the collision-free part is a strict subset
@@ -788,7 +791,7 @@ def test_paper_fig27_interval() -> None:
     assert len(F) == 1
     lo, hi = F.intervals[0]
     assert lo == pytest.approx(1.5584, abs=1e-3) and hi == pytest.approx(2.1784, abs=1e-3)
-    assert m.feasible_intervals(T, (1, 1, -1)).isclose(F, atol=2e-4)
+    assert feasible_set(m.robot, m, T, (1, 1, -1)).feasible.isclose(F, atol=2e-4)
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -796,7 +799,7 @@ def test_scene_against_brute_force(name: str) -> None:
     """Random reachable poses near the obstacles, all 8 GC, 1e-3 grid, full-arm coal queries.
 
     Half of the (pose, GC) cases scan the whole circle, half only the joint-limit set (as
-    `feasible_intervals` does); brute force checks every grid point of the scanned set.
+    `feasible_set` does); brute force checks every grid point of the scanned set.
     """
     _, m = scene_and_model(name)
     bf = brute_for(name)

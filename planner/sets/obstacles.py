@@ -1,0 +1,125 @@
+"""Obstacle specifications: plain data read from scenes, turned into coal shapes on demand."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import InputError, SceneError
+
+if TYPE_CHECKING:
+    import coal
+
+FloatArray = NDArray[np.float64]
+
+#: Obstacle types a scene may use.
+OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh")
+
+
+def _identity_pose() -> FloatArray:
+    T = np.eye(4)
+    T.flags.writeable = False
+    return T
+
+
+def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Vertices (V, 3) [m, scaled, local frame] and triangles (F, 3) of a mesh file (read-only).
+
+    Raises:
+        InputError: the file cannot be read or has no triangles.
+    """
+    import trimesh
+
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as exc:  # trimesh raises many exception types for unreadable files
+        raise InputError(
+            f"cannot load mesh {path}: {str(exc).splitlines()[0] if str(exc) else exc!r}"
+        ) from None
+    vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
+    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
+    if faces.ndim != 2 or faces.shape[0] == 0 or faces.shape[1] != 3:
+        raise InputError(f"mesh {path} has no triangles")
+    vertices = vertices * np.asarray(scale, dtype=float)
+    vertices.flags.writeable = False
+    faces.flags.writeable = False
+    return vertices, faces
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A static obstacle.
+
+    Attributes:
+        name: unique name.
+        type: ``box``, ``cylinder``, ``sphere``, ``capsule`` or ``mesh``.
+        pose: placement of the shape's local frame in the world (4, 4).
+        size: box full side lengths [m].
+        radius: cylinder / sphere / capsule radius [m].
+        length: cylinder / capsule length along local z [m] (capsule: cylindrical part).
+        file: mesh file (absolute).
+        scale: mesh scale per local axis.
+        vertices: mesh vertices after scaling, local frame [m], (V, 3) (loaded when parsing).
+        faces: mesh triangles as vertex indices, (F, 3).
+    """
+
+    name: str
+    type: str
+    pose: FloatArray = field(default_factory=_identity_pose)
+    size: tuple[float, float, float] | None = None
+    radius: float | None = None
+    length: float | None = None
+    file: Path | None = None
+    scale: tuple[float, float, float] | None = None
+    vertices: FloatArray | None = field(default=None, repr=False)
+    faces: NDArray[np.int64] | None = field(default=None, repr=False)
+
+    @property
+    def placement(self) -> FloatArray:
+        """World pose of the shape's local frame (4, 4)."""
+        return self.pose
+
+    def coal_transform(self) -> coal.Transform3s:
+        """:attr:`placement` as a ``coal.Transform3s``."""
+        import coal
+
+        return coal.Transform3s(np.array(self.pose[:3, :3]), np.array(self.pose[:3, 3]))
+
+    def geometry(self) -> coal.CollisionGeometry:
+        """A new coal collision geometry in the obstacle's local frame.
+
+        Raises:
+            SceneError: the obstacle's fields do not fit its type (only for hand-built objects;
+                parsed scenes are validated).
+        """
+        import coal
+
+        t = self.type
+        if t == "box" and self.size is not None:
+            return coal.Box(*map(float, self.size))
+        if t == "sphere" and self.radius is not None:
+            return coal.Sphere(float(self.radius))
+        if t in ("cylinder", "capsule") and self.radius is not None and self.length is not None:
+            cls = coal.Cylinder if t == "cylinder" else coal.Capsule
+            return cls(float(self.radius), float(self.length))
+        if t == "mesh":
+            vertices, faces = self.vertices, self.faces
+            if vertices is None or faces is None:
+                if self.file is None:
+                    raise SceneError("mesh obstacle without file or vertices", field=self.name)
+                try:
+                    vertices, faces = load_mesh(self.file, self.scale or (1.0, 1.0, 1.0))
+                except InputError as exc:
+                    raise SceneError(str(exc), field=self.name) from None
+            model = coal.BVHModelOBBRSS()
+            model.beginModel(len(faces), len(vertices))
+            model.addVertices(np.ascontiguousarray(vertices, dtype=float))
+            model.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+            model.endModel()
+            return model
+        raise SceneError(f"obstacle of type {t!r} lacks the fields it needs", field=self.name)
