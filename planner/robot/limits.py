@@ -29,7 +29,9 @@ from numpy.typing import ArrayLike
 
 from planner.core.intervals import IntervalSet, arc, sinusoid_between, sinusoid_geq
 from planner.robot import ik as _ik
-from planner.robot.ik import GC, ScalarTerms
+from planner.robot import ik_scalar as _iks
+from planner.robot.ik import GC
+from planner.robot.ik_scalar import ScalarTerms
 
 if TYPE_CHECKING:
     from planner.robot.model import Robot
@@ -147,7 +149,7 @@ def joint_limit_intervals(
         UnreachableError: the pose is out of reach.
     """
     g = GC.coerce(gc)
-    terms = _ik.terms_scalar(robot.canonical_pose_rows(T), robot.geometry, g.elbow)
+    terms = _iks.terms_scalar(robot.canonical_pose_rows(T), robot.geometry, g.elbow)
     sets = joint_limit_sets(robot, terms, g)
     if per_joint:
         return sets

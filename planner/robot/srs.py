@@ -1,0 +1,215 @@
+"""SRS detection and mapping: how a URDF's joint axes map onto the paper's canonical SRS chain."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planner.errors import NotSRSError
+from planner.robot import ik as _ik
+from planner.robot.ik import ChainGeometry, FloatArray
+
+#: Distance [m] within which joint axes count as intersecting.
+AXIS_TOL_M = 1e-5
+#: Tolerance on |cos| between consecutive joint axes for them to count as perpendicular.
+PERP_TOL = 1e-6
+_EY = np.array([0.0, 1.0, 0.0])
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class SRSMap:
+    """How a URDF chain maps onto the canonical SRS chain of the paper.
+
+    q_canonical = sign * q_urdf + offset (per joint); the URDF root holds the canonical base
+    frame at `T_root_base`; the URDF tip frame is `T_flange_tip` in the canonical flange frame.
+
+    Attributes:
+        geometry: link lengths d_bs, d_se, d_ew, d_wt [m].
+        sign: (7,) ±1.
+        offset: (7,) [rad].
+        T_root_base: (4, 4) canonical base frame 0 in the URDF root frame.
+        T_flange_tip: (4, 4) tip frame in the canonical flange frame.
+        link_in_frame: (8, 4, 4) URDF joint (link) frame j in canonical frame F_j, j = 0..7
+            (j = 0: the root in canonical base frame 0).
+    """
+
+    geometry: ChainGeometry
+    sign: FloatArray
+    offset: FloatArray
+    T_root_base: FloatArray
+    T_flange_tip: FloatArray
+    link_in_frame: FloatArray
+
+    def to_canonical(self, q: ArrayLike) -> FloatArray:
+        """URDF joint angles (..., 7) -> canonical joint angles."""
+        return self.sign * np.asarray(q, dtype=float) + self.offset
+
+    def from_canonical(self, qc: ArrayLike) -> FloatArray:
+        """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
+        return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
+
+
+def _hom(R: FloatArray, p: ArrayLike) -> FloatArray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def _inv(T: FloatArray) -> FloatArray:
+    Ti = np.eye(4)
+    Ti[:3, :3] = T[:3, :3].T
+    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return Ti
+
+
+def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
+    """Distance between two lines and the midpoint of their closest points (None if parallel)."""
+    n = np.cross(a1, a2)
+    nn = float(np.linalg.norm(n))
+    d = p2 - p1
+    if nn < 1e-9:
+        return float(np.linalg.norm(d - (d @ a1) * a1)), None
+    dist = abs(float(d @ n)) / nn
+    # Solve p1 + t a1 ~ p2 + u a2 in the least-squares sense.
+    A = np.stack([a1, -a2], axis=1)
+    t, u = np.linalg.lstsq(A, d, rcond=None)[0]
+    return dist, 0.5 * (p1 + t * a1 + p2 + u * a2)
+
+
+def _offset_about(v: FloatArray, axis: str) -> float:
+    """Smallest rotation o about `axis` (z or y) turning the next canonical axis onto ±v.
+
+    For axis z the next axis is e_y (Rz(o) e_y = (-sin o, cos o, 0)); for axis y it is e_z
+    (Ry(o) e_z = (sin o, 0, cos o)). Returns o in (-pi/2, pi/2]; the next joint's sign is then
+    read from its own axis.
+    """
+    o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
+    if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
+        o = _ik.wrap(o + np.pi)
+    return float(o)
+
+
+def derive_srs_map(
+    axes: FloatArray,
+    points: FloatArray,
+    joint_frames: FloatArray,
+    tip: FloatArray,
+    names: list[str],
+) -> SRSMap:
+    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
+
+    Args:
+        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
+        points: (7, 3) a point on each axis [m] (the joint frame origin).
+        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
+        tip: (4, 4) tip frame in the root frame at q = 0.
+        names: the seven joint names, for error messages.
+
+    Raises:
+        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
+            or consecutive axes are not perpendicular; names the joints and the miss [mm].
+    """
+    problems: list[tuple[str, list[str], float]] = []
+
+    def meet(i: int, j: int, what: str) -> Any:
+        dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
+        pair = f"axes of {names[i]} and {names[j]}"
+        if pt is None:  # parallel lines never meet in one point, whatever their distance
+            problems.append((f"{pair} are parallel ({what})", [names[i], names[j]], dist * 1e3))
+        elif dist > AXIS_TOL_M:
+            msg = f"{pair} miss each other by {dist * 1e3:.1f} mm ({what})"
+            problems.append((msg, [names[i], names[j]], dist * 1e3))
+        return pt
+
+    for i in range(6):
+        c = abs(float(axes[i] @ axes[i + 1]))
+        if c > PERP_TOL:
+            problems.append(
+                (
+                    f"axes of {names[i]} and {names[i + 1]} are not perpendicular "
+                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg instead of 90; "
+                    f"{c * 1e3:.1f} mm off at 1 m)",
+                    [names[i], names[i + 1]],
+                    c * 1e3,
+                )
+            )
+    s12, s23 = meet(0, 1, "shoulder"), meet(1, 2, "shoulder")
+    e34, e45 = meet(2, 3, "elbow"), meet(3, 4, "elbow")
+    w56, w67 = meet(4, 5, "wrist"), meet(5, 6, "wrist")
+    for a, b, ja, what in ((s12, s23, (0, 1, 2), "shoulder"), (e34, e45, (2, 3, 4), "elbow"),
+                           (w56, w67, (4, 5, 6), "wrist")):  # fmt: skip
+        if a is not None and b is not None and np.linalg.norm(a - b) > AXIS_TOL_M:
+            problems.append(
+                (
+                    f"axes of {', '.join(names[k] for k in ja)} do not meet in one point "
+                    f"({what}; {np.linalg.norm(a - b) * 1e3:.1f} mm apart)",
+                    [names[k] for k in ja],
+                    float(np.linalg.norm(a - b)) * 1e3,
+                )
+            )
+    if problems:
+        joints = sorted({j for _, js, _ in problems for j in js}, key=names.index)
+        raise NotSRSError(
+            "not an SRS arm (spherical shoulder, revolute elbow, spherical wrist): "
+            + "; ".join(p[0] for p in problems),
+            joints=joints,
+            miss_mm=max(p[2] for p in problems),
+        )
+    S, E, W = 0.5 * (s12 + s23), 0.5 * (e34 + e45), 0.5 * (w56 + w67)
+    d_se, d_ew = float(np.linalg.norm(E - S)), float(np.linalg.norm(W - E))
+    if d_se < 1e-6 or d_ew < 1e-6:
+        raise NotSRSError(
+            "not an SRS arm: the elbow coincides with the "
+            + ("shoulder" if d_se < 1e-6 else "wrist"),
+            joints=[names[3]],
+            miss_mm=0.0,
+        )
+    # Canonical base frame: z along joint 1, origin = root origin projected on axis 1, x along the
+    # root x axis projected onto the plane normal to z (root y if x is parallel to z).
+    z0 = axes[0]
+    B = S - (S @ z0) * z0
+    x0 = np.eye(3)[0] - z0[0] * z0
+    if np.linalg.norm(x0) < 1e-6:
+        x0 = np.eye(3)[1] - z0[1] * z0
+    x0 /= np.linalg.norm(x0)
+    R0 = np.stack([x0, np.cross(z0, x0), z0], axis=1)
+    d_bs = float((S - B) @ z0)
+
+    sign = np.ones(7)
+    offset = np.zeros(7)
+    rot = [R0]  # rot[j]: canonical frame F_j's rotation at q_canonical = offset
+    for j in range(7):
+        R_prev = rot[j]
+        kind = "z" if j % 2 == 0 else "y"
+        canon_axis = R_prev @ (_EZ if kind == "z" else _EY)
+        sign[j] = 1.0 if axes[j] @ canon_axis > 0 else -1.0
+        if j in (0, 2, 4):  # choose the turn about this axis that aligns the next one
+            o = _offset_about(R_prev.T @ axes[j + 1], kind)
+        elif j == 1:  # the upper arm must point from S to E
+            u = R_prev.T @ (E - S) / d_se
+            o = float(np.arctan2(u[0], u[2]))
+        elif j == 3:  # the forearm must point from E to W
+            u = R_prev.T @ (W - E) / d_ew
+            o = float(np.arctan2(u[0], u[2]))
+        elif j == 5:
+            o = _offset_about(R_prev.T @ axes[6], "y")
+        else:
+            o = 0.0
+        offset[j] = o
+        R_j = R_prev @ (_ik.rot_z(o) if kind == "z" else _ik.rot_y(o))
+        rot.append(R_j)
+    T_rb = _hom(R0, B)
+    geo = ChainGeometry(d_bs, d_se, d_ew, float((tip[:3, 3] - W) @ rot[7][:, 2]))
+    frames = _ik.canonical_frames(offset, geo)  # in canonical base coordinates
+    frames_root = T_rb @ frames
+    link_in_frame = np.empty((8, 4, 4))
+    link_in_frame[0] = _inv(T_rb)
+    for j in range(7):
+        link_in_frame[j + 1] = _inv(frames_root[j]) @ joint_frames[j]
+    T_ft = _inv(frames_root[7]) @ tip
+    return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame)
