@@ -191,7 +191,8 @@ def invert_pose(T: ArrayLike) -> FloatArray:
     """Inverse of rigid transforms, shape (..., 4, 4) -> (..., 4, 4)."""
     T = _as_float_array(T, "T", (4, 4))
     Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    return make_pose(-np.einsum("...ij,...j->...i", Rt, T[..., :3, 3]), Rt)
+    # matmul rather than einsum: the same rounding as the single-pose R.T @ p, bit for bit.
+    return make_pose(-(Rt @ T[..., :3, 3, None])[..., 0], Rt)
 
 
 def project_to_so3(R: ArrayLike, tol: float = 1e-3) -> FloatArray:

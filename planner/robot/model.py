@@ -12,11 +12,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.poses import invert_pose
 from planner.errors import InputError, NotSRSError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot import ik_scalar as _iks
 from planner.robot.ik import GC, ChainGeometry, FloatArray
-from planner.robot.srs import SRSMap, _inv, derive_srs_map
+from planner.robot.srs import SRSMap, derive_srs_map
 
 log = logging.getLogger(__name__)
 
@@ -68,8 +69,8 @@ class Robot:
     _offset_list: list[float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        pre = _inv(self.base @ self.srs.T_root_base)
-        post = _inv(self.srs.T_flange_tip)
+        pre = invert_pose(self.base @ self.srs.T_root_base)
+        post = invert_pose(self.srs.T_flange_tip)
         object.__setattr__(self, "_pre", pre)
         object.__setattr__(self, "_post", post)
         ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))

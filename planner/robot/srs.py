@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.core.poses import invert_pose, make_pose
 from planner.errors import NotSRSError
 from planner.robot import ik as _ik
 from planner.robot.ik import ChainGeometry, FloatArray
@@ -51,20 +52,6 @@ class SRSMap:
     def from_canonical(self, qc: ArrayLike) -> FloatArray:
         """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
         return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
-
-
-def _hom(R: FloatArray, p: ArrayLike) -> FloatArray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = p
-    return T
-
-
-def _inv(T: FloatArray) -> FloatArray:
-    Ti = np.eye(4)
-    Ti[:3, :3] = T[:3, :3].T
-    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
-    return Ti
 
 
 def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
@@ -203,13 +190,13 @@ def derive_srs_map(
         offset[j] = o
         R_j = R_prev @ (_ik.rot_z(o) if kind == "z" else _ik.rot_y(o))
         rot.append(R_j)
-    T_rb = _hom(R0, B)
+    T_rb = make_pose(B, R0)
     geo = ChainGeometry(d_bs, d_se, d_ew, float((tip[:3, 3] - W) @ rot[7][:, 2]))
     frames = _ik.canonical_frames(offset, geo)  # in canonical base coordinates
     frames_root = T_rb @ frames
     link_in_frame = np.empty((8, 4, 4))
-    link_in_frame[0] = _inv(T_rb)
+    link_in_frame[0] = invert_pose(T_rb)
     for j in range(7):
-        link_in_frame[j + 1] = _inv(frames_root[j]) @ joint_frames[j]
-    T_ft = _inv(frames_root[7]) @ tip
+        link_in_frame[j + 1] = invert_pose(frames_root[j]) @ joint_frames[j]
+    T_ft = invert_pose(frames_root[7]) @ tip
     return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame)
