@@ -21,36 +21,57 @@ asymmetric limits and reversed axes (Drake's joint 4) need no special case.
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import TYPE_CHECKING, Any
-
-from numpy.typing import ArrayLike
+from dataclasses import dataclass, field
+from typing import Any
 
 from planner.core.intervals import IntervalSet, arc, sinusoid_between, sinusoid_geq
 from planner.robot import ik as _ik
-from planner.robot import ik_scalar as _iks
 from planner.robot.ik import GC
 from planner.robot.ik_scalar import ScalarTerms
-
-if TYPE_CHECKING:
-    from planner.robot.model import Robot
 
 _HALF = {1: IntervalSet([(0.0, math.pi)]), -1: IntervalSet([(-math.pi, 0.0)])}
 Coef = tuple[float, float, float]
 
 
-def canonical_limit_arc(robot: Robot, j: int) -> IntervalSet | None:
-    """Limit of URDF joint j (0-based) as an arc of the canonical angle; None if unlimited."""
-    return _limit_arcs(robot)[j]
+@dataclass(frozen=True)
+class JointLimits:
+    """A robot's position limits as the limit sets need them, with their canonical arcs.
+
+    Attributes:
+        lower, upper: (7,) URDF joint limits [rad].
+        sign, offset: (7,) map onto the canonical chain, q_canonical = sign * q_urdf + offset.
+        arcs: per joint, the limit as an arc of the canonical angle; None if unlimited
+            (computed once, from the other fields).
+    """
+
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    sign: tuple[float, ...]
+    offset: tuple[float, ...]
+    arcs: tuple[IntervalSet | None, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("lower", "upper", "sign", "offset"):  # accept any sequences of numbers
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        arcs = _limit_arcs(self.lower, self.upper, self.sign, self.offset)
+        object.__setattr__(self, "arcs", arcs)
+
+    def canonical_arc(self, j: int) -> IntervalSet | None:
+        """Limit of URDF joint j (0-based) as an arc of the canonical angle; None if unlimited."""
+        return self.arcs[j]
 
 
-@functools.lru_cache(maxsize=64)
-def _limit_arcs(robot: Robot) -> tuple[IntervalSet | None, ...]:
+def _limit_arcs(
+    lower: tuple[float, ...],
+    upper: tuple[float, ...],
+    sign: tuple[float, ...],
+    offset: tuple[float, ...],
+) -> tuple[IntervalSet | None, ...]:
     out: list[IntervalSet | None] = []
     for j in range(7):
-        lo, hi = float(robot.lower[j]), float(robot.upper[j])
-        s, o = float(robot.srs.sign[j]), float(robot.srs.offset[j])
+        lo, hi = lower[j], upper[j]
+        s, o = sign[j], offset[j]
         if hi - lo >= 2.0 * math.pi:
             out.append(None)
         else:
@@ -101,7 +122,7 @@ def _entries(t: ScalarTerms, which: str) -> dict[tuple[int, int], Coef]:
     }
 
 
-def joint_limit_sets(robot: Robot, terms: ScalarTerms, gc: GC) -> dict[int, IntervalSet]:
+def joint_limit_sets(limits: JointLimits, terms: ScalarTerms, gc: GC) -> dict[int, IntervalSet]:
     """Per-joint Ψ sets {1: ..., 7: ...} for one pose given its arm-angle terms (unbatched)."""
     ent = {"s": _entries(terms, "s"), "w": _entries(terms, "w")}
 
@@ -109,15 +130,15 @@ def joint_limit_sets(robot: Robot, terms: ScalarTerms, gc: GC) -> dict[int, Inte
         a, b, c = ent[which][i, k]
         return sign * a, sign * b, sign * c
 
-    arcs = _limit_arcs(robot)
+    arcs = limits.arcs
     out: dict[int, IntervalSet] = {}
     for j in range(7):
         lim = arcs[j]
         if lim is None:
             out[j + 1] = IntervalSet.full()
         elif j == 3:
-            q4 = float(_ik.wrap(robot.srs.sign[3] * (terms.q4 - robot.srs.offset[3])))
-            ok = robot.lower[3] <= q4 <= robot.upper[3]
+            q4 = float(_ik.wrap(limits.sign[3] * (terms.q4 - limits.offset[3])))
+            ok = limits.lower[3] <= q4 <= limits.upper[3]
             out[4] = IntervalSet.full() if ok else IntervalSet.empty()
         else:
             which = "s" if j < 3 else "w"
@@ -132,25 +153,20 @@ def joint_limit_sets(robot: Robot, terms: ScalarTerms, gc: GC) -> dict[int, Inte
 
 
 def joint_limit_intervals(
-    robot: Robot, T: ArrayLike, gc: ArrayLike | GC, per_joint: bool = False
+    limits: JointLimits, terms: ScalarTerms, gc: GC, per_joint: bool = False
 ) -> Any:
-    """Exact Ψ set keeping all joints within limits for tip pose T (world frame) and gc.
+    """Exact Ψ set keeping all joints within limits for one pose, given its arm-angle terms.
 
     Args:
-        robot: the arm.
-        T: (4, 4) tip pose in the world frame [m].
+        limits: the robot's joint limits.
+        terms: `ik_scalar.terms_scalar` of the canonical flange pose for gc's elbow sign.
         gc: configuration (arm, elbow, wrist), each ±1.
         per_joint: return {1: IntervalSet, ..., 7: IntervalSet} instead of their intersection.
 
     Returns:
         IntervalSet of Ψ [rad] (eq. 34) or the per-joint dict.
-
-    Raises:
-        UnreachableError: the pose is out of reach.
     """
-    g = GC.coerce(gc)
-    terms = _iks.terms_scalar(robot.canonical_pose_rows(T), robot.geometry, g.elbow)
-    sets = joint_limit_sets(robot, terms, g)
+    sets = joint_limit_sets(limits, terms, gc)
     if per_joint:
         return sets
     return IntervalSet.intersect_all(sets.values())

@@ -16,7 +16,9 @@ from planner.core.poses import invert_pose
 from planner.errors import InputError, NotSRSError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot import ik_scalar as _iks
+from planner.robot import limits as _limits
 from planner.robot.ik import GC, ChainGeometry, FloatArray
+from planner.robot.limits import JointLimits
 from planner.robot.srs import SRSMap, derive_srs_map
 
 log = logging.getLogger(__name__)
@@ -67,6 +69,7 @@ class Robot:
     _identity_maps: bool = field(init=False, repr=False)
     _sign_list: list[float] = field(init=False, repr=False)
     _offset_list: list[float] = field(init=False, repr=False)
+    _joint_limits: JointLimits = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         pre = invert_pose(self.base @ self.srs.T_root_base)
@@ -77,6 +80,11 @@ class Robot:
         object.__setattr__(self, "_identity_maps", ident)
         object.__setattr__(self, "_sign_list", [float(v) for v in self.srs.sign])
         object.__setattr__(self, "_offset_list", [float(v) for v in self.srs.offset])
+        srs = self.srs
+        limits = JointLimits(
+            tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)
+        )
+        object.__setattr__(self, "_joint_limits", limits)
 
     # ------------------------------------------------------------------ kinematics
     @property
@@ -236,10 +244,13 @@ class Robot:
 
         Returns:
             IntervalSet of Ψ [rad] (eq. 34), or the per-joint dict.
-        """
-        from planner.robot.limits import joint_limit_intervals
 
-        return joint_limit_intervals(self, T, gc, per_joint=per_joint)
+        Raises:
+            UnreachableError: the pose is out of reach.
+        """
+        g = GC.coerce(gc)
+        terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+        return _limits.joint_limit_intervals(self._joint_limits, terms, g, per_joint=per_joint)
 
     # ------------------------------------------------------------------ helpers
     def _check_q(self, q: ArrayLike) -> FloatArray:
