@@ -49,6 +49,9 @@ class Robot:
         base: (4, 4) URDF root in the world frame.
         srs: the map onto the canonical chain of the paper.
         collision_error: why the collision geometry could not be loaded ("" if it was).
+
+    Immutable: the arrays are read-only copies of those given (writing raises ValueError), and
+    `model` / `collision_model` must not be modified.
     """
 
     model: Any
@@ -67,19 +70,26 @@ class Robot:
     _pre: FloatArray = field(init=False, repr=False)
     _post: FloatArray = field(init=False, repr=False)
     _identity_maps: bool = field(init=False, repr=False)
-    _sign_list: list[float] = field(init=False, repr=False)
-    _offset_list: list[float] = field(init=False, repr=False)
+    _sign_list: tuple[float, ...] = field(init=False, repr=False)
+    _offset_list: tuple[float, ...] = field(init=False, repr=False)
     _joint_limits: JointLimits = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        # Read-only copies: a robot is shared by threads, workers' caches and every caller.
+        for name in ("lower", "upper", "velocity_limits", "base"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
         pre = invert_pose(self.base @ self.srs.T_root_base)
         post = invert_pose(self.srs.T_flange_tip)
+        pre.setflags(write=False)
+        post.setflags(write=False)
         object.__setattr__(self, "_pre", pre)
         object.__setattr__(self, "_post", post)
         ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))
         object.__setattr__(self, "_identity_maps", ident)
-        object.__setattr__(self, "_sign_list", [float(v) for v in self.srs.sign])
-        object.__setattr__(self, "_offset_list", [float(v) for v in self.srs.offset])
+        object.__setattr__(self, "_sign_list", tuple(float(v) for v in self.srs.sign))
+        object.__setattr__(self, "_offset_list", tuple(float(v) for v in self.srs.offset))
         srs = self.srs
         limits = JointLimits(
             tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)

@@ -23,7 +23,7 @@ _EZ = np.array([0.0, 0.0, 1.0])
 
 @dataclass(frozen=True)
 class SRSMap:
-    """How a URDF chain maps onto the canonical SRS chain of the paper.
+    """How a URDF chain maps onto the canonical SRS chain of the paper (immutable).
 
     q_canonical = sign * q_urdf + offset (per joint); the URDF root holds the canonical base
     frame at `T_root_base`; the URDF tip frame is `T_flange_tip` in the canonical flange frame.
@@ -36,6 +36,8 @@ class SRSMap:
         T_flange_tip: (4, 4) tip frame in the canonical flange frame.
         link_in_frame: (8, 4, 4) URDF joint (link) frame j in canonical frame F_j, j = 0..7
             (j = 0: the root in canonical base frame 0).
+
+    The arrays are read-only copies of those given.
     """
 
     geometry: ChainGeometry
@@ -44,6 +46,13 @@ class SRSMap:
     T_root_base: FloatArray
     T_flange_tip: FloatArray
     link_in_frame: FloatArray
+
+    def __post_init__(self) -> None:
+        # Read-only copies: the map is shared by every user of the robot (and its threads).
+        for name in ("sign", "offset", "T_root_base", "T_flange_tip", "link_in_frame"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
 
     def to_canonical(self, q: ArrayLike) -> FloatArray:
         """URDF joint angles (..., 7) -> canonical joint angles."""
