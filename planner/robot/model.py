@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+import threading
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -22,6 +24,8 @@ from planner.robot.limits import JointLimits
 from planner.robot.srs import SRSMap, derive_srs_map
 
 log = logging.getLogger(__name__)
+
+_V = TypeVar("_V")
 
 
 def packaged_urdf(name: str = "iiwa14") -> Path:
@@ -51,7 +55,9 @@ class Robot:
         collision_error: why the collision geometry could not be loaded ("" if it was).
 
     Immutable: the arrays are read-only copies of those given (writing raises ValueError), and
-    `model` / `collision_model` must not be modified.
+    `model` / `collision_model` must not be modified. Thread-safe: every method may be called
+    from several threads at once (each thread gets its own Pinocchio data). Picklable, for worker
+    processes: the copy is rebuilt from the same fields (its `memo` starts empty).
     """
 
     model: Any
@@ -66,7 +72,10 @@ class Robot:
     srs: SRSMap
     collision_error: str
     _tip_id: int = field(repr=False)
-    _data: Any = field(repr=False)
+    _local: threading.local = field(init=False, repr=False)  # .data: this thread's pin.Data
+    _memo: dict[Hashable, Any] = field(init=False, repr=False)
+    _memo_lock: threading.Lock = field(init=False, repr=False)
+    _memo_key_locks: dict[Hashable, threading.RLock] = field(init=False, repr=False)
     _pre: FloatArray = field(init=False, repr=False)
     _post: FloatArray = field(init=False, repr=False)
     _identity_maps: bool = field(init=False, repr=False)
@@ -95,6 +104,50 @@ class Robot:
             tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)
         )
         object.__setattr__(self, "_joint_limits", limits)
+        object.__setattr__(self, "_local", threading.local())
+        object.__setattr__(self, "_memo", {})
+        object.__setattr__(self, "_memo_lock", threading.Lock())
+        object.__setattr__(self, "_memo_key_locks", {})
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Rebuilt from the constructor's fields: thread-local data and locks do not pickle.
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
+
+    def memo(self, key: Hashable, make: Callable[[], _V]) -> _V:
+        """Derived data of this robot, computed once per key by `make()` and kept with the robot.
+
+        For data other layers derive from the robot (e.g. collision geometry in their own
+        format), so that there is one cache per robot, living and dying with it. Thread-safe:
+        concurrent calls with the same key run `make` once and all return its value; calls with
+        other keys do not wait for it. If `make` raises, nothing is stored (the next call
+        retries). Values must be immutable (they are shared by every caller and thread); keys
+        should name their module, e.g. ``("planner.sets.collision", "world")``. A pickled copy
+        starts with an empty memo.
+        """
+        try:
+            return self._memo[key]  # type: ignore[no-any-return]
+        except KeyError:
+            pass
+        with self._memo_lock:
+            if key in self._memo:
+                return self._memo[key]  # type: ignore[no-any-return]
+            key_lock = self._memo_key_locks.setdefault(key, threading.RLock())
+        with key_lock:  # one computation per key; a make() that recurses on its key fails loudly
+            if key in self._memo:
+                return self._memo[key]  # type: ignore[no-any-return]
+            value = make()
+            with self._memo_lock:
+                self._memo[key] = value
+                del self._memo_key_locks[key]
+            return value
+
+    def _pin_data(self) -> Any:
+        """This thread's Pinocchio data (created on the thread's first call; ~70 us)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            data = self._local.data = self.model.createData()
+            return data
 
     # ------------------------------------------------------------------ kinematics
     @property
@@ -105,8 +158,9 @@ class Robot:
     def fk(self, q: ArrayLike) -> FloatArray:
         """Tip pose (4, 4) in the world frame by Pinocchio, for joint angles q (7,) [rad]."""
         q = self._check_q(q)
-        pin.framesForwardKinematics(self.model, self._data, q)
-        return self.base @ self._data.oMf[self._tip_id].homogeneous
+        data = self._pin_data()
+        pin.framesForwardKinematics(self.model, data, q)
+        return self.base @ data.oMf[self._tip_id].homogeneous
 
     def fk_batch(self, q: ArrayLike) -> FloatArray:
         """Tip poses (..., 4, 4) in the world frame, vectorised with numpy (canonical chain)."""
@@ -375,7 +429,6 @@ def load_robot(
         srs=srs,
         collision_error=geom_error,
         _tip_id=tip_id,
-        _data=data,
     )
 
 

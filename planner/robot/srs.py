@@ -54,6 +54,20 @@ class SRSMap:
             a.setflags(write=False)
             object.__setattr__(self, name, a)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Through the constructor, so that a pickled copy's arrays are read-only too.
+        return (
+            type(self),
+            (
+                self.geometry,
+                self.sign,
+                self.offset,
+                self.T_root_base,
+                self.T_flange_tip,
+                self.link_in_frame,
+            ),
+        )
+
     def to_canonical(self, q: ArrayLike) -> FloatArray:
         """URDF joint angles (..., 7) -> canonical joint angles."""
         return self.sign * np.asarray(q, dtype=float) + self.offset
