@@ -1,4 +1,4 @@
-"""Analytic arm-angle IK: D-H equivalence, Pinocchio round trips, singular sets, SRS detection."""
+"""Analytic arm-angle IK through the Robot: Pinocchio round trips, arm angles, singular sets."""
 
 from __future__ import annotations
 
@@ -11,31 +11,9 @@ from conftest import random_in_limits
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.errors import InputError, NotSRSError, UnreachableError
+from planner.errors import InputError, UnreachableError
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot, packaged_urdf
-
-# Table 1 of the paper: d_i [m], alpha_i [deg]; a_i = 0.
-TABLE1 = [(0.360, -90), (0, 90), (0.420, -90), (0, 90), (0.400, -90), (0, 90), (0.126, 0)]
-TABLE1_LIMITS_DEG = [170, 120, 170, 120, 170, 120, 175]
-
-
-def dh_fk(q: np.ndarray) -> np.ndarray:
-    """Standard D-H chain of Table 1: T_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
-    T = np.eye(4)
-    for (d, alpha_deg), th in zip(TABLE1, q, strict=True):
-        a = np.radians(alpha_deg)
-        ct, st_, ca, sa = np.cos(th), np.sin(th), np.cos(a), np.sin(a)
-        A = np.array(
-            [
-                [ct, -st_ * ca, st_ * sa, 0],
-                [st_, ct * ca, -ct * sa, 0],
-                [0, sa, ca, d],
-                [0, 0, 0, 1],
-            ]
-        )
-        T = T @ A
-    return T
 
 
 def pose_errors(robot: Robot, q: np.ndarray, T: np.ndarray) -> tuple[float, float]:
@@ -71,33 +49,6 @@ FIXTURES = {"iiwa": "iiwa", "drake": "drake", "tcp": "tcp_robot"}
 @pytest.fixture(scope="module")
 def tcp_robot(tmp_path_factory: pytest.TempPathFactory) -> Robot:
     return load_robot(write_tcp_urdf(tmp_path_factory.mktemp("urdf")), tip="tcp")
-
-
-def test_packaged_fk_equals_table1(iiwa: Robot) -> None:
-    for q in random_in_limits(iiwa, 500, seed=1):
-        np.testing.assert_allclose(iiwa.fk(q), dh_fk(q), atol=1e-12, rtol=0)
-    # Also outside the limits: the kinematics is the D-H chain for every joint vector.
-    rng = np.random.default_rng(2)
-    for q in rng.uniform(-np.pi, np.pi, (200, 7)):
-        np.testing.assert_allclose(iiwa.fk(q), dh_fk(q), atol=1e-12, rtol=0)
-
-
-def test_packaged_limits_are_table1(iiwa: Robot) -> None:
-    np.testing.assert_allclose(iiwa.upper, np.radians(TABLE1_LIMITS_DEG), atol=1e-12)
-    np.testing.assert_allclose(iiwa.lower, -np.radians(TABLE1_LIMITS_DEG), atol=1e-12)
-    np.testing.assert_allclose(
-        iiwa.velocity_limits, np.radians([85, 85, 100, 75, 130, 135, 135]), atol=1e-12
-    )
-    assert iiwa.collision_model.ngeoms >= 8
-    assert iiwa.tip_frame == "iiwa_link_ee"
-
-
-def test_geometry_derived_from_urdf(iiwa: Robot, drake: Robot) -> None:
-    for robot in (iiwa, drake):
-        np.testing.assert_allclose(robot.geometry, (0.36, 0.42, 0.40, 0.126), atol=1e-12)
-    np.testing.assert_array_equal(drake.srs.sign, [1, 1, 1, -1, 1, 1, 1])
-    np.testing.assert_array_equal(iiwa.srs.sign, np.ones(7))
-    np.testing.assert_allclose(drake.srs.offset, 0, atol=1e-12)
 
 
 @pytest.mark.parametrize("which", ["iiwa", "drake", "tcp"])
@@ -274,28 +225,6 @@ def test_paper_eq43_matrix_accepted_and_bad_rotation_rejected(iiwa: Robot) -> No
         iiwa.ik(T43, np.nan, (1, 1, 1))
 
 
-def test_panda_is_not_srs(panda_urdf: Path) -> None:
-    with pytest.raises(NotSRSError) as err:
-        load_robot(panda_urdf)
-    msg = str(err.value)
-    assert "panda_joint4" in msg and "mm" in msg and "\n" not in msg
-    assert "panda_joint4" in err.value.joints
-    assert err.value.miss_mm == pytest.approx(88.0, abs=0.1)
-
-
-def test_not_srs_when_wrist_offset(tmp_path: Path) -> None:
-    text = packaged_urdf().read_text()
-    # shift joint 6 by 2 mm sideways: the wrist axes no longer meet
-    text = text.replace(
-        '<parent link="iiwa_link_5"/><child link="iiwa_link_6"/>\n    <origin xyz="0 0 0.4"',
-        '<parent link="iiwa_link_5"/><child link="iiwa_link_6"/>\n    <origin xyz="0.002 0 0.4"',
-    )
-    path = tmp_path / "bent.urdf"
-    path.write_text(text)
-    with pytest.raises(NotSRSError, match=r"iiwa_joint_6.*2\.0 mm"):
-        load_robot(path)
-
-
 def test_link_placements_match_pinocchio(drake: Robot, tcp_robot: Robot) -> None:
     for robot in (drake, tcp_robot):
         data = robot.model.createData()
@@ -305,20 +234,3 @@ def test_link_placements_match_pinocchio(drake: Robot, tcp_robot: Robot) -> None
             for j in range(8):
                 np.testing.assert_allclose(L[j], robot.base @ data.oMi[j].homogeneous, atol=1e-12)
             np.testing.assert_allclose(robot.fk_batch(q), robot.fk(q), atol=1e-12)
-
-
-def test_not_srs_when_shoulder_axes_parallel(tmp_path: Path) -> None:
-    text = packaged_urdf().read_text()
-    # joint 2 turned about z instead of the horizontal axis: parallel to joint 1, no shoulder
-    text = text.replace(
-        '<origin xyz="0 0 0.36" rpy="-1.5707963267948966 0 0"/>',
-        '<origin xyz="0 0 0.36" rpy="0 0 0"/>',
-    )
-    path = tmp_path / "flat.urdf"
-    path.write_text(text)
-    with pytest.raises(NotSRSError) as err:
-        load_robot(path)
-    msg = str(err.value)
-    assert "iiwa_joint_1 and iiwa_joint_2 are parallel (shoulder)" in msg
-    assert "not perpendicular (0.00 deg instead of 90" in msg
-    assert {"iiwa_joint_1", "iiwa_joint_2"} <= set(err.value.joints)

@@ -1,4 +1,4 @@
-"""Robot model: immutability, thread safety, pickling, the memo."""
+"""Robot model: URDF loading against Table 1, immutability, thread safety, pickling, the memo."""
 
 from __future__ import annotations
 
@@ -17,7 +17,28 @@ from conftest import DRAKE_URDF, random_in_limits
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot
 
+# Table 1 of the paper: d_i [m], alpha_i [deg]; a_i = 0.
+TABLE1 = [(0.360, -90), (0, 90), (0.420, -90), (0, 90), (0.400, -90), (0, 90), (0.126, 0)]
+TABLE1_LIMITS_DEG = [170, 120, 170, 120, 170, 120, 175]
 N_THREADS = 4
+
+
+def dh_fk(q: np.ndarray) -> np.ndarray:
+    """Standard D-H chain of Table 1: T_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    T = np.eye(4)
+    for (d, alpha_deg), th in zip(TABLE1, q, strict=True):
+        a = np.radians(alpha_deg)
+        ct, st_, ca, sa = np.cos(th), np.sin(th), np.cos(a), np.sin(a)
+        A = np.array(
+            [
+                [ct, -st_ * ca, st_ * sa, 0],
+                [st_, ct * ca, -ct * sa, 0],
+                [0, sa, ca, d],
+                [0, 0, 0, 1],
+            ]
+        )
+        T = T @ A
+    return T
 
 
 def mounted_robot() -> Robot:
@@ -38,6 +59,25 @@ def fast_switching() -> Iterator[None]:
         yield
     finally:
         sys.setswitchinterval(old)
+
+
+def test_packaged_fk_equals_table1(iiwa: Robot) -> None:
+    for q in random_in_limits(iiwa, 500, seed=1):
+        np.testing.assert_allclose(iiwa.fk(q), dh_fk(q), atol=1e-12, rtol=0)
+    # Also outside the limits: the kinematics is the D-H chain for every joint vector.
+    rng = np.random.default_rng(2)
+    for q in rng.uniform(-np.pi, np.pi, (200, 7)):
+        np.testing.assert_allclose(iiwa.fk(q), dh_fk(q), atol=1e-12, rtol=0)
+
+
+def test_packaged_limits_are_table1(iiwa: Robot) -> None:
+    np.testing.assert_allclose(iiwa.upper, np.radians(TABLE1_LIMITS_DEG), atol=1e-12)
+    np.testing.assert_allclose(iiwa.lower, -np.radians(TABLE1_LIMITS_DEG), atol=1e-12)
+    np.testing.assert_allclose(
+        iiwa.velocity_limits, np.radians([85, 85, 100, 75, 130, 135, 135]), atol=1e-12
+    )
+    assert iiwa.collision_model.ngeoms >= 8
+    assert iiwa.tip_frame == "iiwa_link_ee"
 
 
 # ---------------------------------------------------------------------------------- immutable
