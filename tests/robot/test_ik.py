@@ -51,6 +51,7 @@ def tcp_robot(tmp_path_factory: pytest.TempPathFactory) -> Robot:
     return load_robot(write_tcp_urdf(tmp_path_factory.mktemp("urdf")), tip="tcp")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["iiwa", "drake", "tcp"])
 def test_round_trip_10000_poses_all_gc(which: str, request: pytest.FixtureRequest) -> None:
     robot: Robot = request.getfixturevalue(FIXTURES[which])

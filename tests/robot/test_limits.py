@@ -73,18 +73,28 @@ def _check_against_sampling(robot: Robot, T: np.ndarray, gc: GC, grid: np.ndarra
             assert not out, (gc, b, s)
 
 
-@pytest.mark.parametrize("which", ["iiwa", "drake"])
-def test_against_dense_sampling(which: str, request: pytest.FixtureRequest) -> None:
-    robot: Robot = request.getfixturevalue(which)
+def _check_poses_against_sampling(robot: Robot, n: int, seed: int) -> None:
     grid = np.linspace(-np.pi, np.pi, 3142)  # ~2e-3 rad apart
-    qs = random_in_limits(robot, 500, seed=21)
+    qs = random_in_limits(robot, n, seed=seed)
     n_nonempty = 0
     for q in qs:
         T = robot.fk(q)
         for gc in GC.all():
             _check_against_sampling(robot, T, gc, grid)
         n_nonempty += 1
-    assert n_nonempty == 500
+    assert n_nonempty == n
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_against_dense_sampling(which: str, request: pytest.FixtureRequest) -> None:
+    _check_poses_against_sampling(request.getfixturevalue(which), 500, seed=21)
+
+
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_against_dense_sampling_quick(which: str, request: pytest.FixtureRequest) -> None:
+    """The first poses of the slow oracle, so that `-m "not slow"` still checks some."""
+    _check_poses_against_sampling(request.getfixturevalue(which), 12, seed=21)
 
 
 def test_the_generating_configuration_is_inside(iiwa: Robot) -> None:
@@ -126,7 +136,9 @@ def test_unreachable_pose_raises(iiwa: Robot) -> None:
         iiwa.joint_limit_intervals(T, (1, 1, 1))
 
 
-def test_asymmetric_limits(tmp_path: pytest.TempPathFactory) -> None:
+@pytest.fixture(scope="module")
+def asym_robot(tmp_path_factory: pytest.TempPathFactory) -> Robot:
+    """The packaged iiwa with asymmetric limits on joints 2 and 3."""
     from planner.robot.model import load_robot, packaged_urdf
 
     text = packaged_urdf().read_text()
@@ -138,12 +150,25 @@ def test_asymmetric_limits(tmp_path: pytest.TempPathFactory) -> None:
         'lower="-2.9670597283903604" upper="2.9670597283903604" effort="176"',
         'lower="-1.0" upper="2.5" effort="176"',
     )
-    path = tmp_path / "asym.urdf"  # type: ignore[operator]
+    path = tmp_path_factory.mktemp("urdf") / "asym.urdf"
     path.write_text(text)
-    robot = load_robot(path)
+    return load_robot(path)
+
+
+def _check_asymmetric(robot: Robot, n: int) -> None:
     assert robot.lower[1] == pytest.approx(-0.5) and robot.upper[2] == pytest.approx(2.5)
     grid = np.linspace(-np.pi, np.pi, 3142)
-    for q in random_in_limits(robot, 60, seed=23):
+    for q in random_in_limits(robot, n, seed=23):
         T = robot.fk(q)
         for gc in GC.all():
             _check_against_sampling(robot, T, gc, grid)
+
+
+@pytest.mark.slow
+def test_asymmetric_limits(asym_robot: Robot) -> None:
+    _check_asymmetric(asym_robot, 60)
+
+
+def test_asymmetric_limits_quick(asym_robot: Robot) -> None:
+    """The first poses of the slow oracle, so that `-m "not slow"` still checks some."""
+    _check_asymmetric(asym_robot, 6)

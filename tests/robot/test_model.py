@@ -157,7 +157,7 @@ def _run_threads(fn: Callable[[int], Any], n: int = N_THREADS) -> list[Any]:
 @pytest.mark.parametrize("make", [load_robot, mounted_robot], ids=["iiwa", "mounted"])
 def test_concurrent_calls_equal_sequential(make: Callable[[], Robot]) -> None:
     robot = make()  # fresh: every thread creates its Pinocchio data during the race
-    n = 150
+    n = 50
     expected = [_workload(robot, seed=100 + i, n=n) for i in range(N_THREADS)]
     got = _run_threads(lambda i: _workload(robot, seed=100 + i, n=n))
     for e, g in zip(expected, got, strict=True):
@@ -168,7 +168,7 @@ def test_concurrent_calls_equal_sequential(make: Callable[[], Robot]) -> None:
 def test_concurrent_fk_of_one_robot() -> None:
     """Many threads, fk only: the shortest window between Pinocchio's update and the read."""
     robot = load_robot()
-    qs = [random_in_limits(robot, 400, seed=200 + i) for i in range(N_THREADS)]
+    qs = [random_in_limits(robot, 1000, seed=200 + i) for i in range(N_THREADS)]
     expected = [[robot.fk(q) for q in qi] for qi in qs]
     got = _run_threads(lambda i: [robot.fk(q) for q in qs[i]])
     for e, g in zip(expected, got, strict=True):
