@@ -15,13 +15,14 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import invert_pose
-from planner.errors import InputError, NotSRSError, PlannerError
+from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot import ik_scalar as _iks
 from planner.robot import limits as _limits
 from planner.robot.ik import GC, ChainGeometry, FloatArray
 from planner.robot.limits import JointLimits
 from planner.robot.srs import SRSMap, derive_srs_map
+from planner.robot.urdf import arm_chain, parse_urdf
 
 log = logging.getLogger(__name__)
 
@@ -324,21 +325,6 @@ class Robot:
         return q
 
 
-def _chain_joints(model: Any, frame_id: int) -> list[int]:
-    """Joint ids from the root to the frame's parent joint (excluding the universe)."""
-    chain = []
-    j = model.frames[frame_id].parentJoint
-    while j > 0:
-        chain.append(j)
-        j = model.parents[j]
-    return chain[::-1]
-
-
-def _is_revolute(jm: Any) -> bool:
-    name = jm.shortname()
-    return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
-
-
 def load_robot(
     urdf: str | Path | None = None, *, tip: str | None = None, base: ArrayLike | None = None
 ) -> Robot:
@@ -361,84 +347,24 @@ def load_robot(
         path = Path(urdf)
     if not path.is_file():
         raise PlannerError(f"urdf: file not found: {path}")
-    try:
-        full = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
-        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+    full = parse_urdf(path)
     base_T = np.eye(4) if base is None else _ik.check_pose(base)
-
-    if tip is None:
-        tip_id = _default_tip(full)
-        if tip_id is None:
-            raise NotSRSError(
-                f"not an SRS arm: {path.name} has no chain of 7 revolute joints", joints=[]
-            )
-    else:
-        if not full.existFrame(tip):
-            frames = ", ".join(f.name for f in full.frames if f.type == pin.BODY)
-            raise PlannerError(f"tip: no frame named {tip!r} in {path.name} (links: {frames})")
-        tip_id = full.getFrameId(tip)
-    chain = _chain_joints(full, tip_id)
-    names = [full.names[j] for j in chain]
-    non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
-    if non_rev or len(chain) != 7:
-        raise NotSRSError(
-            f"not an SRS arm: expected 7 revolute joints from the root to "
-            f"{full.frames[tip_id].name}, found {len(chain)}"
-            + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
-            joints=non_rev,
-        )
-    # package://name/... resolves against every folder above the URDF.
-    package_dirs = [str(p) for p in path.resolve().parents]
-    try:
-        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
-        geom_error = ""
-    except Exception as exc:  # a missing mesh must not block the IK
-        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
-        log.warning("no collision geometry for %s: %s", path.name, geom_error)
-    lock = [j for j in range(1, full.njoints) if j not in chain]
-    if lock:
-        model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
-    else:
-        model, geom = full, full_geom
-    data = model.createData()
-    tip_name = full.frames[tip_id].name
-    tip_id = model.getFrameId(tip_name)
-    q0 = np.zeros(model.nq)
-    pin.computeJointJacobians(model, data, q0)
-    pin.framesForwardKinematics(model, data, q0)
-    axes, points, jframes = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
-    for k in range(7):
-        J = pin.getJointJacobian(model, data, k + 1, pin.LOCAL_WORLD_ALIGNED)
-        w = J[3:, model.joints[k + 1].idx_v]
-        axes[k] = w / np.linalg.norm(w)
-        points[k] = data.oMi[k + 1].translation
-        jframes[k] = data.oMi[k + 1].homogeneous
-    srs = derive_srs_map(axes, points, jframes, data.oMf[tip_id].homogeneous, names)
+    arm = arm_chain(full, path, tip)
+    names = list(arm.joint_names)
+    srs = derive_srs_map(arm.axes, arm.points, arm.joint_frames, arm.tip_pose, names)
     log.debug("SRS map of %s: %s", path.name, srs)
+    model = arm.model
     return Robot(
         model=model,
-        collision_model=geom,
+        collision_model=arm.collision_model,
         urdf_path=path,
-        tip_frame=tip_name,
-        joint_names=tuple(names),
+        tip_frame=arm.tip_frame,
+        joint_names=arm.joint_names,
         lower=np.array(model.lowerPositionLimit, dtype=float),
         upper=np.array(model.upperPositionLimit, dtype=float),
         velocity_limits=np.array(model.velocityLimit, dtype=float),
         base=base_T,
         srs=srs,
-        collision_error=geom_error,
-        _tip_id=tip_id,
+        collision_error=arm.collision_error,
+        _tip_id=arm.tip_id,
     )
-
-
-def _default_tip(model: Any) -> int | None:
-    """The last body frame attached to the 7th revolute joint of a chain, if any."""
-    best = None
-    for fid, fr in enumerate(model.frames):
-        if fr.type != pin.BODY or fr.parentJoint == 0:
-            continue
-        chain = _chain_joints(model, fid)
-        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
-            best = fid
-    return best

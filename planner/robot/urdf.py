@@ -1,0 +1,154 @@
+"""URDF -> the 7-joint Pinocchio chain of an arm: its models, and its joint axes at q = 0."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from planner.errors import NotSRSError, PlannerError
+from planner.robot.ik import FloatArray
+
+log = logging.getLogger(__name__)
+
+
+class ArmChain(NamedTuple):
+    """The chain from the URDF root to the tip frame, other joints locked at zero.
+
+    Attributes:
+        model, collision_model: Pinocchio model and collision GeometryModel of the chain.
+        collision_error: why the collision geometry could not be loaded ("" if it was).
+        joint_names: the seven joint names, root first.
+        tip_frame, tip_id: the tip frame's name and id in `model`.
+        axes: (7, 3) unit joint axes in the root frame at q = 0.
+        points: (7, 3) joint frame origins [m] (a point on each axis) at q = 0.
+        joint_frames: (7, 4, 4) joint frames in the root frame at q = 0.
+        tip_pose: (4, 4) tip frame in the root frame at q = 0.
+    """
+
+    model: Any
+    collision_model: Any
+    collision_error: str
+    joint_names: tuple[str, ...]
+    tip_frame: str
+    tip_id: int
+    axes: FloatArray
+    points: FloatArray
+    joint_frames: FloatArray
+    tip_pose: FloatArray
+
+
+def parse_urdf(path: Path) -> Any:
+    """The full Pinocchio model of a URDF file.
+
+    Raises:
+        PlannerError: the file does not parse.
+    """
+    try:
+        full = pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
+        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+    return full
+
+
+def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
+    """The 7-revolute-joint chain of `full` (parsed from `path`) from the root to `tip`.
+
+    Args:
+        full: the URDF's full Pinocchio model (`parse_urdf`).
+        path: the URDF file (for messages, and to resolve meshes).
+        tip: frame that follows the path; None: the last body frame fixed to joint 7.
+
+    Raises:
+        PlannerError: the tip frame is unknown.
+        NotSRSError: the chain to the tip is not 7 revolute joints.
+    """
+    if tip is None:
+        tip_id = _default_tip(full)
+        if tip_id is None:
+            raise NotSRSError(
+                f"not an SRS arm: {path.name} has no chain of 7 revolute joints", joints=[]
+            )
+    else:
+        if not full.existFrame(tip):
+            frames = ", ".join(f.name for f in full.frames if f.type == pin.BODY)
+            raise PlannerError(f"tip: no frame named {tip!r} in {path.name} (links: {frames})")
+        tip_id = full.getFrameId(tip)
+    chain = _chain_joints(full, tip_id)
+    names = [full.names[j] for j in chain]
+    non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
+    if non_rev or len(chain) != 7:
+        raise NotSRSError(
+            f"not an SRS arm: expected 7 revolute joints from the root to "
+            f"{full.frames[tip_id].name}, found {len(chain)}"
+            + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
+            joints=non_rev,
+        )
+    # package://name/... resolves against every folder above the URDF.
+    package_dirs = [str(p) for p in path.resolve().parents]
+    try:
+        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
+        geom_error = ""
+    except Exception as exc:  # a missing mesh must not block the IK
+        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
+        log.warning("no collision geometry for %s: %s", path.name, geom_error)
+    lock = [j for j in range(1, full.njoints) if j not in chain]
+    if lock:
+        model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
+    else:
+        model, geom = full, full_geom
+    data = model.createData()
+    tip_name = full.frames[tip_id].name
+    tip_id = model.getFrameId(tip_name)
+    q0 = np.zeros(model.nq)
+    pin.computeJointJacobians(model, data, q0)
+    pin.framesForwardKinematics(model, data, q0)
+    axes, points, jframes = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
+    for k in range(7):
+        J = pin.getJointJacobian(model, data, k + 1, pin.LOCAL_WORLD_ALIGNED)
+        w = J[3:, model.joints[k + 1].idx_v]
+        axes[k] = w / np.linalg.norm(w)
+        points[k] = data.oMi[k + 1].translation
+        jframes[k] = data.oMi[k + 1].homogeneous
+    return ArmChain(
+        model,
+        geom,
+        geom_error,
+        tuple(names),
+        tip_name,
+        tip_id,
+        axes,
+        points,
+        jframes,
+        data.oMf[tip_id].homogeneous,
+    )
+
+
+def _chain_joints(model: Any, frame_id: int) -> list[int]:
+    """Joint ids from the root to the frame's parent joint (excluding the universe)."""
+    chain = []
+    j = model.frames[frame_id].parentJoint
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    return chain[::-1]
+
+
+def _is_revolute(jm: Any) -> bool:
+    name = jm.shortname()
+    return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
+
+
+def _default_tip(model: Any) -> int | None:
+    """The last body frame attached to the 7th revolute joint of a chain, if any."""
+    best = None
+    for fid, fr in enumerate(model.frames):
+        if fr.type != pin.BODY or fr.parentJoint == 0:
+            continue
+        chain = _chain_joints(model, fid)
+        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
+            best = fid
+    return best
