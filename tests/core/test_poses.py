@@ -134,6 +134,21 @@ def test_make_pose_and_inverse() -> None:
     )
 
 
+def test_invert_pose_is_batched_and_exact() -> None:
+    rng = np.random.default_rng(5)
+    T = make_pose(rng.normal(size=(24, 3)), random_rotations(24, seed=3)).reshape(2, 3, 4, 4, 4)
+    inv = invert_pose(T)
+    assert inv.shape == (2, 3, 4, 4, 4)
+    for idx in np.ndindex(2, 3, 4):
+        R, p = T[idx][:3, :3], T[idx][:3, 3]
+        np.testing.assert_array_equal(inv[idx], invert_pose(T[idx]))  # batch = one by one
+        np.testing.assert_array_equal(inv[idx][:3, :3], R.T)
+        np.testing.assert_array_equal(inv[idx][:3, 3], -R.T @ p)  # bit for bit
+        np.testing.assert_array_equal(inv[idx][3], [0, 0, 0, 1])
+    with pytest.raises(InputError, match="T"):
+        invert_pose(np.eye(3))
+
+
 def test_project_to_so3() -> None:
     R = random_rotations(1, seed=3)[0]
     np.testing.assert_allclose(project_to_so3(R), R, atol=1e-14)
