@@ -4,26 +4,29 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+import threading
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from planner.errors import InputError, NotSRSError, PlannerError
+from planner.core.poses import invert_pose
+from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
+from planner.robot import ik_scalar as _iks
+from planner.robot import limits as _limits
 from planner.robot.ik import GC, ChainGeometry, FloatArray
+from planner.robot.limits import JointLimits
+from planner.robot.srs import SRSMap, derive_srs_map
+from planner.robot.urdf import arm_chain, parse_urdf
 
 log = logging.getLogger(__name__)
 
-#: Distance [m] within which joint axes count as intersecting.
-AXIS_TOL_M = 1e-5
-#: Tolerance on |cos| between consecutive joint axes for them to count as perpendicular.
-PERP_TOL = 1e-6
-_EY = np.array([0.0, 1.0, 0.0])
-_EZ = np.array([0.0, 0.0, 1.0])
+_V = TypeVar("_V")
 
 
 def packaged_urdf(name: str = "iiwa14") -> Path:
@@ -31,201 +34,6 @@ def packaged_urdf(name: str = "iiwa14") -> Path:
     from planner.core.data import data_path
 
     return data_path("urdf", f"{name}.urdf")
-
-
-@dataclass(frozen=True)
-class SRSMap:
-    """How a URDF chain maps onto the canonical SRS chain of the paper.
-
-    q_canonical = sign * q_urdf + offset (per joint); the URDF root holds the canonical base
-    frame at `T_root_base`; the URDF tip frame is `T_flange_tip` in the canonical flange frame.
-
-    Attributes:
-        geometry: link lengths d_bs, d_se, d_ew, d_wt [m].
-        sign: (7,) ±1.
-        offset: (7,) [rad].
-        T_root_base: (4, 4) canonical base frame 0 in the URDF root frame.
-        T_flange_tip: (4, 4) tip frame in the canonical flange frame.
-        link_in_frame: (8, 4, 4) URDF joint (link) frame j in canonical frame F_j, j = 0..7
-            (j = 0: the root in canonical base frame 0).
-    """
-
-    geometry: ChainGeometry
-    sign: FloatArray
-    offset: FloatArray
-    T_root_base: FloatArray
-    T_flange_tip: FloatArray
-    link_in_frame: FloatArray
-
-    def to_canonical(self, q: ArrayLike) -> FloatArray:
-        """URDF joint angles (..., 7) -> canonical joint angles."""
-        return self.sign * np.asarray(q, dtype=float) + self.offset
-
-    def from_canonical(self, qc: ArrayLike) -> FloatArray:
-        """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
-        return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
-
-
-def _hom(R: FloatArray, p: ArrayLike) -> FloatArray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = p
-    return T
-
-
-def _inv(T: FloatArray) -> FloatArray:
-    Ti = np.eye(4)
-    Ti[:3, :3] = T[:3, :3].T
-    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
-    return Ti
-
-
-def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
-    """Distance between two lines and the midpoint of their closest points (None if parallel)."""
-    n = np.cross(a1, a2)
-    nn = float(np.linalg.norm(n))
-    d = p2 - p1
-    if nn < 1e-9:
-        return float(np.linalg.norm(d - (d @ a1) * a1)), None
-    dist = abs(float(d @ n)) / nn
-    # Solve p1 + t a1 ~ p2 + u a2 in the least-squares sense.
-    A = np.stack([a1, -a2], axis=1)
-    t, u = np.linalg.lstsq(A, d, rcond=None)[0]
-    return dist, 0.5 * (p1 + t * a1 + p2 + u * a2)
-
-
-def _offset_about(v: FloatArray, axis: str) -> float:
-    """Smallest rotation o about `axis` (z or y) turning the next canonical axis onto ±v.
-
-    For axis z the next axis is e_y (Rz(o) e_y = (-sin o, cos o, 0)); for axis y it is e_z
-    (Ry(o) e_z = (sin o, 0, cos o)). Returns o in (-pi/2, pi/2]; the next joint's sign is then
-    read from its own axis.
-    """
-    o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
-    if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
-        o = _ik.wrap(o + np.pi)
-    return float(o)
-
-
-def derive_srs_map(
-    axes: FloatArray,
-    points: FloatArray,
-    joint_frames: FloatArray,
-    tip: FloatArray,
-    names: list[str],
-) -> SRSMap:
-    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
-
-    Args:
-        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
-        points: (7, 3) a point on each axis [m] (the joint frame origin).
-        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
-        tip: (4, 4) tip frame in the root frame at q = 0.
-        names: the seven joint names, for error messages.
-
-    Raises:
-        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
-            or consecutive axes are not perpendicular; names the joints and the miss [mm].
-    """
-    problems: list[tuple[str, list[str], float]] = []
-
-    def meet(i: int, j: int, what: str) -> Any:
-        dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
-        pair = f"axes of {names[i]} and {names[j]}"
-        if pt is None:  # parallel lines never meet in one point, whatever their distance
-            problems.append((f"{pair} are parallel ({what})", [names[i], names[j]], dist * 1e3))
-        elif dist > AXIS_TOL_M:
-            msg = f"{pair} miss each other by {dist * 1e3:.1f} mm ({what})"
-            problems.append((msg, [names[i], names[j]], dist * 1e3))
-        return pt
-
-    for i in range(6):
-        c = abs(float(axes[i] @ axes[i + 1]))
-        if c > PERP_TOL:
-            problems.append(
-                (
-                    f"axes of {names[i]} and {names[i + 1]} are not perpendicular "
-                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg instead of 90; "
-                    f"{c * 1e3:.1f} mm off at 1 m)",
-                    [names[i], names[i + 1]],
-                    c * 1e3,
-                )
-            )
-    s12, s23 = meet(0, 1, "shoulder"), meet(1, 2, "shoulder")
-    e34, e45 = meet(2, 3, "elbow"), meet(3, 4, "elbow")
-    w56, w67 = meet(4, 5, "wrist"), meet(5, 6, "wrist")
-    for a, b, ja, what in ((s12, s23, (0, 1, 2), "shoulder"), (e34, e45, (2, 3, 4), "elbow"),
-                           (w56, w67, (4, 5, 6), "wrist")):  # fmt: skip
-        if a is not None and b is not None and np.linalg.norm(a - b) > AXIS_TOL_M:
-            problems.append(
-                (
-                    f"axes of {', '.join(names[k] for k in ja)} do not meet in one point "
-                    f"({what}; {np.linalg.norm(a - b) * 1e3:.1f} mm apart)",
-                    [names[k] for k in ja],
-                    float(np.linalg.norm(a - b)) * 1e3,
-                )
-            )
-    if problems:
-        joints = sorted({j for _, js, _ in problems for j in js}, key=names.index)
-        raise NotSRSError(
-            "not an SRS arm (spherical shoulder, revolute elbow, spherical wrist): "
-            + "; ".join(p[0] for p in problems),
-            joints=joints,
-            miss_mm=max(p[2] for p in problems),
-        )
-    S, E, W = 0.5 * (s12 + s23), 0.5 * (e34 + e45), 0.5 * (w56 + w67)
-    d_se, d_ew = float(np.linalg.norm(E - S)), float(np.linalg.norm(W - E))
-    if d_se < 1e-6 or d_ew < 1e-6:
-        raise NotSRSError(
-            "not an SRS arm: the elbow coincides with the "
-            + ("shoulder" if d_se < 1e-6 else "wrist"),
-            joints=[names[3]],
-            miss_mm=0.0,
-        )
-    # Canonical base frame: z along joint 1, origin = root origin projected on axis 1, x along the
-    # root x axis projected onto the plane normal to z (root y if x is parallel to z).
-    z0 = axes[0]
-    B = S - (S @ z0) * z0
-    x0 = np.eye(3)[0] - z0[0] * z0
-    if np.linalg.norm(x0) < 1e-6:
-        x0 = np.eye(3)[1] - z0[1] * z0
-    x0 /= np.linalg.norm(x0)
-    R0 = np.stack([x0, np.cross(z0, x0), z0], axis=1)
-    d_bs = float((S - B) @ z0)
-
-    sign = np.ones(7)
-    offset = np.zeros(7)
-    rot = [R0]  # rot[j]: canonical frame F_j's rotation at q_canonical = offset
-    for j in range(7):
-        R_prev = rot[j]
-        kind = "z" if j % 2 == 0 else "y"
-        canon_axis = R_prev @ (_EZ if kind == "z" else _EY)
-        sign[j] = 1.0 if axes[j] @ canon_axis > 0 else -1.0
-        if j in (0, 2, 4):  # choose the turn about this axis that aligns the next one
-            o = _offset_about(R_prev.T @ axes[j + 1], kind)
-        elif j == 1:  # the upper arm must point from S to E
-            u = R_prev.T @ (E - S) / d_se
-            o = float(np.arctan2(u[0], u[2]))
-        elif j == 3:  # the forearm must point from E to W
-            u = R_prev.T @ (W - E) / d_ew
-            o = float(np.arctan2(u[0], u[2]))
-        elif j == 5:
-            o = _offset_about(R_prev.T @ axes[6], "y")
-        else:
-            o = 0.0
-        offset[j] = o
-        R_j = R_prev @ (_ik.rot_z(o) if kind == "z" else _ik.rot_y(o))
-        rot.append(R_j)
-    T_rb = _hom(R0, B)
-    geo = ChainGeometry(d_bs, d_se, d_ew, float((tip[:3, 3] - W) @ rot[7][:, 2]))
-    frames = _ik.canonical_frames(offset, geo)  # in canonical base coordinates
-    frames_root = T_rb @ frames
-    link_in_frame = np.empty((8, 4, 4))
-    link_in_frame[0] = _inv(T_rb)
-    for j in range(7):
-        link_in_frame[j + 1] = _inv(frames_root[j]) @ joint_frames[j]
-    T_ft = _inv(frames_root[7]) @ tip
-    return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame)
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,6 +54,11 @@ class Robot:
         base: (4, 4) URDF root in the world frame.
         srs: the map onto the canonical chain of the paper.
         collision_error: why the collision geometry could not be loaded ("" if it was).
+
+    Immutable: the arrays are read-only copies of those given (writing raises ValueError), and
+    `model` / `collision_model` must not be modified. Thread-safe: every method may be called
+    from several threads at once (each thread gets its own Pinocchio data). Picklable, for worker
+    processes: the copy is rebuilt from the same fields (its `memo` starts empty).
     """
 
     model: Any
@@ -260,22 +73,82 @@ class Robot:
     srs: SRSMap
     collision_error: str
     _tip_id: int = field(repr=False)
-    _data: Any = field(repr=False)
+    _local: threading.local = field(init=False, repr=False)  # .data: this thread's pin.Data
+    _memo: dict[Hashable, Any] = field(init=False, repr=False)
+    _memo_lock: threading.Lock = field(init=False, repr=False)
+    _memo_key_locks: dict[Hashable, threading.RLock] = field(init=False, repr=False)
     _pre: FloatArray = field(init=False, repr=False)
     _post: FloatArray = field(init=False, repr=False)
     _identity_maps: bool = field(init=False, repr=False)
-    _sign_list: list[float] = field(init=False, repr=False)
-    _offset_list: list[float] = field(init=False, repr=False)
+    _sign_list: tuple[float, ...] = field(init=False, repr=False)
+    _offset_list: tuple[float, ...] = field(init=False, repr=False)
+    _joint_limits: JointLimits = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        pre = _inv(self.base @ self.srs.T_root_base)
-        post = _inv(self.srs.T_flange_tip)
+        # Read-only copies: a robot is shared by threads, workers' caches and every caller.
+        for name in ("lower", "upper", "velocity_limits", "base"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        pre = invert_pose(self.base @ self.srs.T_root_base)
+        post = invert_pose(self.srs.T_flange_tip)
+        pre.setflags(write=False)
+        post.setflags(write=False)
         object.__setattr__(self, "_pre", pre)
         object.__setattr__(self, "_post", post)
         ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))
         object.__setattr__(self, "_identity_maps", ident)
-        object.__setattr__(self, "_sign_list", [float(v) for v in self.srs.sign])
-        object.__setattr__(self, "_offset_list", [float(v) for v in self.srs.offset])
+        object.__setattr__(self, "_sign_list", tuple(float(v) for v in self.srs.sign))
+        object.__setattr__(self, "_offset_list", tuple(float(v) for v in self.srs.offset))
+        srs = self.srs
+        limits = JointLimits(
+            tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)
+        )
+        object.__setattr__(self, "_joint_limits", limits)
+        object.__setattr__(self, "_local", threading.local())
+        object.__setattr__(self, "_memo", {})
+        object.__setattr__(self, "_memo_lock", threading.Lock())
+        object.__setattr__(self, "_memo_key_locks", {})
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Rebuilt from the constructor's fields: thread-local data and locks do not pickle.
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
+
+    def memo(self, key: Hashable, make: Callable[[], _V]) -> _V:
+        """Derived data of this robot, computed once per key by `make()` and kept with the robot.
+
+        For data other layers derive from the robot (e.g. collision geometry in their own
+        format), so that there is one cache per robot, living and dying with it. Thread-safe:
+        concurrent calls with the same key run `make` once and all return its value; calls with
+        other keys do not wait for it. If `make` raises, nothing is stored (the next call
+        retries). Values must be immutable (they are shared by every caller and thread); keys
+        should name their module, e.g. ``("planner.sets.collision", "world")``. A pickled copy
+        starts with an empty memo.
+        """
+        try:
+            return self._memo[key]  # type: ignore[no-any-return]
+        except KeyError:
+            pass
+        with self._memo_lock:
+            if key in self._memo:
+                return self._memo[key]  # type: ignore[no-any-return]
+            key_lock = self._memo_key_locks.setdefault(key, threading.RLock())
+        with key_lock:  # one computation per key; a make() that recurses on its key fails loudly
+            if key in self._memo:
+                return self._memo[key]  # type: ignore[no-any-return]
+            value = make()
+            with self._memo_lock:
+                self._memo[key] = value
+                del self._memo_key_locks[key]
+            return value
+
+    def _pin_data(self) -> Any:
+        """This thread's Pinocchio data (created on the thread's first call; ~70 us)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            data = self._local.data = self.model.createData()
+            return data
 
     # ------------------------------------------------------------------ kinematics
     @property
@@ -286,8 +159,9 @@ class Robot:
     def fk(self, q: ArrayLike) -> FloatArray:
         """Tip pose (4, 4) in the world frame by Pinocchio, for joint angles q (7,) [rad]."""
         q = self._check_q(q)
-        pin.framesForwardKinematics(self.model, self._data, q)
-        return self.base @ self._data.oMf[self._tip_id].homogeneous
+        data = self._pin_data()
+        pin.framesForwardKinematics(self.model, data, q)
+        return self.base @ data.oMf[self._tip_id].homogeneous
 
     def fk_batch(self, q: ArrayLike) -> FloatArray:
         """Tip poses (..., 4, 4) in the world frame, vectorised with numpy (canonical chain)."""
@@ -327,8 +201,8 @@ class Robot:
         """
         if isinstance(psi, (float, int)) and math.isfinite(psi):
             g = GC.coerce(gc)
-            terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
-            qc = _ik.joints_scalar(terms, float(psi), g.arm, g.wrist)
+            terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+            qc = _iks.joints_scalar(terms, float(psi), g.arm, g.wrist)
             tau = 2.0 * math.pi
             return np.array(
                 [
@@ -345,8 +219,8 @@ class Robot:
                 raise InputError(f"pose: expected a 4x4 matrix, got shape {T.shape}")
             return self.ik_batch(T, psi_arr, gc)
         g = GC.coerce(gc)
-        terms = _ik.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
-        qc = _ik.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
+        terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+        qc = _iks.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
         return self.srs.from_canonical(qc)
 
     def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
@@ -435,10 +309,13 @@ class Robot:
 
         Returns:
             IntervalSet of Ψ [rad] (eq. 34), or the per-joint dict.
-        """
-        from planner.robot.limits import joint_limit_intervals
 
-        return joint_limit_intervals(self, T, gc, per_joint=per_joint)
+        Raises:
+            UnreachableError: the pose is out of reach.
+        """
+        g = GC.coerce(gc)
+        terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
+        return _limits.joint_limit_intervals(self._joint_limits, terms, g, per_joint=per_joint)
 
     # ------------------------------------------------------------------ helpers
     def _check_q(self, q: ArrayLike) -> FloatArray:
@@ -446,21 +323,6 @@ class Robot:
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             raise InputError(f"q: expected 7 finite joint angles, got {np.asarray(q).tolist()}")
         return q
-
-
-def _chain_joints(model: Any, frame_id: int) -> list[int]:
-    """Joint ids from the root to the frame's parent joint (excluding the universe)."""
-    chain = []
-    j = model.frames[frame_id].parentJoint
-    while j > 0:
-        chain.append(j)
-        j = model.parents[j]
-    return chain[::-1]
-
-
-def _is_revolute(jm: Any) -> bool:
-    name = jm.shortname()
-    return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
 
 
 def load_robot(
@@ -485,85 +347,24 @@ def load_robot(
         path = Path(urdf)
     if not path.is_file():
         raise PlannerError(f"urdf: file not found: {path}")
-    try:
-        full = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
-        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+    full = parse_urdf(path)
     base_T = np.eye(4) if base is None else _ik.check_pose(base)
-
-    if tip is None:
-        tip_id = _default_tip(full)
-        if tip_id is None:
-            raise NotSRSError(
-                f"not an SRS arm: {path.name} has no chain of 7 revolute joints", joints=[]
-            )
-    else:
-        if not full.existFrame(tip):
-            frames = ", ".join(f.name for f in full.frames if f.type == pin.BODY)
-            raise PlannerError(f"tip: no frame named {tip!r} in {path.name} (links: {frames})")
-        tip_id = full.getFrameId(tip)
-    chain = _chain_joints(full, tip_id)
-    names = [full.names[j] for j in chain]
-    non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
-    if non_rev or len(chain) != 7:
-        raise NotSRSError(
-            f"not an SRS arm: expected 7 revolute joints from the root to "
-            f"{full.frames[tip_id].name}, found {len(chain)}"
-            + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
-            joints=non_rev,
-        )
-    # package://name/... resolves against every folder above the URDF.
-    package_dirs = [str(p) for p in path.resolve().parents]
-    try:
-        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
-        geom_error = ""
-    except Exception as exc:  # a missing mesh must not block the IK
-        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
-        log.warning("no collision geometry for %s: %s", path.name, geom_error)
-    lock = [j for j in range(1, full.njoints) if j not in chain]
-    if lock:
-        model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
-    else:
-        model, geom = full, full_geom
-    data = model.createData()
-    tip_name = full.frames[tip_id].name
-    tip_id = model.getFrameId(tip_name)
-    q0 = np.zeros(model.nq)
-    pin.computeJointJacobians(model, data, q0)
-    pin.framesForwardKinematics(model, data, q0)
-    axes, points, jframes = np.empty((7, 3)), np.empty((7, 3)), np.empty((7, 4, 4))
-    for k in range(7):
-        J = pin.getJointJacobian(model, data, k + 1, pin.LOCAL_WORLD_ALIGNED)
-        w = J[3:, model.joints[k + 1].idx_v]
-        axes[k] = w / np.linalg.norm(w)
-        points[k] = data.oMi[k + 1].translation
-        jframes[k] = data.oMi[k + 1].homogeneous
-    srs = derive_srs_map(axes, points, jframes, data.oMf[tip_id].homogeneous, names)
+    arm = arm_chain(full, path, tip)
+    names = list(arm.joint_names)
+    srs = derive_srs_map(arm.axes, arm.points, arm.joint_frames, arm.tip_pose, names)
     log.debug("SRS map of %s: %s", path.name, srs)
+    model = arm.model
     return Robot(
         model=model,
-        collision_model=geom,
+        collision_model=arm.collision_model,
         urdf_path=path,
-        tip_frame=tip_name,
-        joint_names=tuple(names),
+        tip_frame=arm.tip_frame,
+        joint_names=arm.joint_names,
         lower=np.array(model.lowerPositionLimit, dtype=float),
         upper=np.array(model.upperPositionLimit, dtype=float),
         velocity_limits=np.array(model.velocityLimit, dtype=float),
         base=base_T,
         srs=srs,
-        collision_error=geom_error,
-        _tip_id=tip_id,
-        _data=data,
+        collision_error=arm.collision_error,
+        _tip_id=arm.tip_id,
     )
-
-
-def _default_tip(model: Any) -> int | None:
-    """The last body frame attached to the 7th revolute joint of a chain, if any."""
-    best = None
-    for fid, fr in enumerate(model.frames):
-        if fr.type != pin.BODY or fr.parentJoint == 0:
-            continue
-        chain = _chain_joints(model, fid)
-        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
-            best = fid
-    return best
