@@ -25,7 +25,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from planner.core.intervals import IntervalSet, arc, sinusoid_between, sinusoid_geq
+from planner.core.intervals import IntervalSet, arc
+from planner.core.sinusoid import sinusoid_between, sinusoid_geq
 from planner.robot import ik as _ik
 from planner.robot.ik import GC
 from planner.robot.ik_scalar import ScalarTerms

@@ -17,11 +17,9 @@ from planner.core.intervals import (
     TOL,
     IntervalSet,
     arc,
-    sinusoid_between,
-    sinusoid_geq,
-    sinusoid_geq_batch,
     wrap_angle,
 )
+from planner.core.sinusoid import sinusoid_between, sinusoid_geq, sinusoid_geq_batch
 from planner.errors import InputError, PlannerError
 
 PI = math.pi
