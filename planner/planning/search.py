@@ -34,7 +34,6 @@ __all__ = [
     "SearchSettings",
     "available_algorithms",
     "search_psi",
-    "straight_line_psi",
 ]
 
 logger = logging.getLogger(__name__)
@@ -315,50 +314,3 @@ def _sweep(checker: MotionChecker, seed_s: FloatArray, seed_psi: FloatArray) -> 
         if used > _SWEEP_STATES and k >= k_last:
             break
     return min(1.0, best)
-
-
-def straight_line_psi(
-    oracle: FeasibilityOracle, psi0: float, settings: SearchSettings | None = None
-) -> PsiPath:
-    """Baseline: Ψ held at psi0 for all s, checked every settings.s_resolution.
-
-    Args:
-        oracle: the feasible set.
-        psi0: the constant arm angle [rad].
-        settings: only s_resolution is used.
-
-    Returns:
-        The constant curve (wrapped psi0) if every checked state is feasible.
-
-    Raises:
-        InputError: psi0 not finite.
-        NoPlanError: s = the first s where the constant curve is infeasible (refined by
-            bisection between the last feasible and the first infeasible sample).
-    """
-    settings = SearchSettings() if settings is None else settings
-    p = wrap1(check_angle("psi0", psi0))
-    t0 = time.perf_counter()
-    checker = MotionChecker(oracle, settings)
-    n = max(1, math.ceil(1.0 / settings.s_resolution - 1e-9))
-    s = np.linspace(0.0, 1.0, n + 1)
-    ok = checker.valid_batch(s, np.full(s.size, p))
-    if ok.all():
-        return PsiPath(
-            s, np.full(s.size, p), "straight_line", time.perf_counter() - t0, checker.count
-        )
-    first = int(np.argmin(ok))
-    s_fail = float(s[first])
-    if first > 0:
-        lo, hi = float(s[first - 1]), s_fail
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            if checker.valid(mid, p):
-                lo = mid
-            else:
-                hi = mid
-        s_fail = hi
-    raise NoPlanError(
-        f"psi0: constant arm angle {p:.6g} rad leaves the feasible set at s = {s_fail:.6f}",
-        s=s_fail,
-        reason="straight line infeasible",
-    )

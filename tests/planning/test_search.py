@@ -26,7 +26,7 @@ from psi_maps import (
 )
 
 from planner.errors import InputError, NoPlanError
-from planner.planning.search import SearchSettings, search_psi, straight_line_psi
+from planner.planning.search import SearchSettings, search_psi
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -215,7 +215,7 @@ def test_no_nanobind_leaks_in_subprocess() -> None:
         """
         import numpy as np
         from planner.errors import NoPlanError
-        from planner.planning.search import SearchSettings, search_psi, straight_line_psi
+        from planner.planning.search import SearchSettings, search_psi
 
         class M:
             def __init__(self, gap):
@@ -255,28 +255,3 @@ def test_no_nanobind_leaks_in_subprocess() -> None:
     assert out.stdout.strip() == "done"  # nothing else printed (OMPL is silenced)
     assert "leaked" not in out.stderr
     assert out.stderr.strip() == ""
-
-
-# --------------------------------------------------------------------------------------------
-# straight-line baseline
-
-
-def test_straight_line_feasible() -> None:
-    oracle = corridor(lambda s: 0.3 * s, 0.5)
-    path = straight_line_psi(oracle, 0.1, SearchSettings())
-    assert path.planner_name == "straight_line"
-    assert np.all(path.psi == 0.1)
-    assert path.s[0] == 0.0 and path.s[-1] == 1.0
-    assert np.diff(path.s).max() <= SearchSettings().s_resolution + 1e-12
-
-
-def test_straight_line_reports_first_failing_s() -> None:
-    # |0 - 2 s| <= 0.5 fails for s > 0.25
-    oracle = corridor(lambda s: 2.0 * s, 0.5)
-    with pytest.raises(NoPlanError) as info:
-        straight_line_psi(oracle, 0.0, SearchSettings())
-    assert info.value.s == pytest.approx(0.25, abs=1e-6)
-    assert info.value.s > 0.25
-    with pytest.raises(NoPlanError) as info:
-        straight_line_psi(oracle, 2.5, SearchSettings())
-    assert info.value.s == 0.0
