@@ -98,7 +98,8 @@ def search_psi(
         The curve, Ψ unwrapped, from s = 0 to s = 1.
 
     Raises:
-        InputError: bad start_psi or a malformed oracle answer.
+        InputError: bad start_psi, a malformed oracle answer, or an algorithm the installed OMPL
+            bindings lack.
         NoPlanError: start_psi infeasible (s = 0), empty start set (s = 0) or goal set (s = 1),
             or no path within the time limit (reason ``no path found``; s = the largest s
             reachable from the start: the planners' furthest vertex connected to a start state,
@@ -107,6 +108,11 @@ def search_psi(
     settings = SearchSettings() if settings is None else settings
     if not isinstance(settings, SearchSettings):
         raise InputError(f"settings: expected SearchSettings, got {type(settings).__name__}")
+    if settings.algorithm not in available_algorithms():
+        raise InputError(
+            f"algorithm: {settings.algorithm!r} is not in the installed OMPL bindings (they "
+            f"offer: {', '.join(available_algorithms()) or 'none'})"
+        )
     t0 = time.perf_counter()
     checker = MotionChecker(oracle, settings)
     goal_pieces = check_pieces(oracle.goal_set(), "goal_set")

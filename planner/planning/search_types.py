@@ -76,7 +76,9 @@ class SearchSettings:
     Attributes:
         time_limit: wall-clock budget of the OMPL search [s] (restarts included; simplification
             and the final checks come on top).
-        algorithm: OMPL geometric planner name, one of :func:`available_algorithms`.
+        algorithm: OMPL geometric planner name, one of :data:`SUPPORTED_ALGORITHMS` (checked
+            here without importing OMPL; :func:`search_psi` checks that the installed bindings
+            have it).
         seed: seed of OMPL's RNG (restarts use derived seeds); same seed, same result as long as
             the search finishes before the time limit.
         max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
@@ -102,11 +104,10 @@ class SearchSettings:
             raise InputError(f"seed: expected an int, got {self.seed!r}")
         if not isinstance(self.simplify, bool | np.bool_):
             raise InputError(f"simplify: expected a bool, got {self.simplify!r}")
-        valid = available_algorithms()
-        if self.algorithm not in valid:
+        if self.algorithm not in SUPPORTED_ALGORITHMS:
             raise InputError(
                 f"algorithm: unknown OMPL planner {self.algorithm!r}, expected one of "
-                + ", ".join(valid)
+                + ", ".join(SUPPORTED_ALGORITHMS)
             )
 
 

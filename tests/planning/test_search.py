@@ -255,3 +255,14 @@ def test_no_nanobind_leaks_in_subprocess() -> None:
     assert out.stdout.strip() == "done"  # nothing else printed (OMPL is silenced)
     assert "leaked" not in out.stderr
     assert out.stderr.strip() == ""
+
+
+def test_algorithm_missing_from_the_bindings_is_reported_when_solving(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import planner.planning.search as search
+
+    settings = quick("PRM")  # accepted: PRM is a supported name
+    monkeypatch.setattr(search, "available_algorithms", lambda: ("RRTConnect",))
+    with pytest.raises(InputError, match="'PRM' is not in the installed OMPL bindings"):
+        search_psi(sine_map(), settings)

@@ -112,3 +112,20 @@ def test_psipath_densify_keeps_the_curve(steps: list[float], psi: list[float], d
     assert np.allclose(d.psi, p.psi_at(d.s), atol=1e-9)
     q = np.linspace(0.0, 1.0, 57)
     assert np.allclose(d.psi_at(q), p.psi_at(q), atol=1e-9)
+
+
+def test_importing_the_search_and_its_settings_does_not_import_ompl() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import planner.planning.search, planner.planning.smoothing\n"
+        "from planner.planning.search_types import SearchSettings\n"
+        "SearchSettings(algorithm='BITstar')\n"
+        "print('ompl' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "False"
