@@ -32,7 +32,7 @@ def test_tree_front_stops_at_the_empty_slice() -> None:
         checker, settings, [0.0], oracle.goal, sample_goal_states(checker, oracle.goal)
     )
     try:
-        assert not problem.solve(0.3, 0)
+        assert not problem.solve(2.0, 0)  # time, not a call count: generous on a loaded machine
         g = problem.graph()
         fs, _ = reached_front(g, g.starts)
     finally:
