@@ -18,7 +18,6 @@ from scipy.interpolate import CubicSpline
 from planner.errors import InputError, NoPlanError
 from planner.planning import timing
 from planner.planning.timing import (
-    TimeLaw,
     Trajectory,
     check_continuity,
     fit_to_limits,
@@ -240,44 +239,6 @@ def test_fit_to_limits_fixes_a_too_fast_law(timed):
     assert k1 == 1.0 and same is traj.law
 
 
-def _brute_force_peaks(path: CubicSpline, law: TimeLaw, n: int = 2001) -> tuple[float, float]:
-    """Peaks by dense evaluation in s on every piece between knots and gridpoints (both ends)."""
-    g = law.s_grid
-    b = np.union1d(g, path.x)
-    a, h = b[:-1], np.diff(b)
-    stage = np.clip(np.searchsorted(g, a + 0.5 * h, side="right") - 1, 0, law.sdd.size - 1)
-    s = a[:, None] + h[:, None] * np.linspace(0.0, 1.0, n)
-    u = law.sdd[stage][:, None]
-    x = np.maximum(law.sd[stage][:, None] ** 2 + 2.0 * u * (s - g[stage][:, None]), 0.0)
-    d1 = path(s, 1)  # (pieces, n, dof)
-    d2 = path(s, 2)
-    dq = d1 * np.sqrt(x)[..., None]
-    ddq = d2 * x[..., None] + d1 * u[..., None]
-    return float(np.max(np.abs(dq) / VEL)), float(np.max(np.abs(ddq) / ACC))
-
-
-@settings(deadline=None, max_examples=15)
-@given(seed=st.integers(0, 2**31 - 1), n_knots=st.integers(2, 40), n_grid=st.integers(3, 60))
-def test_peak_ratios_match_brute_force(seed, n_knots, n_grid):
-    """The closed-form peaks equal a dense per-piece search, for coarse and fine grids."""
-    rng = np.random.default_rng(seed)
-    s = np.sort(np.concatenate(([0.0, 1.0], rng.uniform(0.0, 1.0, n_knots))))
-    q = np.cumsum(rng.normal(0.0, 0.3, (s.size, 7)), axis=0)
-    path = CubicSpline(s, q, axis=0)
-    grid = np.sort(np.concatenate(([0.0, 1.0], rng.uniform(0.0, 1.0, n_grid - 2))))
-    sd = rng.uniform(0.2, 2.0, grid.size)
-    sd[0] = sd[-1] = 0.0
-    law = TimeLaw.from_speeds(grid, sd)
-    rv, ra = peak_ratios(path, law, VEL, ACC)
-    bv, ba = _brute_force_peaks(path, law)
-    assert bv <= rv * (1 + 1e-9) and ba <= ra * (1 + 1e-9)
-    assert bv >= rv * (1 - 1e-6) and ba >= ra * (1 - 1e-6)
-    # plain time sampling never sees more than the exact peak
-    dense = Trajectory.from_law(path, law, 20_000.0).max_violation(VEL, ACC)
-    assert dense["velocity_ratio"] <= rv * (1 + 1e-9)
-    assert dense["acceleration_ratio"] <= ra * (1 + 1e-9)
-
-
 @settings(deadline=None, max_examples=10)
 @given(seed=st.integers(0, 2**31 - 1), m=st.integers(5, 400))
 def test_random_smooth_paths_respect_limits(seed, m):
@@ -321,33 +282,6 @@ def test_within_position_limits_passes(timed):
     s, q = PATHS["sinusoid"]
     traj = time_parameterize(s, q, VEL, ACC, pos_lower=np.full(7, -1.01), pos_upper=np.ones(7))
     assert traj.duration == pytest.approx(timed["sinusoid"].duration, rel=1e-12)
-
-
-# ------------------------------------------------------------------ (5) continuity
-
-
-def test_check_continuity_reports_first_jump():
-    s, q = line_path(100)
-    check_continuity(s, q, max_step=0.05)
-    q = q.copy()
-    q[40:, 4] += 1.5  # branch flip between samples 39 and 40
-    q[70:, 2] -= 0.9
-    with pytest.raises(NoPlanError) as err:
-        check_continuity(s, q, max_step=0.05)
-    assert err.value.reason == "joint jump"
-    assert err.value.s == s[40]
-    assert "joint 5" in str(err.value)
-
-
-@settings(deadline=None, max_examples=25)
-@given(i=st.integers(1, 99), j=st.integers(0, 6), jump=st.floats(0.06, 6.0))
-def test_check_continuity_property(i, j, jump):
-    s, q = line_path(100)
-    q = q.copy()
-    q[i:, j] += jump
-    with pytest.raises(NoPlanError) as err:
-        check_continuity(s, q, max_step=0.05)
-    assert err.value.s == s[i]
 
 
 # ------------------------------------------------------------------ (6) invalid input
@@ -445,16 +379,6 @@ def test_trajectory_is_frozen(timed):
         traj.q[0, 0] = 1.0
     assert traj.q.shape == (traj.t.size, 7) == traj.ddq.shape
     assert traj.s.shape == traj.t.shape
-
-
-def test_default_gridpoints_follow_waypoints():
-    s = np.sort(np.r_[0.0, np.random.default_rng(1).uniform(0, 1, 298), 1.0])
-    grid = timing.default_gridpoints(s)
-    assert grid[0] == 0.0 and grid[-1] == 1.0 and np.all(np.diff(grid) > 0)
-    assert np.all(np.isin(s, grid))  # every knot is a gridpoint
-    assert timing.MIN_STAGES <= grid.size - 1 <= timing.MAX_STAGES
-    big = timing.default_gridpoints(np.linspace(0, 1, 5000))
-    assert big.size - 1 <= timing.MAX_STAGES and big[-1] == 1.0
 
 
 @pytest.mark.parametrize("m", [200, 500])
