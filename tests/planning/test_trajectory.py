@@ -52,3 +52,31 @@ def test_peak_ratios_match_brute_force(seed, n_knots, n_grid):
     dense = Trajectory.from_law(path, law, 20_000.0).max_violation(VEL, ACC)
     assert dense["velocity_ratio"] <= rv * (1 + 1e-9)
     assert dense["acceleration_ratio"] <= ra * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_time_law_agrees_with_toppras_const_accel_parametrizer(seed: int) -> None:
+    """TimeLaw.from_speeds is toppra's ParametrizeConstAccel: same stage accelerations, times and
+    s(t), ṡ(t) (to 1e-9), on uniform and very uneven grids, rest-to-rest or not."""
+    from toppra.parametrizer import ParametrizeConstAccel
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 400))
+    if seed % 2:
+        grid = np.linspace(0.0, 1.0, n)
+    else:
+        grid = np.concatenate(([0.0], np.sort(rng.uniform(0.0, 1.0, n - 2)), [1.0]))
+        grid = np.unique(grid)
+    sd = rng.uniform(0.05, 3.0, grid.size)
+    if seed < 4:
+        sd[0] = sd[-1] = 0.0
+    law = TimeLaw.from_speeds(grid, sd)
+    ref = ParametrizeConstAccel(None, grid, sd)
+    assert np.max(np.abs(law.t_grid - ref._ts)) < 1e-9
+    assert np.max(np.abs(law.sdd - ref._us)) < 1e-9 * max(1.0, np.max(np.abs(ref._us)))
+    assert abs(law.duration - ref.duration) < 1e-9
+    t = np.linspace(0.0, law.duration, 501)
+    s_ref, sd_ref, _ = ref._eval_params(t)
+    s, sdot, _ = law(t)
+    assert np.max(np.abs(s - s_ref)) < 1e-9
+    assert np.max(np.abs(sdot - sd_ref)) < 1e-9
