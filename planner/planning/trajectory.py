@@ -41,6 +41,11 @@ class TimeLaw:
     def from_speeds(cls, s_grid: ArrayLike, sd: ArrayLike) -> TimeLaw:
         """Build the law from path speeds at the gridpoints (toppra's ``sd_vec``).
 
+        The stage accelerations and gridpoint times are those of toppra's own
+        ``toppra.parametrizer.ParametrizeConstAccel`` (its ``_us`` and ``_ts``, computed in its
+        constructor: toppra 0.6.10 has no public accessor for them); the inputs are validated
+        here first, so that toppra never divides by a zero speed pair.
+
         Args:
             s_grid: (G,) strictly increasing gridpoints.
             sd: (G,) non-negative path speeds [1/s]; no two consecutive ones may both be zero.
@@ -66,8 +71,13 @@ class TimeLaw:
         if np.any(pair <= 0.0):
             i = int(np.argmax(pair <= 0.0))
             raise InputError(f"sd: path speed is zero at two consecutive gridpoints (stage {i})")
-        sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
-        t_grid = np.concatenate(([0.0], np.cumsum(2.0 * ds / pair)))
+        # local: importing toppra costs ~0.5 s (it imports matplotlib.pyplot)
+        from toppra.parametrizer import ParametrizeConstAccel
+
+        # The geometric path is only stored by the parametrizer (for its __call__): not needed.
+        ref = ParametrizeConstAccel(None, s_grid, sd)
+        sdd = np.asarray(ref._us, dtype=float)
+        t_grid = np.asarray(ref._ts, dtype=float)
         return cls(frozen(s_grid), frozen(sd), frozen(sdd), frozen(t_grid))
 
     @property
