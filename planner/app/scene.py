@@ -40,23 +40,58 @@ import logging
 import math
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 import yaml
 from numpy.typing import NDArray
 
 from planner.core.data import data_path
-from planner.core.poses import make_pose, quat_to_matrix, rpy_to_matrix
+from planner.core.schema import (
+    as_bool,
+    as_integer,
+    as_list,
+    as_mapping,
+    as_number,
+    as_string,
+    as_vector,
+    check_keys,
+    count_items,
+    fail,
+    identity_pose,
+    join_field,
+    parse_pose,
+    parse_rotation,
+    resolve_file,
+    show_value,
+)
 from planner.errors import InputError, PlannerError, SceneError
-from planner.planning.paths import PATH_TYPES, PathInputError, PathSpec
+from planner.planning.paths import PathSpec, parse_path_spec
 from planner.planning.search import available_algorithms
 from planner.sets.obstacles import OBSTACLE_TYPES, Obstacle, load_mesh
 
 logger = logging.getLogger(__name__)
+
+__all__ = [
+    "DEFAULT_ACCELERATION",
+    "DEFAULT_ROBOT",
+    "KNOWN_PLANNERS",
+    "LimitSettings",
+    "PlannerSettings",
+    "RobotSpec",
+    "Scene",
+    "TaskSpec",
+    "load_scene",
+    "packaged_scene_path",
+    "packaged_scenes",
+    "parse_path_spec",
+    "parse_pose",
+    "parse_rotation",
+    "parse_scene",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -87,184 +122,6 @@ _OBSTACLE_REQUIRED: dict[str, tuple[str, ...]] = {
     "mesh": ("file",),
 }
 
-_PATH_FIELDS: dict[str, tuple[str, ...]] = {
-    "line": ("from", "to"),
-    "circle": ("center", "normal", "radius", "angles", "orientation"),
-    "ellipse": ("center", "axes", "angles", "orientation"),
-    "waypoints": ("poses",),
-}
-_PATH_REQUIRED: dict[str, tuple[str, ...]] = {
-    "line": ("from", "to"),
-    "circle": ("center", "normal", "radius"),
-    "ellipse": ("center", "axes"),
-    "waypoints": ("poses",),
-}
-
-
-# --------------------------------------------------------------------------- value helpers
-
-
-def _show(value: Any) -> str:
-    """Short YAML-flavoured rendering of a value for error messages."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, Mapping):
-        text = "a mapping"
-    elif isinstance(value, (list, tuple)):
-        text = repr(list(value))
-    else:
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _items(n: int) -> str:
-    return f"{n} item" if n == 1 else f"{n} items"
-
-
-def _err(field_: str, message: str) -> NoReturn:
-    raise SceneError(message, field=field_)
-
-
-def _join(field_: str, key: str) -> str:
-    return f"{field_}.{key}" if field_ else key
-
-
-def _mapping(value: Any, field_: str) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        _err(field_, f"expected a mapping, got {_show(value)}")
-    return value
-
-
-def _check_keys(
-    data: Mapping[Any, Any], field_: str, allowed: Sequence[str], required: Sequence[str] = ()
-) -> None:
-    for key in data:
-        if key not in allowed:
-            _err(_join(field_, str(key)), f"unknown key (expected one of: {', '.join(allowed)})")
-    for key in required:
-        if data.get(key) is None:
-            _err(_join(field_, key), "required key is missing")
-
-
-def _number(
-    value: Any,
-    field_: str,
-    *,
-    gt: float | None = None,
-    ge: float | None = None,
-    le: float | None = None,
-) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(
-        value, (int, float, np.integer, np.floating)
-    ):
-        _err(field_, f"expected a number, got {_show(value)}")
-    x = float(value)
-    if not math.isfinite(x):
-        _err(field_, f"must be finite, got {x}")
-    if gt is not None and not x > gt:
-        _err(field_, f"must be > {gt:g}, got {x:g}")
-    if ge is not None and not x >= ge:
-        _err(field_, f"must be >= {ge:g}, got {x:g}")
-    if le is not None and not x <= le:
-        _err(field_, f"must be <= {le:g}, got {x:g}")
-    return x
-
-
-def _integer(value: Any, field_: str, *, ge: int | None = None) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        _err(field_, f"expected an integer, got {_show(value)}")
-    n = int(value)
-    if ge is not None and n < ge:
-        _err(field_, f"must be >= {ge}, got {n}")
-    return n
-
-
-def _boolean(value: Any, field_: str) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        _err(field_, f"expected true or false, got {_show(value)}")
-    return bool(value)
-
-
-def _string(value: Any, field_: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        _err(field_, f"expected a non-empty string, got {_show(value)}")
-    return value
-
-
-def _list(value: Any, field_: str, what: str) -> Sequence[Any]:
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if not isinstance(value, (list, tuple)):
-        _err(field_, f"expected a list of {what}, got {_show(value)}")
-    return value
-
-
-def _vector(value: Any, field_: str, n: int, **bounds: float) -> FloatArray:
-    items = _list(value, field_, f"{n} numbers")
-    if len(items) != n:
-        _err(field_, f"expected a list of {n} numbers, got {_items(len(items))}")
-    v = np.array([_number(x, f"{field_}[{i}]", **bounds) for i, x in enumerate(items)])
-    v.flags.writeable = False
-    return v
-
-
-def _rotation_entries(data: Mapping[str, Any], field_: str) -> FloatArray:
-    rpy, quat = data.get("rpy"), data.get("quat")
-    if rpy is not None and quat is not None:
-        _err(field_, "give either rpy or quat, not both")
-    if rpy is not None:
-        return rpy_to_matrix(_vector(rpy, _join(field_, "rpy"), 3))
-    if quat is not None:
-        q = _vector(quat, _join(field_, "quat"), 4)
-        try:
-            return quat_to_matrix(q)
-        except InputError:
-            _err(_join(field_, "quat"), f"quaternion has zero norm, got {q.tolist()}")
-    return np.eye(3)
-
-
-def parse_pose(value: Any, field_: str) -> FloatArray:
-    """POSE ``{xyz: [3], rpy: [3]}`` or ``{xyz: [3], quat: [x, y, z, w]}`` -> read-only (4, 4).
-
-    Raises:
-        SceneError: naming ``field_`` (or a sub-field) and the problem.
-    """
-    data = _mapping(value, field_)
-    _check_keys(data, field_, ("xyz", "rpy", "quat"))
-    xyz = data.get("xyz")
-    p = np.zeros(3) if xyz is None else _vector(xyz, _join(field_, "xyz"), 3)
-    T = make_pose(p, _rotation_entries(data, field_))
-    T.flags.writeable = False
-    return T
-
-
-def parse_rotation(value: Any, field_: str) -> FloatArray:
-    """ROT ``{rpy: [3]}`` or ``{quat: [x, y, z, w]}`` -> read-only (3, 3) rotation matrix."""
-    data = _mapping(value, field_)
-    _check_keys(data, field_, ("rpy", "quat"))
-    R = np.array(_rotation_entries(data, field_))
-    R.flags.writeable = False
-    return R
-
-
-def _identity_pose() -> FloatArray:
-    T = np.eye(4)
-    T.flags.writeable = False
-    return T
-
-
-def _resolve_file(value: Any, field_: str, base_dir: Path) -> Path:
-    name = _string(value, field_)
-    path = Path(name).expanduser()
-    if not path.is_absolute():
-        path = base_dir / path
-    path = path.resolve()
-    if not path.is_file():
-        _err(field_, f"file not found: {path}")
-    return path
-
 
 # --------------------------------------------------------------------------- dataclasses
 
@@ -285,7 +142,7 @@ class RobotSpec:
 
     urdf: str | Path = DEFAULT_ROBOT
     tip: str | None = None
-    base: FloatArray = field(default_factory=_identity_pose)
+    base: FloatArray = field(default_factory=identity_pose)
     margin: float = 0.0
     allowed_collision_pairs: tuple[tuple[str, str], ...] | None = None
     self_collision: bool = True
@@ -397,85 +254,92 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     f = "robot"
     if value is None:
         return RobotSpec()
-    data = _mapping(value, f)
-    _check_keys(
+    data = as_mapping(value, f)
+    check_keys(
         data, f, ("urdf", "tip", "base", "margin", "allowed_collision_pairs", "self_collision")
     )
     urdf: str | Path = DEFAULT_ROBOT
     if data.get("urdf") is not None:
-        name = _string(data["urdf"], "robot.urdf")
-        urdf = _resolve_file(name, "robot.urdf", base_dir) if _looks_like_path(name) else name
-    tip = None if data.get("tip") is None else _string(data["tip"], "robot.tip")
-    base = _identity_pose() if data.get("base") is None else parse_pose(data["base"], "robot.base")
-    margin = 0.0 if data.get("margin") is None else _number(data["margin"], "robot.margin", ge=0.0)
+        name = as_string(data["urdf"], "robot.urdf")
+        urdf = resolve_file(name, "robot.urdf", base_dir) if _looks_like_path(name) else name
+    tip = None if data.get("tip") is None else as_string(data["tip"], "robot.tip")
+    base = identity_pose() if data.get("base") is None else parse_pose(data["base"], "robot.base")
+    margin = (
+        0.0 if data.get("margin") is None else as_number(data["margin"], "robot.margin", ge=0.0)
+    )
     pairs: tuple[tuple[str, str], ...] | None = None
     raw_pairs = data.get("allowed_collision_pairs")
     if raw_pairs is not None:
         fp = "robot.allowed_collision_pairs"
-        items = _list(raw_pairs, fp, "[linkA, linkB] pairs")
+        items = as_list(raw_pairs, fp, "[linkA, linkB] pairs")
         out = []
         for i, pair in enumerate(items):
             fi = f"{fp}[{i}]"
-            two = _list(pair, fi, "2 link names")
+            two = as_list(pair, fi, "2 link names")
             if len(two) != 2:
-                _err(fi, f"expected a list of 2 link names, got {_items(len(two))}")
-            a, b = _string(two[0], f"{fi}[0]"), _string(two[1], f"{fi}[1]")
+                fail(fi, f"expected a list of 2 link names, got {count_items(len(two))}")
+            a, b = as_string(two[0], f"{fi}[0]"), as_string(two[1], f"{fi}[1]")
             if a == b:
-                _err(fi, f"a link cannot be paired with itself, got {a!r} twice")
+                fail(fi, f"a link cannot be paired with itself, got {a!r} twice")
             out.append((a, b))
         pairs = tuple(out)
     self_collision = (
         True
         if data.get("self_collision") is None
-        else _boolean(data["self_collision"], "robot.self_collision")
+        else as_bool(data["self_collision"], "robot.self_collision")
     )
     return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
 
 
 def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
-    data = _mapping(value, f)
+    data = as_mapping(value, f)
     otype = data.get("type")
     if otype is None:
         union = list(_OBSTACLE_COMMON)
         for names in _OBSTACLE_FIELDS.values():
             union += [n for n in names if n not in union]
-        _check_keys(data, f, union)
-        _err(_join(f, "type"), f"required key is missing (one of: {', '.join(OBSTACLE_TYPES)})")
-    if not isinstance(otype, str) or otype not in OBSTACLE_TYPES:
-        _err(
-            _join(f, "type"),
-            f"unknown obstacle type {_show(otype)} (expected one of: {', '.join(OBSTACLE_TYPES)})",
+        check_keys(data, f, union)
+        fail(
+            join_field(f, "type"), f"required key is missing (one of: {', '.join(OBSTACLE_TYPES)})"
         )
-    _check_keys(
+    if not isinstance(otype, str) or otype not in OBSTACLE_TYPES:
+        fail(
+            join_field(f, "type"),
+            f"unknown obstacle type {show_value(otype)} (expected one of: "
+            f"{', '.join(OBSTACLE_TYPES)})",
+        )
+    check_keys(
         data, f, _OBSTACLE_COMMON + _OBSTACLE_FIELDS[otype], ("name", *_OBSTACLE_REQUIRED[otype])
     )
-    name = _string(data["name"], _join(f, "name"))
+    name = as_string(data["name"], join_field(f, "name"))
     pose = (
-        _identity_pose() if data.get("pose") is None else parse_pose(data["pose"], _join(f, "pose"))
+        identity_pose()
+        if data.get("pose") is None
+        else parse_pose(data["pose"], join_field(f, "pose"))
     )
     kw: dict[str, Any] = {}
     if otype == "box":
-        sz = _vector(data["size"], _join(f, "size"), 3, gt=0.0)
+        sz = as_vector(data["size"], join_field(f, "size"), 3, gt=0.0)
         kw["size"] = (float(sz[0]), float(sz[1]), float(sz[2]))
     if otype in ("cylinder", "sphere", "capsule"):
-        kw["radius"] = _number(data["radius"], _join(f, "radius"), gt=0.0)
+        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), gt=0.0)
     if otype in ("cylinder", "capsule"):
-        kw["length"] = _number(data["length"], _join(f, "length"), gt=0.0)
+        kw["length"] = as_number(data["length"], join_field(f, "length"), gt=0.0)
     if otype == "mesh":
-        path = _resolve_file(data["file"], _join(f, "file"), base_dir)
+        path = resolve_file(data["file"], join_field(f, "file"), base_dir)
         raw = data.get("scale")
         if raw is None:
             scale = (1.0, 1.0, 1.0)
         elif isinstance(raw, (list, tuple, np.ndarray)):
-            sv = _vector(raw, _join(f, "scale"), 3, gt=0.0)
+            sv = as_vector(raw, join_field(f, "scale"), 3, gt=0.0)
             scale = (float(sv[0]), float(sv[1]), float(sv[2]))
         else:
-            k = _number(raw, _join(f, "scale"), gt=0.0)
+            k = as_number(raw, join_field(f, "scale"), gt=0.0)
             scale = (k, k, k)
         try:
             vertices, faces = load_mesh(path, scale)
         except InputError as exc:
-            _err(_join(f, "file"), str(exc))
+            fail(join_field(f, "file"), str(exc))
         kw.update(file=path, scale=scale, vertices=vertices, faces=faces)
     return Obstacle(name=name, type=otype, pose=pose, **kw)
 
@@ -483,13 +347,13 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
 def _parse_obstacles(value: Any, base_dir: Path) -> tuple[Obstacle, ...]:
     if value is None:
         return ()
-    items = _list(value, "obstacles", "obstacles")
+    items = as_list(value, "obstacles", "obstacles")
     out: list[Obstacle] = []
     seen: dict[str, int] = {}
     for i, item in enumerate(items):
         obs = _parse_obstacle(item, f"obstacles[{i}]", base_dir)
         if obs.name in seen:
-            _err(
+            fail(
                 f"obstacles[{i}].name",
                 f"duplicate obstacle name {obs.name!r} (also obstacles[{seen[obs.name]}])",
             )
@@ -498,81 +362,15 @@ def _parse_obstacles(value: Any, base_dir: Path) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def _angles(value: Any, f: str) -> tuple[float, float]:
-    a = _vector(value, f, 2)
-    return float(a[0]), float(a[1])
-
-
-def parse_path_spec(value: Any, field_: str = "task.path") -> PathSpec:
-    """Validate a ``task.path`` mapping (see :mod:`planning.paths`) into a :class:`PathSpec`.
-
-    The path object is built once here, so geometric errors (parallel ellipse axes, identical
-    line endpoints, ...) surface as SceneErrors too; ``spec.build()`` returns it.
-
-    Raises:
-        SceneError: naming ``field_.<key>`` and the problem.
-    """
-    data = _mapping(value, field_)
-    ptype = data.get("type")
-    if ptype is None:
-        union = ["type"]
-        for names in _PATH_FIELDS.values():
-            union += [n for n in names if n not in union]
-        _check_keys(data, field_, union)
-        _err(_join(field_, "type"), f"required key is missing (one of: {', '.join(PATH_TYPES)})")
-    if not isinstance(ptype, str) or ptype not in PATH_TYPES:
-        _err(
-            _join(field_, "type"),
-            f"unknown path type {_show(ptype)} (expected one of: {', '.join(PATH_TYPES)})",
-        )
-    _check_keys(data, field_, ("type", *_PATH_FIELDS[ptype]), _PATH_REQUIRED[ptype])
-
-    def sub(key: str) -> str:
-        return _join(field_, key)
-
-    params: dict[str, Any] = {}
-    if ptype == "line":
-        params["start"] = parse_pose(data["from"], sub("from"))
-        params["end"] = parse_pose(data["to"], sub("to"))
-    elif ptype in ("circle", "ellipse"):
-        params["center"] = _vector(data["center"], sub("center"), 3)
-        if ptype == "circle":
-            params["normal"] = _vector(data["normal"], sub("normal"), 3)
-            params["radius"] = _number(data["radius"], sub("radius"), gt=0.0)
-        else:
-            axes = _list(data["axes"], sub("axes"), "two 3-vectors [u, v]")
-            if len(axes) != 2:
-                _err(sub("axes"), f"expected two 3-vectors [u, v], got {_items(len(axes))}")
-            params["axes"] = np.stack(
-                [_vector(axes[i], f"{sub('axes')}[{i}]", 3) for i in range(2)]
-            )
-        if data.get("angles") is not None:
-            params["angles"] = _angles(data["angles"], sub("angles"))
-        if data.get("orientation") is not None:
-            params["orientation"] = parse_rotation(data["orientation"], sub("orientation"))
-    else:
-        poses = _list(data["poses"], sub("poses"), "poses")
-        if len(poses) < 2:
-            _err(sub("poses"), f"need at least 2 poses, got {len(poses)}")
-        params["poses"] = np.stack(
-            [parse_pose(p, f"{sub('poses')}[{i}]") for i, p in enumerate(poses)]
-        )
-    try:
-        path = PATH_TYPES[ptype](**params)
-    except PathInputError as exc:
-        _err(_join(field_, exc.key) if exc.key else field_, exc.detail)
-    return PathSpec(ptype, params, path)
-
-
 def _parse_task(value: Any) -> TaskSpec | None:
     f = "task"
     if value is None:
         return None
-    data = _mapping(value, f)
-    _check_keys(data, f, ("path", "goal", "gc", "start_psi"))
+    data = as_mapping(value, f)
+    check_keys(data, f, ("path", "goal", "gc", "start_psi"))
     has_path, has_goal = data.get("path") is not None, data.get("goal") is not None
     if has_path == has_goal:
-        _err(
+        fail(
             f,
             "give exactly one of 'path' (path following) or 'goal' (reach)"
             + (", not both" if has_path else ""),
@@ -581,21 +379,21 @@ def _parse_task(value: Any) -> TaskSpec | None:
     goal = parse_pose(data["goal"], "task.goal") if has_goal else None
     gc: tuple[int, int, int] | None = None
     if data.get("gc") is not None:
-        items = _list(data["gc"], "task.gc", "3 signs (+1 or -1)")
+        items = as_list(data["gc"], "task.gc", "3 signs (+1 or -1)")
         if len(items) != 3:
-            _err("task.gc", f"expected a list of 3 signs (+1 or -1), got {_items(len(items))}")
+            fail("task.gc", f"expected a list of 3 signs (+1 or -1), got {count_items(len(items))}")
         signs = []
         for i, x in enumerate(items):
-            v = _number(x, f"task.gc[{i}]")
+            v = as_number(x, f"task.gc[{i}]")
             if v not in (1.0, -1.0):
-                _err(f"task.gc[{i}]", f"must be 1 or -1, got {_show(x)}")
+                fail(f"task.gc[{i}]", f"must be 1 or -1, got {show_value(x)}")
             signs.append(int(v))
         gc = (signs[0], signs[1], signs[2])
     start_psi = None
     if data.get("start_psi") is not None:
-        psi = _number(data["start_psi"], "task.start_psi")
+        psi = as_number(data["start_psi"], "task.start_psi")
         if abs(psi) > math.pi + 1e-9:
-            _err("task.start_psi", f"must be in [-pi, pi], got {psi:g}")
+            fail("task.start_psi", f"must be in [-pi, pi], got {psi:g}")
         start_psi = min(max(psi, -math.pi), math.pi)
     return TaskSpec(path=path, goal=goal, gc=gc, start_psi=start_psi)
 
@@ -604,25 +402,25 @@ def _parse_planner(value: Any) -> PlannerSettings:
     f = "planner"
     if value is None:
         return PlannerSettings()
-    data = _mapping(value, f)
-    _check_keys(data, f, ("time_limit", "algorithm", "seed", "max_dpsi_ds", "s_resolution"))
+    data = as_mapping(value, f)
+    check_keys(data, f, ("time_limit", "algorithm", "seed", "max_dpsi_ds", "s_resolution"))
     kw: dict[str, Any] = {}
     if data.get("time_limit") is not None:
-        kw["time_limit"] = _number(data["time_limit"], "planner.time_limit", gt=0.0)
+        kw["time_limit"] = as_number(data["time_limit"], "planner.time_limit", gt=0.0)
     if data.get("algorithm") is not None:
-        alg = _string(data["algorithm"], "planner.algorithm")
+        alg = as_string(data["algorithm"], "planner.algorithm")
         if alg not in KNOWN_PLANNERS:
-            _err(
+            fail(
                 "planner.algorithm",
                 f"unknown planner {alg!r} (expected one of: {', '.join(KNOWN_PLANNERS)})",
             )
         kw["algorithm"] = alg
     if data.get("seed") is not None:
-        kw["seed"] = _integer(data["seed"], "planner.seed", ge=0)
+        kw["seed"] = as_integer(data["seed"], "planner.seed", ge=0)
     if data.get("max_dpsi_ds") is not None:
-        kw["max_dpsi_ds"] = _number(data["max_dpsi_ds"], "planner.max_dpsi_ds", gt=0.0)
+        kw["max_dpsi_ds"] = as_number(data["max_dpsi_ds"], "planner.max_dpsi_ds", gt=0.0)
     if data.get("s_resolution") is not None:
-        kw["s_resolution"] = _number(data["s_resolution"], "planner.s_resolution", gt=0.0, le=1.0)
+        kw["s_resolution"] = as_number(data["s_resolution"], "planner.s_resolution", gt=0.0, le=1.0)
     return PlannerSettings(**kw)
 
 
@@ -630,18 +428,18 @@ def _parse_limits(value: Any) -> LimitSettings:
     f = "limits"
     if value is None:
         return LimitSettings()
-    data = _mapping(value, f)
-    _check_keys(data, f, ("velocity_scale", "acceleration", "control_rate"))
+    data = as_mapping(value, f)
+    check_keys(data, f, ("velocity_scale", "acceleration", "control_rate"))
     kw: dict[str, Any] = {}
     if data.get("velocity_scale") is not None:
-        kw["velocity_scale"] = _number(
+        kw["velocity_scale"] = as_number(
             data["velocity_scale"], "limits.velocity_scale", gt=0.0, le=1.0
         )
     if data.get("acceleration") is not None:
-        acc = _vector(data["acceleration"], "limits.acceleration", 7, gt=0.0)
+        acc = as_vector(data["acceleration"], "limits.acceleration", 7, gt=0.0)
         kw["acceleration"] = tuple(float(x) for x in acc)
     if data.get("control_rate") is not None:
-        kw["control_rate"] = _number(data["control_rate"], "limits.control_rate", gt=0.0)
+        kw["control_rate"] = as_number(data["control_rate"], "limits.control_rate", gt=0.0)
     return LimitSettings(**kw)
 
 
@@ -657,9 +455,9 @@ def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> 
         SceneError: naming the offending field and the problem.
     """
     if not isinstance(data, Mapping):
-        raise SceneError(f"top level of a scene must be a mapping, got {_show(data)}")
+        raise SceneError(f"top level of a scene must be a mapping, got {show_value(data)}")
     top: Mapping[str, Any] = data
-    _check_keys(top, "", ("robot", "obstacles", "task", "planner", "limits"))
+    check_keys(top, "", ("robot", "obstacles", "task", "planner", "limits"))
     base = Path(base_dir).expanduser().resolve()
     return Scene(
         robot=_parse_robot(top.get("robot"), base),
@@ -736,7 +534,7 @@ def load_scene(path: Path | str) -> Scene:
     if data is None:
         raise SceneError(f"{p}: empty scene file")
     if not isinstance(data, Mapping):
-        raise SceneError(f"{p}: top level of a scene must be a mapping, got {_show(data)}")
+        raise SceneError(f"{p}: top level of a scene must be a mapping, got {show_value(data)}")
     return parse_scene(data, p.parent, source=p)
 
 
