@@ -39,7 +39,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,7 +48,9 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from planner.core.data import data_path
+from planner.app.packaged import packaged_scene_path, packaged_scenes
+from planner.app.scene_obstacles import parse_obstacles
+from planner.app.yaml_loader import load_yaml_text, yaml_error_line
 from planner.core.schema import (
     as_bool,
     as_integer,
@@ -62,16 +63,15 @@ from planner.core.schema import (
     count_items,
     fail,
     identity_pose,
-    join_field,
     parse_pose,
     parse_rotation,
     resolve_file,
     show_value,
 )
-from planner.errors import InputError, PlannerError, SceneError
+from planner.errors import SceneError
 from planner.planning.paths import PathSpec, parse_path_spec
 from planner.planning.search import available_algorithms
-from planner.sets.obstacles import OBSTACLE_TYPES, Obstacle, load_mesh
+from planner.sets.obstacles import Obstacle
 
 logger = logging.getLogger(__name__)
 
@@ -104,23 +104,6 @@ DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72
 
 #: Default robot model (packaged name).
 DEFAULT_ROBOT = "iiwa14"
-
-
-_OBSTACLE_COMMON = ("name", "type", "pose")
-_OBSTACLE_FIELDS: dict[str, tuple[str, ...]] = {
-    "box": ("size",),
-    "cylinder": ("radius", "length"),
-    "sphere": ("radius",),
-    "capsule": ("radius", "length"),
-    "mesh": ("file", "scale"),
-}
-_OBSTACLE_REQUIRED: dict[str, tuple[str, ...]] = {
-    "box": ("size",),
-    "cylinder": ("radius", "length"),
-    "sphere": ("radius",),
-    "capsule": ("radius", "length"),
-    "mesh": ("file",),
-}
 
 
 # --------------------------------------------------------------------------- dataclasses
@@ -291,77 +274,6 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
 
 
-def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
-    data = as_mapping(value, f)
-    otype = data.get("type")
-    if otype is None:
-        union = list(_OBSTACLE_COMMON)
-        for names in _OBSTACLE_FIELDS.values():
-            union += [n for n in names if n not in union]
-        check_keys(data, f, union)
-        fail(
-            join_field(f, "type"), f"required key is missing (one of: {', '.join(OBSTACLE_TYPES)})"
-        )
-    if not isinstance(otype, str) or otype not in OBSTACLE_TYPES:
-        fail(
-            join_field(f, "type"),
-            f"unknown obstacle type {show_value(otype)} (expected one of: "
-            f"{', '.join(OBSTACLE_TYPES)})",
-        )
-    check_keys(
-        data, f, _OBSTACLE_COMMON + _OBSTACLE_FIELDS[otype], ("name", *_OBSTACLE_REQUIRED[otype])
-    )
-    name = as_string(data["name"], join_field(f, "name"))
-    pose = (
-        identity_pose()
-        if data.get("pose") is None
-        else parse_pose(data["pose"], join_field(f, "pose"))
-    )
-    kw: dict[str, Any] = {}
-    if otype == "box":
-        sz = as_vector(data["size"], join_field(f, "size"), 3, gt=0.0)
-        kw["size"] = (float(sz[0]), float(sz[1]), float(sz[2]))
-    if otype in ("cylinder", "sphere", "capsule"):
-        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), gt=0.0)
-    if otype in ("cylinder", "capsule"):
-        kw["length"] = as_number(data["length"], join_field(f, "length"), gt=0.0)
-    if otype == "mesh":
-        path = resolve_file(data["file"], join_field(f, "file"), base_dir)
-        raw = data.get("scale")
-        if raw is None:
-            scale = (1.0, 1.0, 1.0)
-        elif isinstance(raw, (list, tuple, np.ndarray)):
-            sv = as_vector(raw, join_field(f, "scale"), 3, gt=0.0)
-            scale = (float(sv[0]), float(sv[1]), float(sv[2]))
-        else:
-            k = as_number(raw, join_field(f, "scale"), gt=0.0)
-            scale = (k, k, k)
-        try:
-            vertices, faces = load_mesh(path, scale)
-        except InputError as exc:
-            fail(join_field(f, "file"), str(exc))
-        kw.update(file=path, scale=scale, vertices=vertices, faces=faces)
-    return Obstacle(name=name, type=otype, pose=pose, **kw)
-
-
-def _parse_obstacles(value: Any, base_dir: Path) -> tuple[Obstacle, ...]:
-    if value is None:
-        return ()
-    items = as_list(value, "obstacles", "obstacles")
-    out: list[Obstacle] = []
-    seen: dict[str, int] = {}
-    for i, item in enumerate(items):
-        obs = _parse_obstacle(item, f"obstacles[{i}]", base_dir)
-        if obs.name in seen:
-            fail(
-                f"obstacles[{i}].name",
-                f"duplicate obstacle name {obs.name!r} (also obstacles[{seen[obs.name]}])",
-            )
-        seen[obs.name] = i
-        out.append(obs)
-    return tuple(out)
-
-
 def _parse_task(value: Any) -> TaskSpec | None:
     f = "task"
     if value is None:
@@ -461,53 +373,12 @@ def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> 
     base = Path(base_dir).expanduser().resolve()
     return Scene(
         robot=_parse_robot(top.get("robot"), base),
-        obstacles=_parse_obstacles(top.get("obstacles"), base),
+        obstacles=parse_obstacles(top.get("obstacles"), base),
         task=_parse_task(top.get("task")),
         planner=_parse_planner(top.get("planner")),
         limits=_parse_limits(top.get("limits")),
         source=source,
     )
-
-
-# --------------------------------------------------------------------------- YAML loading
-
-
-class _SceneLoader(yaml.SafeLoader):
-    """Safe loader with YAML 1.2 floats (``1e-3``) and duplicate-key detection."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
-            try:
-                dup = key in seen
-            except TypeError:
-                continue
-            if dup:
-                raise yaml.constructor.ConstructorError(
-                    "while constructing a mapping",
-                    node.start_mark,
-                    f"found duplicate key {key!r}",
-                    key_node.start_mark,
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-_SceneLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
-def _yaml_error_line(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc)
-    where = (
-        f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
-    )
-    return f"{where}: {' '.join(str(problem).split())}"
 
 
 def load_scene(path: Path | str) -> Scene:
@@ -528,45 +399,11 @@ def load_scene(path: Path | str) -> Scene:
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(f"cannot read scene file {p}: {exc}") from None
     try:
-        data = yaml.load(text, Loader=_SceneLoader)  # a SafeLoader subclass
+        data = load_yaml_text(text)
     except yaml.YAMLError as exc:
-        raise SceneError(f"{p}: YAML syntax error at {_yaml_error_line(exc)}") from None
+        raise SceneError(f"{p}: YAML syntax error at {yaml_error_line(exc)}") from None
     if data is None:
         raise SceneError(f"{p}: empty scene file")
     if not isinstance(data, Mapping):
         raise SceneError(f"{p}: top level of a scene must be a mapping, got {show_value(data)}")
     return parse_scene(data, p.parent, source=p)
-
-
-# --------------------------------------------------------------------------- packaged scenes
-
-
-def _scenes_dir() -> Path | None:
-    try:
-        return data_path("configs", "scenes")
-    except PlannerError:
-        return None
-
-
-def packaged_scenes() -> tuple[str, ...]:
-    """Names (file stems) of the scenes shipped in ``configs/scenes/``, sorted."""
-    folder = _scenes_dir()
-    if folder is None:
-        return ()
-    return tuple(sorted(p.stem for p in folder.iterdir() if p.suffix in (".yaml", ".yml")))
-
-
-def packaged_scene_path(name: str) -> Path:
-    """Path of a packaged scene by name (``"default"`` or ``"default.yaml"``).
-
-    Raises:
-        SceneError: no such packaged scene (the message lists those available).
-    """
-    folder = _scenes_dir()
-    if folder is not None and Path(name).name == name:
-        for candidate in (name, f"{name}.yaml", f"{name}.yml"):
-            p = folder / candidate
-            if p.suffix in (".yaml", ".yml") and p.is_file():
-                return p
-    available = ", ".join(packaged_scenes()) or "none"
-    raise SceneError(f"unknown packaged scene {name!r} (available: {available})")
