@@ -70,7 +70,7 @@ from planner.core.schema import (
 )
 from planner.errors import SceneError
 from planner.planning.paths import PathSpec, parse_path_spec
-from planner.planning.search import available_algorithms
+from planner.planning.search_types import SUPPORTED_ALGORITHMS
 from planner.sets.obstacles import Obstacle
 
 logger = logging.getLogger(__name__)
@@ -95,9 +95,10 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: OMPL geometric planners accepted by ``planner.algorithm``: those `planning.search` drives and
-#: the installed ``ompl.geometric`` offers.
-KNOWN_PLANNERS: tuple[str, ...] = available_algorithms()
+#: OMPL geometric planners accepted by ``planner.algorithm``: those `planning.search` drives (a
+#: constant, so that reading a scene imports no OMPL; the search reports one the installed
+#: bindings lack when it runs).
+KNOWN_PLANNERS: tuple[str, ...] = SUPPORTED_ALGORITHMS
 
 #: Default joint acceleration limits [rad/s^2] (DESIGN.md).
 DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72, 15.72)

@@ -499,3 +499,20 @@ def test_packaged_scenes_and_data_path(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setattr(pdata, "DATA_ROOTS", (tmp_path / "missing", checkout))
     assert packaged_scenes() == ("c",)
     assert packaged_scene_path("c") == checkout / "configs" / "scenes" / "c.yaml"
+
+
+def test_reading_a_scene_imports_no_ompl_coal_pinocchio_or_matplotlib() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import planner.app.scene as sc\n"
+        "sc.load_scene(sc.packaged_scene_path('default'))\n"
+        "heavy = ('ompl', 'coal', 'pinocchio', 'matplotlib')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "[]", out.stdout
