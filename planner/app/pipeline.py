@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -13,8 +11,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.app.outputs import write_outputs
 from planner.app.scene import Scene
-from planner.errors import NoPlanError, PlannerError, SceneError
+from planner.errors import NoPlanError, SceneError
 from planner.planning.feasibility import (
     FeasibilityMap,
     Progress,
@@ -22,18 +21,27 @@ from planner.planning.feasibility import (
     limits_only_screen,
 )
 from planner.planning.paths import CartesianPath
+from planner.planning.verify import verify_trajectory
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot
 
 log = logging.getLogger(__name__)
+
+__all__ = [
+    "JOINT_PATH_DS",
+    "MAX_JOINT_STEP",
+    "PlanResult",
+    "plan_scene",
+    "robot_for_scene",
+    "verify_trajectory",
+    "write_outputs",
+]
 
 
 #: Joint-path sampling step in s before timing (the spline through these points is timed).
 JOINT_PATH_DS = 0.002
 #: Largest joint step [rad] allowed between consecutive joint-path samples (IK branch flips).
 MAX_JOINT_STEP = 0.15
-#: Tolerances of the final check of the sampled trajectory.
-PATH_TOL_M, PATH_TOL_RAD, LIMIT_TOL_REL = 1e-4, 1e-3, 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,80 +281,3 @@ def plan_scene(
     if out_dir is not None:
         write_outputs(result, Path(out_dir), plots=plots)
     return result
-
-
-def verify_trajectory(
-    robot: Robot,
-    collision: Any,
-    path: CartesianPath,
-    traj: Any,
-    vel: NDArray[np.float64],
-    acc: NDArray[np.float64],
-) -> tuple[float, tuple[float, float]]:
-    """Check every control step: limits, tool on the path, clearance by coal.
-
-    Returns:
-        (min clearance [m], (max position error [m], max rotation error [rad])).
-
-    Raises:
-        PlannerError: a check fails (a bug somewhere upstream: the plan is not returned).
-    """
-    from planner.core.poses import pose_error
-
-    q, dq, ddq = traj.q, traj.dq, traj.ddq
-    tol_q = 1e-9
-    if np.any(q < robot.lower - tol_q) or np.any(q > robot.upper + tol_q):
-        raise PlannerError("trajectory check: a joint leaves its position limits")
-    if np.any(np.abs(dq) > vel * (1 + LIMIT_TOL_REL)):
-        raise PlannerError("trajectory check: a joint exceeds its velocity limit")
-    if np.any(np.abs(ddq) > acc * (1 + LIMIT_TOL_REL)):
-        raise PlannerError("trajectory check: a joint exceeds its acceleration limit")
-    F = robot.fk_batch(q)
-    pe, re = pose_error(F, path.pose(np.clip(traj.s, 0.0, 1.0)))
-    path_err = (float(np.max(pe)), float(np.max(re)))
-    if path_err[0] > PATH_TOL_M or path_err[1] > PATH_TOL_RAD:
-        raise PlannerError(
-            f"trajectory check: the tool leaves the path by {path_err[0]:.2e} m / "
-            f"{path_err[1]:.2e} rad"
-        )
-    c = collision.clearance_q(q)
-    min_clear = float(np.min(c.obstacle_distance)) if len(c.distance) else float("inf")
-    low = (c.obstacle_distance < collision.margin - 1e-6) | (
-        c.self_distance < collision.self_margin - 1e-6
-    )
-    if np.any(low):
-        i = int(np.flatnonzero(low)[0])
-        raise PlannerError(
-            f"trajectory check: clearance {c.distance[i]:.4f} m below the margin at t = "
-            f"{traj.t[i]:.3f} s ({c.pair[i][0]} / {c.pair[i][1]})"
-        )
-    return min_clear, path_err
-
-
-def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
-    """Write trajectory.csv, summary.json and the PNG plots into `out`."""
-    out.mkdir(parents=True, exist_ok=True)
-    traj = result.trajectory
-    csv_path = out / "trajectory.csv"
-    header = ["t", "s", "psi"]
-    header += [f"q{i}" for i in range(1, 8)] + [f"dq{i}" for i in range(1, 8)]
-    header += [f"ddq{i}" for i in range(1, 8)]
-    psi = result.psi_wrapped()
-    rows = np.column_stack([traj.t, traj.s, psi, traj.q, traj.dq, traj.ddq])
-    with csv_path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows([[f"{v:.9g}" for v in row] for row in rows])
-    result.files["trajectory"] = str(csv_path)
-    if plots:
-        from planner.app.plots import plot_feasibility_map, plot_joints
-
-        fm = out / "feasibility_map.png"
-        plot_feasibility_map(result.fmap, fm, psi_path=result.psi_path)
-        result.files["feasibility_map"] = str(fm)
-        jp = out / "joints.png"
-        plot_joints(result.trajectory, result.robot, jp)
-        result.files["joints"] = str(jp)
-    summary_path = out / "summary.json"
-    result.files["summary"] = str(summary_path)
-    summary_path.write_text(json.dumps(result.summary(), indent=2) + "\n")
