@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -48,7 +48,6 @@ class FeasibilityMap:
     feasible: tuple[IntervalSet, ...]
     blockers: tuple[Blocker | None, ...]
     build_time_s: float = 0.0
-    stats: dict[str, int] = field(default_factory=dict)
 
     @property
     def reasons(self) -> tuple[str, ...]:
@@ -98,7 +97,6 @@ class FeasibilityMap:
         if self.collision is not None and np.any(ok):
             idx = np.flatnonzero(ok)
             ok[idx] = self.collision.clearance_q(q[idx]).free
-        self.stats["state_checks"] = self.stats.get("state_checks", 0) + int(ok.size)
         return ok
 
     def is_valid(self, s: float, psi: float) -> bool:
