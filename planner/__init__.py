@@ -24,29 +24,31 @@ if TYPE_CHECKING:
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
     from planner.planning.feasibility import FeasibilityMap, build_feasibility_map
-    from planner.planning.paths import CirclePath, EllipsePath, LinePath, WaypointsPath
-    from planner.planning.search import PsiPath, SearchSettings, search_psi
-    from planner.planning.timing import Trajectory, time_parameterize
+    from planner.planning.path_curves import CirclePath, EllipsePath, LinePath, WaypointsPath
+    from planner.planning.search import search_psi
+    from planner.planning.search_types import PsiPath, SearchSettings
+    from planner.planning.timing import time_parameterize
+    from planner.planning.trajectory import Trajectory
     from planner.robot.ik import GC
     from planner.robot.model import Robot, load_robot
     from planner.sets.collision import CollisionModel
 
 #: Public name -> module that defines it.
 _LAZY: dict[str, str] = {
-    "CirclePath": "planner.planning.paths",
+    "CirclePath": "planner.planning.path_curves",
     "CollisionModel": "planner.sets.collision",
-    "EllipsePath": "planner.planning.paths",
+    "EllipsePath": "planner.planning.path_curves",
     "FeasibilityMap": "planner.planning.feasibility",
     "GC": "planner.robot.ik",
     "IntervalSet": "planner.core.intervals",
-    "LinePath": "planner.planning.paths",
+    "LinePath": "planner.planning.path_curves",
     "PlanResult": "planner.app.pipeline",
-    "PsiPath": "planner.planning.search",
+    "PsiPath": "planner.planning.search_types",
     "Robot": "planner.robot.model",
     "Scene": "planner.app.scene",
-    "SearchSettings": "planner.planning.search",
-    "Trajectory": "planner.planning.timing",
-    "WaypointsPath": "planner.planning.paths",
+    "SearchSettings": "planner.planning.search_types",
+    "Trajectory": "planner.planning.trajectory",
+    "WaypointsPath": "planner.planning.path_curves",
     "build_feasibility_map": "planner.planning.feasibility",
     "load_robot": "planner.robot.model",
     "load_scene": "planner.app.scene",
