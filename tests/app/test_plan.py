@@ -58,6 +58,7 @@ def test_every_path_scene_is_planned(plans: dict[str, tuple[Scene, PlanResult]])
     assert {"default", "tabletop", "shelf"} <= set(plans)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", PATH_SCENES)
 def test_trajectory_checked_step_by_step(
     name: str, plans: dict[str, tuple[Scene, PlanResult]]
