@@ -97,6 +97,11 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
 
 
 def parse_obstacles(value: Any, base_dir: Path) -> tuple[Obstacle, ...]:
+    """Validate the ``obstacles`` list (None: no obstacles); names must be unique.
+
+    Raises:
+        SceneError: naming ``obstacles[i].<key>`` and the problem.
+    """
     if value is None:
         return ()
     items = as_list(value, "obstacles", "obstacles")

@@ -14,6 +14,7 @@ class SceneLoader(yaml.SafeLoader):
     """Safe loader with YAML 1.2 floats (``1e-3``) and duplicate-key detection."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        """Build a mapping node, rejecting a key seen twice in it."""
         seen: set[Any] = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
@@ -40,6 +41,7 @@ SceneLoader.add_implicit_resolver(
 
 
 def yaml_error_line(exc: yaml.YAMLError) -> str:
+    """ "line L, column C: problem" of a YAML error (one line), for messages."""
     mark = getattr(exc, "problem_mark", None)
     problem = getattr(exc, "problem", None) or str(exc)
     where = (

@@ -58,18 +58,22 @@ def show_value(value: Any) -> str:
 
 
 def count_items(n: int) -> str:
+    """ "1 item" / "N items"."""
     return f"{n} item" if n == 1 else f"{n} items"
 
 
 def fail(field_: str, message: str) -> NoReturn:
+    """Raise a SceneError naming the dotted field."""
     raise SceneError(message, field=field_)
 
 
 def join_field(field_: str, key: str) -> str:
+    """Dotted path of ``key`` under ``field_`` (just ``key`` at the top level)."""
     return f"{field_}.{key}" if field_ else key
 
 
 def as_mapping(value: Any, field_: str) -> Mapping[str, Any]:
+    """The value if it is a mapping, else a SceneError."""
     if not isinstance(value, Mapping):
         fail(field_, f"expected a mapping, got {show_value(value)}")
     return value
@@ -78,6 +82,7 @@ def as_mapping(value: Any, field_: str) -> Mapping[str, Any]:
 def check_keys(
     data: Mapping[Any, Any], field_: str, allowed: Sequence[str], required: Sequence[str] = ()
 ) -> None:
+    """SceneError for a key not in ``allowed`` or a ``required`` key missing (or null)."""
     for key in data:
         if key not in allowed:
             fail(
@@ -96,6 +101,7 @@ def as_number(
     ge: float | None = None,
     le: float | None = None,
 ) -> float:
+    """A finite number (not a bool) as float, optionally bounded (``gt``, ``ge``, ``le``)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
@@ -113,6 +119,7 @@ def as_number(
 
 
 def as_integer(value: Any, field_: str, *, ge: int | None = None) -> int:
+    """An integer (not a bool), optionally ``>= ge``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         fail(field_, f"expected an integer, got {show_value(value)}")
     n = int(value)
@@ -122,18 +129,21 @@ def as_integer(value: Any, field_: str, *, ge: int | None = None) -> int:
 
 
 def as_bool(value: Any, field_: str) -> bool:
+    """A YAML boolean."""
     if not isinstance(value, (bool, np.bool_)):
         fail(field_, f"expected true or false, got {show_value(value)}")
     return bool(value)
 
 
 def as_string(value: Any, field_: str) -> str:
+    """A non-empty string."""
     if not isinstance(value, str) or not value.strip():
         fail(field_, f"expected a non-empty string, got {show_value(value)}")
     return value
 
 
 def as_list(value: Any, field_: str, what: str) -> Sequence[Any]:
+    """A list (or tuple, or numpy array) of ``what``."""
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if not isinstance(value, (list, tuple)):
@@ -142,6 +152,7 @@ def as_list(value: Any, field_: str, what: str) -> Sequence[Any]:
 
 
 def as_vector(value: Any, field_: str, n: int, **bounds: float) -> FloatArray:
+    """A read-only (n,) float array of finite numbers, each bounded like :func:`as_number`."""
     items = as_list(value, field_, f"{n} numbers")
     if len(items) != n:
         fail(field_, f"expected a list of {n} numbers, got {count_items(len(items))}")
@@ -190,12 +201,14 @@ def parse_rotation(value: Any, field_: str) -> FloatArray:
 
 
 def identity_pose() -> FloatArray:
+    """A read-only (4, 4) identity pose."""
     T = np.eye(4)
     T.flags.writeable = False
     return T
 
 
 def resolve_file(value: Any, field_: str, base_dir: Path) -> Path:
+    """An existing file named by the value, relative to ``base_dir`` unless absolute."""
     name = as_string(value, field_)
     path = Path(name).expanduser()
     if not path.is_absolute():

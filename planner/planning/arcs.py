@@ -34,6 +34,7 @@ def wrap(x: FloatArray) -> FloatArray:
 
 
 def wrap1(x: float) -> float:
+    """Scalar :func:`wrap`: to [-pi, pi) [rad], unchanged if already inside."""
     return x if -PI <= x < PI else (x + PI) % TWO_PI - PI
 
 
@@ -52,6 +53,11 @@ def subdivide(
 
 
 def check_pieces(raw: Sequence[Sequence[float]], name: str) -> list[tuple[float, float]]:
+    """Validate an oracle's ``[lo, hi]`` pieces [rad] (clipped to [-pi, pi]).
+
+    Raises:
+        InputError: a piece that is not a pair, not finite, reversed or outside [-pi, pi].
+    """
     out: list[tuple[float, float]] = []
     for piece in raw:
         if len(piece) != 2:
@@ -91,6 +97,7 @@ def project_to_set(
 
 
 def distance_to_set(psi: float, pieces: Sequence[tuple[float, float]]) -> float:
+    """Distance on the circle [rad] from Ψ to the union of pieces (0 inside)."""
     best = math.inf
     for lo, hi in pieces:
         if lo <= psi <= hi:

@@ -33,10 +33,12 @@ class MotionChecker:
 
     # -- point tests
     def valid(self, s: float, psi: float) -> bool:
+        """Exact test of one state (s, Ψ unwrapped); counted."""
         self.count += 1
         return bool(self.oracle.is_valid(float(s), wrap1(float(psi))))
 
     def valid_batch(self, s: FloatArray, psi: FloatArray) -> BoolArray:
+        """Exact test of (N,) states (Ψ unwrapped); counted. Returns (N,) bools."""
         n = s.size
         if n == 0:
             return np.zeros(0, dtype=bool)
@@ -48,6 +50,7 @@ class MotionChecker:
 
     # -- segment tests
     def within_bound(self, ds: FloatArray, dpsi: FloatArray) -> BoolArray:
+        """Elementwise: ds > 0 and |dΨ| within the dΨ/ds bound (with a 1e-9 relative slack)."""
         return np.asarray(
             (ds > 0.0) & (np.abs(dpsi) <= self.max_dpsi * ds * (1.0 + _BOUND_RTOL) + 1e-12),
             dtype=bool,
@@ -99,6 +102,7 @@ class MotionChecker:
         return self.pairs_ok(s[:-1], psi[:-1], s[1:], psi[1:])
 
     def path_ok(self, s: FloatArray, psi: FloatArray) -> bool:
+        """Whether every segment of the polyline (s, Ψ unwrapped) is valid."""
         return bool(s.size >= 2 and np.all(self.segments_ok(s, psi)))
 
     def motion_ok(self, s0: float, p0: float, s1: float, p1: float) -> bool:

@@ -34,6 +34,7 @@ FloatArray = NDArray[np.float64]
 
 
 def import_ompl() -> tuple[Any, Any, Any]:
+    """(ompl.base, ompl.geometric, ompl.util), imported on first call."""
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -162,6 +163,7 @@ class OmplProblem:
         return bool(self.pdef.hasExactSolution())
 
     def solution_states(self) -> tuple[FloatArray, FloatArray]:
+        """(s, Ψ wrapped) of the states of the planner's solution path."""
         path = self.pdef.getSolutionPath()
         return _path_arrays(path)
 
@@ -184,11 +186,13 @@ class OmplProblem:
 
     @property
     def has_graph(self) -> bool:
+        """Whether :meth:`graph` may be called for this planner."""
         # BITstar.getPlannerData() leaves a reference to the SpaceInformation behind (it and
         # the Python validators it holds then outlive the search): never ask BIT* for it.
         return self.algorithm != "BITstar"
 
     def graph(self) -> RoadmapGraph:
+        """The planner's current tree or roadmap as a graph oriented by s."""
         ob, _, _ = import_ompl()
         pd = ob.PlannerData(self.si)
         self.planner.getPlannerData(pd)

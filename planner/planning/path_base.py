@@ -53,10 +53,12 @@ class PathInputError(InputError):
 
 
 def fail_param(key: str, message: str) -> NoReturn:
+    """Raise a PathInputError naming the parameter ``key``."""
     raise PathInputError(message, key)
 
 
 def vector_arg(x: ArrayLike, key: str, n: int = 3) -> FloatArray:
+    """A read-only (n,) finite float vector, else a PathInputError naming ``key``."""
     try:
         v = np.array(x, dtype=float)
     except (TypeError, ValueError):
@@ -70,6 +72,7 @@ def vector_arg(x: ArrayLike, key: str, n: int = 3) -> FloatArray:
 
 
 def rotation_arg(R: ArrayLike | None, key: str) -> FloatArray:
+    """A read-only rotation matrix (projected onto SO(3)); None for the identity."""
     if R is None:
         out = np.eye(3)
     else:
@@ -84,6 +87,7 @@ def rotation_arg(R: ArrayLike | None, key: str) -> FloatArray:
 
 
 def pose_arg(T: ArrayLike, key: str) -> FloatArray:
+    """A read-only (4, 4) pose with its rotation projected onto SO(3)."""
     try:
         M = np.array(T, dtype=float)
     except (TypeError, ValueError):
@@ -100,6 +104,7 @@ def pose_arg(T: ArrayLike, key: str) -> FloatArray:
 
 
 def angles_arg(angles: ArrayLike, key: str = "angles") -> tuple[float, float]:
+    """``(a0, a1)`` [rad] with ``a0 != a1``."""
     a = vector_arg(angles, key, 2)
     if a[0] == a[1]:
         fail_param(key, f"start and end angle must differ, got {a[0]} twice")

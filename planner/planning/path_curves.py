@@ -97,6 +97,7 @@ class LinePath(CartesianPath):
 
     @property
     def length(self) -> float:
+        """Length of the path of the tool position [m]."""
         return self._length
 
     def _position(self, s: FloatArray) -> FloatArray:
@@ -177,6 +178,7 @@ class CirclePath(CartesianPath):
 
     @property
     def length(self) -> float:
+        """Length of the path of the tool position [m]."""
         return self.radius * abs(self.angles[1] - self.angles[0])
 
     def angle(self, s: ArrayLike) -> FloatArray:
@@ -277,6 +279,7 @@ class EllipsePath(CartesianPath):
 
     @property
     def length(self) -> float:
+        """Length of the path of the tool position [m]."""
         return self._length
 
     def _t(self, s: FloatArray) -> FloatArray:
@@ -356,6 +359,7 @@ class WaypointsPath(CartesianPath):
 
     @property
     def length(self) -> float:
+        """Length of the path of the tool position [m]."""
         return self._length
 
     def _locate(self, s: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:

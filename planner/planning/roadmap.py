@@ -31,6 +31,7 @@ class RoadmapGraph:
 
     @classmethod
     def from_planner_data(cls, pd: Any) -> RoadmapGraph:
+        """The graph of an ``ompl.base.PlannerData``, edges oriented towards increasing s."""
         n = int(pd.numVertices())
         s = np.empty(n)
         psi = np.empty(n)
@@ -53,12 +54,14 @@ class RoadmapGraph:
         return cls(s, psi, e, starts[starts < n])
 
     def add_vertices(self, s: FloatArray, psi: FloatArray) -> NDArray[np.int64]:
+        """Append vertices (s, Ψ wrapped); returns their indices."""
         idx = np.arange(self.s.size, self.s.size + s.size, dtype=np.int64)
         self.s = np.concatenate([self.s, s])
         self.psi = np.concatenate([self.psi, wrap(psi)])
         return idx
 
     def add_edges(self, e: NDArray[np.int64]) -> None:
+        """Append (E, 2) directed edges."""
         if e.size:
             self.edges = np.concatenate([self.edges, e.reshape(-1, 2)])
 
@@ -118,6 +121,7 @@ class RoadmapGraph:
         return at_goal
 
     def path_to(self, pred: NDArray[np.int32], end: int) -> tuple[FloatArray, FloatArray]:
+        """(s, Ψ) of the chain of predecessors ending at vertex ``end``."""
         chain = [end]
         while pred[chain[-1]] >= 0:
             chain.append(int(pred[chain[-1]]))
@@ -131,6 +135,9 @@ def query_roadmap(
     sources: NDArray[np.int64],
     goal_pieces: Sequence[tuple[float, float]],
 ) -> tuple[FloatArray, FloatArray] | None:
+    """Shortest path (s, Ψ wrapped) from the sources to the goal set, linking goal states
+    first; None if there is none.
+    """
     goals = graph.connect_goal(checker, goal_pieces)
     if goals.size == 0 or sources.size == 0:
         return None

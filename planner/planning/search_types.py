@@ -112,6 +112,11 @@ class SearchSettings:
 
 
 def check_angle(name: str, value: object) -> float:
+    """A finite angle [rad] as float.
+
+    Raises:
+        InputError: not a real number or not finite (message names ``name``).
+    """
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name}: expected a finite angle [rad], got {value!r}")
     v = float(value)
@@ -121,6 +126,7 @@ def check_angle(name: str, value: object) -> float:
 
 
 def check_positive(name: str, value: object, upper: float = math.inf) -> None:
+    """Raise InputError (naming ``name``) unless 0 < value <= upper and finite."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InputError(f"{name}: expected a number, got {value!r}")
     v = float(value)

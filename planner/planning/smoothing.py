@@ -21,6 +21,7 @@ FloatArray = NDArray[np.float64]
 
 
 def unwrap_path(s: FloatArray, psi_wrapped: FloatArray) -> FloatArray:
+    """Ψ unwrapped along the polyline: each step is the shortest arc between wrapped samples."""
     d = wrap(np.diff(psi_wrapped))
     return np.concatenate([[psi_wrapped[0]], psi_wrapped[0] + np.cumsum(d)])
 
@@ -89,6 +90,7 @@ def laplacian(
 def smooth_path(
     checker: MotionChecker, s: FloatArray, psi: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
+    """Shortcut then Laplacian-smooth a verified path; the input if the result fails the check."""
     s1, p1 = shortcut(checker, s, psi)
     s2, p2 = laplacian(checker, s1, p1)
     if checker.path_ok(s2, p2):

@@ -80,6 +80,7 @@ def default_gridpoints(s: ArrayLike) -> FloatArray:
 
 
 def positive_scalar(value: Any, name: str) -> float:
+    """A finite number > 0 as float, else InputError naming ``name``."""
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -90,6 +91,7 @@ def positive_scalar(value: Any, name: str) -> float:
 
 
 def float_array(value: Any, name: str) -> FloatArray:
+    """The value as a float array, else InputError naming ``name``."""
     try:
         return np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -97,6 +99,7 @@ def float_array(value: Any, name: str) -> FloatArray:
 
 
 def check_waypoints(s: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """(s, q) as float arrays: s 1-D, strictly increasing, finite, M >= 2; q (M, dof) finite."""
     s_arr = float_array(s, "s")
     q_arr = float_array(q, "q")
     if s_arr.ndim != 1 or s_arr.size < 2:
@@ -123,6 +126,7 @@ def check_waypoints(s: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]
 
 
 def check_limits(value: ArrayLike, dof: int, name: str) -> FloatArray:
+    """A (dof,) array of finite limits > 0, else InputError naming ``name``."""
     arr = float_array(value, name)
     if arr.shape != (dof,):
         raise InputError(f"{name}: expected shape ({dof},), got {arr.shape}")
@@ -132,6 +136,7 @@ def check_limits(value: ArrayLike, dof: int, name: str) -> FloatArray:
 
 
 def check_bounds(value: ArrayLike | None, dof: int, name: str, default: float) -> FloatArray:
+    """A (dof,) array of position bounds (``default`` everywhere for None), no NaN."""
     if value is None:
         return np.full(dof, default)
     arr = float_array(value, name)
@@ -143,6 +148,9 @@ def check_bounds(value: ArrayLike | None, dof: int, name: str, default: float) -
 
 
 def check_gridpoints(value: int | ArrayLike | None, s: FloatArray) -> FloatArray:
+    """toppra gridpoints: `default_gridpoints` for None, n uniform for an int, or a checked
+    array from s[0] to s[-1].
+    """
     if value is None:
         return default_gridpoints(s)
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):

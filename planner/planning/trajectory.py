@@ -293,6 +293,7 @@ def peak_ratios(
 def sample_law(
     path: CubicSpline, law: TimeLaw, times: FloatArray, dt: float, k: float
 ) -> Trajectory:
+    """The Trajectory of the motion q(s(t)) at ``times`` [s]."""
     s, sd, sdd = law(times)
     d1 = path(s, 1)
     q = path(s)
@@ -331,6 +332,7 @@ def quadratic_roots(a: FloatArray, b: FloatArray, c: FloatArray) -> tuple[FloatA
 
 
 def frozen(a: FloatArray) -> FloatArray:
+    """A read-only contiguous float copy (or view) of the array."""
     a = np.ascontiguousarray(a, dtype=float)
     a.setflags(write=False)
     return a
