@@ -1,0 +1,49 @@
+"""Robot-obstacle and self-collision distances per arm angle, and certified collision-free Ψ sets.
+
+Modules: `world` (obstacles as coal pieces, query helpers), `geometry` (how each robot geometry
+moves with Ψ), `pairs` (which pairs are checked), `checker` (distances over joint vectors),
+`scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of one scene).
+"""
+
+from __future__ import annotations
+
+from planner.sets.collision.checker import Clearance
+from planner.sets.collision.geometry import (
+    INVARIANCE_TOL,
+    GeometryInfo,
+    arm_points,
+    classify_geometry,
+    link_motion,
+)
+from planner.sets.collision.model import CollisionModel
+from planner.sets.collision.pairs import SELF_SAMPLES, Pair, always_touching_pairs
+from planner.sets.collision.scan import (
+    DEFAULT_TOL,
+    INITIAL_STEP,
+    SPLIT,
+    CollisionFreeResult,
+    ScanStats,
+)
+from planner.sets.collision.world import CONTACT_EPS, GJK_TOLERANCE, ObstaclePart, obstacle_parts
+
+__all__ = [
+    "CONTACT_EPS",
+    "Clearance",
+    "CollisionFreeResult",
+    "CollisionModel",
+    "DEFAULT_TOL",
+    "GJK_TOLERANCE",
+    "GeometryInfo",
+    "INITIAL_STEP",
+    "INVARIANCE_TOL",
+    "ObstaclePart",
+    "Pair",
+    "SELF_SAMPLES",
+    "SPLIT",
+    "ScanStats",
+    "always_touching_pairs",
+    "arm_points",
+    "classify_geometry",
+    "link_motion",
+    "obstacle_parts",
+]
