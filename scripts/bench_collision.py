@@ -5,7 +5,7 @@ scene's task path, all 8 configurations), in one run on this machine:
 
 * the certified scan (`CollisionModel.collision_free`, boundaries to 1e-4 rad, whole circle):
   wall time per (pose, GC) (best of `--repeat`) and coal distance queries;
-* the uniform scan of the paper (`CollisionModel.uniform_scan`, 3,600 samples, every pair that
+* the uniform scan of the paper (`bench.scan.uniform_scan`, 3,600 samples, every pair that
   varies with Ψ at every sample): time and queries;
 * how far the two sets differ (measure of the symmetric difference, which is at most about
   one uniform sample spacing per boundary, 1.7e-3 rad).
@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench.scan import uniform_scan
 
 from planner.app.scene import load_scene
 from planner.robot.ik import GC
@@ -59,7 +60,7 @@ def bench_scene(name: str, n_poses: int, repeat: int) -> list[dict[str, Any]]:
                 res = model.collision_free(T, gc, tol=TOL)
                 best = min(best, time.perf_counter() - t0)
             t0 = time.perf_counter()
-            uni = model.uniform_scan(T, gc, UNIFORM_SAMPLES)
+            uni = uniform_scan(model, T, gc, UNIFORM_SAMPLES)
             t_uni = time.perf_counter() - t0
             diff = (res.free - uni.free).measure() + (uni.free - res.free).measure()
             rows.append(

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
+import coal
 import numpy as np
 import pytest
 
@@ -117,10 +119,17 @@ def test_arc_midpoint_and_central_point() -> None:
         IntervalSet.empty().arc_midpoint()
 
 
-def test_clearance_reports_its_coal_queries(iiwa: Robot) -> None:
+def test_clearance_reports_its_coal_queries(iiwa: Robot, monkeypatch: pytest.MonkeyPatch) -> None:
     post = Obstacle("post", "cylinder", pose=T_at(0.35, 0.25, 0.5), radius=0.06, length=1.0)
     m = CollisionModel(iiwa, [post], margin=0.02)
     q = np.random.default_rng(1).uniform(iiwa.lower * 0.8, iiwa.upper * 0.8, size=(20, 7))
-    before = m.n_queries
+    calls = [0]
+    distance = coal.distance
+
+    def counted(*args: Any) -> Any:
+        calls[0] += 1
+        return distance(*args)
+
+    monkeypatch.setattr(coal, "distance", counted)  # the oracle: every coal query is counted
     c = m.clearance_q(q)
-    assert c.n_queries == m.n_queries - before > 0
+    assert c.n_queries == calls[0] > 0

@@ -1,8 +1,10 @@
 """Robot-obstacle and self-collision distances per arm angle, and certified collision-free Ψ sets.
 
-Modules: `world` (obstacles as coal pieces, query helpers), `geometry` (how each robot geometry
-moves with Ψ), `pairs` (which pairs are checked), `checker` (distances over joint vectors),
-`scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of one scene).
+Modules, each importing only those before it: `memo` (the per-robot cache), `world` (obstacles
+as coal pieces, coal query helpers, per-thread scratch objects), `geometry` (how each robot
+geometry moves with Ψ, speed bounds), `pairs` (which pairs
+are checked), `checker` (distances over joint vectors), `pose` (per-pose context, placements at
+any Ψ), `scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of a scene).
 """
 
 from __future__ import annotations

@@ -1,13 +1,29 @@
-"""Batched distances over joint vectors: clearance results, bounding-volume bounds, exact minima."""
+"""Batched distances over joint vectors: clearance results, bounding-volume bounds, exact minima.
+
+Robot geometries are bounded by balls about their local origins, obstacle pieces by world
+axis-aligned boxes; the exact minimum over pairs visits pairs in order of that lower bound and
+stops once no remaining bound is below the best distance found (`minima`).
+"""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from planner.errors import InputError
 from planner.robot.ik import FloatArray
+from planner.sets.collision.pairs import Pair
+from planner.sets.collision.world import query
+
+if TYPE_CHECKING:
+    from planner.sets.collision.model import CollisionModel
+
+#: Index tables of `bounds`: (obstacle columns, ...) and (self columns, ...), None if absent.
+BoundTables = tuple[Any, Any]
 
 
 class Clearance(NamedTuple):
@@ -33,3 +49,179 @@ class Clearance(NamedTuple):
     free: NDArray[np.bool_]
     pair_index: NDArray[np.int64]
     n_queries: int = 0
+
+
+def bound_tables(
+    pairs: Sequence[Pair],
+    ids: Sequence[int],
+    n_geometries: int,
+    radius: FloatArray,
+    aabb_lo: FloatArray,
+    aabb_hi: FloatArray,
+) -> BoundTables:
+    """Index tables of `bounds` for the pairs ids (columns in that order).
+
+    Args:
+        pairs: every checked pair; ids: the ones to bound.
+        n_geometries: G, the number of robot geometries (obstacle piece k is object G + k).
+        radius: (G,) bounding radii of the robot geometries [m].
+        aabb_lo, aabb_hi: (P, 3) world boxes of the obstacle pieces [m].
+    """
+    G = n_geometries
+    sp = [pairs[i] for i in ids]
+    pa = np.array([p.a for p in sp], dtype=np.int64)
+    pb = np.array([p.b for p in sp], dtype=np.int64)
+    obs = np.array([p.kind == "obstacle" for p in sp], dtype=bool)
+    t_obs = t_self = None
+    if obs.any():
+        part = pb[obs] - G
+        t_obs = (
+            np.flatnonzero(obs),
+            pa[obs],
+            aabb_lo[part],
+            aabb_hi[part],
+            radius[pa[obs]],
+        )
+    if (~obs).any():
+        a, b = pa[~obs], pb[~obs]
+        t_self = (np.flatnonzero(~obs), a, b, radius[a] + radius[b])
+    return t_obs, t_self
+
+
+def bounds(C: FloatArray, tables: BoundTables, n: int) -> FloatArray:
+    """Lower bounds (M, n) on pair distances [m] from geometry origins C (M, G, 3), world frame.
+
+    Only positive values are bounds: where the bounding volumes overlap (value <= 0) the
+    signed distance can be anything below it.
+    """
+    out = np.empty((C.shape[0], n))
+    t_obs, t_self = tables
+    if t_obs is not None:
+        cols, a, lo, hi, rad = t_obs
+        ca = C[:, a]
+        v = ca - np.minimum(np.maximum(ca, lo), hi)
+        out[:, cols] = np.sqrt(np.einsum("mkj,mkj->mk", v, v)) - rad
+    if t_self is not None:
+        cols, a, b, rad = t_self
+        v = C[:, a] - C[:, b]
+        out[:, cols] = np.sqrt(np.einsum("mkj,mkj->mk", v, v)) - rad
+    return out
+
+
+def distances_at(model: CollisionModel, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
+    """Distances [m] of the pairs pair_ids, every one queried, robot geometry at X (G, 4, 4)."""
+    sc = model.scratch()
+    for k in range(len(model.geometries)):
+        tf = sc.tfs[k]
+        tf.setRotation(X[k, :3, :3])
+        tf.setTranslation(X[k, :3, 3])
+    surface = model.tables.surface
+    return [query(sc.qargs[i], sc.req, sc.res, surface[i]) for i in pair_ids]
+
+
+def minima(
+    model: CollisionModel,
+    X: FloatArray,
+    ids: Sequence[int],
+    tables: BoundTables,
+    seed_obs: tuple[float, int],
+    seed_self: tuple[float, int],
+) -> tuple[FloatArray, NDArray[np.int64], FloatArray, NDArray[np.int64], int]:
+    """Exact minimum distance and attaining pair of the obstacle and self pairs among ids.
+
+    Pairs are visited in order of their bounding-volume lower bound; a pair whose bound is
+    not below the best distance of its kind found so far cannot attain the minimum.
+
+    Args:
+        model: the collision model.
+        X: (N, G, 4, 4) world placements of every robot geometry.
+        ids: pair indices; tables: their lower-bound tables (`bound_tables`).
+        seed_obs, seed_self: (distance [m], pair index) known beforehand (inf, -1 if none).
+
+    Returns:
+        (obstacle minima (N,), their pairs, self minima (N,), their pairs, coal queries made).
+    """
+    N = X.shape[0]
+    obs_d, obs_i = np.full(N, seed_obs[0]), np.full(N, seed_obs[1], dtype=np.int64)
+    slf_d, slf_i = np.full(N, seed_self[0]), np.full(N, seed_self[1], dtype=np.int64)
+    if not ids or N == 0:
+        return obs_d, obs_i, slf_d, slf_i, 0
+    LB = bounds(X[..., :3, 3], tables, len(ids))
+    LB[LB <= 0.0] = -math.inf  # overlapping bounding volumes: no bound on the penetration
+    order = np.argsort(LB, axis=1)
+    lbs = np.take_along_axis(LB, order, axis=1).tolist()
+    order_l = order.tolist()
+    pairs = model.pairs
+    kinds = [pairs[i].kind == "obstacle" for i in ids]
+    R, t = X[..., :3, :3], X[..., :3, 3]
+    sc = model.scratch()
+    tfs, qargs, req, res = sc.tfs, sc.qargs, sc.req, sc.res
+    surface = model.tables.surface
+    G = len(model.geometries)
+    n_queries = 0
+    for n in range(N):
+        bo, bs = float(obs_d[n]), float(slf_d[n])
+        io, js = int(obs_i[n]), int(slf_i[n])
+        done: set[int] = set()
+        Rn, tn = R[n], t[n]
+        for c, lb in zip(order_l[n], lbs[n], strict=True):
+            if lb >= bo and lb >= bs:
+                break
+            ob = kinds[c]
+            if lb >= (bo if ob else bs):
+                continue
+            i = ids[c]
+            p = pairs[i]
+            for k in (p.a, p.b):
+                if k < G and k not in done:
+                    tf = tfs[k]
+                    tf.setRotation(Rn[k])
+                    tf.setTranslation(tn[k])
+                    done.add(k)
+            d = query(qargs[i], req, res, surface[i])
+            n_queries += 1
+            if ob:
+                if d < bo:
+                    bo, io = d, i
+            elif d < bs:
+                bs, js = d, i
+        obs_d[n], obs_i[n], slf_d[n], slf_i[n] = bo, io, bs, js
+    return obs_d, obs_i, slf_d, slf_i, n_queries
+
+
+def summarise(
+    model: CollisionModel,
+    psi: FloatArray | None,
+    obs: FloatArray,
+    obs_i: NDArray[np.int64],
+    slf: FloatArray,
+    slf_i: NDArray[np.int64],
+    n_queries: int,
+) -> Clearance:
+    """The `Clearance` of per-kind minima (as `minima` returns them)."""
+    use_obs = obs <= slf
+    dist = np.where(use_obs, obs, slf)
+    idx = np.where(use_obs, obs_i, slf_i).astype(np.int64)
+    free = (obs >= model.margin) & (slf >= model.self_margin)
+    names = tuple(model.pairs[i].names if i >= 0 else ("", "") for i in idx.tolist())
+    return Clearance(psi, dist, names, obs, slf, free, idx, n_queries)
+
+
+def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:
+    """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
+
+    Uses the true (Pinocchio-equivalent) placements of every geometry.
+
+    Raises:
+        InputError: q is not (N, 7) (or (7,)) finite joint angles.
+    """
+    q = np.asarray(q, dtype=float)
+    if q.ndim == 1:
+        q = q[None]
+    if q.ndim != 2 or q.shape[1] != 7 or not np.all(np.isfinite(q)):
+        raise InputError(f"q: expected (N, 7) finite joint angles, got shape {q.shape}")
+    tables = model.tables
+    X = model.robot.link_placements(q)[:, tables.joint] @ tables.placement  # (N, G, 4, 4)
+    inf = (math.inf, -1)
+    od, oi, sd, si, n_queries = minima(model, X, tables.all_pairs, tables.bounds_all, inf, inf)
+    return summarise(model, None, od, oi, sd, si, n_queries)

@@ -24,8 +24,9 @@ joint 5, link 6's sphere is centred at W), so placements at any Ψ are one rotat
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import coal
 import numpy as np
@@ -36,10 +37,12 @@ from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
 from planner.sets.collision.memo import memo
 
+if TYPE_CHECKING:
+    from planner.sets.collision.pairs import Pair
+
 #: Tolerance [m] of the numerical tests of set invariance (carrier detection).
 INVARIANCE_TOL = 1e-9
 
-_FREE, _COLL = 1, 0
 _FIXED_CARRIERS = (0, 7)
 _SWING_CARRIERS = (3, 4)
 _MOTION = {
@@ -53,7 +56,7 @@ _MOTION = {
     6: "link6",
 }
 #: Rate bound used by each general carrier: (which singular angle, constant term, 1/sin term).
-_RATE = {1: (0, 1.0), 2: (0, 0.0), 5: (1, 1.0), 6: (1, 0.0)}
+RATE = {1: (0, 1.0), 2: (0, 0.0), 5: (1, 1.0), 6: (1, 0.0)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +126,7 @@ def _bounding_radius(shape: Any) -> float:
     return float(np.max(np.linalg.norm(corners, axis=1)))
 
 
-def _line_distance(p: FloatArray, o: FloatArray, a: FloatArray) -> float:
+def line_distance(p: FloatArray, o: FloatArray, a: FloatArray) -> float:
     """Distance of point p from the line through o along unit a."""
     v = p - o
     return float(np.linalg.norm(v - (v @ a) * a))
@@ -142,14 +145,15 @@ def _invariant(Y: FloatArray, sym: str) -> bool:
     return bool(np.max(np.abs(Y[:, :3, :3] - Y[0, :3, :3])) <= INVARIANCE_TOL)
 
 
-def _rng_configs(robot: Any, n: int, seed: int) -> FloatArray:
+def random_configs(robot: Any, n: int, seed: int) -> FloatArray:
+    """n seeded random joint vectors (n, 7) [rad] within the limits (±pi where unlimited)."""
     rng = np.random.default_rng(seed)
     lo = np.where(np.isfinite(robot.lower), robot.lower, -math.pi)
     hi = np.where(np.isfinite(robot.upper), robot.upper, math.pi)
     return rng.uniform(lo, hi, size=(n, 7))
 
 
-def _world_frames(robot: Any, q: FloatArray) -> FloatArray:
+def world_frames(robot: Any, q: FloatArray) -> FloatArray:
     """Canonical frames F_1..F_7, flange (..., 8, 4, 4) in the world frame."""
     F = _ik.canonical_frames(robot.srs.to_canonical(q), robot.geometry)
     return robot.base @ robot.srs.T_root_base @ F
@@ -163,12 +167,12 @@ def arm_points(robot: Any, q: ArrayLike) -> FloatArray:
         q: URDF joint angles (..., 7) [rad].
     """
     q = np.asarray(q, dtype=float)
-    F = _world_frames(robot, q)
+    F = world_frames(robot, q)
     tip = robot.fk_batch(q)[..., :3, 3]
     return np.stack([F[..., 0, :3, 3], F[..., 3, :3, 3], F[..., 4, :3, 3], tip], axis=-2)
 
 
-def _link_names(robot: Any) -> dict[int, str]:
+def joint_link_names(robot: Any) -> dict[int, str]:
     """Name of each joint's body: its first body frame (the URDF child link of the joint)."""
     import pinocchio as pin
 
@@ -188,7 +192,7 @@ def link_motion(robot: Any, n_poses: int = 6, seed: int = 0) -> tuple[bool, ...]
     Returns:
         8 booleans, True for a link that moves (for an SRS arm: links 1-6).
     """
-    q = _rng_configs(robot, n_poses, seed)
+    q = random_configs(robot, n_poses, seed)
     T = robot.fk_batch(q)
     psi, gcs = robot.arm_angle(q)
     moved = np.zeros(8, dtype=bool)
@@ -217,10 +221,10 @@ def classify_geometry(
 
 
 def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]:
-    Q = _rng_configs(robot, n_configs, seed)
+    Q = random_configs(robot, n_configs, seed)
     L = robot.link_placements(Q)  # (K, 8, 4, 4)
     Linv = _inv(L)
-    Fw = _world_frames(robot, Q[0])
+    Fw = world_frames(robot, Q[0])
     S, W = Fw[0, :3, 3], Fw[4, :3, 3]
     axis = {
         1: (Fw[0, :3, 3], Fw[0, :3, 2]),
@@ -228,7 +232,7 @@ def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]
         5: (W, Fw[4, :3, 2]),
         6: (W, Fw[6, :3, 2]),
     }
-    link_names = _link_names(robot)
+    link_names = joint_link_names(robot)
     frames = robot.model.frames
     out = []
     for k, go in enumerate(robot.collision_model.geometryObjects):
@@ -246,9 +250,9 @@ def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]
         rho = _bounding_radius(go.geometry)
         c = X[0, :3, 3]
         a_const = b_rate = 0.0
-        if carrier in _RATE:
+        if carrier in RATE:
             o, d = axis[carrier]
-            b_rate = _line_distance(c, o, d) + rho
+            b_rate = line_distance(c, o, d) + rho
             if carrier == 2:
                 a_const = float(np.linalg.norm(c - S)) + rho
             elif carrier == 5:
@@ -271,3 +275,37 @@ def _sin_window(theta: float, h: float) -> float:
     if lo <= 0.0 or hi >= math.pi:
         return 0.0
     return min(math.sin(lo), math.sin(hi))
+
+
+def pair_speed_bound(
+    geometries: Sequence[GeometryInfo],
+    pairs: Sequence[Pair],
+    speed: Sequence[float],
+    th_s: float,
+    th_w: float,
+) -> Callable[[int, float], float]:
+    """Speed bound [m/rad] of pair i over a window of half-width h [rad], as ``f(i, h)``.
+
+    Args:
+        geometries: every robot geometry; objects past them (obstacle pieces) do not move.
+        pairs: the checked pairs.
+        speed: per robot geometry, its constant speed (swing) or its term A (general carrier).
+        th_s, th_w: |q2| and |q6| [rad] at the window's centre (the singular angles).
+    """
+    G = len(geometries)
+
+    def member(k: int, h: float) -> float:
+        if k >= G:
+            return 0.0
+        gi = geometries[k]
+        if gi.carrier not in RATE:
+            return speed[k]
+        which, const = RATE[gi.carrier]
+        s = _sin_window(th_s if which == 0 else th_w, h)
+        return math.inf if s <= 0.0 else speed[k] + gi.speed_rate * (const + 1.0 / s)
+
+    def bound(i: int, h: float) -> float:
+        p = pairs[i]
+        return member(p.a, h) + member(p.b, h)
+
+    return bound

@@ -1,9 +1,15 @@
-"""Checked pairs: robot-obstacle pairs and self pairs (adjacent, always-touching links skipped)."""
+"""Checked pairs: robot-obstacle pairs and self pairs (adjacent, always-touching links skipped).
+
+Self pairs are the geometry pairs of links more than one joint apart, minus the link pairs
+skipped: those of ``allowed_collision_pairs`` when given, else the pairs found touching in every
+sampled configuration (`always_touching_pairs`, computed once per robot).
+"""
 
 from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,9 +17,9 @@ import coal
 import numpy as np
 
 from planner.errors import InputError
-from planner.sets.collision.geometry import _link_names, _rng_configs
+from planner.sets.collision.geometry import GeometryInfo, joint_link_names, random_configs
 from planner.sets.collision.memo import memo
-from planner.sets.collision.world import _request, _transform
+from planner.sets.collision.world import ObstaclePart, request, transform
 
 log = logging.getLogger(__name__)
 
@@ -21,7 +27,7 @@ log = logging.getLogger(__name__)
 SELF_SAMPLES = 2000
 
 
-class _PairError(InputError):
+class PairError(InputError):
     """A bad entry of ``allowed_collision_pairs`` (field name kept for SceneError)."""
 
     def __init__(self, field: str, message: str) -> None:
@@ -50,6 +56,104 @@ class Pair:
     surface_only: bool
 
 
+def build_pairs(
+    geometries: Sequence[GeometryInfo],
+    parts: Sequence[ObstaclePart],
+    surface: Sequence[bool],
+    self_pairs: Sequence[tuple[int, int]],
+) -> tuple[Pair, ...]:
+    """Every robot-obstacle pair (geometry-major), then the given self pairs.
+
+    Args:
+        geometries: robot geometries (objects 0..G-1); parts: obstacle pieces (objects G..).
+        surface: per object, whether it is surface-only (a BVH mesh).
+        self_pairs: geometry index pairs (a, b) checked against each other.
+    """
+    G = len(geometries)
+    pairs = [
+        Pair(
+            gi,
+            G + pi,
+            "obstacle",
+            (g.link, p.name),
+            (g.name, p.name),
+            surface[gi] or surface[G + pi],
+        )
+        for gi, g in enumerate(geometries)
+        for pi, p in enumerate(parts)
+    ]
+    for a, b in self_pairs:
+        ga, gb = geometries[a], geometries[b]
+        pairs.append(
+            Pair(a, b, "self", (ga.link, gb.link), (ga.name, gb.name), surface[a] or surface[b])
+        )
+    return tuple(pairs)
+
+
+def self_pairs(
+    robot: Any,
+    geometries: Sequence[GeometryInfo],
+    allowed: Sequence[Sequence[str]] | None = None,
+    n_samples: int = SELF_SAMPLES,
+    seed: int = 0,
+) -> tuple[list[tuple[int, int]], tuple[tuple[str, str], ...]]:
+    """Geometry index pairs checked for self-collision, and the link pairs skipped.
+
+    Args:
+        robot: the arm; geometries: its `GeometryInfo` (for error messages).
+        allowed: link-name pairs never checked; when given (even empty) it replaces the
+            sampled always-touching pairs.
+        n_samples, seed: the sampling of `always_touching_pairs`.
+
+    Returns:
+        (geometry pairs (a, b) in joint order, skipped link pairs: the override as given, else
+        the always-touching pairs).
+
+    Raises:
+        PairError: an override entry is not two known link names.
+    """
+    if allowed is not None:
+        skipped = tuple((str(p[0]), str(p[1])) for p in allowed)
+        where = [f"allowed_collision_pairs[{i}]" for i in range(len(skipped))]
+        joints = _joint_pairs(robot, geometries, skipped, where, PairError)
+    else:
+        skipped = always_touching_pairs(robot, n_samples, seed)
+        joints = _joint_pairs(robot, geometries, skipped, [""] * len(skipped), _input_error)
+    skip = set(joints)
+    out: list[tuple[int, int]] = []
+    for ij, gp in candidate_link_pairs(robot).items():
+        if ij not in skip:
+            out.extend(gp)
+    return out, skipped
+
+
+def _joint_pairs(
+    robot: Any,
+    geometries: Sequence[GeometryInfo],
+    names: Sequence[Sequence[str]],
+    where: Sequence[str],
+    fail: Callable[[str, str], InputError],
+) -> list[tuple[int, int]]:
+    """Joint index pairs (i <= j) of link-name pairs; raises ``fail(where, message)`` if bad."""
+    model = robot.model
+    out = []
+    for pair, at in zip(names, where, strict=True):
+        if len(pair) != 2:
+            raise fail(at, f"expected [linkA, linkB], got {list(pair)}")
+        js = []
+        for nm in pair:
+            if not model.existFrame(nm):
+                known = ", ".join(sorted({g.link for g in geometries}))
+                raise fail(at, f"unknown link {nm!r} (links with geometry: {known})")
+            js.append(int(model.frames[model.getFrameId(nm)].parentJoint))
+        out.append((min(js), max(js)))
+    return out
+
+
+def _input_error(where: str, message: str) -> InputError:
+    return InputError(f"{where}: {message}")
+
+
 def always_touching_pairs(
     robot: Any, n_samples: int = SELF_SAMPLES, seed: int = 0
 ) -> tuple[tuple[str, str], ...]:
@@ -68,7 +172,7 @@ def always_touching_pairs(
     )
 
 
-def _candidate_link_pairs(robot: Any) -> dict[tuple[int, int], list[tuple[int, int]]]:
+def candidate_link_pairs(robot: Any) -> dict[tuple[int, int], list[tuple[int, int]]]:
     """Non-adjacent joint pairs (i < j, j - i > 1) -> geometry index pairs."""
     by_joint: dict[int, list[int]] = {}
     for k, go in enumerate(robot.collision_model.geometryObjects):
@@ -83,15 +187,16 @@ def _candidate_link_pairs(robot: Any) -> dict[tuple[int, int], list[tuple[int, i
 
 
 def _always_touching(robot: Any, n_samples: int, seed: int) -> tuple[tuple[str, str], ...]:
+    """The sampling behind `always_touching_pairs` (coal queries, not cached)."""
     geoms = robot.collision_model.geometryObjects
     P = np.array([np.asarray(g.placement.homogeneous) for g in geoms])
     joint = [int(g.parentJoint) for g in geoms]
-    Q = _rng_configs(robot, n_samples, seed)
+    Q = random_configs(robot, n_samples, seed)
     L = robot.link_placements(Q)
-    req, res = _request(), coal.DistanceResult()
-    names = _link_names(robot)
+    req, res = request(), coal.DistanceResult()
+    names = joint_link_names(robot)
     touching = []
-    for (i, j), gpairs in _candidate_link_pairs(robot).items():
+    for (i, j), gpairs in candidate_link_pairs(robot).items():
         always = True
         for t in range(n_samples):
             dmin = math.inf
@@ -99,9 +204,9 @@ def _always_touching(robot: Any, n_samples: int, seed: int) -> tuple[tuple[str, 
                 res.clear()
                 d = coal.distance(
                     geoms[a].geometry,
-                    _transform(L[t, joint[a]] @ P[a]),
+                    transform(L[t, joint[a]] @ P[a]),
                     geoms[b].geometry,
-                    _transform(L[t, joint[b]] @ P[b]),
+                    transform(L[t, joint[b]] @ P[b]),
                     req,
                     res,
                 )

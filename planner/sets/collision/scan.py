@@ -42,14 +42,25 @@ samples of a level are placed with one vectorised call. With exact distances thi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner.core.intervals import IntervalSet
-from planner.robot.ik import GC, FloatArray
+from planner.errors import InputError
+from planner.robot.ik import GC
+from planner.sets.collision.checker import Clearance, bounds, minima, summarise
+from planner.sets.collision.geometry import pair_speed_bound
 from planner.sets.collision.pairs import Pair
+from planner.sets.collision.pose import PoseContext, placements, pose_context
+from planner.sets.collision.world import query
+
+if TYPE_CHECKING:
+    from planner.sets.collision.model import CollisionModel
 
 #: Default boundary tolerance [rad] of `CollisionModel.collision_free_intervals`.
 DEFAULT_TOL = 1e-4
@@ -97,27 +108,288 @@ class CollisionFreeResult(NamedTuple):
     blocking_pair: Pair | None = None
 
 
-@dataclass(eq=False)
-class _Pose:
-    """What one (pose, configuration) fixes: S, u, reference placements, constant distances."""
-
-    T: FloatArray
-    gc: GC
-    terms: Any  # ArmAngleTerms (batch path) for general carriers, else None
-    S: FloatArray
-    u: FloatArray
-    X0: FloatArray  # (G, 4, 4) set-equivalent world placements at Ψ = 0
-    speed: list[float]  # per robot geometry: constant speed [m/rad] (swing) or A (general)
-    const_dist: dict[int, float]  # pair index -> distance, for pairs constant in Ψ
-    pair_speed: list[float]  # per pair: speed bound [m/rad] when it does not depend on Ψ
-
-
 def _names(pair: Pair | None) -> tuple[str, str] | None:
     return None if pair is None else pair.names
 
 
-def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:
-    """Rotations (M, 3, 3) by angles psi about unit axis u."""
-    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-    s, c = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+def clearance(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC, psi: ArrayLike) -> Clearance:
+    """Minimum signed distance over all checked pairs at arm angles psi.
+
+    Args:
+        model: the collision model.
+        T: (4, 4) tip pose in the world frame [m].
+        gc: configuration (arm, elbow, wrist).
+        psi: (N,) arm angles [rad] (a scalar is treated as (1,)).
+
+    Raises:
+        InputError: psi is not a finite 1-D array.
+        UnreachableError: the pose is out of reach.
+    """
+    psi_arr = np.atleast_1d(np.asarray(psi, dtype=float))
+    if psi_arr.ndim != 1 or not np.all(np.isfinite(psi_arr)):
+        raise InputError("psi: expected a finite 1-D array of arm angles [rad]")
+    pose = pose_context(model, T, gc)
+    tables = model.tables
+    N = psi_arr.shape[0]
+    seed = {"obstacle": (math.inf, -1), "self": (math.inf, -1)}
+    for i, d in pose.const_dist.items():
+        kind = model.pairs[i].kind
+        if d < seed[kind][0]:
+            seed[kind] = (d, i)
+    Xall = np.broadcast_to(pose.X0, (N, *pose.X0.shape)).copy()
+    if tables.moving:
+        Xall[:, tables.moving] = placements(model, pose, psi_arr)[0]
+    od, oi, sd, si, n = minima(
+        model, Xall, tables.scan_pairs, tables.bounds_scan, seed["obstacle"], seed["self"]
+    )
+    return summarise(model, psi_arr, od, oi, sd, si, pose.n_queries + n)
+
+
+def required_clearances(model: CollisionModel, margin: float | None) -> list[float]:
+    """Per pair, the clearance [m] it needs: `margin` (None: the model's) or the self margin.
+
+    Raises:
+        InputError: margin is negative or not finite.
+    """
+    if margin is None:
+        return model.tables.required
+    if not (math.isfinite(margin) and margin >= 0):
+        raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
+    return [margin if p.kind == "obstacle" else model.self_margin for p in model.pairs]
+
+
+def collision_free(
+    model: CollisionModel,
+    T: ArrayLike,
+    gc: ArrayLike | GC,
+    *,
+    margin: float | None = None,
+    tol: float = DEFAULT_TOL,
+    within: IntervalSet | None = None,
+) -> CollisionFreeResult:
+    """The certified set of Ψ where every pair is clear, with work counters and blocker.
+
+    See the module docstring for what is guaranteed.
+
+    Args:
+        model: the collision model.
+        T: (4, 4) tip pose in the world frame [m].
+        gc: configuration (arm, elbow, wrist).
+        margin: obstacle clearance [m]; None for the model's.
+        tol: width [rad] below which uncertified windows are not split further.
+        within: scan only this set (e.g. the joint-limit set); None for the whole circle.
+
+    Raises:
+        InputError: tol is not positive, or margin is negative.
+        UnreachableError: the pose is out of reach.
+    """
+    if not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"tol: expected a positive width [rad], got {tol!r}")
+    t0 = time.perf_counter()
+    req_clear = required_clearances(model, margin)
+    scanned = IntervalSet.full() if within is None else within
+    pose = pose_context(model, T, gc)
+    blocking_pair: Pair | None = None
+    bad = [i for i, d in pose.const_dist.items() if d < req_clear[i]]
+    if bad or scanned.is_empty:
+        if bad:
+            blocking_pair = model.pairs[min(bad, key=lambda i: pose.const_dist[i])]
+        stats = ScanStats(pose.n_queries, 0, 0, 0, time.perf_counter() - t0)
+        return CollisionFreeResult(
+            IntervalSet.empty(), scanned, stats, _names(blocking_pair), blocking_pair
+        )
+    pieces, n_queries, n_samples, n_levels, n_windows, blocker = _scan(
+        model, pose, scanned.intervals, tol, req_clear
+    )
+    free = IntervalSet(pieces)
+    if blocker is not None:
+        blocking_pair = model.pairs[blocker]
+    stats = ScanStats(
+        pose.n_queries + n_queries, n_samples, n_levels, n_windows, time.perf_counter() - t0
+    )
+    return CollisionFreeResult(free, scanned, stats, _names(blocking_pair), blocking_pair)
+
+
+def _scan(
+    model: CollisionModel,
+    pose: PoseContext,
+    ranges: list[tuple[float, float]],
+    tol: float,
+    req_clear: Sequence[float],
+) -> tuple[list[tuple[float, float]], int, int, int, int, int | None]:
+    """Certified bisection scan over the ranges.
+
+    Returns:
+        (free pieces, coal queries, samples, levels, windows left, most blocking pair or None).
+    """
+    scan = model.tables.scan_pairs
+    if not scan:
+        return list(ranges), 0, 0, 0, 0, None
+    blockers: dict[int, int] = {}
+    segments: list[tuple[float, float, int]] = []
+    windows: list[tuple[float, float, int, int]] = []
+    n_samples = n_queries = 0
+
+    def evaluate(
+        psis: list[float], needs: list[list[int]], halves: list[float]
+    ) -> list[tuple[int, float, set[int]]]:
+        nonlocal n_samples, n_queries
+        n_samples += len(psis)
+        out, n = _evaluate(model, pose, psis, needs, halves, req_clear, blockers)
+        n_queries += n
+        return out
+
+    # level 0: a grid including the ends of every range
+    grid: list[float] = []
+    spans: list[tuple[int, int]] = []
+    for lo, hi in ranges:
+        n = max(1, math.ceil((hi - lo) / INITIAL_STEP)) if hi > lo else 0
+        pts = [lo + (hi - lo) * t / n for t in range(n)] + [hi] if n else [lo]
+        spans.append((len(grid), len(grid) + len(pts)))
+        grid.extend(pts)
+    step = [INITIAL_STEP] * len(grid)
+    res0 = evaluate(grid, [scan] * len(grid), step)
+    gaps: list[tuple[float, float, list[int], int, int]] = []
+    for (lo, hi), (s0, s1) in zip(ranges, spans, strict=True):
+        prev_end, prev_st = lo, res0[s0][0]
+        for t in range(s0, s1):
+            st, r, _ = res0[t]
+            a, b = max(lo, grid[t] - r), min(hi, grid[t] + r)
+            segments.append((a, b, st))
+            if t > s0 and a > prev_end:
+                cov = res0[t - 1][2] | res0[t][2]
+                need = [i for i in scan if i not in cov]
+                gaps.append((prev_end, a, need, prev_st, st))
+            if b >= prev_end:
+                prev_end, prev_st = b, st
+    # refinement levels: SPLIT evenly spaced samples inside every gap wider than tol
+    n_levels = 0
+    while gaps:
+        todo = [g for g in gaps if g[1] - g[0] > tol]
+        windows.extend((g[0], g[1], g[3], g[4]) for g in gaps if g[1] - g[0] <= tol)
+        if not todo:
+            break
+        n_levels += 1
+        psis: list[float] = []
+        needs: list[list[int]] = []
+        halves: list[float] = []
+        ks: list[int] = []
+        for a, b, need, _, _ in todo:
+            k = max(1, min(SPLIT, math.ceil((b - a) / tol) - 1))
+            h = (b - a) / (k + 1)
+            ks.append(k)
+            psis.extend(a + h * (j + 1) for j in range(k))
+            needs.extend([need] * k)
+            halves.extend([h] * k)
+        res = evaluate(psis, needs, halves)
+        gaps = []
+        at = 0
+        for (a, b, need, ls, rs), k in zip(todo, ks, strict=True):
+            prev_end, prev_st = a, ls
+            prev_cov: set[int] = set()
+            for j in range(at, at + k):
+                st, r, cov = res[j]
+                lo_c, hi_c = max(a, psis[j] - r), min(b, psis[j] + r)
+                segments.append((lo_c, hi_c, st))
+                if lo_c > prev_end:
+                    child = [i for i in need if i not in prev_cov and i not in cov]
+                    gaps.append((prev_end, lo_c, child, prev_st, st))
+                if hi_c >= prev_end:
+                    prev_end, prev_st = hi_c, st
+                prev_cov = cov
+            if b > prev_end:
+                gaps.append((prev_end, b, [i for i in need if i not in prev_cov], prev_st, rs))
+            at += k
+    pieces = [(a, b) for a, b, st in segments if st == _FREE and b >= a]
+    pieces += [(a, b) for a, b, ls, rs in windows if ls == _FREE and rs == _FREE]
+    blocker = max(blockers, key=lambda i: blockers[i]) if blockers else None
+    return pieces, n_queries, n_samples, n_levels, len(windows), blocker
+
+
+def _evaluate(
+    model: CollisionModel,
+    pose: PoseContext,
+    psis: list[float],
+    needs: list[list[int]],
+    halves: list[float],
+    req_clear: Sequence[float],
+    blockers: dict[int, int],
+) -> tuple[list[tuple[int, float, set[int]]], int]:
+    """Status, certified radius [rad] and the pairs certified free over ±half, per sample.
+
+    Only the pairs in needs[m] are examined at sample m; a pair whose bounding-volume
+    bound already certifies it over ±half needs no coal query. A colliding sample stops
+    as soon as one pair certifies the whole ±half window as colliding.
+
+    Returns:
+        (per sample (status, radius, covered pairs), coal queries made).
+    """
+    tables = model.tables
+    X, th_s, th_w = placements(model, pose, np.asarray(psis))
+    C = np.empty((X.shape[0], len(model.geometries), 3))
+    C[:] = pose.X0[:, :3, 3]
+    if tables.moving:
+        C[:, tables.moving] = X[:, :, :3, 3]
+    LB = bounds(C, tables.bounds_scan, len(tables.scan_pairs)).tolist()
+    R, t = X[..., :3, :3], X[..., :3, 3]
+    out: list[tuple[int, float, set[int]]] = []
+    sc = model.scratch()
+    tfs, qargs, req, res = sc.tfs, sc.qargs, sc.req, sc.res
+    col, movers, surface = tables.column, tables.movers, tables.surface
+    pspeed = pose.pair_speed
+    n_queries = 0
+    for m in range(len(psis)):
+        half = halves[m]
+        lb = LB[m]
+        Rm, tm = R[m], t[m]
+        speed: Callable[[int, float], float] | None = (
+            pair_speed_bound(
+                model.geometries, model.pairs, pose.speed, float(th_s[m]), float(th_w[m])
+            )
+            if th_s is not None and th_w is not None
+            else None
+        )
+        done: set[int] = set()
+        coll_r, free_r, worst = -1.0, math.inf, -1
+        covered: set[int] = set()
+        for i in needs[m]:
+            s = pspeed[i] if speed is None else speed(i, half)
+            rq = req_clear[i]
+            e_lb = lb[col[i]] - rq
+            if e_lb > 0.0 and e_lb >= half * s:
+                covered.add(i)
+                if e_lb < free_r * s:
+                    free_r = e_lb / s
+                continue
+            for k, sl in movers[i]:
+                if k not in done:
+                    tf = tfs[k]
+                    tf.setRotation(Rm[sl])
+                    tf.setTranslation(tm[sl])
+                    done.add(k)
+            d = query(qargs[i], req, res, surface[i])
+            n_queries += 1
+            e = d - rq
+            if speed is None:
+                r = abs(e) / s if s > 0.0 else math.inf
+            else:
+                r = 0.0
+                for h in (half, half / 4, half / 16, half / 64):
+                    sh = speed(i, h)
+                    r = max(r, min(h, abs(e) / sh if sh > 0.0 else math.inf))
+            if e < 0.0:
+                if r > coll_r:
+                    coll_r, worst = r, i
+                if coll_r >= half:
+                    break
+            else:
+                if r < free_r:
+                    free_r = r
+                if r >= half:
+                    covered.add(i)
+        if coll_r >= 0.0:
+            blockers[worst] = blockers.get(worst, 0) + 1
+            out.append((_COLL, coll_r, covered))
+        else:
+            out.append((_FREE, free_r, covered))
+    return out, n_queries

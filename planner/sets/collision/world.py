@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import coal
@@ -65,17 +67,19 @@ class ObstaclePart(NamedTuple):
     surface_only: bool
 
 
-def _request() -> Any:
+def request() -> Any:
+    """A coal distance request with the module's GJK tolerance."""
     req = coal.DistanceRequest()
     req.gjk_tolerance = GJK_TOLERANCE  # EPA keeps its default: at 1e-9 it fails (-DBL_MAX)
     return req
 
 
-def _transform(T: FloatArray) -> Any:
+def transform(T: FloatArray) -> Any:
+    """A coal transform of the rigid transform T (4, 4)."""
     return coal.Transform3s(np.array(T[:3, :3], dtype=float), np.array(T[:3, 3], dtype=float))
 
 
-def _world_aabb(shape: Any, placement: FloatArray) -> tuple[FloatArray, FloatArray]:
+def world_aabb(shape: Any, placement: FloatArray) -> tuple[FloatArray, FloatArray]:
     """World axis-aligned box (lo, hi) containing a shape placed at `placement`."""
     shape.computeLocalAABB()
     lo = np.asarray(shape.aabb_local.min_, dtype=float)
@@ -87,7 +91,8 @@ def _world_aabb(shape: Any, placement: FloatArray) -> tuple[FloatArray, FloatArr
     return w.min(axis=0), w.max(axis=0)
 
 
-def _is_bvh(shape: Any) -> bool:
+def is_bvh(shape: Any) -> bool:
+    """Whether the coal shape is a BVH mesh (distances to its surface only)."""
     return isinstance(shape, _BVH_TYPES)
 
 
@@ -137,7 +142,7 @@ def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
     return parts
 
 
-def _query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> float:
+def query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> float:
     """One coal distance query [m], signed; contact with a surface-only mesh or an EPA failure
     (penetration of unknown depth) counts as -CONTACT_EPS."""
     res.clear()  # coal keeps the minimum of earlier queries otherwise
@@ -147,3 +152,54 @@ def _query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> flo
     if not -_EPA_FAIL < d < math.inf:
         d = -CONTACT_EPS
     return float(d)
+
+
+class QueryScratch:
+    """The coal objects one thread mutates while querying one model.
+
+    Attributes:
+        tfs: one coal transform per object (robot geometries first, then obstacle pieces at
+            their world placements); the robot ones are set before each query.
+        qargs: per pair, (shape a, transform a, shape b, transform b) for ``coal.distance``.
+        req: the distance request (`request`); res: the distance result (cleared per query).
+    """
+
+    __slots__ = ("qargs", "req", "res", "tfs")
+
+    def __init__(
+        self,
+        shapes: Sequence[Any],
+        fixed: Sequence[FloatArray | None],
+        pairs: Sequence[tuple[int, int]],
+    ) -> None:
+        self.tfs = [coal.Transform3s() if X is None else transform(X) for X in fixed]
+        self.qargs = [(shapes[a], self.tfs[a], shapes[b], self.tfs[b]) for a, b in pairs]
+        self.req, self.res = request(), coal.DistanceResult()
+
+
+class PerThread:
+    """A `QueryScratch` per thread, created on a thread's first use, so threads can share a model.
+
+    Args:
+        shapes: coal shape of every object (shared by all threads: coal only reads them).
+        fixed: per object, its (4, 4) world placement if it never moves, else None.
+        pairs: object indices (a, b) of every checked pair.
+    """
+
+    def __init__(
+        self,
+        shapes: Sequence[Any],
+        fixed: Sequence[FloatArray | None],
+        pairs: Sequence[tuple[int, int]],
+    ) -> None:
+        self._args = (tuple(shapes), tuple(fixed), tuple(pairs))
+        self._local = threading.local()
+
+    def get(self) -> QueryScratch:
+        """This thread's scratch objects."""
+        try:
+            return self._local.scratch  # type: ignore[no-any-return]
+        except AttributeError:
+            scratch = QueryScratch(*self._args)
+            self._local.scratch = scratch
+            return scratch

@@ -10,6 +10,7 @@ from typing import Any
 import coal
 import numpy as np
 import pinocchio as pin
+import pytest
 import trimesh
 
 from planner.app.scene import Scene, load_scene
@@ -244,3 +245,16 @@ def check_against_truth(
     bad = grid[(rep != truth) & away]
     assert bad.size == 0, f"{F} disagrees with brute force at {bad[:5]}"
     assert np.all(dmin[rep] >= -1e-6), "a reported free arm angle penetrates an obstacle"
+
+
+def count_coal_queries(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Count ``coal.distance`` calls from now on (until the test ends), in a one-item list."""
+    calls = [0]
+    original = coal.distance
+
+    def counted(*args: Any) -> Any:
+        calls[0] += 1
+        return original(*args)
+
+    monkeypatch.setattr(coal, "distance", counted)
+    return calls

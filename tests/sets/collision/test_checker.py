@@ -10,6 +10,7 @@ import pytest
 
 from planner.robot.model import Robot, load_robot
 from planner.sets.collision import CollisionModel
+from planner.sets.collision.checker import distances_at
 from planner.sets.obstacles import Obstacle
 
 from .helpers import BruteForce, T_at, scene_and_model
@@ -35,7 +36,7 @@ def test_pruned_minimum_is_exact(name: str) -> None:
     is_obs = np.array([p.kind == "obstacle" for p in m.pairs])
     ids = list(range(len(m.pairs)))
     for n in range(q.shape[0]):
-        d = np.array(m._distances_at(ids, X[n]))
+        d = np.array(distances_at(m, ids, X[n]))
         assert c.obstacle_distance[n] == pytest.approx(d[is_obs].min(), abs=1e-12)
         assert c.self_distance[n] == pytest.approx(d[~is_obs].min(), abs=1e-12)
         assert c.distance[n] == pytest.approx(d.min(), abs=1e-12)

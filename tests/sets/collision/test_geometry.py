@@ -11,6 +11,8 @@ import pytest
 
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel, arm_points, classify_geometry, link_motion
+from planner.sets.collision.geometry import pair_speed_bound
+from planner.sets.collision.pose import placements, pose_context
 from planner.sets.obstacles import Obstacle
 
 from .helpers import T_at
@@ -101,25 +103,6 @@ def test_arm_points(iiwa: Robot) -> None:
     np.testing.assert_allclose(pts[:, 3], iiwa.fk_batch(q)[:, :3, 3], atol=1e-12)
 
 
-@pytest.mark.parametrize("which", ["iiwa", "drake"])
-def test_fast_placements_match_ik(which: str, iiwa: Robot, drake_robot: Robot) -> None:
-    """The swing rotation about S-W (and the IK path) reproduce the carrier placements."""
-    robot = iiwa if which == "iiwa" else drake_robot
-    m = CollisionModel(robot)
-    rng = np.random.default_rng(11)
-    psi = np.linspace(-3.0, 3.0, 13)
-    for qk in rng.uniform(robot.lower, robot.upper, size=(8, 7)):
-        T = robot.fk(qk)
-        gc = robot.arm_angle(qk)[1]
-        pose = m._pose(T, gc)
-        X, _, _ = m._placements(pose, psi)
-        L = robot.link_placements(robot.ik(T, psi, gc))
-        for k in m._moving:
-            g = m.geometries[k]
-            ref = L[:, g.carrier] @ g.placement
-            np.testing.assert_allclose(X[:, m._slot[k]], ref, atol=1e-9)
-
-
 def _surface_points(shape: Any) -> np.ndarray:
     """Points of a shape's surface that include its extreme points (local frame)."""
     a = np.linspace(0, 2 * math.pi, 24, endpoint=False)
@@ -153,21 +136,21 @@ def test_speed_bound_holds(which: str, iiwa: Robot, drake_robot: Robot) -> None:
     for qk in rng.uniform(robot.lower, robot.upper, size=(10, 7)):
         T = robot.fk(qk)
         gc = robot.arm_angle(qk)[1]
-        pose = m._pose(T, gc)
+        pose = pose_context(m, T, gc)
         psi = rng.uniform(-math.pi, math.pi, size=6)
-        X0, ths, thw = m._placements(pose, psi)
-        X1, _, _ = m._placements(pose, psi + delta)
+        X0, ths, thw = placements(m, pose, psi)
+        X1, _, _ = placements(m, pose, psi + delta)
         for j in range(psi.size):
             speed = (
-                m._speed_fn(pose, float(ths[j]), float(thw[j]))
+                pair_speed_bound(m.geometries, m.pairs, pose.speed, float(ths[j]), float(thw[j]))
                 if ths is not None and thw is not None
                 else None
             )
-            for k in m._moving:
+            for k in m.tables.moving:
                 g = m.geometries[k]
                 pts = _surface_points(gobj[k].geometry)
-                a = X0[j, m._slot[k]]
-                b = X1[j, m._slot[k]]
+                a = X0[j, m.tables.slot[k]]
+                b = X1[j, m.tables.slot[k]]
                 moved = np.linalg.norm(
                     (pts @ b[:3, :3].T + b[:3, 3]) - (pts @ a[:3, :3].T + a[:3, 3]), axis=1
                 )

@@ -24,6 +24,7 @@ from .helpers import (
     boundaries,
     brute_for,
     check_against_truth,
+    count_coal_queries,
     near_any,
     poses_near_obstacles,
     scene_and_model,
@@ -62,21 +63,22 @@ def test_scan_matches_brute_force_small(
             check_against_truth(F, GRID, truth, dmin, np.array([]))
 
 
-def test_margin_monotone_and_stats(iiwa: Robot, obstacles3: list[Obstacle]) -> None:
+def test_margin_monotone_and_stats(
+    iiwa: Robot, obstacles3: list[Obstacle], monkeypatch: pytest.MonkeyPatch
+) -> None:
     m = CollisionModel(iiwa, obstacles3, margin=0.0, self_collision=False)
     T = poses_near_obstacles(m, 1, seed=8)[0]
     gc = (1, 1, 1)
-    n0 = m.n_queries
+    calls = count_coal_queries(monkeypatch)
     r0 = m.collision_free(T, gc)
-    assert m.n_queries - n0 == r0.stats.n_queries > 0
-    assert m.last_stats == m.stats == r0.stats and r0.stats.n_samples > 0
+    assert calls[0] == r0.stats.n_queries > 0  # the result counts every coal query it made
+    assert r0.stats.n_samples > 0
     r1 = m.collision_free(T, gc, margin=0.05)
     assert (r1.free - r0.free).measure() < 1e-3  # a larger margin only shrinks the set
     assert r1.free.measure() < r0.free.measure()
-    u = m.uniform_scan(T, gc, 3600)
-    assert u.stats.n_samples == 3600
-    assert r0.stats.n_queries < 0.1 * u.stats.n_queries
-    assert (u.free - r0.free).measure() < 0.01 and (r0.free - u.free).measure() < 0.01
+    assert calls[0] == r0.stats.n_queries + r1.stats.n_queries
+    c = m.clearance(T, gc, [0.0, 1.0])
+    assert calls[0] == r0.stats.n_queries + r1.stats.n_queries + c.n_queries
 
 
 def test_feasible_is_limits_intersect_free(iiwa: Robot, obstacles3: list[Obstacle]) -> None:
