@@ -2,7 +2,7 @@
 
 Modules, each importing only those before it: `memo` (the per-robot cache), `world` (obstacles
 as coal pieces, coal query helpers, per-thread scratch objects), `geometry` (how each robot
-geometry moves with Ψ, speed bounds), `pairs` (which pairs
+geometry moves with Ψ, speed bounds), `srdf` (disabled pairs from an SRDF), `pairs` (which pairs
 are checked), `checker` (distances over joint vectors), `pose` (per-pose context, placements at
 any Ψ), `scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of a scene).
 """

@@ -95,21 +95,23 @@ class CollisionModel:
         self_margin: required clearance between robot links [m], >= 0.
         self_collision: check self-collisions at all.
         allowed_collision_pairs: link-name pairs never checked; when given (even empty) it
-            replaces the automatically found always-touching pairs (adjacent links are never
-            checked in any case).
-        n_self_samples: configurations sampled to find always-touching link pairs.
+            replaces the pairs of the SRDF beside the URDF (``<stem>.srdf``) or, without one,
+            the automatically found always-touching pairs (adjacent links are never checked).
+        n_self_samples: configurations sampled to find always-touching link pairs (no SRDF).
         seed: seed of that sampling.
 
     Raises:
         PlannerError: the robot's collision meshes could not be loaded.
-        InputError: a negative margin or an unknown link name in ``allowed_collision_pairs``.
+        InputError: a negative margin, an unknown link name in ``allowed_collision_pairs``, or
+            a malformed SRDF.
 
     Attributes:
         robot, margin, self_margin: as given.
         geometries: `GeometryInfo` of every robot geometry.
         parts: obstacle pieces (`ObstaclePart`).
         pairs: every checked `Pair` (obstacle pairs first, then self pairs).
-        skipped_link_pairs: non-adjacent link pairs not checked (override or always touching).
+        skipped_link_pairs: non-adjacent link pairs not checked (override, SRDF or always
+            touching).
         tables: `PairTables` derived from the pairs.
     """
 

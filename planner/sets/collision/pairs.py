@@ -1,8 +1,9 @@
 """Checked pairs: robot-obstacle pairs and self pairs (adjacent, always-touching links skipped).
 
 Self pairs are the geometry pairs of links more than one joint apart, minus the link pairs
-skipped: those of ``allowed_collision_pairs`` when given, else the pairs found touching in every
-sampled configuration (`always_touching_pairs`, computed once per robot).
+skipped: those of ``allowed_collision_pairs`` when given, else those of the SRDF beside the URDF
+(`planner.sets.collision.srdf`), else the pairs found touching in every sampled configuration
+(`always_touching_pairs`, computed once per robot).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import coal
@@ -19,6 +21,7 @@ import numpy as np
 from planner.errors import InputError
 from planner.sets.collision.geometry import GeometryInfo, joint_link_names, random_configs
 from planner.sets.collision.memo import memo
+from planner.sets.collision.srdf import read_disabled_pairs, srdf_path
 from planner.sets.collision.world import ObstaclePart, request, transform
 
 log = logging.getLogger(__name__)
@@ -101,24 +104,34 @@ def self_pairs(
 
     Args:
         robot: the arm; geometries: its `GeometryInfo` (for error messages).
-        allowed: link-name pairs never checked; when given (even empty) it replaces the
-            sampled always-touching pairs.
-        n_samples, seed: the sampling of `always_touching_pairs`.
+        allowed: link-name pairs never checked; when given (even empty) it replaces the SRDF or
+            the sampled always-touching pairs.
+        n_samples, seed: the sampling of `always_touching_pairs` (used without an SRDF).
 
     Returns:
         (geometry pairs (a, b) in joint order, skipped link pairs: the override as given, else
-        the always-touching pairs).
+        the non-adjacent pairs of the SRDF or of the sampling).
 
     Raises:
         PairError: an override entry is not two known link names.
+        InputError: the SRDF is malformed or names an unknown link.
     """
     if allowed is not None:
         skipped = tuple((str(p[0]), str(p[1])) for p in allowed)
         where = [f"allowed_collision_pairs[{i}]" for i in range(len(skipped))]
         joints = _joint_pairs(robot, geometries, skipped, where, PairError)
     else:
-        skipped = always_touching_pairs(robot, n_samples, seed)
-        joints = _joint_pairs(robot, geometries, skipped, [""] * len(skipped), _input_error)
+        path = srdf_path(Path(robot.urdf_path))
+        if path.is_file():
+            entries = memo(robot, ("srdf", str(path)), lambda: read_disabled_pairs(path))
+            names = [(e.link1, e.link2) for e in entries]
+            where = [e.where for e in entries]
+            joints = _joint_pairs(robot, geometries, names, where, _input_error)
+            skipped = tuple(n for n, (i, j) in zip(names, joints, strict=True) if j - i > 1)
+            log.debug("%s: %d link pair(s) skipped besides adjacent ones", path.name, len(skipped))
+        else:
+            skipped = always_touching_pairs(robot, n_samples, seed)
+            joints = _joint_pairs(robot, geometries, skipped, [""] * len(skipped), _input_error)
     skip = set(joints)
     out: list[tuple[int, int]] = []
     for ij, gp in candidate_link_pairs(robot).items():
