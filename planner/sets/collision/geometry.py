@@ -32,6 +32,7 @@ import coal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.core.poses import invert_pose
 from planner.errors import PlannerError
 from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
@@ -86,16 +87,6 @@ class GeometryInfo:
     radius: float
     speed_const: float
     speed_rate: float
-
-
-def _inv(T: FloatArray) -> FloatArray:
-    """Inverse of rigid transforms (..., 4, 4)."""
-    R = np.swapaxes(T[..., :3, :3], -1, -2)
-    out = np.zeros(T.shape)
-    out[..., :3, :3] = R
-    out[..., :3, 3] = -(R @ T[..., :3, 3:4])[..., 0]
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def _symmetry(shape: Any) -> str:
@@ -223,7 +214,7 @@ def classify_geometry(
 def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]:
     Q = random_configs(robot, n_configs, seed)
     L = robot.link_placements(Q)  # (K, 8, 4, 4)
-    Linv = _inv(L)
+    Linv = invert_pose(L)
     Fw = world_frames(robot, Q[0])
     S, W = Fw[0, :3, 3], Fw[4, :3, 3]
     axis = {
