@@ -1,4 +1,4 @@
-"""The one per-robot cache of the collision package (geometry classes, always-touching pairs)."""
+"""The one per-robot cache of the collision package (geometry classes, SRDF entries, samples)."""
 
 from __future__ import annotations
 
