@@ -5,7 +5,7 @@ Every method runs on the same scenes with the same coal collision model (one
 same velocity / acceleration limits; each joint path is timed with toppra and checked at every
 control step by the same clearance query.
 
-Methods (see ``bench.baselines`` for the baselines' details and parameters):
+Methods (see the ``bench`` package for the baselines' details and parameters):
 
 path tasks (follow the scene's Cartesian tool path)
     armangle               ``planner.app.pipeline.plan_scene``: feasible (s, Ψ) maps + OMPL search
@@ -508,7 +508,7 @@ def task_context(task: TaskDef) -> TaskContext:
 
 
 def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarray:
-    from bench.baselines import JointSpaceChecker
+    from bench.joint_space import JointSpaceChecker
 
     from planner.sets.feasible import feasible_set
 
@@ -575,13 +575,13 @@ def _time(ctx: TaskContext, s: np.ndarray, q: np.ndarray) -> Any:
 
 
 def _ik_params(suite: Suite) -> Any:
-    from bench.baselines import NumIKParams
+    from bench.numik import NumIKParams
 
     return NumIKParams(limit_margin=suite.baselines.ik_limit_margin)
 
 
 def _checker(ctx: TaskContext, suite: Suite) -> Any:
-    from bench.baselines import JointSpaceChecker
+    from bench.joint_space import JointSpaceChecker
 
     return JointSpaceChecker(ctx.robot, ctx.collision, resolution=suite.baselines.motion_resolution)
 
@@ -612,12 +612,8 @@ def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 
 def _run_cartesian_7d(ctx: TaskContext, suite: Suite, seed: int, which: str) -> Outcome:
-    from bench.baselines import (
-        GreedyParams,
-        LadderParams,
-        greedy_cartesian_path,
-        ladder_graph_path,
-    )
+    from bench.greedy import GreedyParams, greedy_cartesian_path
+    from bench.ladder import LadderParams, ladder_graph_path
 
     from planner.errors import NoPlanError
 
@@ -671,7 +667,8 @@ def run_greedy(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 
 def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: str) -> Outcome:
-    from bench.baselines import densify_joint_path, exact_goal, numerical_goal, plan_joint_motion
+    from bench.goals import exact_goal, numerical_goal
+    from bench.joint_space import densify_joint_path, plan_joint_motion
 
     from planner.errors import NoPlanError
 
@@ -1210,9 +1207,11 @@ def write_markdown(
 def _params(cls_name: str, overrides: dict[str, Any]) -> str:
     from dataclasses import asdict
 
-    import bench.baselines as bl
+    from bench.greedy import GreedyParams
+    from bench.ladder import LadderParams
 
-    p = asdict(getattr(bl, cls_name)(**overrides))
+    classes = {"LadderParams": LadderParams, "GreedyParams": GreedyParams}
+    p = asdict(classes[cls_name](**overrides))
     return ", ".join(f"{k} {v}" for k, v in p.items())
 
 

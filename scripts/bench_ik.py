@@ -11,7 +11,7 @@ Measures, on this machine and in one run, for the packaged KUKA LBR iiwa 14:
   Pinocchio FK (position and rotation error < 1e-9) and the joint limits; the first
   configuration that passes ends the solve. A 1-degree Ψ scan over the 8 configurations is
   measured beside it;
-* the numerical baseline `bench.baselines.numerical_ik` (Pinocchio damped-least-squares CLIK
+* the numerical baseline `bench.numik.numerical_ik` (Pinocchio damped-least-squares CLIK
   with joint limits and random restarts) on the same poses: success rate (within limits,
   1e-9 error) and time per solve.
 
@@ -35,7 +35,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 from _bench import machine_info, print_machine
-from bench.baselines import numerical_ik
+from bench.numik import numerical_ik
 
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot

@@ -7,22 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bench.baselines import (
+from bench.goals import exact_goal, numerical_goal
+from bench.greedy import GreedyParams, greedy_cartesian_path
+from bench.joint_space import (
     JOINT_PLANNERS,
-    GreedyParams,
     JointSpaceChecker,
-    LadderParams,
-    NumIKParams,
     densify_joint_path,
-    exact_goal,
-    greedy_cartesian_path,
-    ladder_graph_path,
-    numerical_goal,
-    numerical_ik,
     plan_joint_motion,
-    pose_error,
-    waypoint_grid,
 )
+from bench.ladder import LadderParams, ladder_graph_path
+from bench.numik import NumIKParams, numerical_ik, pose_error
+from bench.waypoints import waypoint_grid
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from bench.baselines import NumIKParams, _project, numerical_ik, pose_error
+from bench.numik import NumIKParams, _project, numerical_ik, pose_error
 from conftest import random_in_limits
 from hypothesis import given, settings
 from hypothesis import strategies as st
