@@ -40,7 +40,6 @@ import json
 import math
 import multiprocessing
 import os
-import platform
 import shlex
 import sys
 import time
@@ -52,6 +51,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from bench.machine import environment
 
 from planner.errors import PlannerError, SceneError
 
@@ -1093,33 +1093,6 @@ def _failures(summary: list[dict[str, Any]], rows: list[dict[str, Any]]) -> str:
             f'failed, e.g. "{example}"'
         )
     return "\n".join(lines) if lines else "- none"
-
-
-def environment() -> dict[str, Any]:
-    """Machine and library versions for the report."""
-    from importlib import metadata
-
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    versions = {}
-    for pkg in ("numpy", "scipy", "pin", "coal", "ompl", "toppra"):
-        try:
-            versions[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            versions[pkg] = "?"
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "versions": versions,
-    }
 
 
 def write_markdown(

@@ -34,7 +34,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from _bench import machine_info, print_machine
+from bench.machine import machine_info, print_machine
 from bench.numik import numerical_ik
 
 from planner.robot.ik import GC

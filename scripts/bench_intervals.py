@@ -29,7 +29,7 @@ import time
 from typing import Any
 
 import numpy as np
-from _bench import machine_info, print_machine
+from bench.machine import machine_info, print_machine
 
 from planner.core.intervals import IntervalSet
 from planner.robot.ik import GC

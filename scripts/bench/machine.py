@@ -1,4 +1,4 @@
-"""Shared by the benchmark scripts: where and how a benchmark ran."""
+"""Where and how a benchmark ran: machine, versions, command line, load (every benchmark script)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import os
 import platform
 import shlex
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,3 +36,30 @@ def print_machine(info: dict[str, Any]) -> None:
     )
     print(f"Command: {info['command']}")
     print(f"Load average (1 min) at start: {info['load_average_1min']}\n")
+
+
+def environment() -> dict[str, Any]:
+    """Machine and library versions for the report."""
+    from importlib import metadata
+
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    versions = {}
+    for pkg in ("numpy", "scipy", "pin", "coal", "ompl", "toppra"):
+        try:
+            versions[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            versions[pkg] = "?"
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "versions": versions,
+    }
