@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench.machine import machine_info, print_machine
 
 from planner.app.scene import load_scene
 from planner.robot.ik import GC
@@ -118,10 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         f"# Collision-free Ψ sets: certified scan (tol {TOL:g} rad) vs uniform "
         f"{UNIFORM_SAMPLES}-sample scan\n"
     )
-    print(
-        f"machine: {platform.platform()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}, load {os.getloadavg()[0]:.2f}\n"
-    )
+    print_machine(machine_info())
     print(
         "| scene | cases | partly blocked | ms median | ms mean | ms p90 | ms max | queries mean "
         "| uniform ms | uniform queries | query ratio mean / max | max sym. diff [rad] |"

@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from bench.machine import machine_info, print_machine
 
 from planner.app.pipeline import plan_scene, robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
@@ -66,8 +65,7 @@ def main() -> None:
         if (t := load_scene(packaged_scene_path(n)).task) is not None and t.path is not None
     ]
     print(f"# bench_plan: {' '.join(sys.argv)}")
-    print(f"# {platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()},"
-          f" numpy {np.__version__}")  # fmt: skip
+    print_machine(machine_info())
     results = []
     print("\n| scene | success | map [s] | search [s] | toppra [s] | total [s] (median) | "
           "total p95 [s] | trajectory [s] | GC used |")  # fmt: skip
