@@ -1,0 +1,170 @@
+"""Benchmark metrics: the results columns, the measurements of a trajectory, summaries."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from bench.runners import Outcome, TaskContext
+    from bench.suite import Suite
+
+
+#: Columns of results.csv, in order (the test checks these).
+COLUMNS: tuple[str, ...] = (
+    "method",
+    "task",
+    "kind",
+    "scene",
+    "seed",
+    "success",
+    "reason",
+    "planning_time_s",
+    "adjustments",
+    "goal_adjustments",
+    "ik_solves",
+    "set_computations",
+    "collision_checks",
+    "coal_queries",
+    "joint_path_length_rad",
+    "max_joint_step_rad",
+    "tool_dev_mm",
+    "tool_dev_rad",
+    "min_clearance_mm",
+    "min_self_distance_mm",
+    "duration_s",
+    "path_fraction",
+    "waypoints",
+)
+
+#: Columns that are numbers in every row (failed runs included).
+ALWAYS_NUMERIC = (
+    "planning_time_s",
+    "adjustments",
+    "ik_solves",
+    "set_computations",
+    "collision_checks",
+    "coal_queries",
+    "path_fraction",
+)
+
+#: Columns that are numbers in every successful row.
+SUCCESS_NUMERIC = (
+    "joint_path_length_rad",
+    "max_joint_step_rad",
+    "tool_dev_mm",
+    "tool_dev_rad",
+    "min_clearance_mm",
+    "min_self_distance_mm",
+    "duration_s",
+    "waypoints",
+)
+
+#: Samples of the joint path for the tool deviation and the joint path length.
+DENSE_SAMPLES = 2001
+
+#: Samples for the largest joint step (steps of 1 % of the path parameter).
+STEP_SAMPLES = 101
+
+
+def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
+    """The common metrics of a timed trajectory; also re-checks clearance and limits.
+
+    A trajectory that leaves the joint limits or comes closer to an obstacle than the margin
+    (or to itself than self_margin) at a control step turns the run into a failure.
+    """
+    from planner.core.poses import pose_error
+
+    row: dict[str, Any] = {k: None for k in SUCCESS_NUMERIC}
+    traj = out.traj
+    if traj is None:
+        return row
+    robot = ctx.robot
+    clear = ctx.collision.clearance_q(traj.q)
+    s_dense = np.linspace(float(traj.s[0]), float(traj.s[-1]), DENSE_SAMPLES)
+    q_dense = np.asarray(traj.path(s_dense)) if traj.path is not None else traj.q
+    q_steps = (
+        np.asarray(traj.path(np.linspace(float(traj.s[0]), float(traj.s[-1]), STEP_SAMPLES)))
+        if traj.path is not None
+        else traj.q
+    )
+    if ctx.path is not None:
+        F = robot.fk_batch(q_dense)
+        pe, re = pose_error(F, ctx.path.pose(np.clip(s_dense, 0.0, 1.0)))
+    else:
+        pe, re = pose_error(robot.fk(traj.q[-1]), ctx.goal)
+    row.update(
+        joint_path_length_rad=float(np.sum(np.linalg.norm(np.diff(q_dense, axis=0), axis=1))),
+        max_joint_step_rad=float(np.max(np.abs(np.diff(q_steps, axis=0)))),
+        tool_dev_mm=1e3 * float(np.max(pe)),
+        tool_dev_rad=float(np.max(re)),
+        min_clearance_mm=1e3 * float(np.min(clear.obstacle_distance)),
+        min_self_distance_mm=1e3 * float(np.min(clear.self_distance)),
+        duration_s=float(traj.duration),
+        waypoints=out.waypoints,
+    )
+    tol = 1e-9
+    in_limits = bool(np.all(traj.q >= robot.lower - tol) and np.all(traj.q <= robot.upper + tol))
+    if not bool(np.all(clear.free)):
+        out.success = False
+        out.reason = (
+            f"trajectory check: obstacle clearance {row['min_clearance_mm']:.1f} mm / self "
+            f"distance {row['min_self_distance_mm']:.1f} mm, below the margins between the "
+            "planned configurations"
+        )
+    elif not in_limits:
+        out.success = False
+        out.reason = "trajectory check: a joint leaves its limits"
+    elif ctx.path is None and (row["tool_dev_mm"] > 0.1 or row["tool_dev_rad"] > 1e-3):
+        out.success = False
+        out.reason = "trajectory check: the motion does not end at the goal pose"
+    return row
+
+
+def values(rows: list[dict[str, Any]], key: str, success_only: bool = False) -> np.ndarray:
+    vals = [r[key] for r in rows if r.get(key) is not None and (r["success"] or not success_only)]
+    return np.asarray(vals, dtype=float)
+
+
+def stat(v: np.ndarray, how: str, fmt: str = "{:.3g}") -> str:
+    if v.size == 0:
+        return "–"
+    x = {"median": np.median, "p95": lambda a: np.percentile(a, 95), "max": np.max, "min": np.min}[
+        how
+    ](v)
+    return fmt.format(float(x))
+
+
+def summarize(rows: list[dict[str, Any]], suite: Suite) -> list[dict[str, Any]]:
+    """One summary per task x method (the markdown table rows)."""
+    out = []
+    for t in suite.tasks:
+        methods = suite.path_methods if t.kind == "path" else suite.reach_methods
+        for m in methods:
+            rs = [r for r in rows if r["task"] == t.name and r["method"] == m]
+            if not rs:
+                continue
+            ok = sum(bool(r["success"]) for r in rs)
+            reasons = sorted({r["reason"].split(":")[0] for r in rs if not r["success"]})
+            out.append(
+                {
+                    "task": t.name,
+                    "kind": t.kind,
+                    "method": m,
+                    "runs": len(rs),
+                    "success": ok,
+                    "time_median": stat(values(rs, "planning_time_s"), "median", "{:.3f}"),
+                    "time_p95": stat(values(rs, "planning_time_s"), "p95", "{:.3f}"),
+                    "adjustments": stat(values(rs, "adjustments"), "median", "{:.0f}"),
+                    "goal_adjustments": stat(values(rs, "goal_adjustments"), "median", "{:.0f}"),
+                    "coal_queries": stat(values(rs, "coal_queries"), "median", "{:.0f}"),
+                    "length": stat(values(rs, "joint_path_length_rad", True), "median", "{:.2f}"),
+                    "max_step": stat(values(rs, "max_joint_step_rad", True), "median", "{:.3f}"),
+                    "tool_dev_mm": stat(values(rs, "tool_dev_mm", True), "max", "{:.3g}"),
+                    "clearance_mm": stat(values(rs, "min_clearance_mm", True), "min", "{:.1f}"),
+                    "duration": stat(values(rs, "duration_s", True), "median", "{:.2f}"),
+                    "failures": ", ".join(reasons),
+                }
+            )
+    return out
