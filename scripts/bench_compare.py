@@ -20,8 +20,12 @@ reach tasks (move from a start configuration to a goal pose among obstacles)
 
 Adjustments (the paper's section VI count) are solve-and-judge operations: numerical-IK attempts
 + exact feasible-set computations + configurations collision-checked (for armangle on path
-tasks: feasibility-map slices + (s, Ψ) states checked by the search). ``coal_queries`` counts
-the coal distance queries behind all of them.
+tasks: feasibility-map slices + the configurations `plan_scene` passed to the collision model,
+i.e. the in-limit (s, Ψ) states its search checked and its final check of the control steps).
+All work is counted by wrapping the shared collision model in ``bench.counting.CountingCollision``
+(configurations = rows passed to ``clearance_q``; a configuration outside the joint limits is
+rejected before it reaches the model and is not counted); ``coal_queries`` counts the coal
+distance queries behind all of them, the final trajectory check included.
 
 Run:
     python scripts/bench_compare.py [SUITE.yaml] [--quick] [--workers N] [--out DIR]

@@ -278,7 +278,7 @@ def plan_scene(
 def verify_trajectory(
     robot: Robot,
     collision: Any,
-    path: CartesianPath,
+    path: CartesianPath | None,
     traj: Any,
     vel: NDArray[np.float64],
     acc: NDArray[np.float64],
@@ -286,7 +286,8 @@ def verify_trajectory(
     """Check every control step: limits, tool on the path, clearance by coal.
 
     Returns:
-        (min clearance [m], (max position error [m], max rotation error [rad])).
+        (min clearance [m], (max position error [m], max rotation error [rad])); without a
+        path (a free motion) the tool is not checked and its errors are 0.
 
     Raises:
         PlannerError: a check fails (a bug somewhere upstream: the plan is not returned).
@@ -301,9 +302,10 @@ def verify_trajectory(
         raise PlannerError("trajectory check: a joint exceeds its velocity limit")
     if np.any(np.abs(ddq) > acc * (1 + LIMIT_TOL_REL)):
         raise PlannerError("trajectory check: a joint exceeds its acceleration limit")
-    F = robot.fk_batch(q)
-    pe, re = pose_error(F, path.pose(np.clip(traj.s, 0.0, 1.0)))
-    path_err = (float(np.max(pe)), float(np.max(re)))
+    path_err = (0.0, 0.0)
+    if path is not None:
+        pe, re = pose_error(robot.fk_batch(q), path.pose(np.clip(traj.s, 0.0, 1.0)))
+        path_err = (float(np.max(pe)), float(np.max(re)))
     if path_err[0] > PATH_TOL_M or path_err[1] > PATH_TOL_RAD:
         raise PlannerError(
             f"trajectory check: the tool leaves the path by {path_err[0]:.2e} m / "

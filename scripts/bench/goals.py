@@ -5,26 +5,25 @@ Both sides count their work the same way (`GoalResult.adjustments`).
 
 from __future__ import annotations
 
-import logging
 import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from bench.joint_space import JointSpaceChecker
+from bench.counting import as_counting, configs_checked
 from bench.numik import NumIKParams, numerical_ik
 from bench.results import GoalResult
 from bench.validate import _joints, _positive_int
-from planner.robot.ik import GC, check_pose
-from planner.sets.feasible import feasible_set
+from planner.errors import NoPlanError
+from planner.planning.joint_motion import JointSpaceChecker
+from planner.planning.reach import gc_order, reach_goal
+from planner.robot.ik import GC
 
 if TYPE_CHECKING:
     from planner.robot.model import Robot
 
-log = logging.getLogger(__name__)
-
-__all__ = ["exact_goal", "numerical_goal"]
+__all__ = ["arm_angle_goal", "numerical_goal"]
 
 
 def numerical_goal(
@@ -48,7 +47,8 @@ def numerical_goal(
 
     Args:
         robot: the arm.
-        checker: validity of configurations (the scene's collision model).
+        checker: validity of configurations (the scene's collision model, wrapped by
+            `bench.counting.CountingCollision`, which counts the collision checks).
         T: (4, 4) goal tool pose in the world frame [m].
         rng: random generator (or seed) of the restarts.
         q_seed: (7,) start of the first attempt [rad]; None for random.
@@ -61,7 +61,7 @@ def numerical_goal(
     t0 = time.perf_counter()
     max_attempts = _positive_int(max_attempts, "max_attempts")
     seed_q = None if q_seed is None else _joints(q_seed, "q_seed")
-    n0 = checker.n_checks
+    n0 = configs_checked(checker)
     res = numerical_ik(
         robot,
         T,
@@ -84,89 +84,62 @@ def numerical_goal(
         method="numerical-ik",
         ik_solves=attempts,
         set_computations=0,
-        collision_checks=checker.n_checks - n0,
+        collision_checks=configs_checked(checker) - n0,
         time_s=time.perf_counter() - t0,
         reason=reason,
     )
 
 
-def exact_goal(
+def arm_angle_goal(
     robot: Robot,
     collision: Any,
     T: ArrayLike,
     *,
-    checker: JointSpaceChecker | None = None,
     q_start: ArrayLike | None = None,
     gcs: tuple[GC, ...] | None = None,
 ) -> GoalResult:
-    """The arm-angle goal configuration: picked from the exact feasible set, no rejection loop.
+    """The arm-angle goal configuration (`planner.planning.reach.reach_goal`), with its work.
 
-    For each configuration GC in turn (the start configuration's first when `q_start` is
-    given, then the others of `gcs`, default `GC.all()`), the exact feasible set of the pose,
-    joint-limit set ∩ collision-free set (`planner.sets.feasible.feasible_set`), is computed: one
-    set computation. The first non-empty set gives the goal: in its arc nearest to the start's
-    arm angle, the arm angle nearest to it within the middle half of the arc (a quarter of the
-    arc's width away from either end, for clearance); without a start, the middle of the widest
-    arc. q = ``robot.ik(T, Ψ, GC)`` is verified by one collision check (certified sets make a
-    rejection impossible unless the sets and the checker disagree; the next GC is then tried).
+    One exact feasible-set computation per configuration tried (in `gc_order`, up to the one
+    chosen, or all of them when every set is empty); the collision checks and coal queries are
+    counted through a `CountingCollision` around `collision` (the one given, if it is one).
 
     Args:
         robot: the arm.
-        collision: the scene's `CollisionModel`.
+        collision: the scene's `CollisionModel` (or a `CountingCollision` around it).
         T: (4, 4) goal tool pose in the world frame [m].
-        checker: validity of configurations (default: a new `JointSpaceChecker`).
         q_start: (7,) start configuration [rad] (its GC is tried first, its Ψ is aimed at).
         gcs: configurations allowed (default all eight).
 
     Returns:
         GoalResult (method ``arm-angle``); when every set is empty, success is False and the
-        reason says so: the goal is then provably infeasible (up to the set tolerance).
+        reason is that of the `NoPlanError`: the goal is then provably infeasible.
     """
     t0 = time.perf_counter()
-    Tw = check_pose(T)
-    chk = checker if checker is not None else JointSpaceChecker(robot, collision)
-    n0 = chk.n_checks
-    order = list(gcs) if gcs is not None else list(GC.all())
-    psi0: float | None = None
-    if q_start is not None:
-        psi_s, g_s = robot.arm_angle(_joints(q_start, "q_start"))
-        psi0 = float(psi_s)
-        if g_s in order:
-            order.remove(g_s)
-            order.insert(0, g_s)
-    sets = 0
-    rejected = 0
-    for g in order:
-        sets += 1
-        feasible = feasible_set(robot, collision, Tw, g).feasible
-        if feasible.is_empty:
-            continue
-        psi = feasible.arc_midpoint() if psi0 is None else feasible.central_point(psi0)
-        q = np.asarray(robot.ik(Tw, psi, g), dtype=float)
-        if chk.valid(q):
-            return GoalResult(
-                q=q,
-                success=True,
-                method="arm-angle",
-                ik_solves=0,
-                set_computations=sets,
-                collision_checks=chk.n_checks - n0,
-                time_s=time.perf_counter() - t0,
-                gc=g,
-                psi=psi,
-            )
-        rejected += 1
-        log.warning("exact_goal: q at psi %.6f, gc %s from a feasible set is not valid", psi, g)
-    reason = f"the feasible arm-angle set is empty for all {sets} configurations tried"
-    if rejected:
-        reason = f"{rejected} goal(s) from non-empty feasible sets failed the collision check"
+    counter = as_counting(collision)
+    n0 = counter.configs_checked
+    order = gc_order(robot, q_start, gcs)
+    try:
+        g = reach_goal(robot, counter, T, q_start=q_start, gcs=order)
+    except NoPlanError as exc:
+        return GoalResult(
+            q=None,
+            success=False,
+            method="arm-angle",
+            ik_solves=0,
+            set_computations=len(order),
+            collision_checks=counter.configs_checked - n0,
+            time_s=time.perf_counter() - t0,
+            reason=str(exc),
+        )
     return GoalResult(
-        q=None,
-        success=False,
+        q=g.q,
+        success=True,
         method="arm-angle",
         ik_solves=0,
-        set_computations=sets,
-        collision_checks=chk.n_checks - n0,
+        set_computations=order.index(g.gc) + 1,
+        collision_checks=counter.configs_checked - n0,
         time_s=time.perf_counter() - t0,
-        reason=reason,
+        gc=g.gc,
+        psi=g.psi,
     )

@@ -9,12 +9,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from bench.counting import configs_checked
 from bench.goals import numerical_goal
-from bench.joint_space import JointSpaceChecker
 from bench.numik import NumIKParams, numerical_ik
 from bench.results import JointPath
 from bench.validate import _positive_float, _positive_int
 from bench.waypoints import waypoint_grid
+from planner.planning.joint_motion import JointSpaceChecker
 
 if TYPE_CHECKING:
     from planner.planning.paths import CartesianPath
@@ -72,7 +73,8 @@ def greedy_cartesian_path(
 
     Args:
         robot: the arm.
-        checker: validity of configurations.
+        checker: validity of configurations (collision model wrapped by a
+            `bench.counting.CountingCollision`, which counts the collision checks).
         path: the tool path (world frame).
         rng: random generator (or seed) of the start solutions.
         params: `GreedyParams`.
@@ -88,7 +90,7 @@ def greedy_cartesian_path(
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     s = waypoint_grid(path, p.step_m, p.step_rad, p.n_min, p.n_max)
     poses = path.pose(s)
-    n0 = checker.n_checks
+    n0 = configs_checked(checker)
     solves = 0
     best: tuple[int, list[FloatArray], str] = (-1, [], "")
     tries = 0
@@ -134,7 +136,7 @@ def greedy_cartesian_path(
         method="greedy",
         time_s=time.perf_counter() - t0,
         ik_solves=solves,
-        collision_checks=checker.n_checks - n0,
+        collision_checks=configs_checked(checker) - n0,
         reason="" if done else reason,
         fraction=frac,
         stats={"tries": float(tries)},

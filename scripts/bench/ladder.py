@@ -10,11 +10,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.joint_space import JointSpaceChecker
+from bench.counting import configs_checked
 from bench.numik import NumIKParams, numerical_ik
 from bench.results import JointPath, _empty_path
 from bench.validate import _positive_float, _positive_int
 from bench.waypoints import waypoint_grid
+from planner.planning.joint_motion import JointSpaceChecker
 
 if TYPE_CHECKING:
     from planner.planning.paths import CartesianPath
@@ -122,7 +123,8 @@ def ladder_graph_path(
 
     Args:
         robot: the arm.
-        checker: validity of configurations and motions.
+        checker: validity of configurations and motions (collision model wrapped by a
+            `bench.counting.CountingCollision`, which counts the collision checks).
         path: the tool path (world frame).
         rng: random generator (or seed) of the IK starts.
         params: `LadderParams`.
@@ -139,7 +141,7 @@ def ladder_graph_path(
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     s = waypoint_grid(path, p.step_m, p.step_rad, p.n_min, p.n_max)
     poses = path.pose(s)
-    n0 = checker.n_checks
+    n0 = configs_checked(checker)
     solves = 0
     rungs: list[FloatArray] = []
     weights: list[FloatArray] = []
@@ -151,7 +153,7 @@ def ladder_graph_path(
             t0,
             reason,
             ik_solves=solves,
-            collision_checks=checker.n_checks - n0,
+            collision_checks=configs_checked(checker) - n0,
             fraction=fraction,
         )
 
@@ -230,7 +232,7 @@ def ladder_graph_path(
         method="ladder",
         time_s=time.perf_counter() - t0,
         ik_solves=solves,
-        collision_checks=checker.n_checks - n0,
+        collision_checks=configs_checked(checker) - n0,
         stats={
             "rungs": float(len(rungs)),
             "mean_rung_size": float(np.mean([r.shape[0] for r in rungs])),

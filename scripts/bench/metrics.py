@@ -68,20 +68,49 @@ DENSE_SAMPLES = 2001
 STEP_SAMPLES = 101
 
 
-def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
-    """The common metrics of a timed trajectory; also re-checks clearance and limits.
+class _KeepClearance:
+    """Forwards to a collision model and keeps the result of its last `clearance_q` call."""
 
-    A trajectory that leaves the joint limits or comes closer to an obstacle than the margin
-    (or to itself than self_margin) at a control step turns the run into a failure.
+    def __init__(self, collision: Any) -> None:
+        self.collision = collision
+        self.last: Any = None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.__dict__["collision"], name)
+
+    def clearance_q(self, q: Any) -> Any:
+        self.last = self.collision.clearance_q(q)
+        return self.last
+
+
+def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
+    """The common metrics of a timed trajectory, after the package's trajectory check.
+
+    Every control step is checked by `planner.app.pipeline.verify_trajectory` (joint position,
+    velocity and acceleration limits; obstacle clearance >= the margin, self clearance >= the
+    self margin, by coal), without a tool path: the 7-D path followers constrain the tool only
+    at their waypoints, so their deviation from the path is a metric here, not a failure. A
+    reach motion must end on the goal pose (0.1 mm, 1e-3 rad). A failed check turns the run
+    into a failure with the check's message as the reason.
+
+    Returns:
+        The `SUCCESS_NUMERIC` columns (None where there is no trajectory or it failed).
     """
+    from planner.app.pipeline import verify_trajectory
     from planner.core.poses import pose_error
+    from planner.errors import PlannerError
 
     row: dict[str, Any] = {k: None for k in SUCCESS_NUMERIC}
     traj = out.traj
     if traj is None:
         return row
     robot = ctx.robot
-    clear = ctx.collision.clearance_q(traj.q)
+    kept = _KeepClearance(ctx.collision)
+    try:
+        min_clear, _ = verify_trajectory(robot, kept, None, traj, ctx.vel, ctx.acc)
+    except PlannerError as exc:
+        out.success, out.reason = False, str(exc)
+        return row
     s_dense = np.linspace(float(traj.s[0]), float(traj.s[-1]), DENSE_SAMPLES)
     q_dense = np.asarray(traj.path(s_dense)) if traj.path is not None else traj.q
     q_steps = (
@@ -90,8 +119,7 @@ def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
         else traj.q
     )
     if ctx.path is not None:
-        F = robot.fk_batch(q_dense)
-        pe, re = pose_error(F, ctx.path.pose(np.clip(s_dense, 0.0, 1.0)))
+        pe, re = pose_error(robot.fk_batch(q_dense), ctx.path.pose(np.clip(s_dense, 0.0, 1.0)))
     else:
         pe, re = pose_error(robot.fk(traj.q[-1]), ctx.goal)
     row.update(
@@ -99,24 +127,12 @@ def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
         max_joint_step_rad=float(np.max(np.abs(np.diff(q_steps, axis=0)))),
         tool_dev_mm=1e3 * float(np.max(pe)),
         tool_dev_rad=float(np.max(re)),
-        min_clearance_mm=1e3 * float(np.min(clear.obstacle_distance)),
-        min_self_distance_mm=1e3 * float(np.min(clear.self_distance)),
+        min_clearance_mm=1e3 * min_clear,
+        min_self_distance_mm=1e3 * float(np.min(kept.last.self_distance)),
         duration_s=float(traj.duration),
         waypoints=out.waypoints,
     )
-    tol = 1e-9
-    in_limits = bool(np.all(traj.q >= robot.lower - tol) and np.all(traj.q <= robot.upper + tol))
-    if not bool(np.all(clear.free)):
-        out.success = False
-        out.reason = (
-            f"trajectory check: obstacle clearance {row['min_clearance_mm']:.1f} mm / self "
-            f"distance {row['min_self_distance_mm']:.1f} mm, below the margins between the "
-            "planned configurations"
-        )
-    elif not in_limits:
-        out.success = False
-        out.reason = "trajectory check: a joint leaves its limits"
-    elif ctx.path is None and (row["tool_dev_mm"] > 0.1 or row["tool_dev_rad"] > 1e-3):
+    if ctx.path is None and (row["tool_dev_mm"] > 0.1 or row["tool_dev_rad"] > 1e-3):
         out.success = False
         out.reason = "trajectory check: the motion does not end at the goal pose"
     return row

@@ -27,7 +27,7 @@ log = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["NumIKParams", "NumIKResult", "numerical_ik", "pose_error"]
+__all__ = ["NumIKParams", "NumIKResult", "numerical_ik"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -92,18 +92,6 @@ class NumIKParams:
             raise InputError(
                 f"limit_margin: expected a margin in [0, 0.5) [rad], got {self.limit_margin!r}"
             )
-
-
-def pose_error(robot: Robot, q: ArrayLike, T: ArrayLike) -> tuple[float, float]:
-    """Position [m] and rotation [rad] error of Pinocchio FK of q against world tip pose T.
-
-    The rotation error is the angle of R_fk^T R_T (``||log3||``); both are frame independent.
-    """
-    Tq = robot.fk(q)
-    T = np.asarray(T, dtype=float)
-    dp = float(np.linalg.norm(Tq[:3, 3] - T[:3, 3]))
-    dr = float(np.linalg.norm(pin.log3(Tq[:3, :3].T @ T[:3, :3])))
-    return dp, dr
 
 
 def _project(q: FloatArray, lo: FloatArray, hi: FloatArray, bounded: NDArray[np.bool_]) -> None:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from bench.counting import CountingCollision
 from bench.metrics import SUCCESS_NUMERIC, measure
 from bench.suite import Suite, TaskDef, suite_error
 from planner.errors import PlannerError
@@ -116,7 +117,7 @@ def task_context(task: TaskDef) -> TaskContext:
 
 
 def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarray:
-    from bench.joint_space import JointSpaceChecker
+    from planner.planning.joint_motion import JointSpaceChecker
     from planner.sets.feasible import feasible_set
 
     spec = task.start or {}
@@ -184,9 +185,9 @@ def _ik_params(suite: Suite) -> Any:
 
 
 def _checker(ctx: TaskContext, suite: Suite) -> Any:
-    from bench.joint_space import JointSpaceChecker
+    from bench.counting import counted_checker
 
-    return JointSpaceChecker(ctx.robot, ctx.collision, resolution=suite.baselines.motion_resolution)
+    return counted_checker(ctx.robot, ctx.collision, resolution=suite.baselines.motion_resolution)
 
 
 def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
@@ -194,6 +195,7 @@ def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     from planner.app.pipeline import plan_scene
     from planner.errors import NoPlanError
 
+    n0 = ctx.collision.configs_checked  # ctx.collision is the job's CountingCollision
     t0 = time.perf_counter()
     try:
         res = plan_scene(
@@ -202,13 +204,12 @@ def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     except NoPlanError as exc:
         return Outcome(False, reason=str(exc), time_s=time.perf_counter() - t0)
     slices = sum(len(m.s) for m in res.maps.values())
-    states = sum(int(m.stats.get("state_checks", 0)) for m in res.maps.values())
     return Outcome(
         True,
         time_s=res.planning_time_s,
         traj=res.trajectory,
         set_computations=slices,
-        collision_checks=states,
+        collision_checks=ctx.collision.configs_checked - n0,
         fraction=1.0,
         waypoints=int(res.psi_path.s.size),
     )
@@ -269,9 +270,10 @@ def run_greedy(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 
 def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: str) -> Outcome:
-    from bench.goals import exact_goal, numerical_goal
-    from bench.joint_space import densify_joint_path, plan_joint_motion
+    from bench.goals import arm_angle_goal, numerical_goal
+    from bench.motion import joint_motion_path
     from planner.errors import NoPlanError
+    from planner.planning.joint_motion import densify_joint_path
 
     if ctx.goal is None or ctx.q_start is None:
         raise suite_error(f"task {ctx.task.name}", "a reach method needs a goal and a start")
@@ -279,7 +281,7 @@ def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: st
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
     if goal == "armangle":
-        g = exact_goal(ctx.robot, ctx.collision, ctx.goal, checker=chk, q_start=ctx.q_start)
+        g = arm_angle_goal(ctx.robot, chk.collision, ctx.goal, q_start=ctx.q_start)
     else:
         g = numerical_goal(
             ctx.robot,
@@ -301,7 +303,7 @@ def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: st
         out.reason = f"goal: {g.reason}"
         out.time_s = time.perf_counter() - t0
         return out
-    m = plan_joint_motion(
+    m = joint_motion_path(
         chk,
         ctx.q_start,
         g.q,
@@ -350,8 +352,8 @@ def run_job(job: tuple[str, str, int]) -> dict[str, Any]:
     suite = _SUITE[0]
     name, method, seed = job
     task = next(t for t in suite.tasks if t.name == name)
-    ctx = task_context(task)
-    q0 = ctx.collision.n_queries
+    counter = CountingCollision(task_context(task).collision)
+    ctx = replace(task_context(task), collision=counter)  # this job's work is counted by counter
     try:
         out = RUNNERS[method](ctx, suite, seed)
         metrics = measure(ctx, out)
@@ -374,7 +376,7 @@ def run_job(job: tuple[str, str, int]) -> dict[str, Any]:
         "ik_solves": out.ik_solves,
         "set_computations": out.set_computations,
         "collision_checks": out.collision_checks,
-        "coal_queries": ctx.collision.n_queries - q0,
+        "coal_queries": counter.coal_queries,
         "path_fraction": out.fraction,
     }
     row.update(metrics)

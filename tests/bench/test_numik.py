@@ -1,4 +1,4 @@
-"""Numerical IK baseline: convergence to 1e-9 within limits, restarts, rejection loop, seeding."""
+"""bench.numik: convergence to 1e-9 within limits, restarts, rejection loop, seeding."""
 
 from __future__ import annotations
 
@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from bench.numik import NumIKParams, _project, numerical_ik, pose_error
+from bench.numik import NumIKParams, _project, numerical_ik
 from conftest import random_in_limits
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planner.core.poses import pose_error
 from planner.errors import InputError
 from planner.robot.model import Robot, load_robot
 
@@ -26,7 +27,7 @@ def test_random_reachable_poses_converge_within_limits(iiwa: Robot) -> None:
         res = numerical_ik(iiwa, T, rng=rng)
         assert res.success, res
         assert res.q is not None
-        dp, dr = pose_error(iiwa, res.q, T)  # checked again, independently of the solver
+        dp, dr = pose_error(iiwa.fk(res.q), T)  # checked again, independently of the solver
         assert dp < TOL and dr < TOL, (dp, dr)
         assert res.pos_error_m < TOL and res.rot_error_rad < TOL
         assert bool(iiwa.within_limits(res.q)), res.q
@@ -54,7 +55,7 @@ def test_joints_on_their_limits(iiwa: Robot) -> None:
         res = numerical_ik(iiwa, T, rng=k)
         assert res.success and res.q is not None
         assert bool(iiwa.within_limits(res.q))
-        assert max(pose_error(iiwa, res.q, T)) < TOL
+        assert max(pose_error(iiwa.fk(res.q), T)) < TOL
 
 
 def test_accept_rejection_is_honoured(iiwa: Robot) -> None:
@@ -70,7 +71,7 @@ def test_accept_rejection_is_honoured(iiwa: Robot) -> None:
     assert res.q is not None
     np.testing.assert_array_equal(res.q, seen[-1])
     for q in seen:  # every solution offered to accept was converged and within limits
-        assert max(pose_error(iiwa, q, T)) < TOL and bool(iiwa.within_limits(q))
+        assert max(pose_error(iiwa.fk(q), T)) < TOL and bool(iiwa.within_limits(q))
 
     # a predicate on the configuration: only solutions with joint 1 negative are accepted
     res = numerical_ik(iiwa, T, rng=4, accept=lambda q: bool(q[0] < 0.0))
@@ -119,7 +120,7 @@ def test_world_frame_with_base_transform() -> None:
         T = robot.fk(q)
         res = numerical_ik(robot, T, rng=1)
         assert res.success and res.q is not None
-        assert max(pose_error(robot, res.q, T)) < TOL
+        assert max(pose_error(robot.fk(res.q), T)) < TOL
 
 
 def test_other_urdf_conventions(drake: Robot) -> None:
@@ -130,7 +131,7 @@ def test_other_urdf_conventions(drake: Robot) -> None:
         res = numerical_ik(drake, T, rng=rng)
         assert res.success and res.q is not None
         assert bool(drake.within_limits(res.q))
-        assert max(pose_error(drake, res.q, T)) < TOL
+        assert max(pose_error(drake.fk(res.q), T)) < TOL
 
 
 def test_without_limits_reaches_the_pose(iiwa: Robot) -> None:
@@ -138,7 +139,7 @@ def test_without_limits_reaches_the_pose(iiwa: Robot) -> None:
         T = iiwa.fk(q)
         res = numerical_ik(iiwa, T, rng=2, within_limits=False)
         assert res.success and res.q is not None
-        assert max(pose_error(iiwa, res.q, T)) < TOL
+        assert max(pose_error(iiwa.fk(res.q), T)) < TOL
 
 
 def test_tuning_changes_the_iteration(iiwa: Robot) -> None:
@@ -205,3 +206,17 @@ def test_projection_lands_in_limits_and_keeps_inside_points(vals: list[float]) -
         d_lo = (lo[j] - w[j]) % (2 * np.pi)
         d_hi = (w[j] - hi[j]) % (2 * np.pi)
         assert out[j] == (lo[j] if d_lo < d_hi else hi[j])
+
+
+def test_limit_margin_keeps_solutions_inside(iiwa: Robot) -> None:
+    rng = np.random.default_rng(5)
+    m = 0.05
+    for k in range(20):
+        q = rng.uniform(iiwa.lower + m, iiwa.upper - m)
+        T = iiwa.fk(q)
+        res = numerical_ik(iiwa, T, rng=k, params=NumIKParams(limit_margin=m))
+        assert res.success and res.q is not None
+        assert np.all(res.q >= iiwa.lower + m - 1e-12) and np.all(res.q <= iiwa.upper - m + 1e-12)
+        assert max(pose_error(iiwa.fk(res.q), T)) < 1e-9
+    with pytest.raises(InputError, match="limit_margin"):
+        NumIKParams(limit_margin=-0.1)
