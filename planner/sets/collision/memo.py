@@ -2,22 +2,17 @@
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 _T = TypeVar("_T")
 
-_CACHE: weakref.WeakKeyDictionary[Any, dict[Any, Any]] = weakref.WeakKeyDictionary()
-
 
 def memo(robot: Any, key: Any, make: Callable[[], _T]) -> _T:
     """The value cached for (robot, key), made by ``make()`` on first use.
 
-    Every per-robot cache of `planner.sets.collision` goes through this function (the cache
-    lives as long as the robot).
+    Every per-robot cache of `planner.sets.collision` goes through this function; the values
+    live in the robot's own thread-safe memo (`planner.robot.model.Robot.memo`), so there is one
+    cache per robot and it lives and dies with the robot.
     """
-    store = _CACHE.setdefault(robot, {})
-    if key not in store:
-        store[key] = make()
-    return store[key]  # type: ignore[no-any-return]
+    return robot.memo(("planner.sets.collision", key), make)  # type: ignore[no-any-return]
