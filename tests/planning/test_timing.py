@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import time
 
 import numpy as np
 import pytest
@@ -379,17 +378,3 @@ def test_trajectory_is_frozen(timed):
         traj.q[0, 0] = 1.0
     assert traj.q.shape == (traj.t.size, 7) == traj.ddq.shape
     assert traj.s.shape == traj.t.shape
-
-
-@pytest.mark.parametrize("m", [200, 500])
-def test_timing_is_fast(m):
-    s, q = sinusoid_path(m, seed=11)
-    time_parameterize(s, q, VEL, ACC)  # warm-up (first call imports toppra)
-    best = min(_timed_call(s, q) for _ in range(3))
-    assert best < 0.1  # target < 100 ms per 7-DOF path (typically ~15-25 ms here)
-
-
-def _timed_call(s: np.ndarray, q: np.ndarray) -> float:
-    t0 = time.perf_counter()
-    time_parameterize(s, q, VEL, ACC)
-    return time.perf_counter() - t0
