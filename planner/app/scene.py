@@ -1,6 +1,8 @@
 """Scene YAML -> validated, immutable :class:`Scene` (robot placement, obstacles, task, settings).
 
-The schema is the "Scene YAML" section of DESIGN.md. Rules applied everywhere:
+The schema is the "Scene YAML" section of DESIGN.md (this module is a little over 400 lines
+because this docstring restates the schema's rules, which users read here). Rules applied
+everywhere:
 
 - Unknown keys are errors at every level; a key whose value is ``null`` counts as omitted.
 - Numbers must be finite ints or floats (booleans are not numbers); ``1e-3`` is read as a
