@@ -13,14 +13,11 @@ from numpy.typing import NDArray
 
 from planner.app.outputs import write_outputs
 from planner.app.scene import Scene
-from planner.errors import NoPlanError, SceneError
-from planner.planning.feasibility import (
-    FeasibilityMap,
-    Progress,
-    build_feasibility_map,
-    limits_only_screen,
-)
+from planner.errors import SceneError
+from planner.planning.feasibility import FeasibilityMap, Progress
+from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, follow_path
 from planner.planning.paths import CartesianPath
+from planner.planning.search_types import SearchSettings
 from planner.planning.verify import verify_trajectory
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot
@@ -36,12 +33,6 @@ __all__ = [
     "verify_trajectory",
     "write_outputs",
 ]
-
-
-#: Joint-path sampling step in s before timing (the spline through these points is timed).
-JOINT_PATH_DS = 0.002
-#: Largest joint step [rad] allowed between consecutive joint-path samples (IK branch flips).
-MAX_JOINT_STEP = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,14 +119,6 @@ def robot_for_scene(scene: Scene) -> Robot:
     return load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
 
 
-def _fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
-    p = T[:3, 3]
-    return (
-        f"no plan: the path cannot be followed at s = {s:.3f} (tool at x={p[0]:.3f} "
-        f"y={p[1]:.3f} z={p[2]:.3f} m): {reason}"
-    )
-
-
 def plan_scene(
     scene: Scene,
     *,
@@ -162,8 +145,7 @@ def plan_scene(
     """
     import toppra  # noqa: F401  (imported here so its import time is not counted as timing)
 
-    from planner.planning.search import SearchSettings, search_psi
-    from planner.planning.timing import check_continuity, time_parameterize
+    from planner.planning.timing import time_parameterize
     from planner.sets.collision import CollisionModel
 
     if scene.task is None or scene.task.path is None:
@@ -172,20 +154,6 @@ def plan_scene(
     collision = collision or CollisionModel.from_scene(scene, robot)
     path: CartesianPath = scene.task.path.build()
     gcs = (GC.coerce(scene.task.gc),) if scene.task.gc is not None else GC.all()
-
-    t_map = time.perf_counter()
-    screen = limits_only_screen(robot, path, gcs)
-    tried: dict[GC, str] = {}
-    order = sorted(gcs, key=lambda g: -screen[g][0])
-    furthest: tuple[float, str] = (-1.0, "")
-    for g in order:
-        first, why = screen[g]
-        if np.isfinite(first):
-            tried[g] = f"fails at s = {first:.3f}: {why}"
-            if first > furthest[0]:
-                furthest = (first, why)
-    candidates = [g for g in order if not np.isfinite(screen[g][0])]
-    map_time = time.perf_counter() - t_map
     settings = SearchSettings(
         time_limit=scene.planner.time_limit,
         algorithm=scene.planner.algorithm,
@@ -193,62 +161,23 @@ def plan_scene(
         max_dpsi_ds=scene.planner.max_dpsi_ds,
         s_resolution=min(scene.planner.s_resolution, 0.01),
     )
-    maps: dict[GC, FeasibilityMap] = {}
-    search_time = 0.0
-    chosen = None
-    for g in candidates:
-        t0 = time.perf_counter()
-        fmap = build_feasibility_map(robot, path, g, collision, progress=progress)
-        map_time += time.perf_counter() - t0
-        maps[g] = fmap
-        gap = fmap.first_gap()
-        if gap is not None:
-            s_gap = float(fmap.s[gap])
-            tried[g] = f"fails at s = {s_gap:.3f}: {fmap.reasons[gap]}"
-            if s_gap > furthest[0]:
-                furthest = (s_gap, fmap.reasons[gap])
-            continue
-        t0 = time.perf_counter()
-        try:
-            if progress is not None:
-                progress(f"search gc {tuple(g)}", 0.0)
-            psi_path = search_psi(fmap, settings, start_psi=scene.task.start_psi)
-        except NoPlanError as exc:
-            search_time += time.perf_counter() - t0
-            tried[g] = f"search failed: {exc}"
-            if np.isfinite(exc.s) and exc.s > furthest[0]:
-                furthest = (float(exc.s), exc.reason or "no path found")
-            continue
-        search_time += time.perf_counter() - t0
-        if progress is not None:
-            progress(f"search gc {tuple(g)}", 1.0)
-        tried[g] = "planned"
-        chosen = (g, fmap, psi_path)
-        break
-    if chosen is None:
-        s_fail, why = furthest if furthest[0] >= 0 else (0.0, "no configuration works")
-        raise NoPlanError(
-            _fail_message(s_fail, path.pose(min(max(s_fail, 0.0), 1.0)), why),
-            s=s_fail,
-            reason=why,
-        )
-    g, fmap, psi_path = chosen
+    follow = follow_path(
+        robot,
+        collision,
+        path,
+        settings,
+        gcs=gcs,
+        start_psi=scene.task.start_psi,
+        progress=progress,
+    )
 
-    # Joint path from the exact IK along the chosen Ψ(s), then toppra.
+    # toppra along the joint path from the exact IK.
     t0 = time.perf_counter()
-    n = max(int(np.ceil(1.0 / JOINT_PATH_DS)) + 1, 51)
-    s_dense = np.linspace(0.0, 1.0, n)
-    psi_dense = psi_path.psi_at(s_dense)
-    q_dense = robot.ik_batch(path.pose(s_dense), psi_dense, g, on_unreachable="nan")
-    if not np.all(np.isfinite(q_dense)):
-        bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
-        raise NoPlanError(_fail_message(bad, path.pose(bad), "unreachable"), s=bad)
-    check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
     acc = np.asarray(scene.limits.acceleration, dtype=float)
     vel = robot.velocity_limits * scene.limits.velocity_scale
     traj = time_parameterize(
-        s_dense,
-        q_dense,
+        follow.s,
+        follow.q,
         vel,
         acc,
         control_rate=scene.limits.control_rate,
@@ -260,6 +189,14 @@ def plan_scene(
     t0 = time.perf_counter()
     min_clear, path_err = verify_trajectory(robot, collision, path, traj, vel, acc)
     check_time = time.perf_counter() - t0
+    g, fmap, psi_path, maps, tried = (
+        follow.gc,
+        follow.fmap,
+        follow.psi_path,
+        follow.maps,
+        follow.tried,
+    )
+    map_time, search_time = follow.stage_times["map"], follow.stage_times["search"]
     result = PlanResult(
         scene=scene,
         robot=robot,
