@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 
 class PlannerError(Exception):
@@ -69,11 +70,29 @@ class NoPlanError(PlannerError):
     Attributes:
         s: path parameter in [0, 1] where planning first fails (nan if unknown).
         reason: short cause, e.g. ``unreachable``, ``joint limits``, ``collision with post``.
+        gc: the configuration (planner.robot.ik.GC) that got furthest, or None.
+        psi: an arm angle [rad] at `s` that shows the blocking pose (with `gc`), or None.
+        blocker: what blocks at `s` (planner.sets.feasible.Blocker), or None.
+        segment: 0-based index of the task segment that fails, or None.
     """
 
     exit_code = 3
 
-    def __init__(self, message: str, s: float = float("nan"), reason: str = ""):
+    def __init__(
+        self,
+        message: str,
+        s: float = float("nan"),
+        reason: str = "",
+        *,
+        gc: Any = None,
+        psi: float | None = None,
+        blocker: Any = None,
+        segment: int | None = None,
+    ):
         super().__init__(message)
         self.s = s
         self.reason = reason
+        self.gc = gc
+        self.psi = psi
+        self.blocker = blocker
+        self.segment = segment
