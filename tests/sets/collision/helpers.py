@@ -83,13 +83,16 @@ def near_any(x: np.ndarray, pts: np.ndarray, dist: float) -> np.ndarray:
 # an independent brute-force classifier: Pinocchio joint placements, every pair, coal
 
 
-def _axis_rot(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-    T = np.zeros((q.shape[0], 4, 4))
-    T[:, 3, 3] = 1.0
-    T[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
-    return T
+def _cross4(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """K and K^2 as 4x4 (rotation part only) for the unit axis: Rot = I + sin K + (1-cos) K^2."""
+    K = np.zeros((4, 4))
+    K[:3, :3] = [[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0.0]]
+    return K, K @ K
+
+
+def _times(X: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """X @ C for a stack X (N, 4, 4) and one matrix C (4, 4), as one BLAS product."""
+    return (np.ascontiguousarray(X).reshape(-1, 4) @ C).reshape(X.shape)
 
 
 def _corner_radius(shape: Any) -> float:
@@ -118,7 +121,9 @@ class BruteForce:
     proves clear. Independent of planner.sets.collision's placements, carriers and scan.
     """
 
-    def __init__(self, robot: Robot, obstacles, margin: float, skipped_joint_pairs=()) -> None:
+    def __init__(
+        self, robot: Robot, obstacles, margin: float, skipped_joint_pairs=(), self_margin=0.0
+    ) -> None:
         m = robot.model
         d = m.createData()
         pin.computeJointJacobians(m, d, np.zeros(m.nq))
@@ -126,6 +131,7 @@ class BruteForce:
         for j in range(1, m.njoints):
             J = pin.getJointJacobian(m, d, j, pin.LOCAL)[3:, m.joints[j].idx_v]
             self.axes.append(J / np.linalg.norm(J))
+        self.k4 = [_cross4(a) for a in self.axes]
         self.jp = [m.jointPlacements[j].homogeneous for j in range(m.njoints)]
         self.parents = [int(m.parents[j]) for j in range(m.njoints)]
         self.base = robot.base
@@ -151,7 +157,7 @@ class BruteForce:
         self.pairs = [(a, G + o, margin) for a in range(G) for o in range(len(self.obs))]
         skip = {tuple(sorted(p)) for p in skipped_joint_pairs}
         self.pairs += [
-            (a, b, 0.0)
+            (a, b, float(self_margin))
             for a in range(G)
             for b in range(a + 1, G)
             if abs(self.gjoint[a] - self.gjoint[b]) > 1
@@ -162,16 +168,27 @@ class BruteForce:
         self.res = coal.DistanceResult()
 
     def placements(self, q: np.ndarray) -> np.ndarray:
-        """World placements (N, G, 4, 4) of every robot geometry."""
+        """World placements (N, G, 4, 4) of every robot geometry.
+
+        oMi(child) = oMi(parent) @ jointPlacement @ Rot(axis, q), with Rot = I + sin(q) K +
+        (1 - cos(q)) K^2 (Rodrigues): each product with a constant matrix is one BLAS call on
+        the stacked rows, so no per-configuration Python runs.
+        """
         N = q.shape[0]
         oMi = [np.broadcast_to(self.base, (N, 4, 4))]
         for j in range(1, len(self.jp)):
-            oMi.append(oMi[self.parents[j]] @ self.jp[j] @ _axis_rot(self.axes[j - 1], q[:, j - 1]))
-        L = np.stack(oMi, axis=1)
-        return L[:, self.gjoint] @ self.gplace
+            A = _times(oMi[self.parents[j]], self.jp[j])
+            K, K2 = self.k4[j - 1]
+            s, c = np.sin(q[:, j - 1])[:, None, None], np.cos(q[:, j - 1])[:, None, None]
+            oMi.append(A + s * _times(A, K) + (1.0 - c) * _times(A, K2))
+        pieces = zip(self.gjoint, self.gplace, strict=True)
+        return np.stack([_times(oMi[j], P) for j, P in pieces], axis=1)
 
-    def classify(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(clear (N,), minimum robot-obstacle distance among the queried pairs (N,))."""
+    def classify(self, q: np.ndarray, slack: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(clear (N,), minimum robot-obstacle distance among the queried pairs (N,)).
+
+        Clear means every pair's distance is at least its required clearance minus `slack` [m].
+        """
         X = self.placements(q)
         N, G = X.shape[:2]
         C = X[:, :, :3, 3]
@@ -182,7 +199,7 @@ class BruteForce:
                 lb[:, k] = np.linalg.norm(C[:, a] - p, axis=1) - self.grad[a]
             else:
                 lb[:, k] = np.linalg.norm(C[:, a] - C[:, b], axis=1) - self.grad[a] - self.grad[b]
-        req = np.array([p[2] for p in self.pairs])
+        req = np.array([p[2] for p in self.pairs]) - slack
         ri, ci = np.nonzero(lb <= req)  # only a positive bound above req proves a pair clear
         order = np.lexsort((lb[ri, ci], ri))
         clear = np.ones(N, dtype=bool)
@@ -208,7 +225,7 @@ class BruteForce:
             d = coal.distance(shapes[a], ta, shapes[b], tb, self.req, self.res)
             if b >= G:
                 dmin[n] = min(dmin[n], d)
-            if d < r:
+            if d < r - slack:
                 clear[n] = False
                 skip = n
         return clear, dmin
@@ -223,7 +240,7 @@ def brute_for(name: str) -> BruteForce:
         ja = robot.model.frames[robot.model.getFrameId(a)].parentJoint
         jb = robot.model.frames[robot.model.getFrameId(b)].parentJoint
         jp.append((int(ja), int(jb)))
-    return BruteForce(robot, sc.obstacles, m.margin, jp)
+    return BruteForce(robot, sc.obstacles, m.margin, jp, m.self_margin)
 
 
 def poses_near_obstacles(m: CollisionModel, n: int, seed: int) -> np.ndarray:
@@ -245,6 +262,73 @@ def check_against_truth(
     bad = grid[(rep != truth) & away]
     assert bad.size == 0, f"{F} disagrees with brute force at {bad[:5]}"
     assert np.all(dmin[rep] >= -1e-6), "a reported free arm angle penetrates an obstacle"
+
+
+#: Boundary tolerance [rad] the scan documents (planner.sets.collision.scan.DEFAULT_TOL).
+SCAN_TOL = 1e-4
+#: Clearance [m] a reported free Ψ may lack inside a window between two free ones (L·tol/2).
+SCAN_DEFICIT = 5e-5
+#: Steps per tolerance with which the brute force refines around a point.
+_REFINE = 10
+
+
+def certify_scan(
+    F: IntervalSet,
+    bf: BruteForce,
+    robot: Robot,
+    T: np.ndarray,
+    gc: Any,
+    grid: np.ndarray,
+    within: IntervalSet | None = None,
+    tol: float = SCAN_TOL,
+) -> None:
+    """Check a reported collision-free set F against brute force, to the scan's stated bounds.
+
+    1. Soundness: every grid point in F is clear up to SCAN_DEFICIT (obstacle and self pairs).
+    2. Boundaries: every reported boundary (not the ±pi seam, not an edge of `within`) is a
+       clear point (full margin) with a colliding point within `tol` outside it (brute force
+       refined at tol / 10 there).
+    3. Completeness: a grid point that is clear with the full margin but not in F lies within
+       `tol` of a boundary of F, or in a free run narrower than `tol` (colliding points within
+       `tol` on both sides, refined at tol / 10).
+    """
+
+    def clear(psi: np.ndarray, slack: float = 0.0) -> np.ndarray:
+        psi = (np.asarray(psi, dtype=float) + math.pi) % (2 * math.pi) - math.pi
+        return bf.classify(robot.ik(T, psi, gc), slack=slack)[0]
+
+    rep = F.contains(grid)
+    loose = clear(grid, SCAN_DEFICIT)
+    bad = grid[rep & ~loose]
+    assert bad.size == 0, f"{F}: reported free but lacking clearance at {bad[:5]}"
+
+    edges = boundaries(within) if within is not None else np.array([])
+    ends = [(lo, -1.0) for lo, _ in F.intervals] + [(hi, 1.0) for _, hi in F.intervals]
+    ends = [
+        (b, d)
+        for b, d in ends
+        if abs(b) < math.pi - 1e-12 and not near_any(np.array([b]), edges, 1e-12)[0]
+    ]
+    if ends:
+        b = np.array([e[0] for e in ends])
+        d = np.array([e[1] for e in ends])
+        at = clear(b, 1e-6)  # coal's EPA depths are good to 1e-6
+        assert at.all(), f"{F}: reported boundaries {b[~at][:5]} lack clearance"
+        k = np.arange(1, _REFINE + 1) * (tol / _REFINE)
+        out = clear((b[:, None] + d[:, None] * k[None, :]).ravel()).reshape(b.size, k.size)
+        far = ~(~out).any(axis=1)
+        assert not far.any(), (
+            f"{F}: no collision within {tol:g} rad outside the boundaries {b[far][:5]}"
+        )
+
+    strict = clear(grid)
+    miss = grid[strict & ~rep & ~near_any(grid, np.sort(boundaries(F)), tol * (1 + 1e-6))]
+    if miss.size:
+        k = np.arange(1, _REFINE + 1) * (tol / _REFINE)
+        left = clear((miss[:, None] - k[None, :]).ravel()).reshape(miss.size, k.size)
+        right = clear((miss[:, None] + k[None, :]).ravel()).reshape(miss.size, k.size)
+        wide = (~(~left).any(axis=1)) | (~(~right).any(axis=1))
+        assert not wide.any(), f"{F}: misses a free run wider than {tol:g} at {miss[wide][:5]}"
 
 
 def count_coal_queries(monkeypatch: pytest.MonkeyPatch) -> list[int]:
