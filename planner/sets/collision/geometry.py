@@ -300,3 +300,45 @@ def pair_speed_bound(
         return member(p.a, h) + member(p.b, h)
 
     return bound
+
+
+#: Window fractions at which a query's certified radius is tried: half, half/4, half/16, half/64.
+RADIUS_FRACTIONS = (1.0, 0.25, 0.0625, 0.015625)
+
+
+def member_speed_table(
+    geometries: Sequence[GeometryInfo],
+    speed: Sequence[float],
+    th_s: FloatArray,
+    th_w: FloatArray,
+    h: FloatArray,
+) -> FloatArray:
+    """Per-geometry terms of `pair_speed_bound` for many windows at once: (M, G + 1, H) [m/rad].
+
+    The bound of pair i over window (m, j) is ``table[m, a, j] + table[m, b, j]`` with a, b the
+    pair's members, an obstacle piece (index >= G) read as column G (it does not move: 0).
+
+    Args:
+        geometries, speed: as for `pair_speed_bound`.
+        th_s, th_w: (M,) |q2| and |q6| [rad] at the windows' centres.
+        h: (M, H) window half-widths [rad] per centre.
+    """
+    G = len(geometries)
+    h = np.asarray(h, dtype=float)
+    member = np.zeros((h.shape[0], G + 1, h.shape[1]))
+    sines = []
+    for th in (np.asarray(th_s, dtype=float), np.asarray(th_w, dtype=float)):
+        lo, hi = th[:, None] - h, th[:, None] + h
+        s = np.minimum(np.sin(lo), np.sin(hi))
+        sines.append(np.where((lo <= 0.0) | (hi >= math.pi), 0.0, s))
+    for k, gi in enumerate(geometries):
+        if gi.carrier not in RATE:
+            member[:, k, :] = speed[k]
+            continue
+        which, const = RATE[gi.carrier]
+        s = sines[which]
+        ok = s > 0.0
+        member[:, k, :] = np.where(
+            ok, speed[k] + gi.speed_rate * (const + 1.0 / np.where(ok, s, 1.0)), np.inf
+        )
+    return member

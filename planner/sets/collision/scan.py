@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -54,7 +54,7 @@ from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 from planner.robot.ik import GC
 from planner.sets.collision.checker import Clearance, bounds, minima, summarise
-from planner.sets.collision.geometry import pair_speed_bound
+from planner.sets.collision.geometry import RADIUS_FRACTIONS, member_speed_table
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.pose import PoseContext, placements, pose_context
 from planner.sets.collision.world import query
@@ -338,22 +338,28 @@ def _evaluate(
     col, movers, surface = tables.column, tables.movers, tables.surface
     pspeed = pose.pair_speed
     n_queries = 0
+    table = None
+    G = len(model.geometries)
+    pa = [min(p.a, G) for p in model.pairs]
+    pb = [min(p.b, G) for p in model.pairs]
+    if th_s is not None and th_w is not None:
+        # Ψ-dependent speed bounds of every geometry at the window and its fractions, in one go.
+        hs = np.asarray(halves)[:, None] * np.asarray(RADIUS_FRACTIONS)[None, :]
+        table = member_speed_table(model.geometries, pose.speed, th_s, th_w, hs).tolist()
     for m in range(len(psis)):
         half = halves[m]
         lb = LB[m]
         Rm, tm = R[m], t[m]
-        speed: Callable[[int, float], float] | None = (
-            pair_speed_bound(
-                model.geometries, model.pairs, pose.speed, float(th_s[m]), float(th_w[m])
-            )
-            if th_s is not None and th_w is not None
-            else None
-        )
+        sp = table[m] if table is not None else None
         done: set[int] = set()
         coll_r, free_r, worst = -1.0, math.inf, -1
         covered: set[int] = set()
         for i in needs[m]:
-            s = pspeed[i] if speed is None else speed(i, half)
+            if sp is None:
+                s = pspeed[i]
+            else:
+                ma, mb = sp[pa[i]], sp[pb[i]]
+                s = ma[0] + mb[0]
             rq = req_clear[i]
             e_lb = lb[col[i]] - rq
             if e_lb > 0.0 and e_lb >= half * s:
@@ -370,12 +376,12 @@ def _evaluate(
             d = query(qargs[i], req, res, surface[i])
             n_queries += 1
             e = d - rq
-            if speed is None:
+            if sp is None:
                 r = abs(e) / s if s > 0.0 else math.inf
             else:
                 r = 0.0
-                for h in (half, half / 4, half / 16, half / 64):
-                    sh = speed(i, h)
+                for j, f in enumerate(RADIUS_FRACTIONS):
+                    h, sh = half * f, ma[j] + mb[j]
                     r = max(r, min(h, abs(e) / sh if sh > 0.0 else math.inf))
             if e < 0.0:
                 if r > coll_r:
