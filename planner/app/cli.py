@@ -1,4 +1,4 @@
-"""The `planner` command: `ik`, `intervals` and `plan` (DESIGN.md, "Command line")."""
+"""The `planner` command: `ik`, `intervals`, `plan` and `view` (DESIGN.md, "Command line")."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from planner.errors import PlannerError
+from planner.errors import NoPlanError, PlannerError
 from planner.robot.ik import GC
 
 log = logging.getLogger(__name__)
@@ -77,6 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")
+
+    vw = sub.add_parser("view", help="open DIR/scene.html (from `plan --out DIR`) in a browser")
+    vw.add_argument("dir", help="output folder of `planner plan --out`")
     return ap
 
 
@@ -248,14 +252,47 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
             plots=not args.no_plots,
             progress=bar,
         )
+    except NoPlanError as exc:
+        if args.out and not args.no_view:
+            _write_failure_view(scene, exc, Path(args.out) / "scene.html")
+        raise
     finally:
         if bar is not None:
             bar.close()
+    if args.out and not args.no_view:  # after the plan: not part of planning_time_s
+        from planner.app.view import write_view
+
+        result.files["view"] = str(write_view(result, Path(args.out) / "scene.html"))
     summary = result.summary()
     if args.json:
         print(json.dumps(summary), file=out)
     else:
         print(result.report(), file=out)
+    return EXIT_OK
+
+
+def _write_failure_view(scene: Any, exc: NoPlanError, page: Path) -> None:
+    from planner.app.view import write_failure_view
+
+    try:
+        write_failure_view(scene, exc, page)
+    except Exception as view_exc:  # the failure to report is the plan's, not the view's
+        log.warning("no 3-D view of the failure: %s: %s", type(view_exc).__name__, view_exc)
+
+
+def _cmd_view(args: argparse.Namespace, out: Any) -> int:
+    import os
+    import webbrowser
+
+    page = Path(args.dir) / "scene.html"
+    if not page.is_file():
+        raise _UsageError(f"view: no scene.html in {args.dir} (run `planner plan --out DIR`)")
+    page = page.resolve()
+    display = sys.platform in ("darwin", "win32") or any(
+        os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY")
+    )
+    if not (display and webbrowser.open(page.as_uri())):
+        print(page, file=out)  # no display (or no browser): say where the page is
     return EXIT_OK
 
 
@@ -274,7 +311,7 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
         args = build_parser().parse_args(argv)
         if args.command == "plan":
             return _cmd_plan(args, out, err)
-        cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals}[args.command]
+        cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals, "view": _cmd_view}[args.command]
         return cmd(args, out)
     except _UsageError as exc:
         print(f"planner: error: {exc}".replace("planner: error: planner", "planner"), file=err)
