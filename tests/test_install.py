@@ -46,7 +46,13 @@ def test_wheel_installs_without_extras_and_plans(tmp_path: Path) -> None:
     assert plan.returncode == 0, plan.stderr
     summary = json.loads(plan.stdout)
     assert summary["success"] is True
-    for name in ("trajectory.csv", "summary.json", "feasibility_map.png", "joints.png", "scene.html"):
+    for name in (
+        "trajectory.csv",
+        "summary.json",
+        "feasibility_map.png",
+        "joints.png",
+        "scene.html",
+    ):
         assert (out / name).is_file(), name
 
     # a mesh obstacle (trimesh without optional extras) and a scene file given by path
