@@ -293,11 +293,11 @@ def _camera(
     extent = max(float(np.linalg.norm(P - target, axis=1).max()), 0.5)
     fwd = target[:2] - base[:2]
     fwd = fwd / np.linalg.norm(fwd) if np.linalg.norm(fwd) > 1e-6 else np.array([1.0, 0.0])
-    c, s_ = math.cos(-0.6), math.sin(-0.6)
+    c, s_ = math.cos(-0.9), math.sin(-0.9)
     side = np.array([c * fwd[0] - s_ * fwd[1], s_ * fwd[0] + c * fwd[1]])
-    direction = np.array([side[0], side[1], 0.55])
+    direction = np.array([side[0], side[1], 0.6])
     direction /= np.linalg.norm(direction)
-    eye = target + 2.6 * extent * direction
+    eye = target + 2.3 * extent * direction
     return (
         (float(eye[0]), float(eye[1]), float(eye[2])),
         (float(target[0]), float(target[1]), float(target[2])),

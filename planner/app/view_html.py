@@ -11,7 +11,7 @@ package), replays the commands synchronously in tree order, and adds a small con
 The page loads nothing: no http(s) reference appears in it (`render_page` checks). The URL
 fragment sets the view: ``#t=0.8`` pauses the animation at 0.8 s; ``&ui=0`` hides the controls
 (screenshots); ``&hide=robot,obstacles`` hides top-level nodes (`PageInfo.nodes`, or
-meshcat's own ``Grid``, ``Axes``).
+meshcat's own ``Axes``); ``&grid=1`` shows meshcat's grid.
 """
 
 from __future__ import annotations
@@ -313,6 +313,8 @@ _CONTROLS_JS = """
     if (p[0]) args[p[0]] = p.length > 1 ? p[1] : "";
   });
   if (args.ui === "0") document.body.className = "noui";
+  // Scenes bring their own floor or table; meshcat's grid (10 m) only clutters them.
+  if (args.grid !== "1") viewer.set_property(["Grid"], "visible", false);
   (args.hide ? args.hide.split(",") : []).forEach(function (name) {
     var path = PAGE.nodes.indexOf(name) >= 0 ? ["meshcat", name] : [name];
     viewer.set_property(path, "visible", false);

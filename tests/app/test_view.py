@@ -30,8 +30,8 @@ from planner.sets.feasible import Blocker, BlockerKind
 
 TILE = (320, 240)  # width, height of each screenshot [px]
 DIFF = 40  # a pixel differs when its |R| + |G| + |B| difference exceeds this
-ROBOT_ONLY = "start,end,obstacles,tool_path,Grid,Axes"
-NOTHING = "robot,start,end,obstacles,tool_path,Grid,Axes"
+ROBOT_ONLY = "start,end,obstacles,tool_path,Axes"
+NOTHING = "robot,start,end,obstacles,tool_path,Axes"
 URL = re.compile(r"https?://", re.IGNORECASE)
 
 
