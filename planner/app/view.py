@@ -158,7 +158,9 @@ class _Builder:
         self.recorder = SceneRecorder(page)
         self.vis = meshcat.Visualizer(window=self.recorder)
 
-    def obstacles(self, obstacles: Iterable[Any], hit: set[str] | frozenset[str] = frozenset()):
+    def obstacles(
+        self, obstacles: Iterable[Any], hit: set[str] | frozenset[str] = frozenset()
+    ) -> None:
         """Static obstacles (their coal shapes via Pinocchio's converter), ``hit`` in red."""
         import pinocchio as pin
 
