@@ -21,7 +21,7 @@ import pytest
 from planner.app.cli import main
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path, parse_scene
-from planner.app.view import _Builder, _segments, plan_page, write_failure_view
+from planner.app.view import _Builder, _segments, failure_page, plan_page, write_failure_view
 from planner.app.view_html import PageInfo, SceneRecorder, render_page
 from planner.errors import NoPlanError
 from planner.robot.ik import GC
@@ -274,3 +274,39 @@ def test_recorder_keeps_meshcat_server_semantics() -> None:
     assert cmds[0]["object"]["geometries"][0]["type"] == "SphereGeometry"
     html = render_page(rec.commands(), PageInfo("a http://x title", lines=("</script>",)))
     assert not URL.search(html) and html.count("</script>") == 2
+
+
+def page_colors(html: str) -> dict[str, int]:
+    """Material colour of every object the page sets, by its scene path."""
+    import base64
+
+    import umsgpack
+
+    cmds = re.search(r"var COMMANDS = \[(.*?)\];", html, re.S).group(1)
+    out = {}
+    for b64 in re.findall(r'"([A-Za-z0-9+/=]+)"', cmds):
+        c = umsgpack.unpackb(base64.b64decode(b64))
+        if c["type"] == "set_object" and c["object"].get("materials"):
+            out[c["path"]] = c["object"]["materials"][0]["color"]
+    return out
+
+
+@pytest.mark.parametrize(
+    ("blocker", "red_links"),
+    [
+        (Blocker(BlockerKind.SELF, names=("iiwa_link_2", "iiwa_link_6")), {"2", "6"}),
+        (Blocker(BlockerKind.JOINT_LIMITS, joint=4), {"4"}),
+        (Blocker(BlockerKind.COLLISION), set()),
+    ],
+)
+def test_failure_colours_follow_the_blocker(blocker, red_links) -> None:
+    scene = load_scene(packaged_scene_path("default"))
+    error = NoPlanError("no plan", s=0.5, gc=GC(1, 1, 1), psi=0.3, blocker=blocker)
+    colors = page_colors(failure_page(scene, error))
+    red = 0xF21919  # HIT_RGBA as meshcat's integer colour (int(0.95 * 255) = 242, 25, 25)
+    robot = {p: c for p, c in colors.items() if p.startswith("/meshcat/robot/")}
+    assert len(robot) == 10  # every collision geometry of the iiwa is drawn
+    hit = {p.split("/")[-1].split("_")[2] for p, c in robot.items() if c == red}
+    assert hit == red_links
+    obstacles = [c for p, c in colors.items() if p.startswith("/meshcat/obstacles/")]
+    assert len(obstacles) == 3 and red not in obstacles
