@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Sequence
 from typing import Any
 
@@ -9,7 +10,7 @@ from typing import Any
 class PlannerError(Exception):
     """Root of every error the toolkit raises on bad input or an unsolvable request."""
 
-    #: CLI exit code for this kind of error (2 bad input, 3 no solution).
+    #: CLI exit code for this kind of error (2 bad input, 3 no solution, 1 a bug).
     exit_code: int = 2
 
 
@@ -96,3 +97,66 @@ class NoPlanError(PlannerError):
         self.psi = psi
         self.blocker = blocker
         self.segment = segment
+
+
+class OutputError(PlannerError):
+    """An output folder or file cannot be written (exit code 2: fix ``--out``).
+
+    Attributes:
+        path: the folder or file that cannot be written.
+    """
+
+    exit_code = 2
+
+    def __init__(self, message: str, path: str = ""):
+        super().__init__(message)
+        self.path = path
+
+
+class InternalError(PlannerError):
+    """An internal consistency check failed: a bug to report, not bad input (exit code 1)."""
+
+    exit_code = 1
+
+
+class TrajectoryCheck(enum.Enum):
+    """Which check of the final trajectory verification failed."""
+
+    POSITION_LIMIT = "position limit"
+    VELOCITY_LIMIT = "velocity limit"
+    ACCELERATION_LIMIT = "acceleration limit"
+    PATH = "tool off the path"
+    CLEARANCE = "clearance"
+
+
+class VerificationError(InternalError):
+    """The final check of a timed trajectory failed (a plan built from certified sets must pass).
+
+    Attributes:
+        check: which check failed.
+        t: time [s] of the first failing control step (nan if not per step).
+        joint: 1-based joint index for a limit check, else None.
+        value: the offending value (joint value [rad], speed [rad/s], acceleration [rad/s^2],
+            path error [m], clearance [m]).
+        bound: the bound it violates, in the same unit.
+        pair: (link, obstacle or link) for a clearance failure, else None.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        check: TrajectoryCheck,
+        *,
+        t: float = float("nan"),
+        joint: int | None = None,
+        value: float = float("nan"),
+        bound: float = float("nan"),
+        pair: tuple[str, str] | None = None,
+    ):
+        super().__init__(message)
+        self.check = check
+        self.t = t
+        self.joint = joint
+        self.value = value
+        self.bound = bound
+        self.pair = pair

@@ -6,15 +6,19 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import numpy as np
+from planner.errors import InternalError, PlannerError
 
-from planner.errors import PlannerError
-from planner.robot.ik import GC
+if TYPE_CHECKING:  # numpy and the robot layer are imported by the commands that use them
+    import numpy as np
+
+    from planner.robot.ik import GC
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
+    import numpy as np
+
     if args.matrix is not None:
         T = np.array(args.matrix, dtype=float).reshape(4, 4)
         if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
@@ -95,6 +101,8 @@ def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
 
 
 def _gc_from_args(values: Sequence[int] | None) -> GC:
+    from planner.robot.ik import GC
+
     if values is None:
         raise _UsageError("--gc ARM ELBOW WRIST is required (or --all)")
     if any(v not in (-1, 1) for v in values):
@@ -120,6 +128,8 @@ def _fmt_q(q: np.ndarray) -> str:
 
 
 def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
+    import numpy as np
+
     robot = _robot_from_args(args)
     T = _pose_from_args(args)
     psi = math.radians(args.psi) if args.degrees else args.psi
@@ -163,7 +173,7 @@ def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
     return EXIT_OK
 
 
-def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
+def _cmd_intervals(args: argparse.Namespace, out: Any, err: Any) -> int:
     T = _pose_from_args(args)
     gc = _gc_from_args(args.gc)
     collision = None
@@ -203,7 +213,11 @@ def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
             print(f"  collision-free: {_fmt_set(fs.free)}", file=out)
         print(f"  feasible:       {_fmt_set(feasible)}", file=out)
         print(f"  feasible measure: {feasible.measure():.4f} rad", file=out)
-    return EXIT_OK if not feasible.is_empty else EXIT_NO_SOLUTION
+    if feasible.is_empty:
+        why = str(fs.blocker) if fs.blocker is not None else "empty"
+        print(f"planner: no feasible arm angle for gc {tuple(gc)}: {why}", file=err)
+        return EXIT_NO_SOLUTION
+    return EXIT_OK
 
 
 def _fmt_set(s: Any) -> str:
@@ -232,9 +246,13 @@ class _ProgressBar:
 
 
 def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
+    from planner.app.outputs import prepare_out_dir
     from planner.app.pipeline import plan_scene
     from planner.app.scene import load_scene, packaged_scene_path
 
+    # The old run's files go first, so that a run that fails from here on leaves none of them
+    # (and an unwritable --out is refused before any planning).
+    out_dir = prepare_out_dir(Path(args.out)) if args.out else None
     path = Path(args.scene) if args.scene else packaged_scene_path("default")
     if args.scene and not path.is_file():
         raise _UsageError(f"scene: file not found: {path}")
@@ -244,7 +262,7 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     try:
         result = plan_scene(
             scene,
-            out_dir=Path(args.out) if args.out else None,
+            out_dir=out_dir,
             plots=not args.no_plots,
             progress=bar,
         )
@@ -259,48 +277,128 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     return EXIT_OK
 
 
+class _Buffered(logging.Handler):
+    """Holds warnings back until the command ends: shown (one line each) only on success."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.name == "py.warnings":  # "path:line: Category: message\n  source line"
+            text = record.getMessage()
+            first = text.splitlines()[0] if text.strip() else text
+            head, _, msg = first.rpartition(": ")
+            category = head.rpartition(": ")[2] if head else "warning"
+            line = f"planner: warning: {category}: {msg}" if head else f"planner: warning: {first}"
+        else:
+            line = f"planner: warning: {' '.join(record.getMessage().split())}"
+        if line not in self.lines:
+            self.lines.append(line)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
 def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None) -> int:
-    """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug)."""
+    """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug).
+
+    Every refusal is exactly one line on ``err``; warnings (logging and Python warnings, numpy's
+    floating-point ones included) are held back and printed, one line each, only when the
+    command succeeds. ``--debug`` streams everything and re-raises errors with the traceback.
+    """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
-    logging.basicConfig(
-        level=logging.DEBUG if debug else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-        stream=err,
-    )
+    root = logging.getLogger()
+    held = _Buffered()
+    stream: logging.Handler = logging.StreamHandler(err)
+    stream.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    handler = stream if debug else held
+    root.addHandler(handler)
+    old_level = root.level
+    root.setLevel(logging.DEBUG if debug else logging.WARNING)
+    logging.captureWarnings(True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            code = _run(argv, out, err, debug)
+        if code == EXIT_OK:
+            for line in held.lines:
+                print(line, file=err)
+        return code
+    finally:
+        logging.captureWarnings(False)
+        root.removeHandler(handler)
+        root.setLevel(old_level)
+
+
+def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.command == "plan":
             return _cmd_plan(args, out, err)
-        cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals}[args.command]
+        if args.command == "intervals":
+            return _cmd_intervals(args, out, err)
+        cmd = {"ik": _cmd_ik}[args.command]
         return cmd(args, out)
     except _UsageError as exc:
-        print(f"planner: error: {exc}".replace("planner: error: planner", "planner"), file=err)
+        msg = _one_line(f"planner: error: {exc}".replace("planner: error: planner", "planner"))
+        print(msg, file=err)
         return EXIT_INPUT
+    except InternalError as exc:
+        if debug:
+            raise
+        print(
+            f"planner: internal error (a bug, please report it): {_one_line(str(exc))}; "
+            "rerun with --debug for the traceback",
+            file=err,
+        )
+        return EXIT_BUG
     except PlannerError as exc:
         if debug:
             raise
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"planner: error: {first}", file=err)
+        first = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"planner: error: {_one_line(first)}", file=err)
         return exc.exit_code
     except SystemExit as exc:  # --help
-        return int(exc.code or 0)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_INPUT
     except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
         return EXIT_OK
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # in-process use; the console entry ends the process itself
         print("planner: interrupted", file=err)
         return 130
+    except RecursionError:  # input nested beyond what a parser or validator can walk
+        if debug:
+            raise
+        print("planner: error: input nested too deeply to be read", file=err)
+        return EXIT_INPUT
+    except MemoryError:
+        if debug:
+            raise
+        print("planner: error: out of memory (input too large?)", file=err)
+        return EXIT_INPUT
     except Exception as exc:  # a bug: one line, exit 1 (--debug shows the traceback)
         if debug:
             raise
         print(
-            f"planner: internal error ({type(exc).__name__}: {exc}); rerun with --debug", file=err
+            f"planner: internal error (a bug, please report it): {type(exc).__name__}: "
+            f"{_one_line(str(exc))[:300]}; rerun with --debug for the traceback",
+            file=err,
         )
         return EXIT_BUG
 
 
 def main_entry() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point: signal handling first (before numpy is imported), then run."""
+    from planner.app.interrupts import install
+
+    install()
+    code = main()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away: do not let the shutdown print a traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    sys.exit(code)

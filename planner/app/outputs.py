@@ -1,4 +1,10 @@
-"""Plan outputs in a folder: trajectory.csv (DESIGN.md header), summary.json and PNG plots."""
+"""Plan outputs in a folder: trajectory.csv (DESIGN.md header), summary.json and PNG plots.
+
+Files are written atomically (:mod:`planner.app.atomic`): under temporary names, renamed into
+place together at the end, ``summary.json`` last; a run that fails or is interrupted leaves
+none of them. :func:`prepare_out_dir` (the CLI calls it before planning) removes the previous
+run's files, so a failed run does not leave an old ``summary.json`` saying success either.
+"""
 
 from __future__ import annotations
 
@@ -9,10 +15,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planner.app.atomic import AtomicFiles, prepare_folder
+
 if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult
 
-__all__ = ["CSV_HEADER", "write_outputs"]
+__all__ = ["CSV_HEADER", "OUTPUT_NAMES", "prepare_out_dir", "write_outputs"]
 
 #: Columns of trajectory.csv: time [s], path parameter, arm angle [rad], joints [rad], their
 #: velocities [rad/s] and accelerations [rad/s^2].
@@ -26,8 +34,29 @@ CSV_HEADER: tuple[str, ...] = (
 )
 
 
+#: Every file name a plan run writes into its output folder (removed at the start of a run).
+OUTPUT_NAMES: tuple[str, ...] = (
+    "trajectory.csv",
+    "summary.json",
+    "feasibility_map.png",
+    "joints.png",
+)
+
+
+def prepare_out_dir(out: Path) -> Path:
+    """Create ``out``, check it is writable and remove a previous run's files (OUTPUT_NAMES).
+
+    Raises:
+        OutputError: ``out`` cannot be created or written (exit code 2).
+    """
+    return prepare_folder(out, OUTPUT_NAMES)
+
+
 def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
     """Write trajectory.csv, summary.json and the PNG plots into ``out`` (created if missing).
+
+    The previous run's files in ``out`` are removed first; the new ones appear together at the
+    end (atomically, see the module docstring), or not at all if this raises.
 
     The written paths are recorded in ``result.files`` by kind (``trajectory``, ``summary``,
     ``feasibility_map``, ``joints``).
@@ -37,25 +66,26 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
         out: output folder.
         plots: also draw the PNG plots (imports matplotlib).
     """
-    out.mkdir(parents=True, exist_ok=True)
-    traj = result.trajectory
-    csv_path = out / "trajectory.csv"
-    psi = result.psi_wrapped()
-    rows = np.column_stack([traj.t, traj.s, psi, traj.q, traj.dq, traj.ddq])
-    with csv_path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(CSV_HEADER)
-        w.writerows([[f"{v:.9g}" for v in row] for row in rows])
-    result.files["trajectory"] = str(csv_path)
-    if plots:
-        from planner.app.plots import plot_feasibility_map, plot_joints
+    out = prepare_out_dir(out)
+    with AtomicFiles(out) as files:
+        traj = result.trajectory
+        psi = result.psi_wrapped()
+        rows = np.column_stack([traj.t, traj.s, psi, traj.q, traj.dq, traj.ddq])
+        with files.path("trajectory.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(CSV_HEADER)
+            w.writerows([[f"{v:.9g}" for v in row] for row in rows])
+        result.files["trajectory"] = str(out / "trajectory.csv")
+        if plots:
+            from planner.app.plots import plot_feasibility_map, plot_joints
 
-        fm = out / "feasibility_map.png"
-        plot_feasibility_map(result.fmap, fm, psi_path=result.psi_path)
-        result.files["feasibility_map"] = str(fm)
-        jp = out / "joints.png"
-        plot_joints(result.trajectory, result.robot, jp)
-        result.files["joints"] = str(jp)
-    summary_path = out / "summary.json"
-    result.files["summary"] = str(summary_path)
-    summary_path.write_text(json.dumps(result.summary(), indent=2) + "\n")
+            plot_feasibility_map(
+                result.fmap, files.path("feasibility_map.png"), psi_path=result.psi_path
+            )
+            result.files["feasibility_map"] = str(out / "feasibility_map.png")
+            plot_joints(result.trajectory, result.robot, files.path("joints.png"))
+            result.files["joints"] = str(out / "joints.png")
+        result.files["summary"] = str(out / "summary.json")
+        # summary.json last: it marks a complete run.
+        files.path("summary.json").write_text(json.dumps(result.summary(), indent=2) + "\n")
+        files.commit()

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.core.poses import pose_error
-from planner.errors import PlannerError
+from planner.errors import TrajectoryCheck, VerificationError
 from planner.planning.paths import CartesianPath
 from planner.robot.model import Robot
 
@@ -34,25 +34,42 @@ def verify_trajectory(
         path (a free motion) the tool is not checked and its errors are 0.
 
     Raises:
-        PlannerError: a check fails (a bug somewhere upstream: the plan is not returned).
+        VerificationError: a check fails (an InternalError, exit code 1: the plan was built from
+            certified sets, so a failure is a bug upstream; the plan is not returned). Its
+            ``check``, ``t``, ``joint``, ``value``, ``bound`` and ``pair`` say what failed.
     """
     q, dq, ddq = traj.q, traj.dq, traj.ddq
+    t = np.asarray(traj.t, dtype=float)
     tol_q = 1e-9
-    if np.any(q < robot.lower - tol_q) or np.any(q > robot.upper + tol_q):
-        raise PlannerError("trajectory check: a joint leaves its position limits")
-    if np.any(np.abs(dq) > vel * (1 + LIMIT_TOL_REL)):
-        raise PlannerError("trajectory check: a joint exceeds its velocity limit")
-    if np.any(np.abs(ddq) > acc * (1 + LIMIT_TOL_REL)):
-        raise PlannerError("trajectory check: a joint exceeds its acceleration limit")
+    lo, hi = robot.lower - tol_q, robot.upper + tol_q
+    bad = (q < lo) | (q > hi)
+    if np.any(bad):
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        bound = float(lo[j] if q[i, j] < lo[j] else hi[j])
+        _fail(TrajectoryCheck.POSITION_LIMIT, t[i], j, float(q[i, j]), bound, "rad")
+    for check, x, limit, unit in (
+        (TrajectoryCheck.VELOCITY_LIMIT, dq, vel, "rad/s"),
+        (TrajectoryCheck.ACCELERATION_LIMIT, ddq, acc, "rad/s^2"),
+    ):
+        over = np.abs(x) > np.asarray(limit) * (1 + LIMIT_TOL_REL)
+        if np.any(over):
+            i, j = (int(k) for k in np.argwhere(over)[0])
+            _fail(check, t[i], j, float(abs(x[i, j])), float(np.asarray(limit)[j]), unit)
     path_err = (0.0, 0.0)
     if path is not None:
         pe, re = pose_error(robot.fk_batch(q), path.pose(np.clip(traj.s, 0.0, 1.0)))
         path_err = (float(np.max(pe)), float(np.max(re)))
-    if path_err[0] > PATH_TOL_M or path_err[1] > PATH_TOL_RAD:
-        raise PlannerError(
-            f"trajectory check: the tool leaves the path by {path_err[0]:.2e} m / "
-            f"{path_err[1]:.2e} rad"
-        )
+        off = (pe > PATH_TOL_M) | (re > PATH_TOL_RAD)
+        if np.any(off):
+            i = int(np.flatnonzero(off)[0])
+            raise VerificationError(
+                f"trajectory check: the tool leaves the path by {path_err[0]:.2e} m / "
+                f"{path_err[1]:.2e} rad (first at t = {t[i]:.3f} s)",
+                TrajectoryCheck.PATH,
+                t=float(t[i]),
+                value=path_err[0],
+                bound=PATH_TOL_M,
+            )
     c = collision.clearance_q(q)
     min_clear = float(np.min(c.obstacle_distance)) if len(c.distance) else float("inf")
     low = (c.obstacle_distance < collision.margin - 1e-6) | (
@@ -60,8 +77,27 @@ def verify_trajectory(
     )
     if np.any(low):
         i = int(np.flatnonzero(low)[0])
-        raise PlannerError(
+        pair = (str(c.pair[i][0]), str(c.pair[i][1]))
+        raise VerificationError(
             f"trajectory check: clearance {c.distance[i]:.4f} m below the margin at t = "
-            f"{traj.t[i]:.3f} s ({c.pair[i][0]} / {c.pair[i][1]})"
+            f"{t[i]:.3f} s ({pair[0]} / {pair[1]})",
+            TrajectoryCheck.CLEARANCE,
+            t=float(t[i]),
+            value=float(c.distance[i]),
+            bound=float(collision.margin),
+            pair=pair,
         )
     return min_clear, path_err
+
+
+def _fail(check: TrajectoryCheck, t: float, j: int, value: float, bound: float, unit: str) -> None:
+    """Raise the VerificationError of a joint limit check (joint index ``j`` 0-based)."""
+    raise VerificationError(
+        f"trajectory check: joint {j + 1} {check.value} violated at t = {t:.3f} s "
+        f"({value:.6g} {unit}, bound {bound:.6g})",
+        check,
+        t=float(t),
+        joint=j + 1,
+        value=value,
+        bound=bound,
+    )

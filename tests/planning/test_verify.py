@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from planner.errors import PlannerError
+from planner.errors import InternalError, TrajectoryCheck, VerificationError
 from planner.planning.paths import LinePath
 from planner.planning.verify import verify_trajectory
 from planner.robot.model import Robot
@@ -47,24 +47,57 @@ def test_accepts_a_trajectory_on_the_path(iiwa: Robot) -> None:
 
 
 @pytest.mark.parametrize(
-    ("edit", "message"),
+    ("edit", "message", "check", "t", "joint"),
     [
-        (lambda tr, r: tr.q.__setitem__((1, 3), r.upper[3] + 1e-6), "position limits"),
-        (lambda tr, r: tr.dq.__setitem__((1, 0), 1.1 * r.velocity_limits[0]), "velocity limit"),
-        (lambda tr, r: tr.ddq.__setitem__((2, 6), 9.0), "acceleration limit"),
-        (lambda tr, r: tr.s.__setitem__(2, 1.0), "leaves the path"),
+        (
+            lambda tr, r: tr.q.__setitem__((1, 3), r.upper[3] + 1e-6),
+            "joint 4 position limit",
+            TrajectoryCheck.POSITION_LIMIT,
+            0.01,
+            4,
+        ),
+        (
+            lambda tr, r: tr.dq.__setitem__((1, 0), 1.1 * r.velocity_limits[0]),
+            "joint 1 velocity limit",
+            TrajectoryCheck.VELOCITY_LIMIT,
+            0.01,
+            1,
+        ),
+        (
+            lambda tr, r: tr.ddq.__setitem__((2, 6), 9.0),
+            "joint 7 acceleration limit",
+            TrajectoryCheck.ACCELERATION_LIMIT,
+            0.02,
+            7,
+        ),
+        (
+            lambda tr, r: tr.s.__setitem__(2, 1.0),
+            "leaves the path",
+            TrajectoryCheck.PATH,
+            0.02,
+            None,
+        ),
     ],
 )
-def test_rejects_each_violation(iiwa: Robot, edit, message: str) -> None:  # type: ignore[no-untyped-def]
+def test_rejects_each_violation(iiwa: Robot, edit, message: str, check, t, joint) -> None:  # type: ignore[no-untyped-def]
+    """Each failure is a typed VerificationError (an InternalError: exit code 1) with its data."""
     path, traj, vel, acc = _case(iiwa)
     edit(traj, iiwa)
-    with pytest.raises(PlannerError, match=message):
+    with pytest.raises(VerificationError, match=message) as info:
         verify_trajectory(iiwa, _NoObstacles(), path, traj, vel, acc)
+    err = info.value
+    assert isinstance(err, InternalError) and err.exit_code == 1
+    assert err.check is check and err.t == t and err.joint == joint
 
 
 def test_rejects_clearance_below_the_margin(iiwa: Robot) -> None:
     path, traj, vel, acc = _case(iiwa)
     tight = _NoObstacles()
     tight.margin = 2.0
-    with pytest.raises(PlannerError, match=r"clearance 1\.0000 m below the margin at t = 0\.000 s"):
+    with pytest.raises(
+        VerificationError, match=r"clearance 1\.0000 m below the margin at t = 0\.000 s"
+    ) as info:
         verify_trajectory(iiwa, tight, path, traj, vel, acc)
+    err = info.value
+    assert err.check is TrajectoryCheck.CLEARANCE and err.pair == ("a", "b")
+    assert err.value == 1.0 and err.bound == 2.0

@@ -1,0 +1,81 @@
+"""Ctrl-C and termination of the command: one line on stderr, registered cleanups, exit 128 + N.
+
+:func:`install` (called first thing by the console entry points, before numpy or any native
+library is imported) replaces the handlers of SIGINT, SIGTERM and SIGHUP (those not ignored by
+the parent, as `nohup` does) by one that runs the registered cleanups (removing temporary output
+files), writes ``planner: interrupted`` (``terminated``, ``hung up``) to file descriptor 2 and
+ends the process with ``os._exit(128 + signal number)``: 130 for Ctrl-C, 143 for SIGTERM.
+
+Why ``os._exit`` and not ``KeyboardInterrupt``: Python runs a signal handler in the main thread
+between two bytecodes, which may be inside a callback that OMPL, coal or Pinocchio called from
+C++, or half way through importing one of them. An exception raised there unwinds through C++
+frames or leaves a native module half initialised, and the interpreter's own shutdown then runs
+C++ destructors on it (the tracebacks and segmentation faults this module exists to prevent).
+Ending the process at once runs no destructor; the cleanups remove what must not stay on disk.
+A signal that arrives while the main thread is inside one long C++ call is handled when that
+call returns (Python cannot run Python code before that).
+
+Library use is unaffected: nothing is installed unless a command calls :func:`install`, and
+the cleanups are also run by the writers themselves when an exception (``KeyboardInterrupt``
+included) passes through them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Callable
+from types import FrameType
+
+__all__ = ["add_cleanup", "install", "remove_cleanup"]
+
+_MESSAGES: dict[int, str] = {int(signal.SIGINT): "interrupted", int(signal.SIGTERM): "terminated"}
+if hasattr(signal, "SIGHUP"):
+    _MESSAGES[int(signal.SIGHUP)] = "hung up"
+
+# No lock: the handler runs in the main thread, possibly while that thread is inside one of
+# these functions (a lock would deadlock); list.append and list.remove are atomic in CPython.
+_CLEANUPS: list[Callable[[], None]] = []
+
+
+def add_cleanup(fn: Callable[[], None]) -> None:
+    """Run ``fn`` (no arguments, must not block) if the process is ended by a handled signal."""
+    _CLEANUPS.append(fn)
+
+
+def remove_cleanup(fn: Callable[[], None]) -> None:
+    """Forget a cleanup registered with :func:`add_cleanup` (no error if it is not registered)."""
+    with contextlib.suppress(ValueError):
+        _CLEANUPS.remove(fn)
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    for s in _MESSAGES:  # a second Ctrl-C must not interrupt the cleanups
+        with contextlib.suppress(OSError, ValueError):
+            signal.signal(s, signal.SIG_IGN)
+    for fn in reversed(list(_CLEANUPS)):
+        with contextlib.suppress(BaseException):  # best effort: the process ends next
+            fn()
+    text = f"planner: {_MESSAGES.get(signum, f'signal {signum}')}\n".encode()
+    try:
+        if os.isatty(2):  # clear a progress bar (and the terminal's ^C) on the current line
+            text = b"\r\x1b[K" + text
+        os.write(2, text)
+    except OSError:
+        pass
+    os._exit(128 + signum)
+
+
+def install() -> None:
+    """Handle SIGINT, SIGTERM and SIGHUP as the module docstring says (main thread only).
+
+    A signal the parent process set to be ignored stays ignored.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for s in _MESSAGES:
+        if signal.getsignal(s) == signal.SIG_IGN:
+            continue
+        signal.signal(s, _handler)
