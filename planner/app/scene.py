@@ -28,6 +28,11 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - ``planner.s_resolution`` [0.01]: step in ``s`` for feasibility maps and motion checks, in (0, 1].
 - ``planner.seed`` must be an integer >= 0.
 - ``limits.control_rate`` [100.0]: trajectory sampling rate [Hz].
+- Bounds (values that would allocate or compute without limit are refused, naming the bound):
+  ``planner.time_limit`` <= 3600 s, ``planner.s_resolution`` >= 1e-4, ``planner.seed`` <
+  2^32, ``limits.velocity_scale`` >= 1e-3, ``limits.acceleration`` in [1e-3, 1e3] rad/s^2,
+  ``limits.control_rate`` in [1, 1e4] Hz, ``robot.margin`` <= 1 m, positions and sizes within
+  1e4 m; a trajectory of more than 100,000 samples is refused when timed.
 - In a POSE, ``xyz`` defaults to zeros; ``rpy`` together with ``quat`` is an error; a quaternion
   is normalised (zero norm is an error). ``ROT`` (path orientations) is a POSE without ``xyz``.
 - ``robot`` may be omitted (packaged ``iiwa14``, identity base); ``robot.urdf`` defaults to
@@ -52,7 +57,7 @@ from numpy.typing import NDArray
 
 from planner.app.packaged import packaged_scene_path, packaged_scenes
 from planner.app.scene_obstacles import parse_obstacles
-from planner.app.yaml_loader import load_yaml_text, yaml_error_line
+from planner.app.yaml_loader import YamlLimitError, load_yaml_file, yaml_error_line
 from planner.core.schema import (
     as_bool,
     as_integer,
@@ -107,6 +112,12 @@ DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72
 
 #: Default robot model (packaged name).
 DEFAULT_ROBOT = "iiwa14"
+
+# Bounds on values that would otherwise allocate or compute without limit (hostile input):
+# time_limit [s], s_resolution, velocity_scale, acceleration [rad/s^2], control_rate [Hz],
+# margin [m].
+MAX_TIME_LIMIT_S, MIN_S_RESOLUTION, MIN_VELOCITY_SCALE = 3600.0, 1e-4, 1e-3
+ACCELERATION_RANGE, CONTROL_RATE_RANGE, MAX_MARGIN_M = (1e-3, 1e3), (1.0, 1e4), 1.0
 
 
 # --------------------------------------------------------------------------- dataclasses
@@ -251,7 +262,9 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     tip = None if data.get("tip") is None else as_string(data["tip"], "robot.tip")
     base = identity_pose() if data.get("base") is None else parse_pose(data["base"], "robot.base")
     margin = (
-        0.0 if data.get("margin") is None else as_number(data["margin"], "robot.margin", ge=0.0)
+        0.0
+        if data.get("margin") is None
+        else as_number(data["margin"], "robot.margin", ge=0.0, le=MAX_MARGIN_M)
     )
     pairs: tuple[tuple[str, str], ...] | None = None
     raw_pairs = data.get("allowed_collision_pairs")
@@ -321,7 +334,9 @@ def _parse_planner(value: Any) -> PlannerSettings:
     check_keys(data, f, ("time_limit", "algorithm", "seed", "max_dpsi_ds", "s_resolution"))
     kw: dict[str, Any] = {}
     if data.get("time_limit") is not None:
-        kw["time_limit"] = as_number(data["time_limit"], "planner.time_limit", gt=0.0)
+        kw["time_limit"] = as_number(
+            data["time_limit"], "planner.time_limit", gt=0.0, le=MAX_TIME_LIMIT_S
+        )
     if data.get("algorithm") is not None:
         alg = as_string(data["algorithm"], "planner.algorithm")
         if alg not in KNOWN_PLANNERS:
@@ -331,11 +346,13 @@ def _parse_planner(value: Any) -> PlannerSettings:
             )
         kw["algorithm"] = alg
     if data.get("seed") is not None:
-        kw["seed"] = as_integer(data["seed"], "planner.seed", ge=0)
+        kw["seed"] = as_integer(data["seed"], "planner.seed", ge=0, le=2**32 - 1)
     if data.get("max_dpsi_ds") is not None:
-        kw["max_dpsi_ds"] = as_number(data["max_dpsi_ds"], "planner.max_dpsi_ds", gt=0.0)
+        kw["max_dpsi_ds"] = as_number(data["max_dpsi_ds"], "planner.max_dpsi_ds", gt=0.0, le=1e4)
     if data.get("s_resolution") is not None:
-        kw["s_resolution"] = as_number(data["s_resolution"], "planner.s_resolution", gt=0.0, le=1.0)
+        kw["s_resolution"] = as_number(
+            data["s_resolution"], "planner.s_resolution", ge=MIN_S_RESOLUTION, le=1.0
+        )
     return PlannerSettings(**kw)
 
 
@@ -348,13 +365,24 @@ def _parse_limits(value: Any) -> LimitSettings:
     kw: dict[str, Any] = {}
     if data.get("velocity_scale") is not None:
         kw["velocity_scale"] = as_number(
-            data["velocity_scale"], "limits.velocity_scale", gt=0.0, le=1.0
+            data["velocity_scale"], "limits.velocity_scale", ge=MIN_VELOCITY_SCALE, le=1.0
         )
     if data.get("acceleration") is not None:
-        acc = as_vector(data["acceleration"], "limits.acceleration", 7, gt=0.0)
+        acc = as_vector(
+            data["acceleration"],
+            "limits.acceleration",
+            7,
+            ge=ACCELERATION_RANGE[0],
+            le=ACCELERATION_RANGE[1],
+        )
         kw["acceleration"] = tuple(float(x) for x in acc)
     if data.get("control_rate") is not None:
-        kw["control_rate"] = as_number(data["control_rate"], "limits.control_rate", gt=0.0)
+        kw["control_rate"] = as_number(
+            data["control_rate"],
+            "limits.control_rate",
+            ge=CONTROL_RATE_RANGE[0],
+            le=CONTROL_RATE_RANGE[1],
+        )
     return LimitSettings(**kw)
 
 
@@ -398,11 +426,11 @@ def load_scene(path: Path | str) -> Scene:
     if not p.is_file():
         raise SceneError(f"scene file not found: {p}")
     try:
-        text = p.read_text(encoding="utf-8")
+        data = load_yaml_file(p)
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(f"cannot read scene file {p}: {exc}") from None
-    try:
-        data = load_yaml_text(text)
+    except YamlLimitError as exc:
+        raise SceneError(f"{p}: YAML refused at {yaml_error_line(exc)}") from None
     except yaml.YAMLError as exc:
         raise SceneError(f"{p}: YAML syntax error at {yaml_error_line(exc)}") from None
     if data is None:

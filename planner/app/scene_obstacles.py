@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from planner.core.schema import (
+    MAX_COORDINATE_M,
     as_list,
     as_mapping,
     as_number,
@@ -70,23 +71,24 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
         else parse_pose(data["pose"], join_field(f, "pose"))
     )
     kw: dict[str, Any] = {}
+    big = MAX_COORDINATE_M
     if otype == "box":
-        sz = as_vector(data["size"], join_field(f, "size"), 3, gt=0.0)
+        sz = as_vector(data["size"], join_field(f, "size"), 3, gt=0.0, le=big)
         kw["size"] = (float(sz[0]), float(sz[1]), float(sz[2]))
     if otype in ("cylinder", "sphere", "capsule"):
-        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), gt=0.0)
+        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), gt=0.0, le=big)
     if otype in ("cylinder", "capsule"):
-        kw["length"] = as_number(data["length"], join_field(f, "length"), gt=0.0)
+        kw["length"] = as_number(data["length"], join_field(f, "length"), gt=0.0, le=big)
     if otype == "mesh":
         path = resolve_file(data["file"], join_field(f, "file"), base_dir)
         raw = data.get("scale")
         if raw is None:
             scale = (1.0, 1.0, 1.0)
         elif isinstance(raw, (list, tuple, np.ndarray)):
-            sv = as_vector(raw, join_field(f, "scale"), 3, gt=0.0)
+            sv = as_vector(raw, join_field(f, "scale"), 3, gt=0.0, le=big)
             scale = (float(sv[0]), float(sv[1]), float(sv[2]))
         else:
-            k = as_number(raw, join_field(f, "scale"), gt=0.0)
+            k = as_number(raw, join_field(f, "scale"), gt=0.0, le=big)
             scale = (k, k, k)
         try:
             vertices, faces = load_mesh(path, scale)

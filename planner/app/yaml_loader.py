@@ -1,17 +1,53 @@
-"""Safe YAML loading for scenes: YAML 1.2 floats, duplicate keys rejected, errors with a line."""
+"""Safe, bounded YAML loading for scenes: YAML 1.2 scalars, no duplicate keys, limits on size.
+
+PyYAML implements YAML 1.1, whose implicit typing surprises: ``1:30`` is the integer 90
+(base 60), ``010`` is 8, ``yes``/``no``/``on``/``off`` are booleans, ``1e-3`` is a string.
+:class:`SceneLoader` resolves plain scalars by the YAML 1.2 core schema instead: booleans are
+only ``true``/``false``, integers are decimal, ``0o`` octal or ``0x`` hexadecimal, floats
+include ``1e-3``, ``.inf`` and ``.nan``; everything else (``yes``, ``1:30``, ``1_000``,
+``2024-01-01``) is a string, which the schema then refuses where a number is expected. Explicit
+tags (``!!int 1:30``, ``!!bool yes``) follow the same rules.
+
+Limits, checked before anything is built, so a hostile file fails fast in bounded memory:
+at most :data:`MAX_BYTES` of text, :data:`MAX_DEPTH` levels of nesting, and
+:data:`MAX_NODES` values once aliases are expanded (an "alias bomb" of nested anchors is a
+few hundred bytes that expand to billions of values; recursive aliases are refused).
+"""
 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import yaml
+from yaml.constructor import ConstructorError
 
-__all__ = ["SceneLoader", "load_yaml_text", "yaml_error_line"]
+__all__ = [
+    "MAX_BYTES",
+    "MAX_DEPTH",
+    "MAX_NODES",
+    "SceneLoader",
+    "YamlLimitError",
+    "load_yaml_file",
+    "load_yaml_text",
+    "yaml_error_line",
+]
+
+#: Largest accepted YAML text [bytes].
+MAX_BYTES = 16 * 1024 * 1024
+#: Deepest accepted nesting of sequences and mappings.
+MAX_DEPTH = 64
+#: Most values (scalars, sequences, mappings) a document may expand to, aliases counted in full.
+MAX_NODES = 1_000_000
+
+
+class YamlLimitError(yaml.MarkedYAMLError):
+    """The YAML text exceeds a limit (size, nesting depth, expanded size) or aliases itself."""
 
 
 class SceneLoader(yaml.SafeLoader):
-    """Safe loader with YAML 1.2 floats (``1e-3``) and duplicate-key detection."""
+    """Safe loader with YAML 1.2 core-schema scalars and duplicate-key detection."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         """Build a mapping node, rejecting a key seen twice in it."""
@@ -23,7 +59,7 @@ class SceneLoader(yaml.SafeLoader):
             except TypeError:
                 continue
             if dup:
-                raise yaml.constructor.ConstructorError(
+                raise ConstructorError(
                     "while constructing a mapping",
                     node.start_mark,
                     f"found duplicate key {key!r}",
@@ -33,11 +69,54 @@ class SceneLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-SceneLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
+_INT = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT = re.compile(
+    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
 )
+_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_NULL = re.compile(r"^(?:~|null|Null|NULL|)$")
+
+# Replace YAML 1.1's implicit resolvers by the 1.2 core schema (and keep the merge key `<<`).
+SceneLoader.yaml_implicit_resolvers = {}
+SceneLoader.add_implicit_resolver("tag:yaml.org,2002:bool", _BOOL, list("tTfF"))
+SceneLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+SceneLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+SceneLoader.add_implicit_resolver("tag:yaml.org,2002:null", _NULL, ["~", "n", "N", ""])
+SceneLoader.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"])
+
+
+def _scalar(loader: SceneLoader, node: yaml.Node, pattern: re.Pattern[str], what: str) -> str:
+    value = str(loader.construct_scalar(node))  # type: ignore[arg-type]
+    if not pattern.match(value) or value == "":
+        raise ConstructorError(None, None, f"{value!r} is not {what} (YAML 1.2)", node.start_mark)
+    return value
+
+
+def _construct_int(loader: SceneLoader, node: yaml.Node) -> int:
+    text = _scalar(loader, node, _INT, "an integer")
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
+
+
+def _construct_float(loader: SceneLoader, node: yaml.Node) -> float:
+    text = _scalar(loader, node, _FLOAT, "a number")
+    low = text.lower()
+    if low.endswith(".inf"):
+        return float("-inf") if low.startswith("-") else float("inf")
+    if low == ".nan":
+        return float("nan")
+    return float(text)
+
+
+def _construct_bool(loader: SceneLoader, node: yaml.Node) -> bool:
+    return _scalar(loader, node, _BOOL, "true or false").lower() == "true"
+
+
+SceneLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+SceneLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+SceneLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
 
 
 def yaml_error_line(exc: yaml.YAMLError) -> str:
@@ -50,10 +129,95 @@ def yaml_error_line(exc: yaml.YAMLError) -> str:
     return f"{where}: {' '.join(str(problem).split())}"
 
 
+def _check_depth(text: str) -> None:
+    """Walk the event stream (iterative, no tree built) and refuse nesting beyond MAX_DEPTH."""
+    depth = 0
+    for event in yaml.parse(text, Loader=SceneLoader):
+        if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                mark = event.start_mark
+                msg = f"nested deeper than {MAX_DEPTH} levels"
+                raise YamlLimitError(None, None, msg, mark)  # type: ignore[arg-type]
+        elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            depth -= 1
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Refuse a node graph that expands to more than MAX_NODES values, or contains a cycle."""
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    # Iterative post-order walk; an alias is the same node object reached twice (memoised).
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            on_path.discard(key)
+            n = 1
+            for child in _children(node):
+                n += size[id(child)]
+                if n > MAX_NODES:
+                    raise YamlLimitError(
+                        None,
+                        None,
+                        f"the document expands to more than {MAX_NODES:,} values through its "
+                        "aliases (an alias bomb?)",
+                        node.start_mark,
+                    )
+            size[key] = n
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise YamlLimitError(None, None, "recursive alias", node.start_mark)
+        on_path.add(key)
+        stack.append((node, True))
+        for child in _children(node):
+            if id(child) in on_path:
+                raise YamlLimitError(None, None, "recursive alias", child.start_mark)
+            if id(child) not in size:
+                stack.append((child, False))
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
 def load_yaml_text(text: str) -> Any:
-    """Parse YAML text with :class:`SceneLoader` (a SafeLoader subclass).
+    """Parse YAML text with :class:`SceneLoader` within the limits of the module docstring.
 
     Raises:
-        yaml.YAMLError: syntax error or duplicate key (see :func:`yaml_error_line`).
+        yaml.YAMLError: syntax error, duplicate key, a scalar that its explicit tag refuses, or
+            a limit exceeded (:class:`YamlLimitError`); see :func:`yaml_error_line`.
     """
-    return yaml.load(text, Loader=SceneLoader)
+    if len(text) > MAX_BYTES:
+        raise YamlLimitError(None, None, f"longer than {MAX_BYTES:,} characters", None)
+    _check_depth(text)
+    loader = SceneLoader(text)
+    try:
+        root = loader.get_single_node()  # type: ignore[no-untyped-call]
+        if root is None:
+            return None
+        _check_expansion(root)
+        return loader.construct_document(root)  # type: ignore[no-untyped-call]
+    finally:
+        loader.dispose()  # type: ignore[no-untyped-call]
+
+
+def load_yaml_file(path: Path) -> Any:
+    """Read and parse a YAML file like :func:`load_yaml_text` (at most MAX_BYTES are read).
+
+    Raises:
+        OSError, UnicodeDecodeError: the file cannot be read as UTF-8.
+        yaml.YAMLError: as :func:`load_yaml_text`.
+    """
+    with open(path, "rb") as fh:
+        raw = fh.read(MAX_BYTES + 1)
+    if len(raw) > MAX_BYTES:
+        raise YamlLimitError(None, None, f"file larger than {MAX_BYTES:,} bytes", None)
+    return load_yaml_text(raw.decode("utf-8"))

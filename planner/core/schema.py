@@ -5,11 +5,14 @@ offending value (``obstacles[2].radius``, ``task.path.axes[1]``) and whose messa
 expected. Numbers must be finite ints or floats (booleans are not numbers). A POSE is
 ``{xyz: [3], rpy: [3]}`` or ``{xyz: [3], quat: [x, y, z, w]}``: ``xyz`` defaults to zeros,
 ``rpy`` together with ``quat`` is an error, a quaternion is normalised (zero norm is an error).
+Positions and lengths are bounded by :data:`MAX_COORDINATE_M` (beyond it, double precision no
+longer resolves the tolerances the planner checks, 1e-4 m to 1e-9 m).
 """
 
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -31,6 +34,7 @@ __all__ = [
     "check_keys",
     "count_items",
     "fail",
+    "MAX_COORDINATE_M",
     "identity_pose",
     "join_field",
     "parse_pose",
@@ -41,9 +45,17 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: Largest accepted coordinate or length [m] of a position, size or path parameter (10 km).
+MAX_COORDINATE_M = 1e4
+
+# Bounded rendering: a value may be a huge or deeply shared structure (YAML aliases).
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 3, 8, 8, 4
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong = 50, 50, 40
+
 
 def show_value(value: Any) -> str:
-    """Short YAML-flavoured rendering of a value for error messages."""
+    """Short YAML-flavoured rendering of a value for error messages (bounded work)."""
     if value is None:
         return "null"
     if isinstance(value, bool):
@@ -51,9 +63,9 @@ def show_value(value: Any) -> str:
     if isinstance(value, Mapping):
         text = "a mapping"
     elif isinstance(value, (list, tuple)):
-        text = repr(list(value))
+        text = _REPR.repr(list(value[:9]))
     else:
-        text = repr(value)
+        text = _REPR.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -105,7 +117,10 @@ def as_number(
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
-        fail(field_, f"expected a number, got {show_value(value)}")
+        hint = ""
+        if isinstance(value, str) and (any(c in value for c in ":_") or value in ("yes", "no")):
+            hint = " (YAML 1.1 forms such as 1:30, 1_000 or yes are text in a scene)"
+        fail(field_, f"expected a number, got {show_value(value)}{hint}")
     x = float(value)
     if not math.isfinite(x):
         fail(field_, f"must be finite, got {x}")
@@ -118,20 +133,25 @@ def as_number(
     return x
 
 
-def as_integer(value: Any, field_: str, *, ge: int | None = None) -> int:
-    """An integer (not a bool), optionally ``>= ge``."""
+def as_integer(value: Any, field_: str, *, ge: int | None = None, le: int | None = None) -> int:
+    """An integer (not a bool), optionally ``>= ge`` and ``<= le``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         fail(field_, f"expected an integer, got {show_value(value)}")
     n = int(value)
     if ge is not None and n < ge:
-        fail(field_, f"must be >= {ge}, got {n}")
+        fail(field_, f"must be >= {ge}, got {show_value(n)}")
+    if le is not None and n > le:
+        fail(field_, f"must be <= {le}, got {show_value(n)}")
     return n
 
 
 def as_bool(value: Any, field_: str) -> bool:
     """A YAML boolean."""
     if not isinstance(value, (bool, np.bool_)):
-        fail(field_, f"expected true or false, got {show_value(value)}")
+        hint = ""
+        if isinstance(value, str) and value.lower() in ("yes", "no", "on", "off", "y", "n"):
+            hint = " (YAML 1.2: write true or false)"
+        fail(field_, f"expected true or false, got {show_value(value)}{hint}")
     return bool(value)
 
 
@@ -185,7 +205,12 @@ def parse_pose(value: Any, field_: str) -> FloatArray:
     data = as_mapping(value, field_)
     check_keys(data, field_, ("xyz", "rpy", "quat"))
     xyz = data.get("xyz")
-    p = np.zeros(3) if xyz is None else as_vector(xyz, join_field(field_, "xyz"), 3)
+    lim = MAX_COORDINATE_M
+    p = (
+        np.zeros(3)
+        if xyz is None
+        else as_vector(xyz, join_field(field_, "xyz"), 3, ge=-lim, le=lim)
+    )
     T = make_pose(p, _rotation_entries(data, field_))
     T.flags.writeable = False
     return T

@@ -9,15 +9,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import make_pose, project_to_so3
+from planner.core.schema import MAX_COORDINATE_M
 from planner.errors import InputError
 
 __all__ = [
+    "MAX_ANGLE",
+    "MAX_ANGLE_SPAN",
     "ROTATION_WEIGHT_M_PER_RAD",
     "ZERO_LENGTH_M",
     "CartesianPath",
     "PathInputError",
     "angles_arg",
     "check_s",
+    "bounded_arg",
     "fail_param",
     "pose_arg",
     "rotation_arg",
@@ -33,6 +37,10 @@ ROTATION_WEIGHT_M_PER_RAD = 0.1
 
 #: Segments shorter than this [m] count as zero-length (pure rotations).
 ZERO_LENGTH_M = 1e-9
+
+#: Largest span |a1 - a0| [rad] of circle and ellipse angles (two turns: the ellipse's
+#: arc-length table keeps its stated accuracy) and largest |angle| [rad].
+MAX_ANGLE_SPAN, MAX_ANGLE = 4 * np.pi, 1e3
 
 #: Slack allowed on ``s`` outside [0, 1] before it is an error (values are clipped).
 _S_SLACK = 1e-9
@@ -71,6 +79,13 @@ def vector_arg(x: ArrayLike, key: str, n: int = 3) -> FloatArray:
     return v
 
 
+def bounded_arg(v: FloatArray, key: str, limit: float = MAX_COORDINATE_M) -> FloatArray:
+    """``v`` itself if every entry is within ``[-limit, limit]``, else a PathInputError."""
+    if not np.all(np.abs(v) <= limit):
+        fail_param(key, f"must be within +-{limit:g}, got {v.tolist()}")
+    return v
+
+
 def rotation_arg(R: ArrayLike | None, key: str) -> FloatArray:
     """A read-only rotation matrix (projected onto SO(3)); None for the identity."""
     if R is None:
@@ -98,6 +113,10 @@ def pose_arg(T: ArrayLike, key: str) -> FloatArray:
         fail_param(key, "pose contains non-finite values")
     if not np.allclose(M[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9):
         fail_param(key, f"last row of a pose must be [0, 0, 0, 1], got {M[3].tolist()}")
+    if not np.all(np.abs(M[:3, 3]) <= MAX_COORDINATE_M):
+        fail_param(
+            key, f"position must be within +-{MAX_COORDINATE_M:g} m, got {M[:3, 3].tolist()}"
+        )
     out = make_pose(M[:3, 3], rotation_arg(M[:3, :3], key))
     out.flags.writeable = False
     return out
@@ -108,6 +127,9 @@ def angles_arg(angles: ArrayLike, key: str = "angles") -> tuple[float, float]:
     a = vector_arg(angles, key, 2)
     if a[0] == a[1]:
         fail_param(key, f"start and end angle must differ, got {a[0]} twice")
+    bounded_arg(a, key, MAX_ANGLE)
+    if not abs(a[1] - a[0]) <= MAX_ANGLE_SPAN:
+        fail_param(key, f"must span at most 4 pi (two turns), got {abs(a[1] - a[0]):g} rad")
     return float(a[0]), float(a[1])
 
 

@@ -42,12 +42,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import rotation_distance, so3_exp, so3_log
+from planner.core.schema import MAX_COORDINATE_M
 from planner.errors import InputError
 from planner.planning.path_base import (
     ROTATION_WEIGHT_M_PER_RAD,
     ZERO_LENGTH_M,
     CartesianPath,
     angles_arg,
+    bounded_arg,
     check_s,
     fail_param,
     pose_arg,
@@ -152,7 +154,7 @@ class CirclePath(CartesianPath):
         angles: ArrayLike = (-math.pi, math.pi),
         orientation: ArrayLike | None = None,
     ):
-        c = vector_arg(center, "center")
+        c = bounded_arg(vector_arg(center, "center"), "center")
         n = vector_arg(normal, "normal")
         nn = float(np.linalg.norm(n))
         if nn < 1e-12:
@@ -163,8 +165,8 @@ class CirclePath(CartesianPath):
             r = float(radius)
         except (TypeError, ValueError):
             fail_param("radius", f"expected a number, got {radius!r}")
-        if not math.isfinite(r) or r <= 0.0:
-            fail_param("radius", f"must be > 0, got {radius}")
+        if not math.isfinite(r) or r <= 0.0 or r > MAX_COORDINATE_M:
+            fail_param("radius", f"must be > 0 and <= {MAX_COORDINATE_M:g}, got {radius}")
         u, v = _circle_frame(n)
         u.flags.writeable = False
         v.flags.writeable = False
@@ -236,14 +238,15 @@ class EllipsePath(CartesianPath):
     ):
         from scipy.interpolate import CubicHermiteSpline
 
-        c = vector_arg(center, "center")
+        c = bounded_arg(vector_arg(center, "center"), "center")
         try:
             ax = np.array(axes, dtype=float)
         except (TypeError, ValueError):
             fail_param("axes", f"expected two 3-vectors, got {axes!r}")
         if ax.shape != (2, 3):
             fail_param("axes", f"expected two 3-vectors, got shape {ax.shape}")
-        u, v = vector_arg(ax[0], "axes[0]"), vector_arg(ax[1], "axes[1]")
+        u = bounded_arg(vector_arg(ax[0], "axes[0]"), "axes[0]")
+        v = bounded_arg(vector_arg(ax[1], "axes[1]"), "axes[1]")
         nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
         if nu < 1e-12:
             fail_param("axes[0]", f"must be nonzero, got {u.tolist()}")

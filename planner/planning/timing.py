@@ -26,6 +26,7 @@ from planner.planning.timing_input import (
     positive_scalar,
 )
 from planner.planning.trajectory import (
+    MAX_SAMPLES,
     TimeLaw,
     Trajectory,
     peak_ratios,
@@ -166,7 +167,8 @@ def time_parameterize(
         the first and last waypoints.
 
     Raises:
-        InputError: malformed input (shapes, NaN, non-monotone s, non-positive limits, ...).
+        InputError: malformed input (shapes, NaN, non-monotone s, non-positive limits, ...), or
+            a trajectory needing more than MAX_SAMPLES / VERIFY_OVERSAMPLING samples.
         NoPlanError: ``reason="joint limits"`` if the spline leaves [pos_lower, pos_upper] by more
             than 1e-9 rad (``s`` where it first does); ``reason="time parameterization failed"`` if
             toppra finds no parameterisation.
@@ -199,6 +201,13 @@ def time_parameterize(
     law = _run_toppra(path, grid, vel, acc, _duration_estimate(variation, vel, acc))
     t1 = time.perf_counter()
     law, k = fit_to_limits(path, law, vel, acc)
+    n, bound = law.duration * rate, MAX_SAMPLES // VERIFY_OVERSAMPLING
+    if not n < bound:  # the check below samples VERIFY_OVERSAMPLING times finer
+        raise InputError(
+            f"control_rate: the trajectory lasts {law.duration:.6g} s, {n:.3g} samples at "
+            f"{rate:g} Hz, more than the bound of {bound:,} (lower the control rate or raise "
+            "the velocity or acceleration limits)"
+        )
     traj = _verified(path, law, k, rate, vel, acc)
     _LOG.debug(
         "timed %d waypoints on %d gridpoints: toppra %.1f ms, total %.1f ms, duration %.4f s",

@@ -12,7 +12,19 @@ from scipy.interpolate import CubicSpline
 from planner.errors import InputError
 from planner.planning.timing_input import check_limits, positive_scalar
 
-__all__ = ["TimeLaw", "Trajectory", "frozen", "peak_ratios", "quadratic_roots", "sample_law"]
+__all__ = [
+    "MAX_SAMPLES",
+    "TimeLaw",
+    "Trajectory",
+    "frozen",
+    "peak_ratios",
+    "quadratic_roots",
+    "sample_law",
+]
+
+#: Most samples one sampling of a trajectory may have (memory bound: each sample holds 22
+#: floats per joint set); `planning.timing` refuses output rates that would need more.
+MAX_SAMPLES = 1_000_000
 
 FloatArray = NDArray[np.float64]
 
@@ -313,7 +325,16 @@ def sample_law(
 
 
 def sample_times(duration: float, dt: float) -> FloatArray:
-    """0, dt, 2 dt, ... strictly below ``duration`` (by > 1e-6 dt), then ``duration`` exactly."""
+    """0, dt, 2 dt, ... strictly below ``duration`` (by > 1e-6 dt), then ``duration`` exactly.
+
+    Raises:
+        InputError: more than :data:`MAX_SAMPLES` samples would be needed.
+    """
+    if not duration / dt < MAX_SAMPLES:
+        raise InputError(
+            f"control_rate: {duration:.6g} s at {1.0 / dt:.6g} Hz needs more than "
+            f"{MAX_SAMPLES:,} samples"
+        )
     n = math.floor(duration / dt) + 1
     t = np.arange(n, dtype=float) * dt
     t = t[t < duration - 1e-6 * dt]

@@ -20,6 +20,9 @@ FloatArray = NDArray[np.float64]
 #: Obstacle types a scene may use.
 OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh")
 
+#: Smallest accepted extent [m] of a mesh once scaled, and largest |coordinate| [m] of a vertex.
+MESH_MIN_EXTENT_M, MESH_MAX_COORDINATE_M = 1e-6, 1e4
+
 
 def _identity_pose() -> FloatArray:
     T = np.eye(4)
@@ -30,8 +33,12 @@ def _identity_pose() -> FloatArray:
 def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[np.int64]]:
     """Vertices (V, 3) [m, scaled, local frame] and triangles (F, 3) of a mesh file (read-only).
 
+    Triangles of zero area are dropped (see the comment in the code).
+
     Raises:
-        InputError: the file cannot be read or has no triangles.
+        InputError: the file cannot be read, has no triangles, non-finite coordinates, is
+            smaller than MESH_MIN_EXTENT_M across or reaches beyond MESH_MAX_COORDINATE_M once
+            scaled, or has no triangle of nonzero area.
     """
     import trimesh
 
@@ -45,7 +52,32 @@ def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[n
     faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
     if faces.ndim != 2 or faces.shape[0] == 0 or faces.shape[1] != 3:
         raise InputError(f"mesh {path} has no triangles")
-    vertices = vertices * np.asarray(scale, dtype=float)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or not np.all(np.isfinite(vertices)):
+        raise InputError(f"mesh {path} has non-finite vertex coordinates")
+    if np.any(faces < 0) or np.any(faces >= len(vertices)):
+        raise InputError(f"mesh {path} has triangles naming missing vertices")
+    with np.errstate(all="ignore"):
+        vertices = vertices * np.asarray(scale, dtype=float)
+    used = vertices[np.unique(faces)]
+    extent = float(np.max(np.ptp(used, axis=0)))
+    if not np.all(np.abs(used) <= MESH_MAX_COORDINATE_M):
+        raise InputError(
+            f"mesh {path} reaches {float(np.max(np.abs(used))):.3g} m from its origin once scaled "
+            f"(at most {MESH_MAX_COORDINATE_M:g} m)"
+        )
+    if not extent >= MESH_MIN_EXTENT_M:
+        raise InputError(
+            f"mesh {path} is degenerate: {extent:.3g} m across once scaled (at least "
+            f"{MESH_MIN_EXTENT_M:g} m)"
+        )
+    # coal reports a collision with anything near a BVH holding a zero-area triangle (even one
+    # among good ones), so such triangles (no surface: nothing is lost) are dropped.
+    tri = vertices[faces]
+    twice_area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    keep = twice_area > 1e-12 * extent * extent
+    if not np.any(keep):
+        raise InputError(f"mesh {path} is degenerate: every triangle has zero area")
+    faces = np.ascontiguousarray(faces[keep])
     vertices.flags.writeable = False
     faces.flags.writeable = False
     return vertices, faces

@@ -382,14 +382,67 @@ ERROR_CASES = [
     ("planner: {max_dpsi_ds: 0}", "planner.max_dpsi_ds", "must be > 0"),
     ("planner: {s_resolution: 2}", "planner.s_resolution", "must be <= 1, got 2"),
     ("limits: {velocity_scale: 1.5}", "limits.velocity_scale", "must be <= 1, got 1.5"),
-    ("limits: {velocity_scale: 0}", "limits.velocity_scale", "must be > 0, got 0"),
+    ("limits: {velocity_scale: 0}", "limits.velocity_scale", "must be >= 0.001, got 0"),
     ("limits: {acceleration: [1, 2, 3]}", "limits.acceleration", "expected a list of 7 numbers"),
     (
         "limits: {acceleration: [1, 2, 3, 4, 5, 6, -7]}",
         "limits.acceleration[6]",
-        "must be > 0, got -7",
+        "must be >= 0.001, got -7",
     ),
-    ("limits: {control_rate: 0}", "limits.control_rate", "must be > 0"),
+    ("limits: {control_rate: 0}", "limits.control_rate", "must be >= 1"),
+    # bounds on values that would allocate or compute without limit (the bound is named)
+    ("planner: {time_limit: 1e300}", "planner.time_limit", "must be <= 3600, got 1e+300"),
+    ("planner: {s_resolution: 1e-12}", "planner.s_resolution", "must be >= 0.0001, got 1e-12"),
+    ("planner: {seed: 4294967296}", "planner.seed", "must be <= 4294967295"),
+    ("planner: {max_dpsi_ds: 1e9}", "planner.max_dpsi_ds", "must be <= 10000"),
+    ("limits: {velocity_scale: 1e-9}", "limits.velocity_scale", "must be >= 0.001, got 1e-09"),
+    ("limits: {control_rate: 1e9}", "limits.control_rate", "must be <= 10000, got 1e+09"),
+    (
+        "limits: {acceleration: [1, 2, 3, 4, 5, 6, 1e6]}",
+        "limits.acceleration[6]",
+        "must be <= 1000, got 1e+06",
+    ),
+    ("robot: {margin: 5}", "robot.margin", "must be <= 1, got 5"),
+    ("robot: {base: {xyz: [0, 2e4, 0]}}", "robot.base.xyz[1]", "must be <= 10000, got 20000"),
+    (
+        "obstacles: [{name: a, type: sphere, radius: 1, pose: {xyz: [-1e300, 0, 0]}}]",
+        "obstacles[0].pose.xyz[0]",
+        "must be >= -10000, got -1e+300",
+    ),
+    ("obstacles: [{name: a, type: sphere, radius: 1e5}]", "obstacles[0].radius", "<= 10000"),
+    (
+        "obstacles: [{name: a, type: box, size: [1, 1e300, 1]}]",
+        "obstacles[0].size[1]",
+        "must be <= 10000",
+    ),
+    # YAML 1.1 forms are text in a scene (YAML 1.2 core schema), so refused as numbers
+    ("limits: {control_rate: 1:30}", "limits.control_rate", "expected a number, got '1:30'"),
+    ("planner: {time_limit: 1_000}", "planner.time_limit", "expected a number, got '1_000'"),
+    ("planner: {seed: yes}", "planner.seed", "expected an integer, got 'yes'"),
+    ("robot: {self_collision: on}", "robot.self_collision", "expected true or false, got 'on'"),
+    # path parameters that overflow or lose all precision
+    (
+        "task: {path: {type: ellipse, center: [0.5, 0, 0.5], axes: [[0.1, 0, 0], [0, 0.1, 0]], "
+        "angles: [0, 1e308]}}",
+        "task.path.angles",
+        "must be within +-1000",
+    ),
+    (
+        "task: {path: {type: circle, center: [0.5, 0, 0.5], normal: [0, 0, 1], radius: 0.1, "
+        "angles: [0, 20]}}",
+        "task.path.angles",
+        "must span at most 4 pi (two turns), got 20 rad",
+    ),
+    (
+        "task: {path: {type: ellipse, center: [1e5, 0, 0.5], axes: [[0.1, 0, 0], [0, 0.1, 0]]}}",
+        "task.path.center",
+        "must be within +-10000",
+    ),
+    (
+        "task: {path: {type: line, from: {xyz: [0, 0, 2e4]}, to: {xyz: [0, 0, 1]}}}",
+        "task.path.from.xyz[2]",
+        "must be <= 10000",
+    ),
 ]
 
 
