@@ -24,6 +24,10 @@ log = logging.getLogger(__name__)
 
 EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_NO_SOLUTION = 0, 1, 2, 3
 
+#: Largest |angle| [rad] accepted on the command line (beyond it, no digit of the angle is left
+#: after reduction to one turn in double precision worth trusting).
+_MAX_ANGLE_RAD = 1e3
+
 
 class _UsageError(Exception):
     """argparse rejected the command line."""
@@ -87,6 +91,17 @@ def build_parser() -> argparse.ArgumentParser:
 def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
     import numpy as np
 
+    from planner.core.schema import MAX_COORDINATE_M
+
+    flag = "--matrix" if args.matrix is not None else "--pose"
+    values = args.matrix if args.matrix is not None else args.pose
+    if not all(math.isfinite(v) for v in values):
+        raise _UsageError(f"{flag}: expected finite numbers, got {' '.join(map(str, values))}")
+    xyz = values[3:12:4] if args.matrix is not None else values[:3]
+    if any(abs(v) > MAX_COORDINATE_M for v in xyz):
+        raise _UsageError(
+            f"{flag}: the position must be within +-{MAX_COORDINATE_M:g} m, got {list(xyz)}"
+        )
     if args.matrix is not None:
         T = np.array(args.matrix, dtype=float).reshape(4, 4)
         if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
@@ -97,6 +112,8 @@ def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
     x, y, z, *rpy = args.pose
     if args.degrees:
         rpy = [math.radians(v) for v in rpy]
+    if any(abs(v) > _MAX_ANGLE_RAD for v in rpy):
+        raise _UsageError(f"--pose: angles must be within +-{_MAX_ANGLE_RAD:g} rad, got {rpy}")
     return pose_from_xyz_rpy([x, y, z], rpy)
 
 
@@ -135,6 +152,8 @@ def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
     psi = math.radians(args.psi) if args.degrees else args.psi
     if not math.isfinite(psi):
         raise _UsageError(f"--psi: expected a finite angle, got {args.psi}")
+    if abs(psi) > _MAX_ANGLE_RAD:
+        raise _UsageError(f"--psi: expected an angle within +-{_MAX_ANGLE_RAD:g} rad, got {psi:g}")
     if args.all:
         sols = robot.ik_all(T, psi)
         if args.json:
@@ -392,11 +411,22 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
 
 
 def main_entry() -> None:
-    """Console-script entry point: signal handling first (before numpy is imported), then run."""
+    """Console-script entry point: signal handling first (before numpy is imported), then run.
+
+    Native libraries' writes to stderr are held back and dropped on a refusal
+    (`planner.app.native_stderr`), so that a refusal is exactly one line.
+    """
     from planner.app.interrupts import install
 
     install()
-    code = main()
+    if "--debug" in sys.argv[1:]:
+        code = main()
+    else:
+        from planner.app.native_stderr import hold_native_stderr
+
+        with hold_native_stderr() as keep:  # C++ libraries' own prints: see that module
+            code = main()
+            keep[0] = code == EXIT_OK
     try:
         sys.stdout.flush()
     except BrokenPipeError:  # the reader went away: do not let the shutdown print a traceback

@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable
 from types import FrameType
@@ -59,10 +60,12 @@ def _handler(signum: int, frame: FrameType | None) -> None:
         with contextlib.suppress(BaseException):  # best effort: the process ends next
             fn()
     text = f"planner: {_MESSAGES.get(signum, f'signal {signum}')}\n".encode()
+    held = sys.modules.get("planner.app.native_stderr")  # fd 2 may be held back by it
+    fd = held.real_stderr_fd() if held is not None else 2
     try:
-        if os.isatty(2):  # clear a progress bar (and the terminal's ^C) on the current line
+        if os.isatty(fd):  # clear a progress bar (and the terminal's ^C) on the current line
             text = b"\r\x1b[K" + text
-        os.write(2, text)
+        os.write(fd, text)
     except OSError:
         pass
     os._exit(128 + signum)

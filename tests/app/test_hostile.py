@@ -1,0 +1,485 @@
+"""Hostile input, in process: every refusal is its exit code and exactly one stderr line, fast, and
+leaves no complete-looking output behind (signals and real processes: test_hostile_signals.py).
+
+Each case runs `main([...], out=, err=)` under a generous deadline (a guard against hangs, not a
+speed assertion) and, for `plan --out`, in a folder holding an old run's files, which must be
+gone afterwards.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import signal
+import textwrap
+import tracemalloc
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.app import cli
+from planner.app.atomic import TMP_PREFIX, AtomicFiles, prepare_folder
+from planner.app.cli import main
+from planner.app.scene import load_scene
+from planner.app.yaml_loader import MAX_DEPTH, MAX_NODES, YamlLimitError, load_yaml_text
+from planner.errors import NoPlanError, OutputError, SceneError, TrajectoryCheck, VerificationError
+
+GUARD_S = 60  # deadline of one in-process case (a hang guard; the cases take well under 1 s)
+GC1 = ["--gc", "1", "1", "1"]
+POSE = ["--pose", "0.5", "0", "0.5", "0", "0", "0"]
+OLD_RUN = {"trajectory.csv": "t,s,psi\n0,0,0\n", "summary.json": '{"success": true}\n'}
+
+
+class _Deadline(BaseException):
+    """Raised in the main thread when a case overruns GUARD_S (not caught by the CLI)."""
+
+
+@contextlib.contextmanager
+def deadline(seconds: float = GUARD_S) -> Iterator[None]:
+    def fire(signum: int, frame: object) -> None:
+        raise _Deadline(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def run(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with deadline():
+        code = main(list(argv), out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def old_run(folder: Path) -> Path:
+    """A folder holding the files of an earlier, successful run."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in OLD_RUN.items():
+        (folder / name).write_text(text)
+    return folder
+
+
+def assert_one_line(err: str, needle: str) -> None:
+    assert err.count("\n") == 1 and err.endswith("\n"), repr(err)
+    assert needle in err, repr(err)
+    assert "Traceback" not in err
+
+
+def assert_nothing_left(folder: Path) -> None:
+    """No trajectory, no summary and no temporary file in the folder."""
+    left = sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
+    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+
+
+# --------------------------------------------------------------------------- scenes
+
+ELLIPSE = (
+    "{type: ellipse, center: [0.55, 0, 0.5], axes: [[0, 0.2, 0], [0, 0, 0.15]], "
+    "orientation: {rpy: [3.14159, 0, 0]}%s}"
+)
+
+
+def scene_text(obstacles: str = "", path_extra: str = "", rest: str = "") -> str:
+    obs = f"obstacles:\n{obstacles}\n" if obstacles else ""
+    return f"robot: {{margin: 0.02}}\n{obs}task:\n  path: {ELLIPSE % path_extra}\n{rest}"
+
+
+def _bomb(levels: int = 9) -> str:
+    """Nested anchors: a few hundred bytes that expand to 9**levels values."""
+    items = ["&a0 [x, x, x, x, x, x, x, x, x]"]
+    items += [f"&a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, levels + 1)]
+    return "robot:\n  urdf: [" + ", ".join(items) + "]\n"
+
+
+SCENE_CASES = [
+    # (id, scene text, exit code, needle of the one stderr line)
+    ("alias-bomb", _bomb(), 2, "expands to more than 1,000,000 values"),
+    ("recursive-alias", "obstacles: &a [*a]\n", 2, "recursive alias"),
+    ("deep-flow", "obstacles: " + "[" * 20000 + "]" * 20000 + "\n", 2, "nested deeper than 64"),
+    ("deep-map", "task: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n", 2, "nested deeper than 64"),
+    ("sexagesimal", scene_text(rest="limits: {control_rate: 1:30}\n"), 2, "got '1:30'"),
+    ("yaml11-bool", scene_text(rest="planner: {seed: yes}\n"), 2, "got 'yes'"),
+    ("yaml11-on", "robot: {self_collision: on}\n", 2, "expected true or false, got 'on'"),
+    ("tagged-sexagesimal", "robot: {margin: !!float 1:30}\n", 2, "is not a number (YAML 1.2)"),
+    ("binary", "\x00\x01\x02 not yaml \x7f\n", 2, "YAML syntax error"),
+    ("ellipse-1e308", scene_text(path_extra=", angles: [0, 1e308]"), 2, "must be within +-1000"),
+    (
+        "obstacle-far",
+        "  - {name: far, type: sphere, radius: 0.1, pose: {xyz: [1e300, 0, 0]}}",
+        2,
+        "obstacles[0].pose.xyz[0]: must be <= 10000",
+    ),
+    (
+        "obstacle-huge",
+        "  - {name: huge, type: box, size: [1, 1e300, 1]}",
+        2,
+        "obstacles[0].size[1]: must be <= 10000",
+    ),
+    ("control-rate", scene_text(rest="limits: {control_rate: 1e9}\n"), 2, "must be <= 10000"),
+    ("velocity-scale", scene_text(rest="limits: {velocity_scale: 1e-12}\n"), 2, ">= 0.001"),
+    ("s-resolution", scene_text(rest="planner: {s_resolution: 1e-12}\n"), 2, ">= 0.0001"),
+    ("time-limit", scene_text(rest="planner: {time_limit: 1e300}\n"), 2, "must be <= 3600"),
+    ("seed", scene_text(rest="planner: {seed: 99999999999999999999}\n"), 2, "<= 4294967295"),
+]
+
+
+@pytest.mark.parametrize(("text", "code", "needle"), [c[1:] for c in SCENE_CASES],
+                         ids=[c[0] for c in SCENE_CASES])  # fmt: skip
+def test_hostile_scene_is_one_line_and_leaves_no_output(
+    tmp_path: Path, text: str, code: int, needle: str
+) -> None:
+    if text.startswith("  - "):
+        text = scene_text(obstacles=text)
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(text)
+    out = old_run(tmp_path / "out")
+    got, stdout, err = run("plan", str(scene), "--out", str(out), "--no-plots")
+    assert got == code, err
+    assert_one_line(err, needle)
+    assert stdout == ""
+    assert_nothing_left(out)
+
+
+def test_alias_bomb_and_deep_nesting_use_bounded_memory() -> None:
+    """Refused before anything is built: peak Python allocation stays below 20 MB."""
+    for text in (_bomb(12), "a: " + "[" * 200_000 + "]" * 200_000):
+        tracemalloc.start()
+        try:
+            with deadline(), pytest.raises(YamlLimitError):
+                load_yaml_text(text)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        assert peak < 20e6, peak
+
+
+def test_yaml_limits_are_exact() -> None:
+    """MAX_DEPTH levels load, one more is refused; aliases within MAX_NODES load (shared)."""
+    ok = "[" * MAX_DEPTH + "]" * MAX_DEPTH
+    assert load_yaml_text(ok) == _nested(MAX_DEPTH)
+    with pytest.raises(YamlLimitError, match="nested deeper"):
+        load_yaml_text("[" + ok + "]")
+    # 10 + 10 * 1000 + 1 values: far below the bound, loads with the anchor shared
+    data = load_yaml_text(
+        "a: &x [" + ", ".join(["1"] * 10) + "]\nb: [" + ", ".join(["*x"] * 1000) + "]"
+    )
+    assert len(data["b"]) == 1000 and data["b"][0] is data["a"] and MAX_NODES > 10_000
+
+
+def _nested(n: int) -> list[object]:
+    v: list[object] = []
+    for _ in range(n - 1):
+        v = [v]
+    return v
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("x: 1e-3", 1e-3),
+        ("x: 0o17", 15),
+        ("x: 0x1F", 31),
+        ("x: 010", 10),  # YAML 1.1: 8
+        ("x: 1:30", "1:30"),  # YAML 1.1: 90
+        ("x: yes", "yes"),  # YAML 1.1: True
+        ("x: off", "off"),
+        ("x: True", True),
+        ("x: ~", None),
+        ("x: 2024-01-01", "2024-01-01"),  # YAML 1.1: a date
+        ("x: .inf", float("inf")),
+    ],
+)
+def test_yaml_12_scalars(text: str, value: object) -> None:
+    assert load_yaml_text(text) == {"x": value}
+    assert type(load_yaml_text(text)["x"]) is type(value)
+
+
+# --------------------------------------------------------------------------- meshes
+
+
+def _obj(tmp_path: Path, vertices: list[list[float]], faces: list[list[int]]) -> Path:
+    p = tmp_path / "m.obj"
+    lines = [f"v {x} {y} {z}" for x, y, z in vertices] + [f"f {a} {b} {c}" for a, b, c in faces]
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+TETRA_V = [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]
+TETRA_F = [[1, 2, 3], [1, 2, 4], [1, 3, 4], [2, 3, 4]]
+
+
+@pytest.mark.parametrize(
+    ("vertices", "faces", "scale", "needle"),
+    [
+        ([[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]], [[1, 2, 3]], "1.0", "triangle"),  # collinear
+        (TETRA_V, TETRA_F, "1e-300", "degenerate"),
+        (TETRA_V, TETRA_F, "-1", "must be > 0"),
+        (TETRA_V, TETRA_F, "[1, 1, 0]", "must be > 0"),
+        (TETRA_V, TETRA_F, "1e300", "must be <= 10000"),
+        ([[0, 0, 0], [2e4, 0, 0], [0, 1, 0]], [[1, 2, 3]], "1.0", "at most 10000 m"),
+    ],
+)
+def test_degenerate_or_overflowing_mesh_is_refused(
+    tmp_path: Path, vertices: list[list[float]], faces: list[list[int]], scale: str, needle: str
+) -> None:
+    mesh = _obj(tmp_path, vertices, faces)
+    obs = f"  - {{name: m, type: mesh, file: {mesh}, scale: {scale}}}"
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=obs))
+    code, _, err = run("plan", str(scene), "--out", str(old_run(tmp_path / "out")))
+    assert code == 2, err
+    assert_one_line(err, "obstacles[0]")
+    assert needle in err
+    assert_nothing_left(tmp_path / "out")
+
+
+def test_zero_area_triangle_is_no_false_collision(tmp_path: Path) -> None:
+    """coal alone reports a collision with anything near a BVH holding a zero-area triangle; the
+    loader drops it. Oracle: a mesh 3 m away leaves the collision-free set of the same scene
+    without it unchanged (the whole circle here)."""
+    import coal
+
+    from planner.sets.obstacles import load_mesh
+
+    V = [*TETRA_V, [0.05, 0, 0]]
+    F = [*TETRA_F, [1, 5, 2]]  # collinear vertices 1, 5, 2
+    mesh = _obj(tmp_path, V, F)
+    # the premise: coal itself is fooled by that triangle
+    raw = coal.BVHModelOBBRSS()
+    raw.beginModel(5, 5)
+    raw.addVertices(np.array(V, dtype=float))
+    raw.addTriangles(np.array(F, dtype=np.int64) - 1)
+    raw.endModel()
+    far = coal.Transform3s(np.eye(3), np.array([1.0, 0, 0]))
+    d = coal.distance(raw, coal.Transform3s(), coal.Sphere(0.1), far, coal.DistanceRequest(),
+                      coal.DistanceResult())  # fmt: skip
+    assert d < 0
+    _, faces = load_mesh(mesh, (1.0, 1.0, 1.0))
+    assert len(faces) == 4
+    base = "robot: {margin: 0.02}\n"
+    with_mesh = (
+        base + f"obstacles:\n  - {{name: m, type: mesh, file: {mesh}, pose: {{xyz: [3, 0, 0]}}}}\n"
+    )
+    sets = []
+    for i, text in enumerate((base, with_mesh)):
+        scene = tmp_path / f"s{i}.yaml"
+        scene.write_text(text)
+        code, out, err = run("intervals", *POSE, *GC1, "--scene", str(scene), "--json")
+        assert code == 0 and err == "", err
+        sets.append(json.loads(out)["collision_free"])
+    assert sets[0] == sets[1]
+
+
+# --------------------------------------------------------------------------- CLI arguments
+
+CLI_CASES = [
+    (["ik", "--pose", "nan", "0", "0.5", "0", "0", "0", "--psi", "0", *GC1], 2, "finite"),
+    (["ik", "--pose", "1e308", "0", "0.5", "0", "0", "0", "--psi", "0", *GC1], 2, "+-10000 m"),
+    (["ik", "--pose", "0.5", "0", "0.5", "1e308", "0", "0", "--psi", "0", *GC1], 2, "+-1000 rad"),
+    (["ik", "--matrix", *["inf"] * 12, "0", "0", "0", "1", "--psi", "0", *GC1], 2, "finite"),
+    (["ik", *POSE, "--psi", "1e308", *GC1], 2, "--psi"),
+    (["ik", *POSE, "--psi", "nan", *GC1], 2, "--psi"),
+    (["ik", *POSE, "--psi", "0", "--gc", "1", "1"], 2, "--gc"),
+    (["ik", *POSE, "--psi", "0", *GC1, "--urdf", "/"], 2, "not found"),
+    (["ik", *POSE, "--psi", "0", *GC1, "--tip", "no_such_frame"], 2, "no_such_frame"),
+    (["intervals", *POSE, *GC1, "--scene", "/nonexistent.yaml"], 2, "not found"),
+    (["plan", "--bogus"], 2, "unrecognized arguments"),
+    (["plan", "--out"], 2, "expected one argument"),
+    (["--debug"], 2, "required"),
+]
+
+
+@pytest.mark.parametrize(("argv", "code", "needle"), CLI_CASES)
+def test_hostile_arguments_are_one_line(argv: list[str], code: int, needle: str) -> None:
+    got, _, err = run(*argv)
+    assert got == code, err
+    assert_one_line(err, needle)
+
+
+@pytest.mark.parametrize(
+    "urdf", ["", "\x00\xff garbage", "<robot name='x'><link name='a'/></robot>"]
+)
+def test_hostile_urdf_is_one_line(tmp_path: Path, urdf: str) -> None:
+    p = tmp_path / "arm.urdf"
+    p.write_bytes(urdf.encode("latin-1"))
+    code, _, err = run("ik", *POSE, "--psi", "0", *GC1, "--urdf", str(p))
+    assert code == 2
+    assert_one_line(err, "planner: error:")
+
+
+def test_empty_intervals_print_their_reason() -> None:
+    """Oracle: dense IK sampling finds no arm angle within the limits for that pose and gc, and
+    the reason names a joint whose own set is empty (or the combination)."""
+    from planner.core.poses import pose_from_xyz_rpy
+    from planner.robot.model import load_robot
+
+    code, out, err = run("intervals", "--pose", "0.1", "0", "0.4", "0", "0", "0", *GC1, "--json")
+    assert code == 3
+    assert_one_line(err, "no feasible arm angle for gc (1, 1, 1): joint limits")
+    robot = load_robot()
+    q = robot.ik(pose_from_xyz_rpy([0.1, 0, 0.4], [0, 0, 0]), np.linspace(-np.pi, np.pi, 20001),
+                 (1, 1, 1))  # fmt: skip
+    assert not np.any(robot.within_limits(q))
+    per = json.loads(out)["per_joint"]
+    empty = [j for j, s in per.items() if not s]
+    if "(joint " in err:
+        assert err.split("(joint ")[1].split(")")[0] in empty
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def test_unwritable_out_is_refused_before_planning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Exit 2, one line, and the scene is never even loaded (so no planning happens)."""
+    loaded: list[object] = []
+    import planner.app.scene as scene_mod
+
+    monkeypatch.setattr(scene_mod, "load_scene", lambda p: loaded.append(p))
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    clash = old_run(tmp_path / "clash")
+    (clash / "joints.png").mkdir()
+    for out, needle in [
+        (a_file, "exists and is not a folder"),
+        (a_file / "sub", "cannot create folder"),
+        (Path("/proc/planner-out"), "cannot create folder"),
+        (clash, "is a folder, expected a file name"),
+    ]:
+        code, _, err = run("plan", "--out", str(out))
+        assert code == 2, err
+        assert_one_line(err, needle)
+    assert loaded == []
+    assert a_file.read_text() == "x"
+
+
+def test_atomic_files_commit_and_discard(tmp_path: Path) -> None:
+    folder = prepare_folder(old_run(tmp_path / "o"), OLD_RUN)
+    assert sorted(p.name for p in folder.iterdir()) == []
+    with AtomicFiles(folder) as files:
+        files.path("trajectory.csv").write_text("new\n")
+        assert not (folder / "trajectory.csv").exists()  # not before the commit
+        files.path("summary.json").write_text("{}\n")
+        final = files.commit()
+    assert sorted(final) == ["summary.json", "trajectory.csv"]
+    assert sorted(p.name for p in folder.iterdir()) == ["summary.json", "trajectory.csv"]
+    # an exception (Ctrl-C included) before the commit leaves nothing of the set
+    for name in OLD_RUN:
+        (folder / name).unlink()
+    with pytest.raises(KeyboardInterrupt), AtomicFiles(folder) as files:
+        files.path("trajectory.csv").write_text("partial")
+        raise KeyboardInterrupt
+    assert list(folder.iterdir()) == []
+
+
+def test_failed_commit_removes_the_files_already_renamed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import planner.app.atomic as atomic
+
+    real = atomic.os.replace
+    calls: list[object] = []
+
+    def replace(a: object, b: object) -> None:
+        calls.append(b)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device", str(b))
+        real(a, b)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    files = AtomicFiles(tmp_path)
+    files.path("trajectory.csv").write_text("x")
+    files.path("summary.json").write_text("{}")
+    with pytest.raises(OutputError, match="No space left on device"):
+        files.commit()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plan_replaces_the_old_run(tmp_path: Path) -> None:
+    """A successful run: the old files are replaced, a killed run's temporary file removed,
+    nothing temporary left (one real plan of the packaged default scene, a few seconds)."""
+    out = old_run(tmp_path / "out")
+    (out / f"{TMP_PREFIX}trajectory-dead.csv").write_text("from a killed run")
+    (out / "notes.txt").write_text("the user's own file")
+    code, stdout, err = run("plan", "--out", str(out), "--no-plots", "--json")
+    assert code == 0, err
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["notes.txt", "summary.json", "trajectory.csv"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary == json.loads(stdout) and summary["success"] is True
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert len(rows) == summary["samples"] + 1
+
+
+# --------------------------------------------------------------------------- error mapping
+
+
+@pytest.mark.parametrize(
+    ("exc", "code", "needle"),
+    [
+        (
+            VerificationError("trajectory check: joint 4 position limit", TrajectoryCheck.PATH),
+            1,
+            "internal error (a bug, please report it): trajectory check: joint 4",
+        ),
+        (ZeroDivisionError("float division by zero"), 1, "a bug, please report it"),
+        (NoPlanError("no plan: multi\nline"), 3, "planner: error: no plan: multi"),
+        (SceneError("bad", field="robot"), 2, "planner: error: robot: bad"),
+        (RecursionError("maximum recursion depth exceeded"), 2, "nested too deeply"),
+        (KeyboardInterrupt(), 130, "planner: interrupted"),
+    ],
+)
+def test_error_mapping(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, exc: BaseException, code: int, needle: str
+) -> None:
+    """A warning raised before the refusal is held back: the refusal stays one line."""
+    import planner.app.pipeline as pipeline
+
+    def fail(*args: object, **kwargs: object) -> None:
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        logging.getLogger("planner.robot").warning("a warning\nover two lines")
+        raise exc
+
+    monkeypatch.setattr(pipeline, "plan_scene", fail)
+    got, _, err = run("plan", "--out", str(old_run(tmp_path / "out")))
+    assert got == code
+    assert_one_line(err, needle)
+    assert_nothing_left(tmp_path / "out")
+
+
+def test_warnings_of_a_successful_command_are_one_line_each(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def ok(args: object, out: object) -> int:
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        logging.getLogger("planner.robot").warning(
+            "velocity limit of joint_a6 is negative:\n  read as its magnitude"
+        )
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_ik", ok)
+    code, _, err = run("ik", *POSE, "--psi", "0", *GC1)
+    assert code == 0
+    assert err.splitlines() == [
+        "planner: warning: RuntimeWarning: overflow encountered in multiply",
+        "planner: warning: velocity limit of joint_a6 is negative: read as its magnitude",
+    ]
+
+
+def test_scene_text_helper_is_a_valid_scene(tmp_path: Path) -> None:
+    """The base of SCENE_CASES is itself valid, so each case fails for its own edit only."""
+    p = tmp_path / "s.yaml"
+    p.write_text(scene_text(obstacles="  - {name: b, type: sphere, radius: 0.1}"))
+    scene = load_scene(p)
+    assert scene.task is not None and scene.obstacles[0].name == "b"
+    assert textwrap.dedent(scene_text()) == scene_text()
