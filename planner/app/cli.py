@@ -265,13 +265,14 @@ class _ProgressBar:
 
 
 def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
-    from planner.app.outputs import prepare_out_dir
+    from planner.app.outputs import prepare_out_dir  # light: before numpy & co. are imported
+
+    # The old run's files go first, so that a run that fails or is interrupted from here on
+    # leaves none of them (and an unwritable --out is refused before any planning).
+    out_dir = prepare_out_dir(Path(args.out)) if args.out else None
     from planner.app.pipeline import plan_scene
     from planner.app.scene import load_scene, packaged_scene_path
 
-    # The old run's files go first, so that a run that fails from here on leaves none of them
-    # (and an unwritable --out is refused before any planning).
-    out_dir = prepare_out_dir(Path(args.out)) if args.out else None
     path = Path(args.scene) if args.scene else packaged_scene_path("default")
     if args.scene and not path.is_file():
         raise _UsageError(f"scene: file not found: {path}")

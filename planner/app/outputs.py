@@ -13,8 +13,6 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from planner.app.atomic import AtomicFiles, prepare_folder
 
 if TYPE_CHECKING:
@@ -66,6 +64,8 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
         out: output folder.
         plots: also draw the PNG plots (imports matplotlib).
     """
+    import numpy as np  # here: importing this module must stay light (the CLI's first step)
+
     out = prepare_out_dir(out)
     with AtomicFiles(out) as files:
         traj = result.trajectory

@@ -17,6 +17,7 @@ few hundred bytes that expand to billions of values; recursive aliases are refus
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -129,10 +130,22 @@ def yaml_error_line(exc: yaml.YAMLError) -> str:
     return f"{where}: {' '.join(str(problem).split())}"
 
 
+def _events(text: str) -> Iterator[yaml.Event]:
+    """The event stream, by LibYAML when PyYAML has it (fast on any nesting), else pure Python.
+
+    A syntax error ends the stream quietly: the full parse reports it with PyYAML's message.
+    """
+    loader = getattr(yaml, "CSafeLoader", None) if yaml.__with_libyaml__ else None
+    try:
+        yield from yaml.parse(text, Loader=loader or SceneLoader)
+    except yaml.YAMLError:
+        return
+
+
 def _check_depth(text: str) -> None:
     """Walk the event stream (iterative, no tree built) and refuse nesting beyond MAX_DEPTH."""
     depth = 0
-    for event in yaml.parse(text, Loader=SceneLoader):
+    for event in _events(text):
         if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:

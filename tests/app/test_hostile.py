@@ -405,13 +405,27 @@ def test_failed_commit_removes_the_files_already_renamed(
     assert list(tmp_path.iterdir()) == []
 
 
+LINE_SCENE = """\
+robot: {self_collision: false}
+task:
+  path:
+    type: line
+    from: {xyz: [0.5, 0, 0.5], rpy: [3.14159, 0, 0]}
+    to: {xyz: [0.5, 0.05, 0.5], rpy: [3.14159, 0, 0]}
+  gc: [1, 1, 1]
+planner: {time_limit: 2.0}
+"""
+
+
 def test_plan_replaces_the_old_run(tmp_path: Path) -> None:
     """A successful run: the old files are replaced, a killed run's temporary file removed,
-    nothing temporary left (one real plan of the packaged default scene, a few seconds)."""
+    nothing temporary left (one real plan of a 5 cm line, a few seconds)."""
     out = old_run(tmp_path / "out")
     (out / f"{TMP_PREFIX}trajectory-dead.csv").write_text("from a killed run")
     (out / "notes.txt").write_text("the user's own file")
-    code, stdout, err = run("plan", "--out", str(out), "--no-plots", "--json")
+    scene = tmp_path / "line.yaml"
+    scene.write_text(LINE_SCENE)
+    code, stdout, err = run("plan", str(scene), "--out", str(out), "--no-plots", "--json")
     assert code == 0, err
     names = sorted(p.name for p in out.iterdir())
     assert names == ["notes.txt", "summary.json", "trajectory.csv"]

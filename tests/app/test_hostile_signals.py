@@ -1,0 +1,213 @@
+"""Hostile input, in real processes: Ctrl-C (SIGINT) and SIGTERM at several moments of
+`python -m planner plan`, and the console entry, end with 128 + N, exactly one stderr line and
+no complete-looking output (an old run's files are removed, no temporary file stays).
+
+Each case is one process (about 1-2 s of imports on an idle machine). The moment is found from
+the process itself, not from a clock, so the cases hold on a loaded machine: "installed" is when
+/proc/PID/status shows SIGTERM caught (the handler of planner.app.interrupts, the first thing
+the entry points do); "started" is when the run has removed the old run's files (right after
+reading its arguments, before numpy is imported); "planning" is when the OMPL library is
+mapped into the process (the map and search stages). Timeouts are hang guards, not speed
+assertions.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import planner
+from planner.app.atomic import TMP_PREFIX
+
+REPO = Path(planner.__file__).resolve().parents[1]
+GUARD_S = 120.0
+OLD_RUN = {"trajectory.csv": "t,s,psi\n0,0,0\n", "summary.json": '{"success": true}\n'}
+
+pytestmark = pytest.mark.skipif(
+    not Path("/proc/self/status").is_file(), reason="needs Linux /proc to find the moment"
+)
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
+def _caught(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return int(line.split()[1], 16)
+    return 0
+
+
+def _mapped(pid: int, needle: str) -> bool:
+    try:
+        return needle in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+def _wait_for(proc: subprocess.Popen[bytes], ready: object, out: Path, what: str) -> None:
+    t0 = time.monotonic()
+    while not ready(proc.pid, out):  # type: ignore[operator]
+        if proc.poll() is not None:
+            _, err = proc.communicate()
+            pytest.fail(f"exited ({proc.returncode}) before {what}: {err.decode()[-500:]}")
+        if time.monotonic() - t0 > GUARD_S:
+            proc.kill()
+            pytest.fail(f"not {what} after {GUARD_S} s")
+        time.sleep(0.005)
+
+
+def _installed(pid: int, out: Path) -> bool:
+    """The signal handler is installed (the run has not necessarily started)."""
+    return bool(_caught(pid) & (1 << (signal.SIGTERM - 1)))
+
+
+def _started(pid: int, out: Path) -> bool:
+    """The run has started: it removed the old run's files (before importing numpy & co.)."""
+    return _installed(pid, out) and not (out / "summary.json").exists()
+
+
+def _planning(pid: int, out: Path) -> bool:
+    """The search stage: OMPL is loaded (imported when the search starts)."""
+    return _mapped(pid, "libompl")
+
+
+def _old_run(folder: Path) -> Path:
+    folder.mkdir(parents=True)
+    for name, text in OLD_RUN.items():
+        (folder / name).write_text(text)
+    return folder
+
+
+def _signal_run(
+    tmp_path: Path, argv: list[str], moment: object, delay: float, sig: int
+) -> tuple[int, str, Path]:
+    out = _old_run(tmp_path / "out")
+    scene = tmp_path / "line.yaml"
+    scene.write_text(LINE_SCENE)
+    proc = subprocess.Popen(
+        [*argv, str(scene), "--out", str(out), "--no-plots", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=_env(),
+        cwd=tmp_path,
+    )
+    _wait_for(proc, moment, out, "ready")
+    time.sleep(delay)
+    proc.send_signal(sig)
+    try:
+        _, err = proc.communicate(timeout=GUARD_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("no exit after the signal")
+    return proc.returncode, err.decode(), out
+
+
+def _assert_clean_exit(code: int, err: str, out: Path, sig: int) -> None:
+    word = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}[sig]
+    assert code == 128 + sig, err
+    assert err == f"planner: {word}\n", err
+    left = sorted(p.name for p in out.iterdir())
+    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+
+
+PLAN = [sys.executable, "-m", "planner", "plan"]
+# A 5 cm line: a short map stage, so that OMPL is reached quickly (its search takes ~1 s).
+LINE_SCENE = """\
+robot: {self_collision: false}
+task:
+  path:
+    type: line
+    from: {xyz: [0.5, 0, 0.5], rpy: [3.14159, 0, 0]}
+    to: {xyz: [0.5, 0.05, 0.5], rpy: [3.14159, 0, 0]}
+  gc: [1, 1, 1]
+planner: {time_limit: 2.0}
+"""
+# The console script runs `from planner.app.cli import main_entry; main_entry()`.
+ENTRY = [sys.executable, "-c", "import sys; from planner.app.cli import main_entry; main_entry()"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "moment", "delay", "sig"),
+    [
+        (PLAN, _started, 0.0, signal.SIGINT),  # during the imports of numpy, Pinocchio, coal...
+        (PLAN, _started, 0.2, signal.SIGINT),
+        (PLAN, _started, 1.0, signal.SIGINT),
+        (PLAN, _planning, 0.1, signal.SIGINT),  # inside the OMPL search (C++ calling Python)
+        (PLAN, _planning, 0.1, signal.SIGTERM),
+        (ENTRY + ["plan"], _started, 0.0, signal.SIGINT),
+    ],
+    ids=["imports", "0.2s", "1s", "planning", "sigterm", "console-entry"],
+)
+def test_signal_ends_with_one_line_and_no_output(
+    tmp_path: Path, argv: list[str], moment: object, delay: float, sig: int
+) -> None:
+    code, err, out = _signal_run(tmp_path, argv, moment, delay, sig)
+    _assert_clean_exit(code, err, out, sig)
+
+
+def test_signal_before_the_run_starts_leaves_the_folder_as_it_was(tmp_path: Path) -> None:
+    """Ctrl-C while the interpreter starts, before the arguments are read: one line, exit
+    130, and the folder untouched (the run never started) or already cleared; never a file of
+    this run, never a temporary file."""
+    code, err, out = _signal_run(tmp_path, PLAN, _installed, 0.0, signal.SIGINT)
+    assert code == 130 and err == "planner: interrupted\n", err
+    left = sorted(p.name for p in out.iterdir())
+    assert left in ([], sorted(OLD_RUN)), left
+    if left:
+        assert all((out / n).read_text() == OLD_RUN[n] for n in left)
+
+
+def test_signal_during_the_commit_removes_the_renamed_files(tmp_path: Path) -> None:
+    """SIGINT between two renames of the commit: the file already in place goes too."""
+    script = f"""
+import os, signal
+from planner.app.interrupts import install
+install()
+from planner.app import atomic
+real = os.replace
+def replace(a, b):
+    real(a, b)
+    os.kill(os.getpid(), signal.SIGINT)  # handled before the next rename
+atomic.os.replace = replace
+files = atomic.AtomicFiles({str(tmp_path)!r})
+files.path("trajectory.csv").write_text("t\\n")
+files.path("summary.json").write_text("{{}}")
+files.commit()
+print("not reached")
+"""
+    proc = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, env=_env(), timeout=GUARD_S
+    )
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.decode() == "planner: interrupted\n" and proc.stdout == b""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
+    """No native library output either (the process-level stderr, not only Python's)."""
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot")  # urdfdom prints its own two lines before Pinocchio raises
+    for argv, needle in [
+        ([*PLAN, "--out", str(a_file / "sub")], "cannot create folder"),
+        (
+            [sys.executable, "-m", "planner", "ik", "--pose", "0.5", "0", "0.5", "0", "0", "0",
+             "--psi", "0", "--gc", "1", "1", "1", "--urdf", str(bad)],
+            "cannot parse",
+        ),
+    ]:  # fmt: skip
+        proc = subprocess.run(argv, capture_output=True, env=_env(), timeout=GUARD_S)
+        err = proc.stderr.decode()
+        assert proc.returncode == 2, err
+        assert err.count("\n") == 1 and needle in err, err
