@@ -15,6 +15,9 @@ Ending the process at once runs no destructor; the cleanups remove what must not
 A signal that arrives while the main thread is inside one long C++ call is handled when that
 call returns (Python cannot run Python code before that).
 
+A process forked from the command (a worker pool) inherits the handler; there it ends the
+worker quietly with the same code, so that one Ctrl-C gives one line, from the command.
+
 Library use is unaffected: nothing is installed unless a command calls :func:`install`, and
 the cleanups are also run by the writers themselves when an exception (``KeyboardInterrupt``
 included) passes through them.
@@ -39,6 +42,7 @@ if hasattr(signal, "SIGHUP"):
 # No lock: the handler runs in the main thread, possibly while that thread is inside one of
 # these functions (a lock would deadlock); list.append and list.remove are atomic in CPython.
 _CLEANUPS: list[Callable[[], None]] = []
+_OWNER = [os.getpid()]  # the process that installed the handler (forked children inherit it)
 
 
 def add_cleanup(fn: Callable[[], None]) -> None:
@@ -53,6 +57,8 @@ def remove_cleanup(fn: Callable[[], None]) -> None:
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
+    if os.getpid() != _OWNER[0]:  # a forked worker: end quietly, the command reports it once
+        os._exit(128 + signum)
     for s in _MESSAGES:  # a second Ctrl-C must not interrupt the cleanups
         with contextlib.suppress(OSError, ValueError):
             signal.signal(s, signal.SIG_IGN)
@@ -78,6 +84,7 @@ def install() -> None:
     """
     if threading.current_thread() is not threading.main_thread():
         return
+    _OWNER[0] = os.getpid()
     for s in _MESSAGES:
         if signal.getsignal(s) == signal.SIG_IGN:
             continue

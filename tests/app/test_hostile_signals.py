@@ -113,7 +113,8 @@ def _signal_run(
 
 
 def _assert_clean_exit(code: int, err: str, out: Path, sig: int) -> None:
-    word = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}[sig]
+    word = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated", signal.SIGHUP: "hung up"}
+    word = word[sig]
     assert code == 128 + sig, err
     assert err == f"planner: {word}\n", err
     left = sorted(p.name for p in out.iterdir())
@@ -144,9 +145,10 @@ ENTRY = [sys.executable, "-c", "import sys; from planner.app.cli import main_ent
         (PLAN, _started, 1.0, signal.SIGINT),
         (PLAN, _planning, 0.1, signal.SIGINT),  # inside the OMPL search (C++ calling Python)
         (PLAN, _planning, 0.1, signal.SIGTERM),
+        (PLAN, _started, 0.5, signal.SIGHUP),
         (ENTRY + ["plan"], _started, 0.0, signal.SIGINT),
     ],
-    ids=["imports", "0.2s", "1s", "planning", "sigterm", "console-entry"],
+    ids=["imports", "0.2s", "1s", "planning", "sigterm", "sighup", "console-entry"],
 )
 def test_signal_ends_with_one_line_and_no_output(
     tmp_path: Path, argv: list[str], moment: object, delay: float, sig: int
@@ -211,3 +213,17 @@ def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
         err = proc.stderr.decode()
         assert proc.returncode == 2, err
         assert err.count("\n") == 1 and needle in err, err
+
+
+def test_entry_modules_import_no_numpy() -> None:
+    """The handler is installed before numpy & co. and the old outputs removed before them:
+    only if the CLI module and the output module import nothing heavy at module level."""
+    code = (
+        "import sys, planner.app.cli, planner.app.outputs, planner.app.atomic; "
+        "heavy = [m for m in ('numpy', 'pinocchio', 'coal', 'ompl', 'scipy') if m in sys.modules]; "
+        "print(heavy)"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, env=_env(), timeout=GUARD_S, check=True
+    )
+    assert proc.stdout.decode().strip() == "[]"
