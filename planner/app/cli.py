@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
+from planner.app.held_warnings import HeldWarnings
 from planner.errors import InternalError, PlannerError
 
 if TYPE_CHECKING:  # numpy and the robot layer are imported by the commands that use them
@@ -297,26 +298,6 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     return EXIT_OK
 
 
-class _Buffered(logging.Handler):
-    """Holds warnings back until the command ends: shown (one line each) only on success."""
-
-    def __init__(self) -> None:
-        super().__init__(logging.WARNING)
-        self.lines: list[str] = []
-
-    def emit(self, record: logging.LogRecord) -> None:
-        if record.name == "py.warnings":  # "path:line: Category: message\n  source line"
-            text = record.getMessage()
-            first = text.splitlines()[0] if text.strip() else text
-            head, _, msg = first.rpartition(": ")
-            category = head.rpartition(": ")[2] if head else "warning"
-            line = f"planner: warning: {category}: {msg}" if head else f"planner: warning: {first}"
-        else:
-            line = f"planner: warning: {' '.join(record.getMessage().split())}"
-        if line not in self.lines:
-            self.lines.append(line)
-
-
 def _one_line(text: str) -> str:
     return " ".join(text.split())
 
@@ -333,7 +314,7 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     root = logging.getLogger()
-    held = _Buffered()
+    held = HeldWarnings()
     stream: logging.Handler = logging.StreamHandler(err)
     stream.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
     handler = stream if debug else held
