@@ -189,8 +189,9 @@ def _rotation_entries(data: Mapping[str, Any], field_: str) -> FloatArray:
         return rpy_to_matrix(as_vector(rpy, join_field(field_, "rpy"), 3))
     if quat is not None:
         q = as_vector(quat, join_field(field_, "quat"), 4)
-        try:
-            return quat_to_matrix(q)
+        big = float(np.max(np.abs(q)))
+        try:  # scaled by its largest entry first: no overflow (1e308) or underflow (1e-200)
+            return quat_to_matrix(q / big if big > 0.0 else q)
         except InputError:
             fail(join_field(field_, "quat"), f"quaternion has zero norm, got {q.tolist()}")
     return np.eye(3)

@@ -22,6 +22,8 @@ OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh
 
 #: Smallest accepted extent [m] of a mesh once scaled, and largest |coordinate| [m] of a vertex.
 MESH_MIN_EXTENT_M, MESH_MAX_COORDINATE_M = 1e-6, 1e4
+#: Largest accepted mesh file [bytes].
+MESH_MAX_BYTES = 256 * 1024 * 1024
 
 
 def _identity_pose() -> FloatArray:
@@ -36,12 +38,18 @@ def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[n
     Triangles of zero area are dropped (see the comment in the code).
 
     Raises:
-        InputError: the file cannot be read, has no triangles, non-finite coordinates, is
-            smaller than MESH_MIN_EXTENT_M across or reaches beyond MESH_MAX_COORDINATE_M once
-            scaled, or has no triangle of nonzero area.
+        InputError: the file cannot be read or is larger than MESH_MAX_BYTES, has no
+            triangles, non-finite coordinates, is smaller than MESH_MIN_EXTENT_M across or
+            reaches beyond MESH_MAX_COORDINATE_M once scaled, or has no triangle of nonzero area.
     """
     import trimesh
 
+    try:
+        size = Path(path).stat().st_size
+    except OSError as exc:
+        raise InputError(f"cannot read mesh {path}: {exc.strerror or exc}") from None
+    if size > MESH_MAX_BYTES:
+        raise InputError(f"mesh {path} is {size:,} bytes, more than {MESH_MAX_BYTES:,}")
     try:
         mesh = trimesh.load(str(path), force="mesh")
     except Exception as exc:  # trimesh raises many exception types for unreadable files

@@ -203,6 +203,18 @@ def test_yaml_12_scalars(text: str, value: object) -> None:
     assert type(load_yaml_text(text)["x"]) is type(value)
 
 
+def test_quaternion_of_extreme_magnitude_is_its_direction() -> None:
+    """Oracle: the same quaternion at magnitude 1 (norms of 1e308 or 1e-200 over/underflow)."""
+    from planner.core.schema import parse_pose
+
+    unit = parse_pose({"quat": [0.3, -0.5, 0.1, 0.8]}, "p")
+    for k in (1e307, 1e-200, 1e-310):
+        q = [k * v for v in (0.3, -0.5, 0.1, 0.8)]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            np.testing.assert_allclose(parse_pose({"quat": q}, "p"), unit, atol=1e-12)
+
+
 # --------------------------------------------------------------------------- meshes
 
 
@@ -240,6 +252,18 @@ def test_degenerate_or_overflowing_mesh_is_refused(
     assert_one_line(err, "obstacles[0]")
     assert needle in err
     assert_nothing_left(tmp_path / "out")
+
+
+def test_oversized_mesh_file_is_refused_unread(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import planner.sets.obstacles as obstacles
+
+    mesh = _obj(tmp_path, TETRA_V, TETRA_F)
+    monkeypatch.setattr(obstacles, "MESH_MAX_BYTES", mesh.stat().st_size - 1)
+    with pytest.raises(Exception, match="more than") as info:
+        obstacles.load_mesh(mesh, (1.0, 1.0, 1.0))
+    assert isinstance(info.value, obstacles.InputError)
 
 
 def test_zero_area_triangle_is_no_false_collision(tmp_path: Path) -> None:
