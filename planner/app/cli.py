@@ -6,19 +6,28 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import numpy as np
+from planner.app.held_warnings import HeldWarnings
+from planner.errors import InternalError, NoPlanError, PlannerError
 
-from planner.errors import NoPlanError, PlannerError
-from planner.robot.ik import GC
+if TYPE_CHECKING:  # numpy and the robot layer are imported by the commands that use them
+    import numpy as np
+
+    from planner.robot.ik import GC
 
 log = logging.getLogger(__name__)
 
 EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_NO_SOLUTION = 0, 1, 2, 3
+
+#: Largest |angle| [rad] accepted on the command line (beyond it, no digit of the angle is left
+#: after reduction to one turn in double precision worth trusting).
+_MAX_ANGLE_RAD = 1e3
 
 
 class _UsageError(Exception):
@@ -85,6 +94,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
+    import numpy as np
+
+    from planner.core.schema import MAX_COORDINATE_M
+
+    flag = "--matrix" if args.matrix is not None else "--pose"
+    values = args.matrix if args.matrix is not None else args.pose
+    if not all(math.isfinite(v) for v in values):
+        raise _UsageError(f"{flag}: expected finite numbers, got {' '.join(map(str, values))}")
+    xyz = values[3:12:4] if args.matrix is not None else values[:3]
+    if any(abs(v) > MAX_COORDINATE_M for v in xyz):
+        raise _UsageError(
+            f"{flag}: the position must be within +-{MAX_COORDINATE_M:g} m, got {list(xyz)}"
+        )
     if args.matrix is not None:
         T = np.array(args.matrix, dtype=float).reshape(4, 4)
         if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
@@ -95,10 +117,14 @@ def _pose_from_args(args: argparse.Namespace) -> np.ndarray:
     x, y, z, *rpy = args.pose
     if args.degrees:
         rpy = [math.radians(v) for v in rpy]
+    if any(abs(v) > _MAX_ANGLE_RAD for v in rpy):
+        raise _UsageError(f"--pose: angles must be within +-{_MAX_ANGLE_RAD:g} rad, got {rpy}")
     return pose_from_xyz_rpy([x, y, z], rpy)
 
 
 def _gc_from_args(values: Sequence[int] | None) -> GC:
+    from planner.robot.ik import GC
+
     if values is None:
         raise _UsageError("--gc ARM ELBOW WRIST is required (or --all)")
     if any(v not in (-1, 1) for v in values):
@@ -124,11 +150,15 @@ def _fmt_q(q: np.ndarray) -> str:
 
 
 def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
+    import numpy as np
+
     robot = _robot_from_args(args)
     T = _pose_from_args(args)
     psi = math.radians(args.psi) if args.degrees else args.psi
     if not math.isfinite(psi):
         raise _UsageError(f"--psi: expected a finite angle, got {args.psi}")
+    if abs(psi) > _MAX_ANGLE_RAD:
+        raise _UsageError(f"--psi: expected an angle within +-{_MAX_ANGLE_RAD:g} rad, got {psi:g}")
     if args.all:
         sols = robot.ik_all(T, psi)
         if args.json:
@@ -167,7 +197,7 @@ def _cmd_ik(args: argparse.Namespace, out: Any) -> int:
     return EXIT_OK
 
 
-def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
+def _cmd_intervals(args: argparse.Namespace, out: Any, err: Any) -> int:
     T = _pose_from_args(args)
     gc = _gc_from_args(args.gc)
     collision = None
@@ -207,7 +237,11 @@ def _cmd_intervals(args: argparse.Namespace, out: Any) -> int:
             print(f"  collision-free: {_fmt_set(fs.free)}", file=out)
         print(f"  feasible:       {_fmt_set(feasible)}", file=out)
         print(f"  feasible measure: {feasible.measure():.4f} rad", file=out)
-    return EXIT_OK if not feasible.is_empty else EXIT_NO_SOLUTION
+    if feasible.is_empty:
+        why = str(fs.blocker) if fs.blocker is not None else "empty"
+        print(f"planner: no feasible arm angle for gc {tuple(gc)}: {why}", file=err)
+        return EXIT_NO_SOLUTION
+    return EXIT_OK
 
 
 def _fmt_set(s: Any) -> str:
@@ -236,6 +270,11 @@ class _ProgressBar:
 
 
 def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
+    from planner.app.outputs import prepare_out_dir  # light: before numpy & co. are imported
+
+    # The old run's files go first, so that a run that fails or is interrupted from here on
+    # leaves none of them (and an unwritable --out is refused before any planning).
+    out_dir = prepare_out_dir(Path(args.out)) if args.out else None
     from planner.app.pipeline import plan_scene
     from planner.app.scene import load_scene, packaged_scene_path
 
@@ -248,7 +287,7 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     try:
         result = plan_scene(
             scene,
-            out_dir=Path(args.out) if args.out else None,
+            out_dir=out_dir,
             plots=not args.no_plots,
             progress=bar,
         )
@@ -296,48 +335,119 @@ def _cmd_view(args: argparse.Namespace, out: Any) -> int:
     return EXIT_OK
 
 
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
 def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None) -> int:
-    """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug)."""
+    """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug).
+
+    Every refusal is exactly one line on ``err``; warnings (logging and Python warnings, numpy's
+    floating-point ones included) are held back and printed, one line each, only when the
+    command succeeds. ``--debug`` streams everything and re-raises errors with the traceback.
+    """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
-    logging.basicConfig(
-        level=logging.DEBUG if debug else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-        stream=err,
-    )
+    root = logging.getLogger()
+    held = HeldWarnings()
+    stream: logging.Handler = logging.StreamHandler(err)
+    stream.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    handler = stream if debug else held
+    root.addHandler(handler)
+    old_level = root.level
+    root.setLevel(logging.DEBUG if debug else logging.WARNING)
+    logging.captureWarnings(True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            code = _run(argv, out, err, debug)
+        if code == EXIT_OK:
+            for line in held.lines:
+                print(line, file=err)
+        return code
+    finally:
+        logging.captureWarnings(False)
+        root.removeHandler(handler)
+        root.setLevel(old_level)
+
+
+def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.command == "plan":
             return _cmd_plan(args, out, err)
-        cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals, "view": _cmd_view}[args.command]
+        if args.command == "intervals":
+            return _cmd_intervals(args, out, err)
+        cmd = {"ik": _cmd_ik, "view": _cmd_view}[args.command]
         return cmd(args, out)
     except _UsageError as exc:
-        print(f"planner: error: {exc}".replace("planner: error: planner", "planner"), file=err)
+        msg = _one_line(f"planner: error: {exc}".replace("planner: error: planner", "planner"))
+        print(msg, file=err)
         return EXIT_INPUT
+    except InternalError as exc:
+        if debug:
+            raise
+        print(
+            f"planner: internal error (a bug, please report it): {_one_line(str(exc))}; "
+            "rerun with --debug for the traceback",
+            file=err,
+        )
+        return EXIT_BUG
     except PlannerError as exc:
         if debug:
             raise
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"planner: error: {first}", file=err)
+        first = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"planner: error: {_one_line(first)}", file=err)
         return exc.exit_code
     except SystemExit as exc:  # --help
-        return int(exc.code or 0)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_INPUT
     except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
         return EXIT_OK
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # in-process use; the console entry ends the process itself
         print("planner: interrupted", file=err)
         return 130
+    except RecursionError:  # input nested beyond what a parser or validator can walk
+        if debug:
+            raise
+        print("planner: error: input nested too deeply to be read", file=err)
+        return EXIT_INPUT
+    except MemoryError:
+        if debug:
+            raise
+        print("planner: error: out of memory (input too large?)", file=err)
+        return EXIT_INPUT
     except Exception as exc:  # a bug: one line, exit 1 (--debug shows the traceback)
         if debug:
             raise
         print(
-            f"planner: internal error ({type(exc).__name__}: {exc}); rerun with --debug", file=err
+            f"planner: internal error (a bug, please report it): {type(exc).__name__}: "
+            f"{_one_line(str(exc))[:300]}; rerun with --debug for the traceback",
+            file=err,
         )
         return EXIT_BUG
 
 
 def main_entry() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point: signal handling first (before numpy is imported), then run.
+
+    Native libraries' writes to stderr are held back and dropped on a refusal
+    (`planner.app.native_stderr`), so that a refusal is exactly one line.
+    """
+    from planner.app.interrupts import install
+
+    install()
+    if "--debug" in sys.argv[1:]:
+        code = main()
+    else:
+        from planner.app.native_stderr import hold_native_stderr
+
+        with hold_native_stderr() as keep:  # C++ libraries' own prints: see that module
+            code = main()
+            keep[0] = code == EXIT_OK
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away: do not let the shutdown print a traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    sys.exit(code)
