@@ -1,9 +1,8 @@
-"""The plan job: scene -> feasibility maps -> OMPL search over (s, Ψ) -> joint path -> toppra."""
+"""The plan job: scene -> task plan (paths over (s, Ψ), free motions) -> toppra -> outputs."""
 
 from __future__ import annotations
 
 import logging
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,21 +14,27 @@ from planner.app.outputs import write_outputs
 from planner.app.scene import Scene
 from planner.errors import SceneError
 from planner.planning.feasibility import FeasibilityMap, Progress
-from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, follow_path
-from planner.planning.paths import CartesianPath
+from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP
+from planner.planning.free_motion import MotionLimits
 from planner.planning.search_types import SearchSettings
+from planner.planning.task import TaskSettings
 from planner.planning.verify import verify_trajectory
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot
 
 log = logging.getLogger(__name__)
 
+#: The stages whose times make up `PlanResult.planning_time_s`.
+PLANNING_STAGES = ("map", "search", "goal", "motion", "timing")
+
 __all__ = [
     "JOINT_PATH_DS",
     "MAX_JOINT_STEP",
+    "PLANNING_STAGES",
     "PlanResult",
     "plan_scene",
     "robot_for_scene",
+    "task_settings",
     "verify_trajectory",
     "write_outputs",
 ]
@@ -40,16 +45,19 @@ class PlanResult:
     """What `plan_scene` produced.
 
     Attributes:
-        gc: the configuration that worked.
-        trajectory: the timed trajectory (planner.planning.timing.Trajectory).
-        psi_path: Ψ(s) found by the search (planner.planning.search.PsiPath).
-        fmap: the feasibility map of that configuration.
-        maps: maps built for every configuration tried.
-        tried: {gc: outcome} for each configuration considered.
-        stage_times: seconds per stage: map, search, timing (and check).
+        gc: the configuration of the first path followed (of the final configuration when the
+            task follows no path).
+        trajectory: the timed trajectory of the whole task (planner.planning.trajectory.
+            Trajectory; for a task of one part, that part's own, with its spline and time law).
+        psi_path: Ψ(s) of the first path followed (planner.planning.search.PsiPath), or None.
+        fmap: the feasibility map of that path's configuration, or None.
+        maps: maps built for every configuration tried on that path.
+        tried: {gc: outcome} for each configuration considered on that path.
+        stage_times: seconds per stage: map, search, goal, motion, timing, check.
         min_clearance_m: smallest clearance over the control steps [m].
-        max_path_error: (position [m], rotation [rad]) of the tool against the path.
+        max_path_error: (position [m], rotation [rad]) of the tool against the paths.
         files: written files by kind.
+        task: the planned task (planner.planning.task.TaskPlan): segments and parts.
     """
 
     scene: Scene
@@ -57,26 +65,89 @@ class PlanResult:
     gc: GC
     trajectory: Any
     psi_path: Any
-    fmap: FeasibilityMap
+    fmap: FeasibilityMap | None
     maps: dict[GC, FeasibilityMap]
     tried: dict[GC, str]
     stage_times: dict[str, float]
     min_clearance_m: float
     max_path_error: tuple[float, float]
     files: dict[str, str] = field(default_factory=dict)
+    task: Any = None
 
     @property
     def planning_time_s(self) -> float:
-        """Map + search + timing [s] (imports, checks, plotting and file output excluded)."""
-        return sum(self.stage_times[k] for k in ("map", "search", "timing"))
+        """Map + search + goal + motion + timing [s] (imports, checks, plotting, files excluded)."""
+        return sum(self.stage_times.get(k, 0.0) for k in PLANNING_STAGES)
+
+    @property
+    def segment(self) -> NDArray[np.int64]:
+        """(N,) 0-based index of the task segment of each control step."""
+        return np.asarray(self.task.segment)
+
+    @property
+    def segment_names(self) -> tuple[str, ...]:
+        """The task segments' names, by index."""
+        return tuple(self.task.segment_names)
+
+    def segment_bounds(self) -> list[tuple[float, float]]:
+        """(start, end) time [s] of each task segment (equal for a segment that does not move)."""
+        t, seg = self.trajectory.t, self.segment
+        out, t_end = [], 0.0
+        for k in range(len(self.task.segments)):
+            idx = np.flatnonzero(seg == k)
+            if idx.size:
+                # a segment starts where the previous sample (the last one's end) is
+                start = float(t[idx[0] - 1]) if idx[0] > 0 else 0.0
+                t_end = float(t[idx[-1]])
+                out.append((start, t_end))
+            else:
+                out.append((t_end, t_end))
+        return out
 
     def psi_wrapped(self) -> NDArray[np.float64]:
-        """Ψ at each control step, wrapped to [-pi, pi)."""
-        psi = self.psi_path.psi_at(self.trajectory.s)
-        return (psi + np.pi) % (2 * np.pi) - np.pi
+        """Ψ at each control step (the arm angle of q), wrapped to [-pi, pi)."""
+        return np.asarray(self.task.psi)
+
+    def segment_summaries(self) -> list[dict[str, Any]]:
+        """One JSON entry per task segment (summary.json "segments")."""
+        out = []
+        for sp, (t0, t1) in zip(self.task.segments, self.segment_bounds(), strict=True):
+            entry: dict[str, Any] = {
+                "index": sp.index,
+                "name": sp.name,
+                "kind": sp.kind.value,
+                "t_start_s": round(t0, 6),
+                "t_end_s": round(t1, 6),
+                "duration_s": round(t1 - t0, 6),
+                "samples": int(np.count_nonzero(self.segment == sp.index)),
+                "gc": list(sp.gc),
+                "q_end": [float(v) for v in sp.q_end],
+                "parts": [
+                    {
+                        "kind": p.kind,
+                        "duration_s": round(float(p.trajectory.duration), 6),
+                        "planner": p.algorithm,
+                        "min_clearance_m": round(p.min_clearance_m, 6),
+                    }
+                    for p in sp.pieces
+                ],
+            }
+            clear = [p.min_clearance_m for p in sp.pieces]
+            entry["min_clearance_m"] = round(min(clear), 6) if clear else None
+            paths = [p for p in sp.pieces if p.kind == "path"]
+            if paths:
+                entry["gc"] = list(paths[0].follow.gc)
+                entry["max_path_error_m"] = max(p.path_error[0] for p in paths)
+                entry["max_path_error_rad"] = max(p.path_error[1] for p in paths)
+            if sp.kind.value == "goal":
+                entry["goal_error_m"], entry["goal_error_rad"] = sp.goal_error
+            out.append(entry)
+        return out
 
     def summary(self) -> dict[str, Any]:
-        """The `plan` JSON of DESIGN.md, plus stage times and what was tried."""
+        """The `plan` JSON of DESIGN.md, plus stage times, what was tried and the segments."""
+        planners = [p.algorithm for p in self.task.pieces]
+        main = self.psi_path.planner_name if self.psi_path is not None else planners[0]
         return {
             "success": True,
             "gc": list(self.gc),
@@ -91,21 +162,29 @@ class PlanResult:
             "control_rate_hz": 1.0 / self.trajectory.dt,
             "samples": int(self.trajectory.t.size),
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
-            "planner": self.psi_path.planner_name,
+            "planner": main,
+            "segments": self.segment_summaries(),
         }
 
     def report(self) -> str:
         """A few lines for a person."""
         t = self.stage_times
+        main = self.psi_path.planner_name if self.psi_path is not None else "joint space"
         lines = [
-            f"plan found with gc {tuple(self.gc)} ({self.psi_path.planner_name})",
-            f"  planning time {self.planning_time_s:.3f} s (map {t['map']:.3f}, search "
-            f"{t['search']:.3f}, timing {t['timing']:.3f})",
+            f"plan found with gc {tuple(self.gc)} ({main})",
+            f"  planning time {self.planning_time_s:.3f} s ("
+            + ", ".join(f"{k} {t.get(k, 0.0):.3f}" for k in PLANNING_STAGES if t.get(k))
+            + ")",
             f"  trajectory {self.trajectory.duration:.3f} s, {self.trajectory.t.size} samples at "
             f"{1.0 / self.trajectory.dt:.0f} Hz",
             f"  min clearance {self.min_clearance_m * 1000:.1f} mm, tool on path within "
             f"{self.max_path_error[0] * 1000:.4f} mm / {self.max_path_error[1]:.2e} rad",
         ]
+        if len(self.task.segments) > 1 or self.scene.task.start is not None:  # type: ignore[union-attr]
+            for e, (t0, t1) in zip(self.task.segments, self.segment_bounds(), strict=True):
+                lines.append(
+                    f"  segment {e.index} ({e.name}, {e.kind.value}): {t0:.3f} - {t1:.3f} s"
+                )
         for g, why in self.tried.items():
             if g != self.gc:
                 lines.append(f"  gc {tuple(g)}: {why}")
@@ -119,6 +198,29 @@ def robot_for_scene(scene: Scene) -> Robot:
     return load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
 
 
+def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSettings:
+    """The planning options of a scene (seed: override the scene's planner seed)."""
+    seed = scene.planner.seed if seed is None else seed
+    search = SearchSettings(
+        time_limit=scene.planner.time_limit,
+        algorithm=scene.planner.algorithm,
+        seed=seed,
+        max_dpsi_ds=scene.planner.max_dpsi_ds,
+        s_resolution=min(scene.planner.s_resolution, 0.01),
+    )
+    motion = MotionLimits(
+        velocity=robot.velocity_limits * scene.limits.velocity_scale,
+        acceleration=np.asarray(scene.limits.acceleration, dtype=float),
+        control_rate=scene.limits.control_rate,
+        algorithm=scene.planner.algorithm,
+        time_limit=scene.planner.time_limit,
+        seed=seed,
+    )
+    # limits.joint_margin comes with the margin objective (issue 11 part 4); 0 until then
+    margin = float(getattr(scene.limits, "joint_margin", 0.0))
+    return TaskSettings(search=search, motion=motion, joint_margin=margin)
+
+
 def plan_scene(
     scene: Scene,
     *,
@@ -129,10 +231,10 @@ def plan_scene(
     collision: Any = None,
     seed: int | None = None,
 ) -> PlanResult:
-    """Plan the scene's path task and time it.
+    """Plan the scene's task (a path, a reach or a list of segments) and time it.
 
     Args:
-        scene: a loaded scene with a `task.path`.
+        scene: a loaded scene with a task.
         out_dir: if given, write trajectory.csv, summary.json and plots there.
         plots: write PNG plots (with out_dir).
         progress: callback (stage label, fraction) for long stages.
@@ -140,80 +242,40 @@ def plan_scene(
         seed: override the scene's planner seed.
 
     Raises:
-        NoPlanError: no configuration can follow the path (names s, pose and reason), or the
-            search found nothing in the time limit.
+        SceneError: no task, a start or joints configuration out of limits or in collision.
+        NoPlanError: a path cannot be followed (names s, pose and reason), a goal has no
+            feasible configuration, or a search found nothing in the time limit; for tasks
+            with a start or segments the message names the segment.
     """
     import toppra  # noqa: F401  (imported here so its import time is not counted as timing)
 
-    from planner.planning.timing import time_parameterize
+    from planner.planning.task import plan_task
     from planner.sets.collision import CollisionModel
 
-    if scene.task is None or scene.task.path is None:
-        raise SceneError("a path task is required for `plan` (task.path)", field="task.path")
+    if scene.task is None:
+        raise SceneError("a task is required for `plan` (task.path, task.goal or task.segments)",
+                         field="task")  # fmt: skip
     robot = robot or robot_for_scene(scene)
     collision = collision or CollisionModel.from_scene(scene, robot)
-    path: CartesianPath = scene.task.path.build()
-    gcs = (GC.coerce(scene.task.gc),) if scene.task.gc is not None else GC.all()
-    settings = SearchSettings(
-        time_limit=scene.planner.time_limit,
-        algorithm=scene.planner.algorithm,
-        seed=scene.planner.seed if seed is None else seed,
-        max_dpsi_ds=scene.planner.max_dpsi_ds,
-        s_resolution=min(scene.planner.s_resolution, 0.01),
+    plan = plan_task(
+        robot, collision, scene.task, task_settings(scene, robot, seed), progress=progress
     )
-    follow = follow_path(
-        robot,
-        collision,
-        path,
-        settings,
-        gcs=gcs,
-        start_psi=scene.task.start_psi,
-        progress=progress,
-    )
-
-    # toppra along the joint path from the exact IK.
-    t0 = time.perf_counter()
-    acc = np.asarray(scene.limits.acceleration, dtype=float)
-    vel = robot.velocity_limits * scene.limits.velocity_scale
-    traj = time_parameterize(
-        follow.s,
-        follow.q,
-        vel,
-        acc,
-        control_rate=scene.limits.control_rate,
-        pos_lower=robot.lower,
-        pos_upper=robot.upper,
-    )
-    timing_time = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    min_clear, path_err = verify_trajectory(robot, collision, path, traj, vel, acc)
-    check_time = time.perf_counter() - t0
-    g, fmap, psi_path, maps, tried = (
-        follow.gc,
-        follow.fmap,
-        follow.psi_path,
-        follow.maps,
-        follow.tried,
-    )
-    map_time, search_time = follow.stage_times["map"], follow.stage_times["search"]
+    paths = [p for p in plan.pieces if p.kind == "path"]
+    first = paths[0].follow if paths else None
+    errors = [p.path_error for p in paths] or [(0.0, 0.0)]
     result = PlanResult(
         scene=scene,
         robot=robot,
-        gc=g,
-        trajectory=traj,
-        psi_path=psi_path,
-        fmap=fmap,
-        maps=maps,
-        tried=tried,
-        stage_times={
-            "map": map_time,
-            "search": search_time,
-            "timing": timing_time,
-            "check": check_time,
-        },
-        min_clearance_m=min_clear,
-        max_path_error=path_err,
+        gc=first.gc if first is not None else plan.segments[-1].gc,
+        trajectory=plan.trajectory,
+        psi_path=first.psi_path if first is not None else None,
+        fmap=first.fmap if first is not None else None,
+        maps=dict(first.maps) if first is not None else {},
+        tried=dict(first.tried) if first is not None else {},
+        stage_times=dict(plan.stage_times),
+        min_clearance_m=min(p.min_clearance_m for p in plan.pieces),
+        max_path_error=(max(e[0] for e in errors), max(e[1] for e in errors)),
+        task=plan,
     )
     if out_dir is not None:
         write_outputs(result, Path(out_dir), plots=plots)

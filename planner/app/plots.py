@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -47,12 +48,32 @@ def plot_feasibility_map(fmap: Any, out: Path, *, psi_path: Any = None, title: s
     return out
 
 
-def plot_joints(traj: Any, robot: Any, out: Path) -> Path:
-    """Joint positions and velocities against time, with their limits; write PNG."""
+def plot_joints(
+    traj: Any,
+    robot: Any,
+    out: Path,
+    *,
+    segments: Sequence[tuple[float, float]] | None = None,
+    names: Sequence[str] = (),
+) -> Path:
+    """Joint positions and velocities against time, with their limits; write PNG.
+
+    Args:
+        traj: the trajectory (t, q, dq).
+        robot: the arm (limits).
+        out: the PNG file.
+        segments: (start, end) time [s] of each task segment: the boundaries are drawn as
+            vertical lines and the segments named (from `names`) above the top row.
+        names: the segments' names.
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(7, 2, figsize=(10, 11), dpi=100, sharex=True)
     vel = robot.velocity_limits
+    cuts = sorted({t for _, t in segments[:-1]}) if segments else []
     for j in range(7):
+        for ax in axes[j]:
+            for t in cuts:
+                ax.axvline(t, color="0.45", ls=":", lw=0.9)
         a, b = axes[j]
         a.plot(traj.t, traj.q[:, j], color="tab:blue", lw=1.2)
         for lim in (robot.lower[j], robot.upper[j]):
@@ -64,8 +85,14 @@ def plot_joints(traj: Any, robot: Any, out: Path) -> Path:
         b.set_ylabel(f"dq{j + 1} [rad/s]")
     axes[-1][0].set_xlabel("t [s]")
     axes[-1][1].set_xlabel("t [s]")
-    axes[0][0].set_title("joint positions (limits dashed)")
-    axes[0][1].set_title("joint velocities (limits dashed)")
+    for ax in axes[0] if segments else ():
+        for k, (t0, t1) in enumerate(segments or ()):
+            if t1 > t0 and k < len(names):
+                ax.text(0.5 * (t0 + t1), 1.02, names[k], transform=ax.get_xaxis_transform(),
+                        ha="center", va="bottom", fontsize=7, color="0.3")  # fmt: skip
+    top = " (segments dotted)" if segments else ""
+    axes[0][0].set_title(f"joint positions (limits dashed){top}", pad=14 if segments else 6)
+    axes[0][1].set_title(f"joint velocities (limits dashed){top}", pad=14 if segments else 6)
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)

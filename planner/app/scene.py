@@ -22,8 +22,7 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - ``robot.allowed_collision_pairs: [[linkA, linkB], ...]`` [null]: link pairs never checked for
   self-collision; when given (even empty) it replaces the automatic choice of skipped pairs.
 - ``robot.self_collision: bool`` [true]: check self-collisions at all.
-- ``task.goal: POSE``: reach task, the alternative to ``task.path`` (exactly one is required).
-- ``task.start_psi`` must lie in [-pi, pi] (values within 1e-9 outside are clipped).
+- ``task``: parsed by `planner.app.scene_task` (``path``, ``goal`` or ``segments``; ``start``).
 - ``planner.max_dpsi_ds`` [20.0]: largest allowed |dΨ/ds| [rad per unit s] of a plan.
 - ``planner.s_resolution`` [0.01]: step in ``s`` for feasibility maps and motion checks, in (0, 1].
 - ``planner.seed`` must be an integer >= 0.
@@ -39,7 +38,6 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 from __future__ import annotations
 
 import logging
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -52,6 +50,7 @@ from numpy.typing import NDArray
 
 from planner.app.packaged import packaged_scene_path, packaged_scenes
 from planner.app.scene_obstacles import parse_obstacles
+from planner.app.scene_task import parse_task
 from planner.app.yaml_loader import load_yaml_text, yaml_error_line
 from planner.core.schema import (
     as_bool,
@@ -71,8 +70,9 @@ from planner.core.schema import (
     show_value,
 )
 from planner.errors import SceneError
-from planner.planning.paths import PathSpec, parse_path_spec
+from planner.planning.paths import parse_path_spec
 from planner.planning.search_types import SUPPORTED_ALGORITHMS
+from planner.planning.task_spec import TaskSpec
 from planner.sets.obstacles import Obstacle
 
 logger = logging.getLogger(__name__)
@@ -137,28 +137,6 @@ class RobotSpec:
     def is_packaged(self) -> bool:
         """True if ``urdf`` names a packaged model rather than a file."""
         return isinstance(self.urdf, str)
-
-
-@dataclass(frozen=True, eq=False)
-class TaskSpec:
-    """What the tool must do: follow ``path`` or reach ``goal`` (exactly one is set).
-
-    Attributes:
-        path: tool path description; build it with ``path.build()``.
-        goal: goal tool pose in the world (4, 4) for reach tasks.
-        gc: fixed configuration (arm, elbow, wrist), each +1 or -1; None to try all 8.
-        start_psi: arm angle at the start [rad] in [-pi, pi]; None for free.
-    """
-
-    path: PathSpec | None = None
-    goal: FloatArray | None = None
-    gc: tuple[int, int, int] | None = None
-    start_psi: float | None = None
-
-    @property
-    def kind(self) -> str:
-        """``"path"`` or ``"goal"``."""
-        return "path" if self.path is not None else "goal"
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,42 +255,6 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
 
 
-def _parse_task(value: Any) -> TaskSpec | None:
-    f = "task"
-    if value is None:
-        return None
-    data = as_mapping(value, f)
-    check_keys(data, f, ("path", "goal", "gc", "start_psi"))
-    has_path, has_goal = data.get("path") is not None, data.get("goal") is not None
-    if has_path == has_goal:
-        fail(
-            f,
-            "give exactly one of 'path' (path following) or 'goal' (reach)"
-            + (", not both" if has_path else ""),
-        )
-    path = parse_path_spec(data["path"], "task.path") if has_path else None
-    goal = parse_pose(data["goal"], "task.goal") if has_goal else None
-    gc: tuple[int, int, int] | None = None
-    if data.get("gc") is not None:
-        items = as_list(data["gc"], "task.gc", "3 signs (+1 or -1)")
-        if len(items) != 3:
-            fail("task.gc", f"expected a list of 3 signs (+1 or -1), got {count_items(len(items))}")
-        signs = []
-        for i, x in enumerate(items):
-            v = as_number(x, f"task.gc[{i}]")
-            if v not in (1.0, -1.0):
-                fail(f"task.gc[{i}]", f"must be 1 or -1, got {show_value(x)}")
-            signs.append(int(v))
-        gc = (signs[0], signs[1], signs[2])
-    start_psi = None
-    if data.get("start_psi") is not None:
-        psi = as_number(data["start_psi"], "task.start_psi")
-        if abs(psi) > math.pi + 1e-9:
-            fail("task.start_psi", f"must be in [-pi, pi], got {psi:g}")
-        start_psi = min(max(psi, -math.pi), math.pi)
-    return TaskSpec(path=path, goal=goal, gc=gc, start_psi=start_psi)
-
-
 def _parse_planner(value: Any) -> PlannerSettings:
     f = "planner"
     if value is None:
@@ -377,7 +319,7 @@ def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> 
     return Scene(
         robot=_parse_robot(top.get("robot"), base),
         obstacles=parse_obstacles(top.get("obstacles"), base),
-        task=_parse_task(top.get("task")),
+        task=parse_task(top.get("task")),
         planner=_parse_planner(top.get("planner")),
         limits=_parse_limits(top.get("limits")),
         source=source,

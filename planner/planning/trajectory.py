@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,7 +13,15 @@ from scipy.interpolate import CubicSpline
 from planner.errors import InputError
 from planner.planning.timing_input import check_limits, positive_scalar
 
-__all__ = ["TimeLaw", "Trajectory", "frozen", "peak_ratios", "quadratic_roots", "sample_law"]
+__all__ = [
+    "TimeLaw",
+    "Trajectory",
+    "concatenate",
+    "frozen",
+    "peak_ratios",
+    "quadratic_roots",
+    "sample_law",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -288,6 +297,63 @@ def peak_ratios(
             ddq = a0 + a1 * sig + a2 * sig * sig
             amax = np.maximum(amax, np.max(np.abs(ddq), axis=0))
     return float(np.max(vmax / vel_limits)), float(np.max(amax / acc_limits))
+
+
+def concatenate(parts: Sequence[Trajectory]) -> tuple[Trajectory, NDArray[np.int64]]:
+    """One trajectory from rest-to-rest parts played one after the other.
+
+    Each part must start where the previous one ended (same q, both at rest, to 1e-9). The
+    first sample of every later part repeats the last one of the part before and is dropped;
+    times are shifted so that the parts follow each other. A single part is returned as is.
+
+    Args:
+        parts: one or more trajectories with the same control period.
+
+    Returns:
+        (trajectory, part): the joined trajectory (no spline or time law: ``path`` and ``law``
+        are None unless there is one part) and (N,) the index of the part of each sample.
+
+    Raises:
+        InputError: no parts, different control periods, or parts that do not join at rest.
+    """
+    if not parts:
+        raise InputError("parts: expected at least one trajectory, got none")
+    if len(parts) == 1:
+        return parts[0], np.zeros(parts[0].t.size, dtype=np.int64)
+    dt = parts[0].dt
+    t, s, q, dq, ddq, idx = [], [], [], [], [], []
+    offset = 0.0
+    for i, p in enumerate(parts):
+        if p.dt != dt:
+            raise InputError(f"parts[{i}]: control period {p.dt} differs from {dt}")
+        k0 = 0
+        if i > 0:
+            prev = parts[i - 1]
+            gap = float(np.max(np.abs(p.q[0] - prev.q[-1])))
+            rest = float(max(np.max(np.abs(p.dq[0])), np.max(np.abs(prev.dq[-1]))))
+            if gap > 1e-9 or rest > 1e-9:
+                raise InputError(
+                    f"parts[{i}]: does not start where parts[{i - 1}] ends at rest "
+                    f"(joint gap {gap:.3g} rad, speed {rest:.3g} rad/s)"
+                )
+            k0 = 1
+        t.append(p.t[k0:] + offset)
+        s.append(p.s[k0:])
+        q.append(p.q[k0:])
+        dq.append(p.dq[k0:])
+        ddq.append(p.ddq[k0:])
+        idx.append(np.full(p.t.size - k0, i, dtype=np.int64))
+        offset += p.duration
+    joined = Trajectory(
+        frozen(np.concatenate(t)),
+        frozen(np.concatenate(s)),
+        frozen(np.vstack(q)),
+        frozen(np.vstack(dq)),
+        frozen(np.vstack(ddq)),
+        float(dt),
+        float(max(p.time_scale for p in parts)),
+    )
+    return joined, np.concatenate(idx)
 
 
 def sample_law(
