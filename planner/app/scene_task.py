@@ -97,7 +97,7 @@ def parse_task(value: Any) -> TaskSpec | None:
         fail(
             f,
             "give exactly one of 'path' (path following), 'goal' (reach) or 'segments' (a "
-            "sequence)" + (f", not {' and '.join(given)}" if given else ""),
+            "sequence)" + {0: "", 2: ", not both"}.get(len(given), ", not all three"),
         )
     path = parse_path_spec(data["path"], "task.path") if "path" in given else None
     goal = parse_pose(data["goal"], "task.goal") if "goal" in given else None

@@ -6,7 +6,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -279,9 +279,12 @@ class _Planner:
                 if not fs.is_empty:
                     feas = fs.feasible
                     psi0 = psi_q if feas.contains(psi_q) else feas.central_point(psi_q)
+                    # half the budget: when the arc of psi0 pinches off before s = 1 the
+                    # search runs until its time limit, and the fallback needs time too
+                    half = replace(s, time_limit=0.5 * s.time_limit)
                     try:
                         fol = follow_path(
-                            self.robot, self.collision, path, s, gcs=(g_q,),
+                            self.robot, self.collision, path, half, gcs=(g_q,),
                             start_psi=float(psi0), progress=self.progress,
                         )  # fmt: skip
                         self._count(fol)

@@ -99,9 +99,9 @@ def test_cli_plan_writes_design_outputs(tmp_path: Path) -> None:
     with (tmp_path / "trajectory.csv").open() as fh:
         rows = list(csv.reader(fh))
     header = ["t", "s", "psi"] + [f"{p}{i}" for p in ("q", "dq", "ddq") for i in range(1, 8)]
-    assert rows[0] == header
+    assert rows[0] == [*header, "segment"]
     data = np.array(rows[1:], dtype=float)
-    assert data.shape[1] == 24 and np.all(np.isfinite(data))
+    assert data.shape[1] == 25 and np.all(np.isfinite(data)) and np.all(data[:, -1] == 0)
     assert np.all(np.diff(data[:, 0]) > 0) and np.all(np.abs(data[:, 2]) <= np.pi + 1e-9)
     for kind in ("feasibility_map", "joints"):
         png = Path(summary["files"][kind])
