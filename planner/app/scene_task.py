@@ -61,10 +61,12 @@ def _parse_segments(value: Any) -> tuple[Segment, ...]:
     if not items:
         fail(f, "expected at least one segment, got an empty list")
     segs = tuple(_parse_segment(x, f"{f}[{i}]") for i, x in enumerate(items))
-    names = [s.name for s in segs if s.name]
+    seen: dict[str, int] = {}
     for i, s in enumerate(segs):
-        if s.name and names.count(s.name) > 1:
-            fail(f"{f}[{i}].name", f"duplicate segment name {s.name!r}")
+        if s.name in seen:
+            fail(f"{f}[{i}].name", f"duplicate segment name {s.name!r} (also {f}[{seen[s.name]}])")
+        if s.name:
+            seen[s.name] = i
     return segs
 
 
