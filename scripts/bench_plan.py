@@ -1,11 +1,13 @@
 """Benchmark `planner plan` per shipped path scene: stage times and success rate over seeds.
 
-Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH]
+Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH] [--start]
 
 For every scene with a path task, the robot and collision model are built once (not timed), then
 the plan is run once per seed; the table reports medians (and p95 of the total) of the stage times
 that make up `planning_time_s` (feasibility map + search + toppra; imports, the final step-by-step
-check, plotting and file output excluded) and the success count.
+check, plotting and file output excluded) and the success count. With ``--start``, a second table
+plans the same scenes from a start configuration (a free motion to the path first) and the
+scenes whose task has a start of its own (segments).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from bench.machine import machine_info, print_machine
 
 from planner.app.pipeline import plan_scene, robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
-from planner.errors import PlannerError
+from planner.errors import PlannerError, SceneError
 from planner.sets.collision import CollisionModel
 
 
@@ -52,12 +54,88 @@ def bench_scene(name: str, seeds: int) -> dict[str, object]:
     return out
 
 
+#: Start configuration given to path scenes that have none (`--start`): the iiwa's usual
+#: ready pose, collision-free in every shipped scene.
+READY_Q = (0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0)
+
+
+def bench_scene_with_start(name: str, seeds: int) -> dict[str, object]:
+    """Plan one scene from a start configuration (its own `task.start`, else `READY_Q`).
+
+    Reports the median planning time (map + search + goal + free motions + toppra) and the
+    part spent on free motions, next to the same scene planned without a start.
+    """
+    from dataclasses import replace
+
+    scene = load_scene(packaged_scene_path(name))
+    task = scene.task
+    if task is None:
+        return {"scene": name, "skipped": "no task"}
+    with_start = task if task.start is not None else replace(task, start=np.array(READY_Q))
+    scene_s = replace(scene, task=with_start)
+    robot = robot_for_scene(scene)
+    collision = CollisionModel.from_scene(scene, robot)
+    rows, failures = [], []
+    for seed in range(seeds):
+        try:
+            res = plan_scene(scene_s, robot=robot, collision=collision, seed=seed, plots=False)
+        except SceneError as exc:  # the start itself is refused (e.g. in collision): no seed helps
+            failures.append(f"start refused: {exc}")
+            break
+        except PlannerError as exc:
+            failures.append(f"seed {seed}: {exc}")
+            continue
+        st = res.stage_times
+        rows.append({"total": res.planning_time_s, "motion": st.get("motion", 0.0),
+                     "goal": st.get("goal", 0.0), "duration": res.trajectory.duration,
+                     "segments": len(res.segment_names)})  # fmt: skip
+    out: dict[str, object] = {
+        "scene": name,
+        "seeds": seeds,
+        "success": len(rows),
+        "failures": failures,
+        "own_start": task.start is not None,
+    }
+    for key in ("total", "motion", "goal", "duration"):
+        vals = np.array([r[key] for r in rows], dtype=float)
+        out[key] = float(np.median(vals)) if vals.size else float("nan")
+    return out
+
+
+def main_start(names: list[str], seeds: int) -> list[dict[str, object]]:
+    """`--start`: the planning time of every scene from a start configuration (a table)."""
+    print("\n| scene | start | success | total [s] (median) | free motions [s] | reach goals [s] "
+          "| trajectory [s] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    results = []
+    for name in names:
+        r = bench_scene_with_start(name, seeds)
+        results.append(r)
+        if "skipped" in r:
+            continue
+        start = "task.start" if r["own_start"] else "ready pose"
+        print(
+            f"| {name} | {start} | {r['success']}/{r['seeds']} | {r['total']:.3f} | "
+            f"{r['motion']:.3f} | {r['goal']:.3f} | {r['duration']:.2f} |",
+            flush=True,
+        )
+        for f in r["failures"]:  # type: ignore[attr-defined]
+            print(f"  - {name}: {f}")
+    return results
+
+
 def main() -> None:
     """Run the benchmark and print a markdown table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--scenes", nargs="*", help="scene names (default: every path scene)")
     ap.add_argument("--json", help="write the numbers to this file")
+    ap.add_argument(
+        "--start",
+        action="store_true",
+        help="also plan every scene from a start configuration (its task.start, else "
+        "the ready pose), and scenes whose task starts there (pick_place)",
+    )
     args = ap.parse_args()
     names = args.scenes or [
         n
@@ -78,6 +156,14 @@ def main() -> None:
               f"{r['duration']:.2f} | {r['gcs']} |", flush=True)  # fmt: skip
         for f in r["failures"]:  # type: ignore[attr-defined]
             print(f"  - {name}: {f}")
+    if args.start:
+        task_scenes = [
+            n
+            for n in packaged_scenes()
+            if n not in names and (t := load_scene(packaged_scene_path(n)).task) is not None
+            and t.start is not None
+        ]  # fmt: skip
+        results += main_start([*names, *task_scenes], args.seeds)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=2, default=str)

@@ -177,9 +177,17 @@ class PlanResult:
             + ")",
             f"  trajectory {self.trajectory.duration:.3f} s, {self.trajectory.t.size} samples at "
             f"{1.0 / self.trajectory.dt:.0f} Hz",
-            f"  min clearance {self.min_clearance_m * 1000:.1f} mm, tool on path within "
-            f"{self.max_path_error[0] * 1000:.4f} mm / {self.max_path_error[1]:.2e} rad",
+            f"  min clearance {self.min_clearance_m * 1000:.1f} mm"
+            + (
+                f", tool on path within {self.max_path_error[0] * 1000:.4f} mm / "
+                f"{self.max_path_error[1]:.2e} rad"
+                if self.psi_path is not None
+                else ""
+            ),
         ]
+        goals = [sp.goal_error[0] for sp in self.task.segments if sp.kind.value == "goal"]
+        if goals:
+            lines.append(f"  tool at its goal(s) within {max(goals) * 1000:.4f} mm")
         if len(self.task.segments) > 1 or self.scene.task.start is not None:  # type: ignore[union-attr]
             for e, (t0, t1) in zip(self.task.segments, self.segment_bounds(), strict=True):
                 lines.append(

@@ -16,12 +16,18 @@ import yaml
 from planner.app.cli import main
 from planner.app.outputs import CSV_HEADER
 from planner.app.pipeline import PlanResult, plan_scene, robot_for_scene
-from planner.app.scene import Scene, load_scene, packaged_scene_path, parse_scene
+from planner.app.scene import (
+    Scene,
+    load_scene,
+    packaged_scene_path,
+    packaged_scenes,
+    parse_scene,
+)
 from planner.errors import SceneError
 from planner.planning.task_spec import GoalSegment, JointsSegment, PathSegment
 from tests.planning.task_checks import check_plan
 
-TASK_SCENES = ("pick_place",)
+TASK_SCENES = ("pick_place", "tabletop_reach")
 
 
 @pytest.fixture(scope="module")
@@ -41,6 +47,21 @@ def test_shipped_task_scene_is_planned_and_checked(
     assert [(p.segment, p.kind) for p in res.task.pieces] == [(0, "free"), (1, "path"), (2, "free")]
     assert scene.task is not None and scene.task.start is not None
     np.testing.assert_array_equal(res.trajectory.q[-1], scene.task.start)  # home = start
+
+
+def test_shipped_reach_scene_is_planned_and_checked() -> None:
+    scene = load_scene(packaged_scene_path("tabletop_reach"))
+    res = plan_scene(scene, plots=False)
+    check_plan(scene, res)
+    assert [p.kind for p in res.task.pieces] == ["free"] and res.segment_names == ("reach",)
+    assert "tool at its goal(s) within" in res.report()
+
+
+def test_every_shipped_task_scene_is_tested() -> None:
+    names = [
+        n for n in packaged_scenes() if load_scene(packaged_scene_path(n)).task.start is not None
+    ]
+    assert sorted(names) == sorted(TASK_SCENES)
 
 
 def test_outputs_of_a_task(pick_place: tuple[Scene, PlanResult, Path]) -> None:
