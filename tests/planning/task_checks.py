@@ -72,7 +72,7 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(c, -1.0, 1.0))
 
 
-def check_plan(scene: Any, result: Any, *, clearance: bool = True) -> dict[str, float]:
+def check_plan(scene: Any, result: Any) -> dict[str, float]:
     """Assert everything the brief requires of a planned task; return a few measured numbers.
 
     - starts exactly at task.start.q (when given), at rest, and ends at rest;
@@ -141,14 +141,10 @@ def check_plan(scene: Any, result: Any, *, clearance: bool = True) -> dict[str, 
             assert np.max(pe) <= PATH_TOL_M and np.max(re) <= PATH_TOL_RAD
             path_err = [max(path_err[0], float(np.max(pe))), max(path_err[1], float(np.max(re)))]
     out = {"path_error_m": path_err[0], "path_error_rad": path_err[1]}
-    if clearance:
-        obs, slf = brute_force_clearances(scene, robot, q)
-        assert np.min(obs) >= scene.robot.margin - CLEAR_TOL
-        assert np.min(slf) >= -CLEAR_TOL
-        assert (
-            result.min_clearance_m == float(np.min(obs))
-            or abs(result.min_clearance_m - float(np.min(obs))) <= 1e-6
-        )
-        out["min_clearance_m"] = float(np.min(obs))
-        out["min_self_m"] = float(np.min(slf))
+    obs, slf = brute_force_clearances(scene, robot, q)
+    assert np.min(obs) >= scene.robot.margin - CLEAR_TOL
+    assert np.min(slf) >= -CLEAR_TOL
+    assert abs(result.min_clearance_m - float(np.min(obs))) <= 1e-6
+    out["min_clearance_m"] = float(np.min(obs))
+    out["min_self_m"] = float(np.min(slf))
     return out

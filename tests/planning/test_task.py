@@ -103,6 +103,19 @@ def test_start_prefers_its_configuration(start_path: tuple[Scene, PlanResult]) -
     assert float(fol.psi_path.psi_at(0.0)) == pytest.approx(psi_start, abs=1e-9)
 
 
+def test_start_on_the_path_follows_it_directly() -> None:
+    """A start at the path's first pose, at a feasible arm angle: no free motion, exact join."""
+    from planner.core.poses import pose_from_xyz_rpy
+    from planner.robot.model import load_robot
+
+    q0 = load_robot().ik(pose_from_xyz_rpy([0.5, -0.25, 0.35], DOWN), 1.2, (1, 1, 1))
+    sc = scene({"start": {"q": q0.tolist()}, "gc": [1, 1, 1], "path": LINE})
+    res = plan_scene(sc, plots=False)
+    assert [p.kind for p in res.task.pieces] == ["path"]
+    check_plan(sc, res)
+    assert float(res.psi_path.psi_at(0.0)) == pytest.approx(1.2, abs=1e-9)
+
+
 def test_reach(reach: tuple[Scene, PlanResult]) -> None:
     sc, res = reach
     check_plan(sc, res)
@@ -144,7 +157,7 @@ def test_path_without_start_is_unchanged() -> None:
     assert [p.kind for p in res.task.pieces] == ["path"]
     assert res.trajectory is res.task.pieces[0].trajectory and res.trajectory.path is not None
     assert np.all(res.segment == 0)
-    check_plan(sc, res, clearance=False)
+    check_plan(sc, res)
 
 
 @pytest.mark.parametrize(
