@@ -34,7 +34,15 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-__all__ = ["AT_POSE_TOL", "Piece", "SegmentPlan", "TaskPlan", "TaskSettings", "plan_task"]
+__all__ = [
+    "AT_POSE_TOL",
+    "Piece",
+    "SegmentPlan",
+    "TaskPlan",
+    "TaskSettings",
+    "check_start",
+    "plan_task",
+]
 
 FloatArray = NDArray[np.float64]
 
