@@ -257,3 +257,35 @@ def test_concatenate_joins_at_rest() -> None:
         concatenate([a, _traj(0.9, 0.5, 4)])
     with pytest.raises(InputError, match="at least one"):
         concatenate([])
+
+
+class _HalfSpace:
+    """A stand-in checker: valid where q1 <= 0.5 rad (resolution 0.02 rad)."""
+
+    resolution = 0.02
+
+    def valid_batch(self, q: np.ndarray) -> np.ndarray:
+        return np.asarray(q)[:, 0] <= 0.5
+
+    def why_invalid(self, q: np.ndarray) -> str:
+        return "q1 > 0.5"
+
+
+def test_free_motion_spline_is_checked_between_its_knots() -> None:
+    """A polyline with a corner on the boundary is valid; the spline through it overshoots the
+    corner, and the check between knots sees it (dense sampling of the spline is the oracle)."""
+    from planner.planning.free_motion import _spline_valid
+    from planner.planning.joint_motion import densify_joint_path
+    from planner.planning.timing import joint_spline
+
+    corner = np.zeros((3, 7))
+    corner[1:, 0] = 0.5
+    corner[2, 1] = 0.5  # along q1 to the boundary, then along q2 on it
+    s, q = densify_joint_path(corner, 0.05)
+    assert np.all(_HalfSpace().valid_batch(q))
+    overshoot = float(np.max(joint_spline(s, q)(np.linspace(0, 1, 20001))[:, 0])) - 0.5
+    ok, why = _spline_valid(_HalfSpace(), s, q)
+    assert overshoot > 1e-6 and not ok and why == "q1 > 0.5"
+    straight = np.zeros((2, 7))
+    straight[1, 0] = 0.5
+    assert _spline_valid(_HalfSpace(), *densify_joint_path(straight, 0.05)) == (True, "")
