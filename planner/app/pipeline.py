@@ -85,6 +85,18 @@ class PlanResult:
         return np.asarray(self.task.segment)
 
     @property
+    def segment_index(self) -> NDArray[np.int64]:
+        """(N,) the same as `segment` (the name the 3-D view reads)."""
+        return self.segment
+
+    @property
+    def planner_name(self) -> str:
+        """The planner of the first path ((s, Ψ) search), else of the first free motion."""
+        if self.psi_path is not None:
+            return str(self.psi_path.planner_name)
+        return str(self.task.pieces[0].algorithm)
+
+    @property
     def segment_names(self) -> tuple[str, ...]:
         """The task segments' names, by index."""
         return tuple(self.task.segment_names)
@@ -146,8 +158,6 @@ class PlanResult:
 
     def summary(self) -> dict[str, Any]:
         """The `plan` JSON of DESIGN.md, plus stage times, what was tried and the segments."""
-        planners = [p.algorithm for p in self.task.pieces]
-        main = self.psi_path.planner_name if self.psi_path is not None else planners[0]
         return {
             "success": True,
             "gc": list(self.gc),
@@ -162,7 +172,7 @@ class PlanResult:
             "control_rate_hz": 1.0 / self.trajectory.dt,
             "samples": int(self.trajectory.t.size),
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
-            "planner": main,
+            "planner": self.planner_name,
             "segments": self.segment_summaries(),
         }
 

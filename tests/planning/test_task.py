@@ -121,6 +121,7 @@ def test_reach(reach: tuple[Scene, PlanResult]) -> None:
     check_plan(sc, res)
     assert [p.kind for p in res.task.pieces] == ["free"]
     assert res.psi_path is None and res.fmap is None
+    assert res.planner_name == "RRTConnect" and res.summary()["planner"] == "RRTConnect"
     summary = res.summary()
     assert (
         summary["segments"][0]["kind"] == "goal" and summary["segments"][0]["goal_error_m"] < 1e-9
@@ -144,6 +145,7 @@ def test_segments(sequence: tuple[Scene, PlanResult]) -> None:
     assert kinds == [(0, "free"), (1, "path"), (2, "free"), (2, "path"), (3, "free")]
     seg = res.segment
     assert sorted(set(seg.tolist())) == [0, 1, 2, 3]
+    np.testing.assert_array_equal(res.segment_index, seg)  # the name the 3-D view reads
     bounds = res.segment_bounds()
     assert bounds[0][0] == 0.0 and bounds[-1][1] == res.trajectory.duration
     for (_, a), (b, _) in itertools.pairwise(bounds):
