@@ -289,19 +289,16 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
             scene,
             out_dir=out_dir,
             plots=not args.no_plots,
+            view=not args.no_view,
             progress=bar,
         )
     except NoPlanError as exc:
         if args.out and not args.no_view:
-            _write_failure_view(scene, exc, Path(args.out) / "scene.html")
+            _write_failure_view(scene, exc, out_dir)
         raise
     finally:
         if bar is not None:
             bar.close()
-    if args.out and not args.no_view:  # after the plan: not part of planning_time_s
-        from planner.app.view import write_view
-
-        result.files["view"] = str(write_view(result, Path(args.out) / "scene.html"))
     summary = result.summary()
     if args.json:
         print(json.dumps(summary), file=out)
@@ -310,11 +307,14 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     return EXIT_OK
 
 
-def _write_failure_view(scene: Any, exc: NoPlanError, page: Path) -> None:
+def _write_failure_view(scene: Any, exc: NoPlanError, out_dir: Any) -> None:
+    from planner.app.atomic import AtomicFiles
     from planner.app.view import write_failure_view
 
     try:
-        write_failure_view(scene, exc, page)
+        with AtomicFiles(out_dir) as files:
+            write_failure_view(scene, exc, files.path("scene.html"))
+            files.commit()
     except Exception as view_exc:  # the failure to report is the plan's, not the view's
         log.warning("no 3-D view of the failure: %s: %s", type(view_exc).__name__, view_exc)
 

@@ -20,8 +20,9 @@ if TYPE_CHECKING:
 
 __all__ = ["CSV_HEADER", "OUTPUT_NAMES", "prepare_out_dir", "write_outputs"]
 
-#: Columns of trajectory.csv: time [s], path parameter, arm angle [rad], joints [rad], their
-#: velocities [rad/s] and accelerations [rad/s^2].
+#: Columns of trajectory.csv: time [s], path parameter (progress in [0, 1] on free motions), arm
+#: angle of q [rad], joints [rad], their velocities [rad/s] and accelerations [rad/s^2], the
+#: 0-based index of the task segment.
 CSV_HEADER: tuple[str, ...] = (
     "t",
     "s",
@@ -29,6 +30,7 @@ CSV_HEADER: tuple[str, ...] = (
     *(f"q{i}" for i in range(1, 8)),
     *(f"dq{i}" for i in range(1, 8)),
     *(f"ddq{i}" for i in range(1, 8)),
+    "segment",
 )
 
 
@@ -38,6 +40,7 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "summary.json",
     "feasibility_map.png",
     "joints.png",
+    "scene.html",
 )
 
 
@@ -47,22 +50,25 @@ def prepare_out_dir(out: Path) -> Path:
     Raises:
         OutputError: ``out`` cannot be created or written (exit code 2).
     """
-    return prepare_folder(out, OUTPUT_NAMES)
+    later_maps = [p.name for p in Path(out).glob("feasibility_map_*.png")]
+    return prepare_folder(out, (*OUTPUT_NAMES, *later_maps))
 
 
-def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
-    """Write trajectory.csv, summary.json and the PNG plots into ``out`` (created if missing).
+def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bool = False) -> None:
+    """Write trajectory.csv, summary.json, the PNG plots and the 3-D view into ``out``.
 
     The previous run's files in ``out`` are removed first; the new ones appear together at the
     end (atomically, see the module docstring), or not at all if this raises.
 
     The written paths are recorded in ``result.files`` by kind (``trajectory``, ``summary``,
-    ``feasibility_map``, ``joints``).
+    ``feasibility_map`` (the first path's; ``feasibility_map_K`` for a later path of segment K;
+    none for a task without paths), ``joints``).
 
     Args:
         result: the plan.
         out: output folder.
         plots: also draw the PNG plots (imports matplotlib).
+        view: also write scene.html, the 3-D view (imports meshcat).
     """
     import numpy as np  # here: importing this module must stay light (the CLI's first step)
 
@@ -71,20 +77,34 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
         traj = result.trajectory
         psi = result.psi_wrapped()
         rows = np.column_stack([traj.t, traj.s, psi, traj.q, traj.dq, traj.ddq])
+        segment = result.segment
         with files.path("trajectory.csv").open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_HEADER)
-            w.writerows([[f"{v:.9g}" for v in row] for row in rows])
+            w.writerows(
+                [[f"{v:.9g}" for v in row] + [int(k)] for row, k in zip(rows, segment, strict=True)]
+            )
         result.files["trajectory"] = str(out / "trajectory.csv")
         if plots:
             from planner.app.plots import plot_feasibility_map, plot_joints
 
-            plot_feasibility_map(
-                result.fmap, files.path("feasibility_map.png"), psi_path=result.psi_path
-            )
-            result.files["feasibility_map"] = str(out / "feasibility_map.png")
-            plot_joints(result.trajectory, result.robot, files.path("joints.png"))
+            paths = [p for p in result.task.pieces if p.kind == "path"]
+            for i, piece in enumerate(paths):
+                # the first path's map keeps the DESIGN.md name; later paths' carry the segment
+                name = "feasibility_map.png" if i == 0 else f"feasibility_map_{piece.segment}.png"
+                plot_feasibility_map(
+                    piece.follow.fmap, files.path(name), psi_path=piece.follow.psi_path
+                )
+                result.files[name.removesuffix(".png")] = str(out / name)
+            bounds = result.segment_bounds() if len(result.segment_names) > 1 else None
+            plot_joints(result.trajectory, result.robot, files.path("joints.png"),
+                        segments=bounds, names=result.segment_names)  # fmt: skip
             result.files["joints"] = str(out / "joints.png")
+        if view:
+            from planner.app.view import write_view
+
+            write_view(result, files.path("scene.html"))
+            result.files["view"] = str(out / "scene.html")
         result.files["summary"] = str(out / "summary.json")
         # summary.json last: it marks a complete run.
         files.path("summary.json").write_text(json.dumps(result.summary(), indent=2) + "\n")

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.app.view_html import PageInfo, SceneRecorder
+from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat
 from planner.errors import PlannerError
 
 if TYPE_CHECKING:
@@ -77,7 +77,7 @@ def plan_page(result: PlanResult) -> str:
     page = PageInfo(
         title=f"{_scene_name(scene)}: plan found",
         lines=(
-            f"gc {tuple(int(v) for v in result.gc)}, {result.psi_path.planner_name}; "
+            f"gc {tuple(int(v) for v in result.gc)}, {result.planner_name}; "
             f"motion {duration:.2f} s, min clearance {result.min_clearance_m * 1000:.1f} mm",
             "green: start, blue: end, orange: tool path",
         ),
@@ -153,8 +153,7 @@ class _Builder:
     """Puts robots, obstacles, lines and the animation into one recorded meshcat scene."""
 
     def __init__(self, page: PageInfo) -> None:
-        import meshcat
-
+        meshcat = import_meshcat()
         self.recorder = SceneRecorder(page)
         self.vis = meshcat.Visualizer(window=self.recorder)
 

@@ -162,8 +162,7 @@ def viewer_js() -> str:
         RuntimeError: the installed bundle still refers to a URL after the rewrite (a meshcat
             version this module does not know).
     """
-    import meshcat
-
+    meshcat = import_meshcat()
     src = (Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js").read_text("utf-8")
     src = src.replace(_XHTML_CREATE, _HTML_CREATE)
     found = _URL.search(src)
@@ -328,3 +327,14 @@ _CONTROLS_JS = """
   }
 })();
 """
+
+
+def import_meshcat() -> Any:
+    """Import meshcat without its pyzmq deprecation warning (it imports zmq.eventloop.ioloop,
+    which this module never uses; the CLI would print the warning on every plan)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import meshcat
+    return meshcat

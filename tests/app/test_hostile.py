@@ -449,7 +449,9 @@ def test_plan_replaces_the_old_run(tmp_path: Path) -> None:
     (out / "notes.txt").write_text("the user's own file")
     scene = tmp_path / "line.yaml"
     scene.write_text(LINE_SCENE)
-    code, stdout, err = run("plan", str(scene), "--out", str(out), "--no-plots", "--json")
+    code, stdout, err = run(
+        "plan", str(scene), "--out", str(out), "--no-plots", "--no-view", "--json"
+    )
     assert code == 0, err
     names = sorted(p.name for p in out.iterdir())
     assert names == ["notes.txt", "summary.json", "trajectory.csv"]

@@ -246,7 +246,7 @@ def test_segment_names_reach_the_page() -> None:
     result = plan_scene(load_scene(packaged_scene_path("paper_fig27")))  # a short plan
     n = result.trajectory.t.size
     fake = SimpleNamespace(
-        **{k: getattr(result, k) for k in ("scene", "robot", "trajectory", "gc", "psi_path")},
+        **{k: getattr(result, k) for k in ("scene", "robot", "trajectory", "gc", "planner_name")},
         min_clearance_m=result.min_clearance_m,
         segment_names=("first half", "second half"),
         segment_index=[0] * (n // 2) + [1] * (n - n // 2),
