@@ -46,8 +46,25 @@ def _add_pose_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_robot_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--urdf", help="URDF of an SRS arm (default: the packaged iiwa14)")
+    p.add_argument(
+        "--urdf", help="URDF or .xacro file of an SRS arm (default: the packaged iiwa14)"
+    )
     p.add_argument("--tip", help="frame that follows the pose (default: last link of the chain)")
+    p.add_argument(
+        "--package-path",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder holding ROS packages, for $(find pkg) and package:// (repeatable; "
+        "searched before ROS_PACKAGE_PATH)",
+    )
+    p.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="value of a <xacro:arg> of a .xacro --urdf (repeatable)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -105,14 +122,27 @@ def _gc_from_args(values: Sequence[int] | None) -> GC:
 def _robot_from_args(args: argparse.Namespace) -> Any:
     from planner.robot.model import load_robot
 
-    if args.tip and not args.urdf:
-        return load_robot(tip=args.tip)
-    if args.urdf:
-        path = Path(args.urdf)
-        if not path.is_file():
-            raise _UsageError(f"--urdf: file not found: {path}")
-        return load_robot(path, tip=args.tip)
-    return load_robot()
+    xacro_args: dict[str, str] = {}
+    for item in getattr(args, "xacro_arg", []):
+        name, sep, value = item.partition(":=")
+        if not sep or not name.strip():
+            raise _UsageError(f"--xacro-arg: expected NAME:=VALUE, got {item!r}")
+        xacro_args[name.strip()] = value
+    package_paths = []
+    for d in getattr(args, "package_path", []):
+        if not Path(d).is_dir():
+            raise _UsageError(f"--package-path: not a folder: {d}")
+        package_paths.append(Path(d))
+    if not args.urdf:
+        if xacro_args or package_paths:
+            raise _UsageError("--xacro-arg/--package-path: only with --urdf")
+        return load_robot(tip=args.tip) if args.tip else load_robot()
+    path = Path(args.urdf)
+    if not path.is_file():
+        raise _UsageError(f"--urdf: file not found: {path}")
+    if xacro_args and path.suffix.lower() != ".xacro":
+        raise _UsageError(f"--xacro-arg: --urdf {path.name} is not a .xacro file")
+    return load_robot(path, tip=args.tip, package_paths=package_paths, xacro_args=xacro_args)
 
 
 def _fmt_q(q: np.ndarray) -> str:

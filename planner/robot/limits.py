@@ -32,6 +32,12 @@ from planner.robot.ik import GC
 from planner.robot.ik_scalar import ScalarTerms
 
 _HALF = {1: IntervalSet([(0.0, math.pi)]), -1: IntervalSet([(-math.pi, 0.0)])}
+
+#: Slack [rad] by which every limit is widened in the tests of this module, and within which the
+#: IK sets a joint just past a limit onto it: a joint exactly on its limit, recomputed from its
+#: own pose, carries the IK's rounding (up to ~1e-13 rad measured, far above one ulp), and must
+#: not be lost to it. 1e-12 rad is 1e-12 m at 1 m: rounding, not motion.
+LIMIT_SLACK = 1e-12
 Coef = tuple[float, float, float]
 
 
@@ -76,7 +82,8 @@ def _limit_arcs(
         if hi - lo >= 2.0 * math.pi:
             out.append(None)
         else:
-            out.append(arc(lo + o, hi + o) if s > 0 else arc(o - hi, o - lo))
+            e = LIMIT_SLACK
+            out.append(arc(lo + o - e, hi + o + e) if s > 0 else arc(o - hi - e, o - lo + e))
     return tuple(out)
 
 
@@ -139,7 +146,7 @@ def joint_limit_sets(limits: JointLimits, terms: ScalarTerms, gc: GC) -> dict[in
             out[j + 1] = IntervalSet.full()
         elif j == 3:
             q4 = float(_ik.wrap(limits.sign[3] * (terms.q4 - limits.offset[3])))
-            ok = limits.lower[3] <= q4 <= limits.upper[3]
+            ok = limits.lower[3] - LIMIT_SLACK <= q4 <= limits.upper[3] + LIMIT_SLACK
             out[4] = IntervalSet.full() if ok else IntervalSet.empty()
         else:
             which = "s" if j < 3 else "w"

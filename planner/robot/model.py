@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar
@@ -19,9 +19,11 @@ from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot import ik_scalar as _iks
 from planner.robot import limits as _limits
+from planner.robot.description import read_description
 from planner.robot.ik import GC, ChainGeometry, FloatArray
-from planner.robot.limits import JointLimits
-from planner.robot.srs import SRSMap, derive_srs_map
+from planner.robot.limits import LIMIT_SLACK, JointLimits
+from planner.robot.polish import URDFChain
+from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap, derive_srs_map
 from planner.robot.urdf import arm_chain, parse_urdf
 
 log = logging.getLogger(__name__)
@@ -54,6 +56,9 @@ class Robot:
         base: (4, 4) URDF root in the world frame.
         srs: the map onto the canonical chain of the paper.
         collision_error: why the collision geometry could not be loaded ("" if it was).
+        chain: the URDF's own chain, if it is only near-SRS (None for an exact SRS arm): the
+            IK then solves the ideal SRS chain `srs` and polishes each solution on this chain
+            (Newton steps), and `fk_batch` / `link_placements` use it.
 
     Immutable: the arrays are read-only copies of those given (writing raises ValueError), and
     `model` / `collision_model` must not be modified. Thread-safe: every method may be called
@@ -73,6 +78,7 @@ class Robot:
     srs: SRSMap
     collision_error: str
     _tip_id: int = field(repr=False)
+    chain: URDFChain | None = None
     _local: threading.local = field(init=False, repr=False)  # .data: this thread's pin.Data
     _memo: dict[Hashable, Any] = field(init=False, repr=False)
     _memo_lock: threading.Lock = field(init=False, repr=False)
@@ -83,6 +89,9 @@ class Robot:
     _sign_list: tuple[float, ...] = field(init=False, repr=False)
     _offset_list: tuple[float, ...] = field(init=False, repr=False)
     _joint_limits: JointLimits = field(init=False, repr=False)
+    _root_from_world: FloatArray = field(init=False, repr=False)
+    _lo_list: tuple[float, ...] = field(init=False, repr=False)
+    _hi_list: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         # Read-only copies: a robot is shared by threads, workers' caches and every caller.
@@ -105,6 +114,9 @@ class Robot:
             tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)
         )
         object.__setattr__(self, "_joint_limits", limits)
+        object.__setattr__(self, "_root_from_world", invert_pose(self.base))
+        object.__setattr__(self, "_lo_list", tuple(float(v) for v in self.lower))
+        object.__setattr__(self, "_hi_list", tuple(float(v) for v in self.upper))
         object.__setattr__(self, "_local", threading.local())
         object.__setattr__(self, "_memo", {})
         object.__setattr__(self, "_memo_lock", threading.Lock())
@@ -152,6 +164,11 @@ class Robot:
 
     # ------------------------------------------------------------------ kinematics
     @property
+    def srs_deviation(self) -> SRSDeviation:
+        """How far the URDF chain is from the ideal SRS chain the IK solves: (mm, rad)."""
+        return self.srs.deviation
+
+    @property
     def geometry(self) -> ChainGeometry:
         """Link lengths d_bs, d_se, d_ew, d_wt [m] of the canonical chain."""
         return self.srs.geometry
@@ -164,13 +181,21 @@ class Robot:
         return self.base @ data.oMf[self._tip_id].homogeneous
 
     def fk_batch(self, q: ArrayLike) -> FloatArray:
-        """Tip poses (..., 4, 4) in the world frame, vectorised with numpy (canonical chain)."""
+        """Tip poses (..., 4, 4) in the world frame, vectorised with numpy (= `fk`)."""
+        if self.chain is not None:
+            return self.base @ self.chain.fk(q)
         qc = self.srs.to_canonical(q)
         Tf = _ik.canonical_fk(qc, self.geometry)
         return self.base @ self.srs.T_root_base @ Tf @ self.srs.T_flange_tip
 
     def link_placements(self, q: ArrayLike) -> FloatArray:
         """World placements (..., 8, 4, 4) of the joint frames 0..7 (0 = root), vectorised."""
+        if self.chain is not None:
+            F = self.chain.frames(q)[..., :7, :, :]
+            out = np.empty(F.shape[:-3] + (8, 4, 4))
+            out[..., 0, :, :] = self.base
+            out[..., 1:, :, :] = self.base @ F
+            return out
         qc = self.srs.to_canonical(q)
         F = _ik.canonical_frames(qc, self.geometry)[..., :7, :, :]
         root = self.base @ self.srs.T_root_base
@@ -204,10 +229,17 @@ class Robot:
             terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
             qc = _iks.joints_scalar(terms, float(psi), g.arm, g.wrist)
             tau = 2.0 * math.pi
+            q = [
+                (s * (a - o) + math.pi) % tau - math.pi
+                for s, a, o in zip(self._sign_list, qc, self._offset_list, strict=True)
+            ]
+            if self.chain is not None:
+                return self._finish(T, np.array(q))
+            e = LIMIT_SLACK
             return np.array(
                 [
-                    (s * (a - o) + math.pi) % tau - math.pi
-                    for s, a, o in zip(self._sign_list, qc, self._offset_list, strict=True)
+                    lo if lo - e <= v < lo else (hi if hi < v <= hi + e else v)
+                    for v, lo, hi in zip(q, self._lo_list, self._hi_list, strict=True)
                 ]
             )
         psi_arr = np.asarray(psi, dtype=float)
@@ -221,7 +253,7 @@ class Robot:
         g = GC.coerce(gc)
         terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
         qc = _iks.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
-        return self.srs.from_canonical(qc)
+        return self._finish(T, self.srs.from_canonical(qc))
 
     def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
         """One world tip pose -> canonical flange pose as nested lists (the scalar fast path)."""
@@ -263,7 +295,7 @@ class Robot:
         Tf = self.to_canonical_pose(T)
         terms, _ = _ik.arm_angle_terms(Tf, self.geometry, g.elbow, on_unreachable=on_unreachable)
         qc = _ik.joints_from_terms(terms, psi, g.arm, g.wrist)
-        return self.srs.from_canonical(qc)
+        return self._finish(T, self.srs.from_canonical(qc))
 
     def ik_all(self, T: ArrayLike, psi: float) -> list[tuple[GC, FloatArray]]:
         """All eight IK solutions at one arm angle: list of (GC, q (7,)), (+1, +1, +1) first.
@@ -318,6 +350,22 @@ class Robot:
         return _limits.joint_limit_intervals(self._joint_limits, terms, g, per_joint=per_joint)
 
     # ------------------------------------------------------------------ helpers
+    def _finish(self, T: ArrayLike, q: FloatArray) -> FloatArray:
+        """IK joints (..., 7) of the ideal chain -> polished on the URDF, snapped to limits.
+
+        T (..., 4, 4) are the world tip poses q was solved for (broadcast against q's batch).
+        A joint within `LIMIT_SLACK` beyond a limit is set onto it (rounding, not motion).
+        """
+        if self.chain is not None:
+            Tw = _ik.check_pose(T)
+            if q.ndim > Tw.ndim - 1:  # N arm angles per pose
+                Tw = Tw[..., None, :, :]
+            q = _ik.wrap(self.chain.polish(self._root_from_world @ Tw, q))
+        e = LIMIT_SLACK
+        lo, hi = self.lower, self.upper
+        q = np.where((q < lo) & (q >= lo - e), lo, q)
+        return np.where((q > hi) & (q <= hi + e), hi, q)
+
     def _check_q(self, q: ArrayLike) -> FloatArray:
         q = np.asarray(q, dtype=float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
@@ -326,34 +374,61 @@ class Robot:
 
 
 def load_robot(
-    urdf: str | Path | None = None, *, tip: str | None = None, base: ArrayLike | None = None
+    urdf: str | Path | None = None,
+    *,
+    tip: str | None = None,
+    base: ArrayLike | None = None,
+    srs_tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
+    package_paths: Sequence[str | Path] = (),
+    xacro_args: Mapping[str, str] | None = None,
 ) -> Robot:
     """Load a 7-DOF SRS arm from a URDF and derive its canonical-chain geometry.
 
     Args:
-        urdf: URDF file path, a packaged model name (``"iiwa14"``), or None (packaged iiwa 14).
+        urdf: URDF or xacro file path, a packaged model name (``"iiwa14"``), or None (packaged
+            iiwa 14). Xacro files need the ``xacro`` extra (xacrodoc).
         tip: frame that follows the path; default: the last body frame fixed to joint 7.
         base: (4, 4) placement of the URDF root in the world frame (default identity).
+        srs_tolerance: (mm, rad): axes that miss each other by at most this many mm, and
+            consecutive axes within this many rad of perpendicular, count as SRS. The IK of
+            such an arm solves the nearest ideal SRS chain, then polishes each solution with
+            Newton steps on the URDF's own chain (`Robot.srs_deviation` says how far it is).
+        package_paths: folders holding ROS packages, for ``$(find pkg)`` and ``package://``
+            (searched before ROS_PACKAGE_PATH and the folders above the file).
+        xacro_args: ``<xacro:arg>`` values, name -> value (xacro files only).
 
     Raises:
         PlannerError: the file is missing or does not parse; the tip frame is unknown.
+        InputError: a joint's limits or origin are unusable (zero velocity, lower > upper,
+            NaN); a negative velocity limit is read as its magnitude (with a warning).
         NotSRSError: the chain to the tip is not 7 revolute joints in SRS arrangement.
     """
     if urdf is None:
         path = packaged_urdf()
-    elif isinstance(urdf, str) and "/" not in urdf and not urdf.endswith(".urdf"):
+    elif isinstance(urdf, str) and "/" not in urdf and not urdf.endswith((".urdf", ".xacro")):
         path = packaged_urdf(urdf)
     else:
         path = Path(urdf)
     if not path.is_file():
         raise PlannerError(f"urdf: file not found: {path}")
-    full = parse_urdf(path)
+    desc = read_description(path, package_paths=package_paths, xacro_args=xacro_args)
+    full = parse_urdf(desc)
     base_T = np.eye(4) if base is None else _ik.check_pose(base)
-    arm = arm_chain(full, path, tip)
+    arm = arm_chain(full, desc, tip)
     names = list(arm.joint_names)
-    srs = derive_srs_map(arm.axes, arm.points, arm.joint_frames, arm.tip_pose, names)
+    srs = derive_srs_map(arm.axes, arm.points, arm.joint_frames, arm.tip_pose, names, srs_tolerance)
     log.debug("SRS map of %s: %s", path.name, srs)
     model = arm.model
+    chain: URDFChain | None = URDFChain.from_model(model, arm.tip_id, arm.axes)
+    if chain is not None and _is_exact(chain, srs, model):
+        chain = None
+    else:
+        log.info(
+            "%s is SRS within %.2g mm and %.2g rad: the IK polishes the ideal chain's solutions",
+            path.name,
+            srs.deviation.mm,
+            srs.deviation.rad,
+        )
     return Robot(
         model=model,
         collision_model=arm.collision_model,
@@ -367,4 +442,18 @@ def load_robot(
         srs=srs,
         collision_error=arm.collision_error,
         _tip_id=arm.tip_id,
+        chain=chain,
     )
+
+
+#: Largest difference [m] between the ideal chain's and the URDF's FK for an exact SRS arm.
+EXACT_FK_TOL = 1e-12
+
+
+def _is_exact(chain: URDFChain, srs: SRSMap, model: Any) -> bool:
+    """Whether the ideal SRS chain reproduces the URDF's FK (at seeded random configurations)."""
+    lo = np.maximum(np.asarray(model.lowerPositionLimit), -np.pi)
+    hi = np.minimum(np.asarray(model.upperPositionLimit), np.pi)
+    q = np.random.default_rng(7).uniform(lo, hi, size=(16, 7))
+    ideal = srs.T_root_base @ _ik.canonical_fk(srs.to_canonical(q), srs.geometry) @ srs.T_flange_tip
+    return bool(np.abs(ideal - chain.fk(q)).max() <= EXACT_FK_TOL)

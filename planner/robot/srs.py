@@ -2,21 +2,51 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.core.poses import invert_pose, make_pose
-from planner.errors import NotSRSError
+from planner.errors import InputError, NotSRSError
 from planner.robot import ik as _ik
 from planner.robot.ik import ChainGeometry, FloatArray
 
-#: Distance [m] within which joint axes count as intersecting.
-AXIS_TOL_M = 1e-5
-#: Tolerance on |cos| between consecutive joint axes for them to count as perpendicular.
-PERP_TOL = 1e-6
+
+class SRSDeviation(NamedTuple):
+    """How far a chain is from an exact SRS chain: worst axis miss [mm] and angle [rad].
+
+    `mm`: the largest distance between axes that should meet (or between the meeting points of
+    a spherical joint's axes); `rad`: the largest deviation from 90 deg between consecutive axes.
+    Also used as a tolerance (`load_robot(srs_tolerance=...)`).
+    """
+
+    mm: float
+    rad: float
+
+    @classmethod
+    def coerce(cls, value: SRSDeviation | tuple[float, float]) -> SRSDeviation:
+        """Validate an (mm, rad) pair of finite non-negative numbers."""
+        try:
+            mm, rad = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"srs_tolerance: expected (mm, rad), two numbers, got {value!r}"
+            ) from None
+        if not (math.isfinite(mm) and math.isfinite(rad) and mm >= 0 and rad >= 0):
+            raise InputError(
+                f"srs_tolerance: expected finite non-negative (mm, rad), got ({mm}, {rad})"
+            )
+        return cls(mm, rad)
+
+
+#: The deviation of an exact SRS chain.
+EXACT = SRSDeviation(0.0, 0.0)
+#: Default tolerance: axes within 0.1 mm and 1e-4 rad of an SRS chain are accepted (CAD
+#: exporters print rpy to 4 decimals: ~5e-5 rad).
+SRS_TOLERANCE = SRSDeviation(mm=0.1, rad=1e-4)
 _EY = np.array([0.0, 1.0, 0.0])
 _EZ = np.array([0.0, 0.0, 1.0])
 
@@ -36,6 +66,7 @@ class SRSMap:
         T_flange_tip: (4, 4) tip frame in the canonical flange frame.
         link_in_frame: (8, 4, 4) URDF joint (link) frame j in canonical frame F_j, j = 0..7
             (j = 0: the root in canonical base frame 0).
+        deviation: how far the URDF chain is from this ideal SRS chain ((0, 0) if exact).
 
     The arrays are read-only copies of those given.
     """
@@ -46,6 +77,7 @@ class SRSMap:
     T_root_base: FloatArray
     T_flange_tip: FloatArray
     link_in_frame: FloatArray
+    deviation: SRSDeviation = EXACT
 
     def __post_init__(self) -> None:
         # Read-only copies: the map is shared by every user of the robot (and its threads).
@@ -65,6 +97,7 @@ class SRSMap:
                 self.T_root_base,
                 self.T_flange_tip,
                 self.link_in_frame,
+                self.deviation,
             ),
         )
 
@@ -110,6 +143,7 @@ def derive_srs_map(
     joint_frames: FloatArray,
     tip: FloatArray,
     names: list[str],
+    tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
 ) -> SRSMap:
     """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
 
@@ -119,47 +153,64 @@ def derive_srs_map(
         joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
         tip: (4, 4) tip frame in the root frame at q = 0.
         names: the seven joint names, for error messages.
+        tolerance: (mm, rad) within which axes count as meeting and as perpendicular. A chain
+            within it is mapped onto the ideal SRS chain nearest to it (`SRSMap.deviation`
+            says how far it is).
 
     Raises:
         NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
-            or consecutive axes are not perpendicular; names the joints and the miss [mm].
+            or consecutive axes are not perpendicular, beyond `tolerance`; names the joints and
+            each miss once.
     """
+    tol = SRSDeviation.coerce(tolerance)
+    tol_m, tol_rad = tol.mm * 1e-3, tol.rad
     problems: list[tuple[str, list[str], float]] = []
-
-    def meet(i: int, j: int, what: str) -> Any:
-        dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
-        pair = f"axes of {names[i]} and {names[j]}"
-        if pt is None:  # parallel lines never meet in one point, whatever their distance
-            problems.append((f"{pair} are parallel ({what})", [names[i], names[j]], dist * 1e3))
-        elif dist > AXIS_TOL_M:
-            msg = f"{pair} miss each other by {dist * 1e3:.1f} mm ({what})"
-            problems.append((msg, [names[i], names[j]], dist * 1e3))
-        return pt
-
-    for i in range(6):
-        c = abs(float(axes[i] @ axes[i + 1]))
-        if c > PERP_TOL:
-            problems.append(
-                (
-                    f"axes of {names[i]} and {names[i + 1]} are not perpendicular "
-                    f"({np.degrees(np.arccos(min(c, 1.0))):.2f} deg instead of 90; "
-                    f"{c * 1e3:.1f} mm off at 1 m)",
-                    [names[i], names[i + 1]],
-                    c * 1e3,
+    worst_m, worst_rad = 0.0, 0.0
+    meets: dict[tuple[int, int], Any] = {}
+    for group, (a, b, c) in (("shoulder", (0, 1, 2)), ("elbow", (2, 3, 4)), ("wrist", (4, 5, 6))):
+        pair_failed = False
+        for i, j in ((a, b), (b, c)):
+            pair = f"axes of {names[i]} and {names[j]}"
+            dist, pt = _line_meet(points[i], axes[i], points[j], axes[j])
+            meets[i, j] = pt
+            if pt is None:  # parallel lines never meet in one point, whatever their distance
+                problems.append((f"{pair} are parallel ({group})", [names[i], names[j]], 1e3))
+                pair_failed = True
+                continue
+            off = float(np.arcsin(min(abs(float(axes[i] @ axes[j])), 1.0)))  # from 90 deg
+            worst_rad = max(worst_rad, off)
+            worst_m = max(worst_m, dist)
+            if off > tol_rad:
+                problems.append(
+                    (
+                        f"{pair} are not perpendicular: {_fmt_deg(off)} deg off "
+                        f"(tolerance {_fmt_deg(tol_rad)} deg; {group})",
+                        [names[i], names[j]],
+                        off * 1e3,
+                    )
                 )
-            )
-    s12, s23 = meet(0, 1, "shoulder"), meet(1, 2, "shoulder")
-    e34, e45 = meet(2, 3, "elbow"), meet(3, 4, "elbow")
-    w56, w67 = meet(4, 5, "wrist"), meet(5, 6, "wrist")
-    for a, b, ja, what in ((s12, s23, (0, 1, 2), "shoulder"), (e34, e45, (2, 3, 4), "elbow"),
-                           (w56, w67, (4, 5, 6), "wrist")):  # fmt: skip
-        if a is not None and b is not None and np.linalg.norm(a - b) > AXIS_TOL_M:
+            if dist > tol_m:
+                problems.append(
+                    (
+                        f"{pair} miss each other by {_fmt_mm(dist)} mm "
+                        f"(tolerance {_fmt_mm(tol_m)} mm; {group})",
+                        [names[i], names[j]],
+                        dist * 1e3,
+                    )
+                )
+                pair_failed = True
+        p1, p2 = meets[a, b], meets[b, c]
+        if pair_failed or p1 is None or p2 is None:
+            continue  # the pairs' own reasons say it; one point would repeat them
+        apart = float(np.linalg.norm(p1 - p2))
+        worst_m = max(worst_m, apart)
+        if apart > tol_m:
             problems.append(
                 (
-                    f"axes of {', '.join(names[k] for k in ja)} do not meet in one point "
-                    f"({what}; {np.linalg.norm(a - b) * 1e3:.1f} mm apart)",
-                    [names[k] for k in ja],
-                    float(np.linalg.norm(a - b)) * 1e3,
+                    f"axes of {names[a]}, {names[b]}, {names[c]} do not meet in one point "
+                    f"({_fmt_mm(apart)} mm apart, tolerance {_fmt_mm(tol_m)} mm; {group})",
+                    [names[a], names[b], names[c]],
+                    apart * 1e3,
                 )
             )
     if problems:
@@ -170,6 +221,9 @@ def derive_srs_map(
             joints=joints,
             miss_mm=max(p[2] for p in problems),
         )
+    s12, s23, e34, e45, w56, w67 = (
+        meets[k] for k in ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6))
+    )
     S, E, W = 0.5 * (s12 + s23), 0.5 * (e34 + e45), 0.5 * (w56 + w67)
     d_se, d_ew = float(np.linalg.norm(E - S)), float(np.linalg.norm(W - E))
     if d_se < 1e-6 or d_ew < 1e-6:
@@ -222,4 +276,15 @@ def derive_srs_map(
     for j in range(7):
         link_in_frame[j + 1] = invert_pose(frames_root[j]) @ joint_frames[j]
     T_ft = invert_pose(frames_root[7]) @ tip
-    return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame)
+    deviation = SRSDeviation(mm=worst_m * 1e3, rad=worst_rad)
+    return SRSMap(geo, sign, offset, T_rb, T_ft, link_in_frame, deviation)
+
+
+def _fmt_mm(dist_m: float) -> str:
+    mm = dist_m * 1e3
+    return f"{mm:.1f}" if mm >= 1.0 else f"{mm:.2g}"
+
+
+def _fmt_deg(rad: float) -> str:
+    deg = float(np.degrees(rad))
+    return f"{deg:.2f}" if deg >= 1.0 else f"{deg:.2g}"

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from planner.errors import NotSRSError, PlannerError
+from planner.robot.description import Description
 from planner.robot.ik import FloatArray
 
 log = logging.getLogger(__name__)
@@ -41,31 +41,34 @@ class ArmChain(NamedTuple):
     tip_pose: FloatArray
 
 
-def parse_urdf(path: Path) -> Any:
-    """The full Pinocchio model of a URDF file.
+def parse_urdf(desc: Description) -> Any:
+    """The full Pinocchio model of a checked robot description (`description.read_description`).
 
     Raises:
-        PlannerError: the file does not parse.
+        PlannerError: the text does not parse.
     """
     try:
-        full = pin.buildModelFromUrdf(str(path))
+        full = pin.buildModelFromXML(desc.xml)
     except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
-        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+        lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
+        raise PlannerError(f"urdf: cannot parse {desc.path}: {lines[0]}") from exc
     return full
 
 
-def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
-    """The 7-revolute-joint chain of `full` (parsed from `path`) from the root to `tip`.
+def arm_chain(full: Any, desc: Description, tip: str | None) -> ArmChain:
+    """The 7-revolute-joint chain of `full` (parsed from `desc`) from the root to `tip`.
 
     Args:
         full: the URDF's full Pinocchio model (`parse_urdf`).
-        path: the URDF file (for messages, and to resolve meshes).
+        desc: the robot description (its text holds the collision geometry).
         tip: frame that follows the path; None: the last body frame fixed to joint 7.
 
     Raises:
         PlannerError: the tip frame is unknown.
-        NotSRSError: the chain to the tip is not 7 revolute joints.
+        NotSRSError: the chain to the tip is not 7 revolute joints (a continuous joint is
+            named as such).
     """
+    path = desc.path
     if tip is None:
         tip_id = _default_tip(full)
         if tip_id is None:
@@ -80,6 +83,13 @@ def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
     chain = _chain_joints(full, tip_id)
     names = [full.names[j] for j in chain]
     non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
+    continuous = [full.names[j] for j in chain if _is_continuous(full.joints[j])]
+    if continuous:
+        raise NotSRSError(
+            f"not an SRS arm: joint {', '.join(continuous)} of {path.name} is continuous "
+            "(no position limits); the arm-angle IK needs revolute joints with limits",
+            joints=continuous,
+        )
     if non_rev or len(chain) != 7:
         raise NotSRSError(
             f"not an SRS arm: expected 7 revolute joints from the root to "
@@ -87,14 +97,18 @@ def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
             + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
             joints=non_rev,
         )
-    # package://name/... resolves against every folder above the URDF.
-    package_dirs = [str(p) for p in path.resolve().parents]
+    # Mesh file names are absolute in desc.xml; missing ones were dropped (and are named).
+    package_dirs = [str(p) for p in desc.package_dirs]
+    geom_error = desc.missing_mesh_message()
     try:
-        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
-        geom_error = ""
-    except Exception as exc:  # a missing mesh must not block the IK
-        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
-        log.warning("no collision geometry for %s: %s", path.name, geom_error)
+        full_geom = pin.buildGeomFromUrdfString(
+            full, desc.xml, pin.COLLISION, package_dirs=package_dirs
+        )
+    except Exception as exc:  # a mesh that does not load must not block the IK
+        lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
+        full_geom, geom_error = pin.GeometryModel(), lines[0]
+    if geom_error:
+        log.warning("%s: %s", path.name, geom_error)
     lock = [j for j in range(1, full.njoints) if j not in chain]
     if lock:
         model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
@@ -142,6 +156,15 @@ def _is_revolute(jm: Any) -> bool:
     return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
 
 
+def _turns(jm: Any) -> bool:
+    """Revolute or continuous (a continuous joint in the chain is refused by name later)."""
+    return _is_revolute(jm) or _is_continuous(jm)
+
+
+def _is_continuous(jm: Any) -> bool:
+    return bool(jm.shortname().startswith("JointModelRUB"))
+
+
 def _default_tip(model: Any) -> int | None:
     """The last body frame attached to the 7th revolute joint of a chain, if any."""
     best = None
@@ -149,6 +172,6 @@ def _default_tip(model: Any) -> int | None:
         if fr.type != pin.BODY or fr.parentJoint == 0:
             continue
         chain = _chain_joints(model, fid)
-        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
+        if len(chain) == 7 and all(_turns(model.joints[j]) for j in chain):
             best = fid
     return best

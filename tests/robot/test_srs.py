@@ -54,5 +54,5 @@ def test_not_srs_when_shoulder_axes_parallel(tmp_path: Path) -> None:
         load_robot(path)
     msg = str(err.value)
     assert "iiwa_joint_1 and iiwa_joint_2 are parallel (shoulder)" in msg
-    assert "not perpendicular (0.00 deg instead of 90" in msg
+    assert "perpendicular" not in msg  # parallel says it all: each reason once
     assert {"iiwa_joint_1", "iiwa_joint_2"} <= set(err.value.joints)
