@@ -116,7 +116,8 @@ class PlanResult:
 
 def robot_for_scene(scene: Scene) -> Robot:
     """Load the scene's robot, placed at its base."""
-    return load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
+    spec = scene.robot
+    return load_robot(spec.urdf, tip=spec.tip, base=spec.base, package_paths=spec.package_paths)
 
 
 def plan_scene(

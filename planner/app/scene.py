@@ -22,6 +22,8 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - ``robot.allowed_collision_pairs: [[linkA, linkB], ...]`` [null]: link pairs never checked for
   self-collision; when given (even empty) it replaces the automatic choice of skipped pairs.
 - ``robot.self_collision: bool`` [true]: check self-collisions at all.
+- ``robot.package_paths: [DIR, ...]`` [[]]: folders holding ROS packages, for a xacro
+  ``robot.urdf``'s ``$(find pkg)`` and ``package://`` (relative to the YAML file, must exist).
 - ``task.goal: POSE``: reach task, the alternative to ``task.path`` (exactly one is required).
 - ``task.start_psi`` must lie in [-pi, pi] (values within 1e-9 outside are clipped).
 - ``planner.max_dpsi_ds`` [20.0]: largest allowed |dΨ/ds| [rad per unit s] of a plan.
@@ -31,9 +33,9 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - In a POSE, ``xyz`` defaults to zeros; ``rpy`` together with ``quat`` is an error; a quaternion
   is normalised (zero norm is an error). ``ROT`` (path orientations) is a POSE without ``xyz``.
 - ``robot`` may be omitted (packaged ``iiwa14``, identity base); ``robot.urdf`` defaults to
-  ``iiwa14``. A value ending in ``.urdf`` or containing a path separator is a file path
-  (relative to the YAML file, must exist); any other value is a packaged model name, kept as
-  given and resolved by the robot loader.
+  ``iiwa14``. A value ending in ``.urdf`` or ``.xacro`` or containing a path separator is a file
+  path (relative to the YAML file, must exist); any other value is a packaged model name, kept
+  as given and resolved by the robot loader.
 """
 
 from __future__ import annotations
@@ -124,6 +126,7 @@ class RobotSpec:
         allowed_collision_pairs: link pairs never checked for self-collision (replaces the
             automatic choice); None for automatic.
         self_collision: whether self-collisions are checked.
+        package_paths: absolute folders holding ROS packages (for xacro files).
     """
 
     urdf: str | Path = DEFAULT_ROBOT
@@ -132,6 +135,7 @@ class RobotSpec:
     margin: float = 0.0
     allowed_collision_pairs: tuple[tuple[str, str], ...] | None = None
     self_collision: bool = True
+    package_paths: tuple[Path, ...] = ()
 
     @property
     def is_packaged(self) -> bool:
@@ -233,7 +237,7 @@ class Scene:
 
 def _looks_like_path(value: str) -> bool:
     seps = {"/", "\\", os.sep} | ({os.altsep} if os.altsep else set())
-    return value.lower().endswith(".urdf") or any(sep in value for sep in seps)
+    return value.lower().endswith((".urdf", ".xacro")) or any(sep in value for sep in seps)
 
 
 def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
@@ -242,7 +246,17 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
         return RobotSpec()
     data = as_mapping(value, f)
     check_keys(
-        data, f, ("urdf", "tip", "base", "margin", "allowed_collision_pairs", "self_collision")
+        data,
+        f,
+        (
+            "urdf",
+            "tip",
+            "base",
+            "margin",
+            "allowed_collision_pairs",
+            "self_collision",
+            "package_paths",
+        ),
     )
     urdf: str | Path = DEFAULT_ROBOT
     if data.get("urdf") is not None:
@@ -274,7 +288,16 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
         if data.get("self_collision") is None
         else as_bool(data["self_collision"], "robot.self_collision")
     )
-    return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
+    dirs: list[Path] = []
+    if data.get("package_paths") is not None:
+        fp = "robot.package_paths"
+        for i, item in enumerate(as_list(data["package_paths"], fp, "folders")):
+            d = Path(as_string(item, f"{fp}[{i}]")).expanduser()
+            d = (d if d.is_absolute() else base_dir / d).resolve()
+            if not d.is_dir():
+                fail(f"{fp}[{i}]", f"folder not found: {d}")
+            dirs.append(d)
+    return RobotSpec(urdf, tip, base, margin, pairs, self_collision, tuple(dirs))
 
 
 def _parse_task(value: Any) -> TaskSpec | None:

@@ -328,3 +328,23 @@ def test_missing_xacrodoc_is_exit_2_with_the_install_command(
                           "0", "3", "0", "--psi", "0", "--gc", "1", "1", "1"])  # fmt: skip
     assert code == 2 and out == "" and err.count("\n") == 1
     assert "needs xacrodoc" in err and "pip install 'planner[xacro]'" in err
+
+
+def test_scene_robot_package_paths_relative_to_the_scene(workspace: Path) -> None:
+    from planner.app.pipeline import robot_for_scene
+    from planner.app.scene import load_scene
+    from planner.errors import SceneError
+
+    default = Path(__file__).resolve().parents[2] / "configs/scenes/default.yaml"
+    text = default.read_text().replace(
+        "urdf: iiwa14\n  tip: iiwa_link_ee",
+        "urdf: src/support_pkg/urdf/lbr_test.urdf.xacro\n  tip: tool0\n  package_paths: [src]",
+    )
+    (workspace / "scene.yaml").write_text(text)
+    scene = load_scene(workspace / "scene.yaml")
+    assert scene.robot.package_paths == ((workspace / "src").resolve(),)
+    robot = robot_for_scene(scene)
+    assert robot.tip_frame == "tool0" and robot.collision_error == ""
+    (workspace / "bad.yaml").write_text(text.replace("[src]", "[nowhere]"))
+    with pytest.raises(SceneError, match=r"robot\.package_paths\[0\].*folder not found"):
+        load_scene(workspace / "bad.yaml")
