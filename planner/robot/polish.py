@@ -63,14 +63,18 @@ class URDFChain(NamedTuple):
         """Joint frames 1..7 and the tip, (..., 8, 4, 4), in the root frame."""
         q = np.asarray(q, dtype=float)
         rot = _axis_rotations(self.axes, q)  # (..., 7, 3, 3)
-        out = np.empty(q.shape[:-1] + (8, 4, 4))
-        T = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
+        out = np.zeros(q.shape[:-1] + (8, 4, 4))
+        out[..., 3, 3] = 1.0
+        R = np.broadcast_to(np.eye(3), q.shape[:-1] + (3, 3))
+        p = np.zeros(q.shape[:-1] + (3,))
         for j in range(7):
-            T = T @ self.placements[j]
-            T = T.copy()
-            T[..., :3, :3] = T[..., :3, :3] @ rot[..., j, :, :]
-            out[..., j, :, :] = T
-        out[..., 7, :, :] = T @ self.tip
+            P = self.placements[j]
+            p = p + R @ P[:3, 3]
+            R = R @ P[:3, :3] @ rot[..., j, :, :]
+            out[..., j, :3, :3] = R
+            out[..., j, :3, 3] = p
+        out[..., 7, :3, 3] = p + R @ self.tip[:3, 3]
+        out[..., 7, :3, :3] = R @ self.tip[:3, :3]
         return out
 
     def fk(self, q: ArrayLike) -> FloatArray:
