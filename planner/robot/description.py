@@ -113,6 +113,7 @@ def read_description(
         raise PlannerError(f"urdf: {path.name} is not a URDF (root element <{root.tag}>)")
     for joint in root.iter("joint"):
         _check_joint(joint, path)
+    _check_tree(root, path)
     missing = _resolve_meshes(root, path.parent, dirs)
     return Description(ET.tostring(root, encoding="unicode"), path, dirs, tuple(missing))
 
@@ -240,6 +241,19 @@ def _check_joint(joint: ET.Element, path: Path) -> None:
                 )
     if joint.get("type") not in _MOVABLE:
         return
+    axis = joint.find("axis")
+    if axis is not None:
+        vals = _numbers(axis.get("xyz", "1 0 0"))
+        if (
+            vals is None
+            or len(vals) != 3
+            or not all(math.isfinite(v) for v in vals)
+            or math.hypot(*vals) < 1e-9
+        ):
+            raise InputError(
+                f"urdf: joint {name} in {path.name}: axis xyz={axis.get('xyz')!r}; "
+                "expected a finite non-zero direction"
+            )
     limit = joint.find("limit")
     if limit is None:
         return
@@ -264,6 +278,45 @@ def _check_joint(joint: ET.Element, path: Path) -> None:
     if lo > hi:
         raise InputError(
             f"urdf: joint {name} in {path.name}: lower limit {lo:g} > upper limit {hi:g}"
+        )
+
+
+def _check_tree(root: ET.Element, path: Path) -> None:
+    """Links and joints form one tree (what urdfdom would refuse with a multi-line message)."""
+    links = [el.get("name") for el in root.findall("link")]
+    if not links:
+        raise PlannerError(f"urdf: {path.name} has no <link>")
+    seen: set[str | None] = set()
+    for name in links:
+        if name is None or name in seen:
+            raise PlannerError(f"urdf: {path.name}: link name {name!r} missing or repeated")
+        seen.add(name)
+    parent_of: dict[str, str] = {}
+    joints: set[str] = set()
+    for joint in root.findall("joint"):
+        name = joint.get("name", "?")
+        if name in joints:
+            raise PlannerError(f"urdf: {path.name}: joint name {name!r} repeated")
+        joints.add(name)
+        ends = []
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            link = None if el is None else el.get("link")
+            if link not in seen:
+                raise PlannerError(
+                    f"urdf: joint {name} in {path.name}: {tag} link {link!r} is not a <link>"
+                )
+            ends.append(str(link))
+        if ends[1] in parent_of:
+            raise PlannerError(
+                f"urdf: joint {name} in {path.name}: link {ends[1]} already has a parent joint"
+            )
+        parent_of[ends[1]] = ends[0]
+    roots = [ln for ln in links if ln not in parent_of]
+    if len(roots) != 1:
+        raise PlannerError(
+            f"urdf: {path.name}: expected one root link, found {len(roots)}"
+            + (f" ({', '.join(str(r) for r in roots[:5])})" if roots else " (a loop)")
         )
 
 

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -47,12 +52,48 @@ def parse_urdf(desc: Description) -> Any:
     Raises:
         PlannerError: the text does not parse.
     """
-    try:
-        full = pin.buildModelFromXML(desc.xml)
-    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
-        lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
-        raise PlannerError(f"urdf: cannot parse {desc.path}: {lines[0]}") from exc
+    error: Exception | None = None
+    with quiet_stderr() as said:
+        try:
+            full = pin.buildModelFromXML(desc.xml)
+        except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
+            error = exc
+    if error is not None:
+        # urdfdom prints its reason on stderr ("Error: ...", then where): fold it in, one line
+        reason = next((ln.strip() for ln in said() if ln.strip()), "")
+        lines = [ln for ln in str(error).splitlines() if ln.strip()] or [type(error).__name__]
+        raise PlannerError(
+            f"urdf: cannot parse {desc.path}: {lines[0]}" + (f" ({reason})" if reason else "")
+        ) from error
     return full
+
+
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[Callable[[], list[str]]]:
+    """Capture what C++ code (urdfdom, console_bridge) writes to file descriptor 2.
+
+    Yields a function returning the captured lines (after the block). The text is also logged
+    at debug level. Process-wide while the block runs: keep it short.
+    """
+    captured: list[str] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no real stderr (embedded): nothing to capture
+        yield lambda: captured
+        return
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lambda: captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode("utf-8", "replace")
+            captured.extend(text.splitlines())
+            if text.strip():
+                log.debug("the URDF parser said: %s", " | ".join(captured))
 
 
 def arm_chain(full: Any, desc: Description, tip: str | None) -> ArmChain:
@@ -101,9 +142,10 @@ def arm_chain(full: Any, desc: Description, tip: str | None) -> ArmChain:
     package_dirs = [str(p) for p in desc.package_dirs]
     geom_error = desc.missing_mesh_message()
     try:
-        full_geom = pin.buildGeomFromUrdfString(
-            full, desc.xml, pin.COLLISION, package_dirs=package_dirs
-        )
+        with quiet_stderr():
+            full_geom = pin.buildGeomFromUrdfString(
+                full, desc.xml, pin.COLLISION, package_dirs=package_dirs
+            )
     except Exception as exc:  # a mesh that does not load must not block the IK
         lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
         full_geom, geom_error = pin.GeometryModel(), lines[0]

@@ -291,10 +291,24 @@ def quirk(tmp_path: Path, name: str, old: str, new: str) -> Path:
         ),
         ("nan_origin", 'xyz="0 0 0.4"', 'xyz="0 nan 0.4"', "origin xyz='0 nan 0.4'"),
         ("continuous", 'type="revolute"', 'type="continuous"', "is continuous"),
+        ("zero_axis", '<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', "axis xyz='0 0 0'"),
+        (
+            "unknown_parent",
+            '<parent link="iiwa_link_5"/>',
+            '<parent link="nolink"/>',
+            "parent link 'nolink' is not a <link>",
+        ),
+        # caught by urdfdom only: its own stderr message is folded into the one line
+        ("unknown_type", 'type="revolute"', 'type="wobbly"', "has no known type [wobbly]"),
     ],
 )
 def test_urdf_quirks_are_one_line_exit_2(
-    tmp_path: Path, name: str, old: str, new: str, expect: str
+    tmp_path: Path,
+    name: str,
+    old: str,
+    new: str,
+    expect: str,
+    capfd: pytest.CaptureFixture[str],
 ) -> None:
     path = quirk(tmp_path, name, old, new)
     code, out, err = cli(["ik", "--urdf", str(path), "--pose", "0.5", "0", "0.5", "0", "3", "0",
@@ -302,6 +316,7 @@ def test_urdf_quirks_are_one_line_exit_2(
     assert code == 2, err
     assert out == "" and err.count("\n") == 1
     assert "iiwa_joint_6" in err and expect in err
+    assert capfd.readouterr().err == ""  # nothing from the C++ parser on the real stderr
 
 
 def test_negative_velocity_is_read_as_its_magnitude(tmp_path: Path) -> None:
