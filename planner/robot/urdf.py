@@ -7,6 +7,7 @@ import logging
 import os
 import sys
 import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
 
@@ -18,6 +19,7 @@ from planner.robot.description import Description
 from planner.robot.ik import FloatArray
 
 log = logging.getLogger(__name__)
+_STDERR_LOCK = threading.Lock()
 
 
 class ArmChain(NamedTuple):
@@ -76,16 +78,23 @@ def quiet_stderr() -> Iterator[Callable[[], list[str]]]:
     at debug level. Process-wide while the block runs: keep it short.
     """
     captured: list[str] = []
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no real stderr (embedded): nothing to capture
-        yield lambda: captured
-        return
+    with _STDERR_LOCK:  # two threads swapping fd 2 at once would lose the real stderr
+        try:
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (OSError, ValueError):  # no real stderr (embedded): nothing to capture
+            yield lambda: captured
+            return
+        with _captured_fd2(saved, captured):
+            yield lambda: captured
+
+
+@contextlib.contextmanager
+def _captured_fd2(saved: int, captured: list[str]) -> Iterator[None]:
     with tempfile.TemporaryFile(mode="w+b") as tmp:
         os.dup2(tmp.fileno(), 2)
         try:
-            yield lambda: captured
+            yield
         finally:
             os.dup2(saved, 2)
             os.close(saved)

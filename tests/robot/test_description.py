@@ -363,3 +363,25 @@ def test_scene_robot_package_paths_relative_to_the_scene(workspace: Path) -> Non
     (workspace / "bad.yaml").write_text(text.replace("[src]", "[nowhere]"))
     with pytest.raises(SceneError, match=r"robot\.package_paths\[0\].*folder not found"):
         load_scene(workspace / "bad.yaml")
+
+
+def test_concurrent_loads_keep_the_real_stderr(tmp_path: Path) -> None:
+    """The parser's stderr is captured process-wide: threads must not lose fd 2 between them."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    bad = quirk(tmp_path, "wobbly", 'type="revolute"', 'type="wobbly"')
+    before = os.fstat(2)
+
+    def load(k: int) -> str:
+        try:
+            load_robot(bad if k % 2 else packaged_urdf())
+        except PlannerError as exc:
+            return str(exc)
+        return "ok"
+
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(load, range(8)))
+    assert results[0::2] == ["ok"] * 4
+    assert all("has no known type [wobbly]" in r for r in results[1::2])
+    after = os.fstat(2)
+    assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)
