@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.app.outputs import write_outputs
-from planner.app.scene import Scene
+from planner.app.scene import Scene, robot_for_scene
 from planner.errors import SceneError
 from planner.planning.feasibility import FeasibilityMap, Progress
 from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP
@@ -20,7 +20,7 @@ from planner.planning.search_types import SearchSettings
 from planner.planning.task import TaskSettings
 from planner.planning.verify import verify_trajectory
 from planner.robot.ik import GC
-from planner.robot.model import Robot, load_robot
+from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
@@ -209,11 +209,6 @@ class PlanResult:
         for kind, path in self.files.items():
             lines.append(f"  {kind}: {path}")
         return "\n".join(lines)
-
-
-def robot_for_scene(scene: Scene) -> Robot:
-    """Load the scene's robot, placed at its base."""
-    return load_robot(scene.robot.urdf, tip=scene.robot.tip, base=scene.robot.base)
 
 
 def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSettings:

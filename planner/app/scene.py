@@ -22,6 +22,8 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - ``robot.allowed_collision_pairs: [[linkA, linkB], ...]`` [null]: link pairs never checked for
   self-collision; when given (even empty) it replaces the automatic choice of skipped pairs.
 - ``robot.self_collision: bool`` [true]: check self-collisions at all.
+- ``robot.package_paths: [DIR, ...]`` [[]]: folders holding ROS packages, for a xacro
+  ``robot.urdf``'s ``$(find pkg)`` and ``package://`` (relative to the YAML file, must exist).
 - ``task``: parsed by `planner.app.scene_task` (``path``, ``goal`` or ``segments``; ``start``).
 - ``planner.max_dpsi_ds`` [20.0]: largest allowed |dΨ/ds| [rad per unit s] of a plan.
 - ``planner.s_resolution`` [0.01]: step in ``s`` for feasibility maps and motion checks, in (0, 1].
@@ -35,9 +37,9 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - In a POSE, ``xyz`` defaults to zeros; ``rpy`` together with ``quat`` is an error; a quaternion
   is normalised (zero norm is an error). ``ROT`` (path orientations) is a POSE without ``xyz``.
 - ``robot`` may be omitted (packaged ``iiwa14``, identity base); ``robot.urdf`` defaults to
-  ``iiwa14``. A value ending in ``.urdf`` or containing a path separator is a file path
-  (relative to the YAML file, must exist); any other value is a packaged model name, kept as
-  given and resolved by the robot loader.
+  ``iiwa14``. A value ending in ``.urdf`` or ``.xacro`` or containing a path separator is a file
+  path (relative to the YAML file, must exist); any other value is a packaged model name, kept
+  as given and resolved by the robot loader.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -82,6 +84,9 @@ from planner.sets.obstacles import Obstacle
 
 logger = logging.getLogger(__name__)
 
+if TYPE_CHECKING:
+    from planner.robot.model import Robot
+
 __all__ = [
     "DEFAULT_ACCELERATION",
     "DEFAULT_ROBOT",
@@ -98,6 +103,7 @@ __all__ = [
     "parse_pose",
     "parse_rotation",
     "parse_scene",
+    "robot_for_scene",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -135,6 +141,7 @@ class RobotSpec:
         allowed_collision_pairs: link pairs never checked for self-collision (replaces the
             automatic choice); None for automatic.
         self_collision: whether self-collisions are checked.
+        package_paths: absolute folders holding ROS packages (for xacro files).
     """
 
     urdf: str | Path = DEFAULT_ROBOT
@@ -143,6 +150,7 @@ class RobotSpec:
     margin: float = 0.0
     allowed_collision_pairs: tuple[tuple[str, str], ...] | None = None
     self_collision: bool = True
+    package_paths: tuple[Path, ...] = ()
 
     @property
     def is_packaged(self) -> bool:
@@ -222,7 +230,7 @@ class Scene:
 
 def _looks_like_path(value: str) -> bool:
     seps = {"/", "\\", os.sep} | ({os.altsep} if os.altsep else set())
-    return value.lower().endswith(".urdf") or any(sep in value for sep in seps)
+    return value.lower().endswith((".urdf", ".xacro")) or any(sep in value for sep in seps)
 
 
 def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
@@ -231,7 +239,17 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
         return RobotSpec()
     data = as_mapping(value, f)
     check_keys(
-        data, f, ("urdf", "tip", "base", "margin", "allowed_collision_pairs", "self_collision")
+        data,
+        f,
+        (
+            "urdf",
+            "tip",
+            "base",
+            "margin",
+            "allowed_collision_pairs",
+            "self_collision",
+            "package_paths",
+        ),
     )
     urdf: str | Path = DEFAULT_ROBOT
     if data.get("urdf") is not None:
@@ -265,7 +283,16 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
         if data.get("self_collision") is None
         else as_bool(data["self_collision"], "robot.self_collision")
     )
-    return RobotSpec(urdf, tip, base, margin, pairs, self_collision)
+    dirs: list[Path] = []
+    if data.get("package_paths") is not None:
+        fp = "robot.package_paths"
+        for i, item in enumerate(as_list(data["package_paths"], fp, "folders")):
+            d = Path(as_string(item, f"{fp}[{i}]")).expanduser()
+            d = (d if d.is_absolute() else base_dir / d).resolve()
+            if not d.is_dir():
+                fail(f"{fp}[{i}]", f"folder not found: {d}")
+            dirs.append(d)
+    return RobotSpec(urdf, tip, base, margin, pairs, self_collision, tuple(dirs))
 
 
 def _parse_planner(value: Any) -> PlannerSettings:
@@ -380,3 +407,11 @@ def load_scene(path: Path | str) -> Scene:
     if not isinstance(data, Mapping):
         raise SceneError(f"{p}: top level of a scene must be a mapping, got {show_value(data)}")
     return parse_scene(data, p.parent, source=p)
+
+
+def robot_for_scene(scene: Scene) -> Robot:
+    """Load the scene's robot (its URDF or xacro, tip and package paths), placed at its base."""
+    from planner.robot.model import load_robot
+
+    spec = scene.robot
+    return load_robot(spec.urdf, tip=spec.tip, base=spec.base, package_paths=spec.package_paths)

@@ -97,7 +97,7 @@ def plan_page(result: PlanResult) -> str:
 
 def failure_page(scene: Scene, error: NoPlanError, *, robot: Robot | None = None) -> str:
     """The HTML of a failed plan's view: the blocking pose at the failing s, the pair in red."""
-    from planner.app.pipeline import robot_for_scene
+    from planner.app.scene import robot_for_scene
 
     robot = robot or robot_for_scene(scene)
     s = getattr(error, "s", float("nan"))

@@ -2,17 +2,24 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
-from pathlib import Path
+import os
+import sys
+import tempfile
+import threading
+from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from planner.errors import NotSRSError, PlannerError
+from planner.robot.description import Description
 from planner.robot.ik import FloatArray
 
 log = logging.getLogger(__name__)
+_STDERR_LOCK = threading.Lock()
 
 
 class ArmChain(NamedTuple):
@@ -41,31 +48,77 @@ class ArmChain(NamedTuple):
     tip_pose: FloatArray
 
 
-def parse_urdf(path: Path) -> Any:
-    """The full Pinocchio model of a URDF file.
+def parse_urdf(desc: Description) -> Any:
+    """The full Pinocchio model of a checked robot description (`description.read_description`).
 
     Raises:
-        PlannerError: the file does not parse.
+        PlannerError: the text does not parse.
     """
-    try:
-        full = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
-        raise PlannerError(f"urdf: cannot parse {path}: {str(exc).splitlines()[0]}") from exc
+    error: Exception | None = None
+    with quiet_stderr() as said:
+        try:
+            full = pin.buildModelFromXML(desc.xml)
+        except Exception as exc:  # Pinocchio raises plain RuntimeError / ValueError
+            error = exc
+    if error is not None:
+        # urdfdom prints its reason on stderr ("Error: ...", then where): fold it in, one line
+        reason = next((ln.strip() for ln in said() if ln.strip()), "")
+        lines = [ln for ln in str(error).splitlines() if ln.strip()] or [type(error).__name__]
+        raise PlannerError(
+            f"urdf: cannot parse {desc.path}: {lines[0]}" + (f" ({reason})" if reason else "")
+        ) from error
     return full
 
 
-def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
-    """The 7-revolute-joint chain of `full` (parsed from `path`) from the root to `tip`.
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[Callable[[], list[str]]]:
+    """Capture what C++ code (urdfdom, console_bridge) writes to file descriptor 2.
+
+    Yields a function returning the captured lines (after the block). The text is also logged
+    at debug level. Process-wide while the block runs: keep it short.
+    """
+    captured: list[str] = []
+    with _STDERR_LOCK:  # two threads swapping fd 2 at once would lose the real stderr
+        try:
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (OSError, ValueError):  # no real stderr (embedded): nothing to capture
+            yield lambda: captured
+            return
+        with _captured_fd2(saved, captured):
+            yield lambda: captured
+
+
+@contextlib.contextmanager
+def _captured_fd2(saved: int, captured: list[str]) -> Iterator[None]:
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode("utf-8", "replace")
+            captured.extend(text.splitlines())
+            if text.strip():
+                log.debug("the URDF parser said: %s", " | ".join(captured))
+
+
+def arm_chain(full: Any, desc: Description, tip: str | None) -> ArmChain:
+    """The 7-revolute-joint chain of `full` (parsed from `desc`) from the root to `tip`.
 
     Args:
         full: the URDF's full Pinocchio model (`parse_urdf`).
-        path: the URDF file (for messages, and to resolve meshes).
+        desc: the robot description (its text holds the collision geometry).
         tip: frame that follows the path; None: the last body frame fixed to joint 7.
 
     Raises:
         PlannerError: the tip frame is unknown.
-        NotSRSError: the chain to the tip is not 7 revolute joints.
+        NotSRSError: the chain to the tip is not 7 revolute joints (a continuous joint is
+            named as such).
     """
+    path = desc.path
     if tip is None:
         tip_id = _default_tip(full)
         if tip_id is None:
@@ -80,6 +133,13 @@ def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
     chain = _chain_joints(full, tip_id)
     names = [full.names[j] for j in chain]
     non_rev = [full.names[j] for j in chain if not _is_revolute(full.joints[j])]
+    continuous = [full.names[j] for j in chain if _is_continuous(full.joints[j])]
+    if continuous:
+        raise NotSRSError(
+            f"not an SRS arm: joint {', '.join(continuous)} of {path.name} is continuous "
+            "(no position limits); the arm-angle IK needs revolute joints with limits",
+            joints=continuous,
+        )
     if non_rev or len(chain) != 7:
         raise NotSRSError(
             f"not an SRS arm: expected 7 revolute joints from the root to "
@@ -87,14 +147,19 @@ def arm_chain(full: Any, path: Path, tip: str | None) -> ArmChain:
             + (f" (not revolute: {', '.join(non_rev)})" if non_rev else ""),
             joints=non_rev,
         )
-    # package://name/... resolves against every folder above the URDF.
-    package_dirs = [str(p) for p in path.resolve().parents]
+    # Mesh file names are absolute in desc.xml; missing ones were dropped (and are named).
+    package_dirs = [str(p) for p in desc.package_dirs]
+    geom_error = desc.missing_mesh_message()
     try:
-        full_geom = pin.buildGeomFromUrdf(full, str(path), pin.COLLISION, package_dirs=package_dirs)
-        geom_error = ""
-    except Exception as exc:  # a missing mesh must not block the IK
-        full_geom, geom_error = pin.GeometryModel(), str(exc).splitlines()[0]
-        log.warning("no collision geometry for %s: %s", path.name, geom_error)
+        with quiet_stderr():
+            full_geom = pin.buildGeomFromUrdfString(
+                full, desc.xml, pin.COLLISION, package_dirs=package_dirs
+            )
+    except Exception as exc:  # a mesh that does not load must not block the IK
+        lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
+        full_geom, geom_error = pin.GeometryModel(), lines[0]
+    if geom_error:
+        log.warning("%s: %s", path.name, geom_error)
     lock = [j for j in range(1, full.njoints) if j not in chain]
     if lock:
         model, geom = pin.buildReducedModel(full, full_geom, lock, pin.neutral(full))
@@ -142,6 +207,15 @@ def _is_revolute(jm: Any) -> bool:
     return name.startswith("JointModelR") and not name.startswith("JointModelRUB") and jm.nq == 1
 
 
+def _turns(jm: Any) -> bool:
+    """Revolute or continuous (a continuous joint in the chain is refused by name later)."""
+    return _is_revolute(jm) or _is_continuous(jm)
+
+
+def _is_continuous(jm: Any) -> bool:
+    return bool(jm.shortname().startswith("JointModelRUB"))
+
+
 def _default_tip(model: Any) -> int | None:
     """The last body frame attached to the 7th revolute joint of a chain, if any."""
     best = None
@@ -149,6 +223,6 @@ def _default_tip(model: Any) -> int | None:
         if fr.type != pin.BODY or fr.parentJoint == 0:
             continue
         chain = _chain_joints(model, fid)
-        if len(chain) == 7 and all(_is_revolute(model.joints[j]) for j in chain):
+        if len(chain) == 7 and all(_turns(model.joints[j]) for j in chain):
             best = fid
     return best
