@@ -49,6 +49,7 @@ from pathlib import Path
 from bench.jobs import run_jobs
 from bench.machine import environment
 from bench.metrics import ALWAYS_NUMERIC, COLUMNS, SUCCESS_NUMERIC, summarize
+from bench.mplib_peer import prepare_peers
 from bench.plots import write_plots
 from bench.report import sort_rows, write_csv, write_markdown
 from bench.runners import clear_contexts, quiet_logging, restore_logging, task_context
@@ -99,6 +100,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress output")
     p.add_argument("--verbose", action="store_true", help="show library warnings")
+    p.add_argument(
+        "--peers",
+        default="mplib",
+        help="peer planners run in environments of their own: mplib (default) or none",
+    )
+    p.add_argument(
+        "--mplib-venv",
+        type=Path,
+        default=None,
+        help="the mplib venv (default $PLANNER_BENCH_MPLIB_VENV or "
+        "~/.cache/planner-bench/mplib-venv; made on first use)",
+    )
     return p
 
 
@@ -132,6 +145,14 @@ def _main(args: argparse.Namespace) -> int:
             seeds=args.seeds,
             tasks=args.tasks.split(",") if args.tasks else None,
             methods=args.methods.split(",") if args.methods else None,
+        )
+        suite, jobs = prepare_peers(
+            suite,
+            jobs,
+            args.peers,
+            args.mplib_venv,
+            lambda m: print(m, file=sys.stderr),
+            keep=args.workers <= 1,
         )
         if not jobs:
             raise suite_error("--methods", "no job left to run")

@@ -25,8 +25,8 @@ baselines:
   greedy: {jump_threshold: 0.3, start_attempts: 5, step_m: 0.01, step_rad: 0.05}
 
 methods:
-  path: [armangle, ladder, greedy]
-  reach: [armangle+RRTConnect, numik+RRTConnect, numik+BKPIECE1, numik-random+RRTConnect]
+  path: [armangle, ladder, greedy, mplib-screw]
+  reach: [armangle+RRTConnect, numik+RRTConnect, numik+BKPIECE1, numik-random+RRTConnect, mplib]
 
 tasks:
   # ---------------------------------------------------------------- path tasks
@@ -65,3 +65,4 @@ tasks:
 quick:                     # --quick: CI-sized (every task once, about half a minute on 2 cores)
   seeds: 1
   time_limit: 2.0
+  peer_tasks: [fig27_line, tabletop_reach]  # the peers (mplib) run on these tasks only

@@ -336,6 +336,15 @@ def _reach_runner(goal: str, planner: str) -> Callable[[TaskContext, Suite, int]
     return run
 
 
+def _peer_runner(method: str) -> Callable[[TaskContext, Suite, int], Outcome]:
+    def run(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
+        from bench.mplib_runners import MPLIB_RUNNERS  # imported late: it imports this module
+
+        return MPLIB_RUNNERS[method](ctx, suite, seed)
+
+    return run
+
+
 RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
     "armangle": run_armangle_path,
     "ladder": run_ladder,
@@ -344,6 +353,8 @@ RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
     "numik+RRTConnect": _reach_runner("numik", "RRTConnect"),
     "numik+BKPIECE1": _reach_runner("numik", "BKPIECE1"),
     "numik-random+RRTConnect": _reach_runner("numik-random", "RRTConnect"),
+    "mplib-screw": _peer_runner("mplib-screw"),
+    "mplib": _peer_runner("mplib"),
 }
 
 

@@ -12,14 +12,18 @@ import yaml
 
 from planner.errors import SceneError
 
-PATH_METHODS = ("armangle", "ladder", "greedy")
+PATH_METHODS = ("armangle", "ladder", "greedy", "mplib-screw")
 
 REACH_METHODS = (
     "armangle+RRTConnect",
     "numik+RRTConnect",
     "numik+BKPIECE1",
     "numik-random+RRTConnect",
+    "mplib",
 )
+
+#: Methods run by a peer planner in an environment of its own (``--peers``), by peer.
+PEER_METHODS = {"mplib": ("mplib-screw", "mplib")}
 
 DEFAULT_SUITE = ("configs", "benchmarks", "default.yaml")
 
@@ -197,10 +201,11 @@ def load_suite(path: Path) -> Suite:
         )
     quick = data.get("quick")
     if quick is not None:
-        quick = _keys(quick, "quick", ("tasks", "seeds", "time_limit"))
-        for name in quick.get("tasks", []):
-            if not any(t.name == name for t in tasks):
-                raise suite_error("quick.tasks", f"unknown task {name!r}")
+        quick = _keys(quick, "quick", ("tasks", "seeds", "time_limit", "peer_tasks"))
+        for key in ("tasks", "peer_tasks"):
+            for name in quick.get(key, []):
+                if not any(t.name == name for t in tasks):
+                    raise suite_error(f"quick.{key}", f"unknown task {name!r}")
     return Suite(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")).strip(),
@@ -315,4 +320,9 @@ def select(
         for t in suite.tasks
         for m in (suite.path_methods if t.kind == "path" else suite.reach_methods)
     ]
+    if quick and suite.quick and "peer_tasks" in suite.quick:
+        # --quick runs the peers' methods only on these tasks (a peer starts slowly)
+        peer = {m for ms in PEER_METHODS.values() for m in ms}
+        keep = set(suite.quick["peer_tasks"])
+        jobs = [j for j in jobs if j[1] not in peer or j[0] in keep]
     return suite, jobs
