@@ -221,6 +221,25 @@ def _nearest_s(path: Any, T: FloatArray, a: float, b: float, settings: ScrewSett
     return float(res.x) if res.fun <= cost(grid[k : k + 1])[0] else float(grid[k])
 
 
+def _why_screw_stopped(ctx: TaskContext, answer: dict[str, Any]) -> str:
+    """ " (in collision: pairs; true clearance d mm)", or the joint limits / a stalled step."""
+    blocked = [str(b) for b in answer.get("blocked_by") or []]
+    try:
+        q = np.asarray(answer.get("q_fail"), dtype=float).reshape(7)
+    except (TypeError, ValueError):
+        return f" (in collision: {', '.join(blocked)})" if blocked else ""
+    if not np.all(np.isfinite(q)):
+        return ""
+    if blocked:
+        c = ctx.collision.clearance_q(q[None])
+        d = float(np.min(c.obstacle_distance)) if len(c.distance) else float("inf")
+        return f" (in collision: {', '.join(blocked)}; coal clearance there {1e3 * d:.1f} mm)"
+    lo, hi = ctx.robot.lower, ctx.robot.upper
+    if np.any(q < lo - 1e-3) or np.any(q > hi + 1e-3):
+        return " (a joint beyond its limit)"
+    return " (no collision, in the limits: mplib stops when a step moves the tool by < 1e-4)"
+
+
 def screw_outcome(
     ctx: TaskContext,
     answer: dict[str, Any],
@@ -244,7 +263,7 @@ def screw_outcome(
         k = int(answer.get("reached", 0))
         out.reason = (
             f"mplib: {answer.get('status', 'no status')} on the screw toward s = "
-            f"{goals_s[min(k + 1, n_goals)]:.3f}"
+            f"{goals_s[min(k + 1, n_goals)]:.3f}" + _why_screw_stopped(ctx, answer)
         )
         return out
     q = _path_array(answer)

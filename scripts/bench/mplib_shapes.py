@@ -1,26 +1,29 @@
-"""The scene's obstacles for mplib: FCL shape specs grown by the clearance margin (JSON-ready).
+"""The scene's obstacles for mplib: FCL shapes of each obstacle grown by the margin (JSON-ready).
 
 mplib's collision checks are binary (FCL ``collide``): it has no clearance margin. The nearest a
 peer can come to the project's rule (every obstacle at least ``margin`` away) is to plan among
-obstacles grown by the margin, i.e. shapes that contain each obstacle's Minkowski sum with a
-ball of radius ``margin``:
+the obstacles grown by the margin: each obstacle's Minkowski sum with a ball of radius
+``margin``, built as a union of FCL primitives:
 
-- sphere and capsule: radius + margin (exactly the Minkowski sum);
-- cylinder: radius + margin, length + 2 margin (contains it; the rims are not rounded);
-- box: every side + 2 margin (contains it; the edges and corners are not rounded, so up to
-  (√3 - 1) margin more is taken there);
-- mesh: one convex piece per triangle, the hull of the triangle's corners moved by
-  margin x (±1, ±1, ±1) (the triangle's Minkowski sum with a cube, which contains the ball);
-  with a zero margin, the mesh itself (an FCL BVH model).
+- sphere, capsule: radius + margin (exact);
+- box: three boxes, each grown by 2 margin along one axis, and a capsule of radius margin
+  along each of the 12 edges (exact: the capsules' caps are the rounded corners);
+- mesh: per triangle, the prism of the triangle moved by ± margin along its normal, and a
+  capsule of radius margin along each (distinct) edge (exact);
+- cylinder: the cylinder with radius + margin, the cylinder with length + 2 margin, and each
+  rim's rounded edge as ``RIM_SEGMENTS`` capsules along a polygon inscribed in the rim, their
+  radius margin + the polygon's sagitta (contains the exact sum, at most that sagitta more:
+  0.5 mm for the 6 cm pillar);
+- a zero margin: the obstacle itself (a mesh as an FCL BVH model).
 
-The grown shapes are conservative (they never let mplib pass closer than the margin at the
-configurations it checks); the project's own check of every mplib result, with coal and the
-true margin, stays the judge (`bench.mplib_runners`).
+The project's own check of every mplib result, with coal and the true margin, stays the judge
+(`bench.mplib_runners`).
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -29,32 +32,17 @@ from numpy.typing import NDArray
 
 from planner.errors import InputError
 
-__all__ = ["CUBE_CORNERS", "grown_shapes", "grown_triangle"]
+__all__ = ["RIM_SEGMENTS", "grown_shapes", "outward_hull"]
 
-#: The eight corners of the cube [-1, 1]^3.
-CUBE_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+#: Capsules per rim of a grown cylinder.
+RIM_SEGMENTS = 24
 
 
-def grown_triangle(
-    corners: NDArray[np.float64], margin: float
-) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
-    """The convex hull of a triangle's Minkowski sum with the cube of half side `margin`.
-
-    Args:
-        corners: (3, 3) triangle corners [m].
-        margin: half side of the cube [m], >= 0.
-
-    Returns:
-        (vertices (V, 3), faces (F, 3)): the hull's vertices and its triangles, each wound
-        counter-clockwise seen from outside (outward normals, as FCL's Convex expects).
-    """
+def outward_hull(points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """The convex hull of points: (vertices (V, 3), triangles (F, 3) wound outward)."""
     from scipy.spatial import ConvexHull
 
-    pts = (np.asarray(corners, dtype=float)[:, None, :] + margin * CUBE_CORNERS[None]).reshape(
-        -1, 3
-    )
-    if margin == 0.0:
-        raise InputError("grown_triangle: a zero margin leaves a flat triangle, not a solid")
+    pts = np.asarray(points, dtype=float)
     hull = ConvexHull(pts)
     used = np.unique(hull.simplices)
     index = -np.ones(len(pts), dtype=int)
@@ -68,17 +56,107 @@ def grown_triangle(
     return vertices, faces.astype(np.int32)
 
 
+def _frame(centre: NDArray[np.float64], axis: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A 4x4 pose at centre whose z axis is along axis (a unit vector)."""
+    z = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = centre
+    return T
+
+
+def _edge_capsule(
+    pose: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64], radius: float
+) -> dict[str, Any]:
+    """A capsule of `radius` around the segment a-b (obstacle-local points) in world specs."""
+    local = _frame((a + b) / 2, b - a)
+    return {
+        "type": "capsule",
+        "pose": (pose @ local).tolist(),
+        "radius": radius,
+        "length": float(np.linalg.norm(b - a)),
+    }
+
+
+def _grown_box(pose: NDArray[np.float64], size: NDArray[np.float64], m: float) -> list[dict]:
+    out: list[dict[str, Any]] = []
+    for k in range(3):
+        grown = size.copy()
+        grown[k] += 2 * m
+        out.append({"type": "box", "pose": pose.tolist(), "size": grown.tolist()})
+    corners = np.array(list(itertools.product((-0.5, 0.5), repeat=3))) * size
+    for i, j in itertools.combinations(range(8), 2):
+        if np.count_nonzero(corners[i] != corners[j]) == 1:  # the 12 edges
+            out.append(_edge_capsule(pose, corners[i], corners[j], m))
+    return out
+
+
+def _grown_cylinder(pose: NDArray[np.float64], r: float, length: float, m: float) -> list[dict]:
+    out: list[dict[str, Any]] = [
+        {"type": "cylinder", "pose": pose.tolist(), "radius": r + m, "length": length},
+        {"type": "cylinder", "pose": pose.tolist(), "radius": r, "length": length + 2 * m},
+    ]
+    n = RIM_SEGMENTS
+    sagitta = r * (1.0 - math.cos(math.pi / n))
+    angles = 2 * math.pi * np.arange(n + 1) / n
+    for z in (-length / 2, length / 2):
+        ring = np.column_stack([r * np.cos(angles), r * np.sin(angles), np.full(n + 1, z)])
+        for a, b in itertools.pairwise(ring):
+            out.append(_edge_capsule(pose, a, b, m + sagitta))
+    return out
+
+
+def _grown_mesh(
+    pose: NDArray[np.float64], vertices: NDArray[np.float64], faces: NDArray[np.int64], m: float
+) -> list[dict]:
+    out: list[dict[str, Any]] = []
+    edges: set[tuple[int, int]] = set()
+    for tri in faces:
+        p = vertices[tri]
+        normal = np.cross(p[1] - p[0], p[2] - p[0])
+        area2 = float(np.linalg.norm(normal))
+        if area2 > 1e-12:
+            n = normal / area2
+            v, f = outward_hull(np.vstack([p + m * n, p - m * n]))
+            out.append(
+                {
+                    "type": "convex",
+                    "pose": pose.tolist(),
+                    "vertices": v.tolist(),
+                    "faces": f.tolist(),
+                }
+            )
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            edges.add((min(tri[i], tri[j]), max(tri[i], tri[j])))
+    for i, j in sorted(edges):
+        if np.linalg.norm(vertices[j] - vertices[i]) > 0.0:
+            out.append(_edge_capsule(pose, vertices[i], vertices[j], m))
+        else:
+            out.append(
+                {
+                    "type": "sphere",
+                    "pose": (pose @ _frame(vertices[i], np.ones(3))).tolist(),
+                    "radius": m,
+                }
+            )
+    return out
+
+
 def grown_shapes(obstacles: Sequence[Any], margin: float) -> list[dict[str, Any]]:
-    """JSON-ready FCL shape specs of the scene's obstacles, grown by `margin`.
+    """JSON-ready FCL shape specs whose union is the scene's obstacles grown by `margin`.
 
     Args:
         obstacles: the scene's `planner.sets.obstacles.Obstacle` objects.
         margin: the scene's obstacle clearance margin [m], >= 0.
 
     Returns:
-        One dict per FCL shape: ``name``, ``type`` (box, sphere, cylinder, capsule, convex,
-        mesh), ``pose`` (4x4 world pose of the shape's frame, as nested lists) and its
-        dimensions (``size``; ``radius``; ``radius, length``; ``vertices, faces``) [m].
+        Dicts with ``name`` (the obstacle's), ``type`` (box, sphere, cylinder, capsule, convex,
+        mesh), ``pose`` (4x4 world pose of the shape's frame, nested lists; cylinders and
+        capsules along their local z) and the dimensions (``size``; ``radius``; ``radius,
+        length``; ``vertices, faces``) [m].
 
     Raises:
         InputError: a negative margin or an obstacle type this mapping does not know.
@@ -88,38 +166,44 @@ def grown_shapes(obstacles: Sequence[Any], margin: float) -> list[dict[str, Any]
         raise InputError(f"margin: expected a clearance >= 0 m, got {margin!r}")
     out: list[dict[str, Any]] = []
     for ob in obstacles:
-        base = {"name": ob.name, "pose": np.asarray(ob.pose, dtype=float).tolist()}
+        pose = np.asarray(ob.pose, dtype=float)
         if ob.type == "box":
-            out.append(dict(base, type="box", size=[float(v) + 2 * m for v in ob.size]))
-        elif ob.type == "sphere":
-            out.append(dict(base, type="sphere", radius=float(ob.radius) + m))
-        elif ob.type == "cylinder":
-            out.append(
-                dict(
-                    base,
-                    type="cylinder",
-                    radius=float(ob.radius) + m,
-                    length=float(ob.length) + 2 * m,
-                )
+            size = np.asarray(ob.size, dtype=float)
+            specs = (
+                _grown_box(pose, size, m)
+                if m > 0
+                else [{"type": "box", "pose": pose.tolist(), "size": size.tolist()}]
             )
-        elif ob.type == "capsule":
-            out.append(
-                dict(base, type="capsule", radius=float(ob.radius) + m, length=float(ob.length))
+        elif ob.type in ("sphere", "capsule"):
+            specs = [{"type": ob.type, "pose": pose.tolist(), "radius": float(ob.radius) + m}]
+            if ob.type == "capsule":
+                specs[0]["length"] = float(ob.length)
+        elif ob.type == "cylinder":
+            r, length = float(ob.radius), float(ob.length)
+            specs = (
+                _grown_cylinder(pose, r, length, m)
+                if m > 0
+                else [{"type": "cylinder", "pose": pose.tolist(), "radius": r, "length": length}]
             )
         elif ob.type == "mesh":
             vertices = np.asarray(ob.vertices, dtype=float)
             faces = np.asarray(ob.faces, dtype=int)
-            if m == 0.0:  # nothing to grow: the mesh itself
-                out.append(
-                    dict(base, type="mesh", vertices=vertices.tolist(), faces=faces.tolist())
-                )
-                continue
-            for tri in faces:
-                v, f = grown_triangle(vertices[tri], m)
-                out.append(dict(base, type="convex", vertices=v.tolist(), faces=f.tolist()))
+            specs = (
+                _grown_mesh(pose, vertices, faces, m)
+                if m > 0
+                else [
+                    {
+                        "type": "mesh",
+                        "pose": pose.tolist(),
+                        "vertices": vertices.tolist(),
+                        "faces": faces.tolist(),
+                    }
+                ]
+            )
         else:
             raise InputError(
                 f"obstacle {ob.name!r}: type {ob.type!r} has no FCL shape here "
                 "(expected box, sphere, cylinder, capsule or mesh)"
             )
+        out += [dict(spec, name=ob.name) for spec in specs]
     return out

@@ -22,7 +22,9 @@ Requests (``op``) and answers:
 ``plan_screw``: ``key, q_start, goals (list of 4x4 world), seed, qpos_step``
     ``Planner.plan_screw`` to each goal in turn, each from where the previous one ended ->
     ``{ok, success, status, time_s, path, reached, segments, ik_solves, collision_checks}``
-    (``reached``: goals reached; ``segments``: waypoints each call added to ``path``).
+    (``reached``: goals reached; ``segments``: waypoints each call added to ``path``;
+    ``blocked_by``: the link / object pairs in collision at the step that failed, if any;
+    ``q_fail``: that step's configuration).
 ``collisions``: ``key, q``
     -> ``{ok, pairs}``: the robot links and objects mplib finds in collision at q.
 ``quit``
@@ -201,6 +203,8 @@ def _plan_screw(req: dict[str, Any]) -> dict[str, Any]:
     status = "Success"
     dt = 0.0
     segments = []
+    blocked: list[str] = []
+    q_fail: list[float] = []
     ik0, checks0 = planner.work()
     for T in req["goals"]:
         planner.last_path = None
@@ -209,6 +213,10 @@ def _plan_screw(req: dict[str, Any]) -> dict[str, Any]:
         dt += time.perf_counter() - t0
         if res["status"] != "Success" or planner.last_path is None:
             status = str(res["status"])
+            # the world still holds the failing step's configuration: what does it hit?
+            hits = planner.planning_world._target.check_collision()
+            blocked = sorted({f"{c.link_name1} / {c.object_name2 or c.link_name2}" for c in hits})
+            q_fail = np.asarray(planner.robot.get_qpos(), dtype=float)[:7].tolist()
             break
         seg = planner.last_path
         path.extend(seg[1:])
@@ -225,6 +233,8 @@ def _plan_screw(req: dict[str, Any]) -> dict[str, Any]:
         "path": np.asarray(path).tolist(),
         "reached": reached,
         "segments": segments,
+        "blocked_by": blocked,
+        "q_fail": q_fail,
         "ik_solves": ik1 - ik0,
         "collision_checks": checks1 - checks0,
     }

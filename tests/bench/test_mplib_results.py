@@ -241,6 +241,6 @@ def test_scene_request_is_json_and_names_the_robot() -> None:
     req = json.loads(json.dumps(scene_request(ctx)))
     assert req["urdf"].endswith("iiwa14.urdf") and req["srdf"].endswith("iiwa14.srdf")
     assert req["move_group"] == "iiwa_link_ee"
-    assert len(req["shapes"]) == len(ctx.scene.obstacles)
-    table = next(s for s in req["shapes"] if s["name"] == "table")
-    assert table["size"] == pytest.approx([1.0 + 0.04, 1.4 + 0.04, 0.04 + 0.04])
+    assert {s["name"] for s in req["shapes"]} == {o.name for o in ctx.scene.obstacles}
+    table = [s["size"] for s in req["shapes"] if s["name"] == "table" and s["type"] == "box"]
+    assert table == pytest.approx([[1.04, 1.4, 0.04], [1.0, 1.44, 0.04], [1.0, 1.4, 0.08]])

@@ -1,8 +1,10 @@
-"""bench.mplib_shapes: the obstacles grown by the margin contain every point within the margin.
+"""bench.mplib_shapes: each grown obstacle is the set of points within the margin of it.
 
 Oracle: coal's distance from a point (a tiny sphere) to the original obstacle; membership in
-the grown shape is decided from its plain geometry (box / sphere / cylinder / capsule extents,
-the convex pieces' outward face planes).
+the union of FCL shapes is decided from their plain geometry (box / sphere / cylinder / capsule
+extents, the convex pieces' outward face planes). Every point within the margin must be in
+the union, and every point of the union within the margin (cylinders: plus the rim polygon's
+sagitta).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import math
 import coal
 import numpy as np
 import pytest
-from bench.mplib_shapes import grown_shapes, grown_triangle
+from bench.mplib_shapes import RIM_SEGMENTS, grown_shapes, outward_hull
 
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError
@@ -82,34 +84,33 @@ def _samples(ob: Obstacle, rng: np.random.Generator, n: int = 3000) -> np.ndarra
     return local @ ob.pose[:3, :3].T + ob.pose[:3, 3]
 
 
+def _in_union(shapes: list[dict], points: np.ndarray) -> np.ndarray:
+    return np.any([_inside(sh, points) for sh in shapes], axis=0)
+
+
 @pytest.mark.parametrize("ob", OBSTACLES, ids=lambda o: o.type)
-def test_grown_shapes_contain_every_point_within_the_margin(ob: Obstacle) -> None:
+def test_grown_shapes_are_the_points_within_the_margin(ob: Obstacle) -> None:
     rng = np.random.default_rng(7)
     shapes = grown_shapes([ob], MARGIN)
-    assert len(shapes) == 1
+    assert {s["name"] for s in shapes} == {ob.name}
     pts = _samples(ob, rng)
     d = _distance(ob, pts)
     near = d <= MARGIN
     assert near.sum() > 100 and (~near).sum() > 100  # both kinds were sampled
-    inside = _inside(shapes[0], pts)
+    inside = _in_union(shapes, pts)
     assert np.all(inside[near]), pts[near & ~inside][:3]
-    # and they are not much bigger: nothing farther than sqrt(3) margin is inside
-    assert not np.any(inside & (d > math.sqrt(3) * MARGIN + 1e-9))
+    extra = ob.radius * (1 - math.cos(math.pi / RIM_SEGMENTS)) if ob.type == "cylinder" else 0.0
+    assert np.all(d[inside] <= MARGIN + extra + 1e-7), np.max(d[inside])
 
 
-def test_exact_growths_are_exact() -> None:
-    """Spheres and capsules grow exactly: every point in the grown shape is within the margin."""
-    rng = np.random.default_rng(3)
-    for ob in OBSTACLES[1], OBSTACLES[3]:
-        shape = grown_shapes([ob], MARGIN)[0]
-        pts = _samples(ob, rng)
-        inside = _inside(shape, pts)
-        assert inside.sum() > 100
-        assert np.all(_distance(ob, pts[inside]) <= MARGIN + 1e-7)
+def test_a_zero_margin_keeps_the_obstacle() -> None:
+    shapes = grown_shapes(OBSTACLES, 0.0)
+    assert [s["type"] for s in shapes] == ["box", "sphere", "cylinder", "capsule", "mesh"]
+    assert shapes[0]["size"] == pytest.approx([0.3, 0.1, 0.2])
 
 
-def test_grown_triangle_faces_point_outward() -> None:
-    v, f = grown_triangle(TRIANGLE, MARGIN)
+def test_outward_hull_is_closed_and_faces_outward() -> None:
+    v, f = outward_hull(np.vstack([TRIANGLE, TRIANGLE + [0.0, 0.0, 0.05]]))
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     normals = np.cross(b - a, c - a)
     assert np.all(np.einsum("ij,ij->i", normals, a - v.mean(axis=0)) > 0)
@@ -126,8 +127,8 @@ def test_mesh_obstacles_and_bad_input() -> None:
     scene = load_scene(REPO / "configs" / "scenes" / "mesh_bin.yaml")
     shapes = grown_shapes(scene.obstacles, 0.01)
     n_tri = sum(len(o.faces) for o in scene.obstacles if o.type == "mesh")
-    assert sum(s["type"] == "convex" for s in shapes) == n_tri > 0
-    assert [s["type"] for s in shapes if s["name"] == "floor"] == ["box"]
+    assert sum(s["type"] == "convex" for s in shapes) == n_tri > 0  # one prism per triangle
+    assert [s["type"] for s in shapes if s["name"] == "floor"] == ["box"] * 3 + ["capsule"] * 12
     flat = grown_shapes(scene.obstacles, 0.0)  # no margin: the mesh itself
     assert [s["type"] for s in flat if s["name"] == "bin"] == ["mesh"]
     with pytest.raises(InputError, match="margin"):
