@@ -243,4 +243,4 @@ def test_scene_request_is_json_and_names_the_robot() -> None:
     assert req["move_group"] == "iiwa_link_ee"
     assert {s["name"] for s in req["shapes"]} == {o.name for o in ctx.scene.obstacles}
     table = [s["size"] for s in req["shapes"] if s["name"] == "table" and s["type"] == "box"]
-    assert table == pytest.approx([[1.04, 1.4, 0.04], [1.0, 1.44, 0.04], [1.0, 1.4, 0.08]])
+    assert np.allclose(table, [[1.04, 1.4, 0.04], [1.0, 1.44, 0.04], [1.0, 1.4, 0.08]])
