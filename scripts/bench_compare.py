@@ -11,12 +11,21 @@ path tasks (follow the scene's Cartesian tool path)
     armangle               ``planner.app.pipeline.plan_scene``: feasible (s, Ψ) maps + OMPL search
     ladder                 sampled numerical-IK solutions per waypoint + DP (Descartes-style)
     greedy                 greedy seeded numerical IK with a jump threshold (computeCartesianPath)
+    mplib-screw            mplib's plan_screw (C++ peer) chained along the path
 reach tasks (move from a start configuration to a goal pose among obstacles)
     armangle+RRTConnect    goal from the exact feasible Ψ set, approach by 7-D RRTConnect
     numik+RRTConnect       goal by numerical IK seeded with the start, rejection loop; RRTConnect
     numik+BKPIECE1         the same goal loop; BKPIECE1
     numik-random+RRTConnect  numerical IK from random starts only (the paper's conventional
                            method), rejection loop; RRTConnect
+    mplib                  mplib's plan_pose (C++ peer: its IK, OMPL RRTConnect, FCL)
+
+The mplib methods run in a venv of their own (mplib pins numpy < 2), made on first use at
+--mplib-venv, $PLANNER_BENCH_MPLIB_VENV or ~/.cache/planner-bench/mplib-venv (pip install mplib,
+2-3 min once), through a JSON-lines worker (bench/mplib_worker.py); mplib plans among the
+obstacles grown by the margin (it has none) and every result it returns is checked by the
+project (joint limits, tool on the path, then the trajectory checks below) before it counts.
+`--peers none` leaves them out with a one-line notice.
 
 Adjustments (the paper's section VI count) are solve-and-judge operations: numerical-IK attempts
 + exact feasible-set computations + configurations collision-checked (for armangle on path
@@ -30,6 +39,7 @@ distance queries behind all of them, the final trajectory check included.
 Run:
     python scripts/bench_compare.py [SUITE.yaml] [--quick] [--workers N] [--out DIR]
         [--seeds N] [--tasks a,b] [--methods a,b] [--no-plots] [--no-progress]
+        [--peers mplib|none] [--mplib-venv DIR]
 
 Writes DIR/results.csv (one row per method x task x seed), DIR/results.md (tables, the command,
 the machine), DIR/*.png (success, planning time, adjustments, tool deviation) and

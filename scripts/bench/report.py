@@ -235,6 +235,7 @@ def write_markdown(
         "configuration, `numik-random` does not.",
         f"- ladder: {_params('LadderParams', b.ladder)}.",
         f"- greedy: {_params('GreedyParams', b.greedy)}.",
+        *_mplib_params(suite),
         "",
     ]
     path.write_text("\n".join(parts))
@@ -249,3 +250,25 @@ def _params(cls_name: str, overrides: dict[str, Any]) -> str:
     classes = {"LadderParams": LadderParams, "GreedyParams": GreedyParams}
     p = asdict(classes[cls_name](**overrides))
     return ", ".join(f"{k} {v}" for k, v in p.items())
+
+
+def _mplib_params(suite: Suite) -> list[str]:
+    """The mplib methods' parameters (when they ran)."""
+    if "mplib" not in suite.reach_methods and "mplib-screw" not in suite.path_methods:
+        return []
+    from bench.mplib_runners import SCREW
+    from bench.mplib_venv import MPLIB_VERSION
+
+    rng = suite.baselines.ompl_range
+    return [
+        f"- mplib {MPLIB_VERSION} (its own venv, FCL collision checks, no clearance margin): "
+        "the obstacles grown by the scene's margin (`bench.mplib_shapes`); its joint paths are "
+        "checked by the project (limits, tool on the path) and timed and verified like every "
+        "other method's. `mplib`: plan_pose from the start (its IK: 20 attempts; RRTConnect, "
+        f"range {rng if rng is not None else 0.1} rad, {suite.time_limit:g} s). `mplib-screw`: "
+        f"plan_screw (qpos_step {SCREW.qpos_step} rad) chained through path poses at most "
+        f"{SCREW.step_m} m / {SCREW.step_rad} rad apart, from the project's start at the first "
+        f"pose; the tool within {1e3 * SCREW.tol_m:g} mm / {SCREW.tol_rad} rad of the path at "
+        "every mplib waypoint. Its counts: mplib's IK attempts and the collision checks made "
+        "from Python (OMPL's own state checks are not visible)."
+    ]
