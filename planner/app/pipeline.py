@@ -15,7 +15,8 @@ from planner.app.outputs import write_outputs
 from planner.app.scene import Scene
 from planner.errors import SceneError
 from planner.planning.feasibility import FeasibilityMap, Progress
-from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, follow_path
+from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, follow_path, objective_json
+from planner.planning.objective import Objective
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import SearchSettings
 from planner.planning.verify import verify_trajectory
@@ -64,6 +65,7 @@ class PlanResult:
     min_clearance_m: float
     max_path_error: tuple[float, float]
     files: dict[str, str] = field(default_factory=dict)
+    objective: dict[str, Any] = field(default_factory=dict)
 
     @property
     def planning_time_s(self) -> float:
@@ -92,6 +94,7 @@ class PlanResult:
             "samples": int(self.trajectory.t.size),
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
             "planner": self.psi_path.planner_name,
+            "objective": self.objective,
         }
 
     def report(self) -> str:
@@ -169,6 +172,8 @@ def plan_scene(
         gcs=gcs,
         start_psi=scene.task.start_psi,
         progress=progress,
+        objective=Objective(*scene.planner.objective),
+        joint_margin=scene.limits.joint_margin,
     )
 
     # toppra along the joint path from the exact IK.
@@ -214,6 +219,7 @@ def plan_scene(
         },
         min_clearance_m=min_clear,
         max_path_error=path_err,
+        objective=objective_json(follow),
     )
     if out_dir is not None:
         write_outputs(result, Path(out_dir), plots=plots)

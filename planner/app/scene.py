@@ -171,6 +171,8 @@ class PlannerSettings:
         seed: random seed (>= 0).
         max_dpsi_ds: largest allowed |dΨ/ds| [rad per unit s].
         s_resolution: step in ``s`` for feasibility maps and motion checks.
+        objective: ``(type, joint_scale [rad], clearance_scale [m])``; type ``margin`` or
+            ``length`` (planner.planning.objective.Objective).
     """
 
     time_limit: float = 5.0
@@ -178,6 +180,7 @@ class PlannerSettings:
     seed: int = 0
     max_dpsi_ds: float = 20.0
     s_resolution: float = 0.01
+    objective: tuple[str, float, float] = ("margin", 0.1, 0.02)
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,11 +191,13 @@ class LimitSettings:
         velocity_scale: fraction of the URDF joint velocity limits, in (0, 1].
         acceleration: joint acceleration limits [rad/s^2], one per joint.
         control_rate: trajectory sampling rate [Hz].
+        joint_margin: keep every joint this far inside its limits [rad] (hard constraint).
     """
 
     velocity_scale: float = 1.0
     acceleration: tuple[float, ...] = DEFAULT_ACCELERATION
     control_rate: float = 100.0
+    joint_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -318,7 +323,9 @@ def _parse_planner(value: Any) -> PlannerSettings:
     if value is None:
         return PlannerSettings()
     data = as_mapping(value, f)
-    check_keys(data, f, ("time_limit", "algorithm", "seed", "max_dpsi_ds", "s_resolution"))
+    check_keys(
+        data, f, ("time_limit", "algorithm", "seed", "max_dpsi_ds", "s_resolution", "objective")
+    )
     kw: dict[str, Any] = {}
     if data.get("time_limit") is not None:
         kw["time_limit"] = as_number(data["time_limit"], "planner.time_limit", gt=0.0)
@@ -336,7 +343,25 @@ def _parse_planner(value: Any) -> PlannerSettings:
         kw["max_dpsi_ds"] = as_number(data["max_dpsi_ds"], "planner.max_dpsi_ds", gt=0.0)
     if data.get("s_resolution") is not None:
         kw["s_resolution"] = as_number(data["s_resolution"], "planner.s_resolution", gt=0.0, le=1.0)
+    if data.get("objective") is not None:
+        kw["objective"] = _parse_objective(data["objective"])
     return PlannerSettings(**kw)
+
+
+def _parse_objective(value: Any) -> tuple[str, float, float]:
+    f = "planner.objective"
+    data = as_mapping(value, f)
+    check_keys(data, f, ("type", "joint_scale", "clearance_scale"))
+    kind = "margin" if data.get("type") is None else as_string(data["type"], f"{f}.type")
+    if kind not in ("margin", "length"):
+        fail(f"{f}.type", f"expected 'margin' or 'length', got {kind!r}")
+    js = data.get("joint_scale")
+    cs = data.get("clearance_scale")
+    return (
+        kind,
+        0.1 if js is None else as_number(js, f"{f}.joint_scale", gt=0.0),
+        0.02 if cs is None else as_number(cs, f"{f}.clearance_scale", gt=0.0),
+    )
 
 
 def _parse_limits(value: Any) -> LimitSettings:
@@ -344,7 +369,7 @@ def _parse_limits(value: Any) -> LimitSettings:
     if value is None:
         return LimitSettings()
     data = as_mapping(value, f)
-    check_keys(data, f, ("velocity_scale", "acceleration", "control_rate"))
+    check_keys(data, f, ("velocity_scale", "acceleration", "control_rate", "joint_margin"))
     kw: dict[str, Any] = {}
     if data.get("velocity_scale") is not None:
         kw["velocity_scale"] = as_number(
@@ -355,6 +380,8 @@ def _parse_limits(value: Any) -> LimitSettings:
         kw["acceleration"] = tuple(float(x) for x in acc)
     if data.get("control_rate") is not None:
         kw["control_rate"] = as_number(data["control_rate"], "limits.control_rate", gt=0.0)
+    if data.get("joint_margin") is not None:
+        kw["joint_margin"] = as_number(data["joint_margin"], "limits.joint_margin", ge=0.0)
     return LimitSettings(**kw)
 
 

@@ -103,6 +103,38 @@ class FeasibilityMap:
         """Exact validity of one state (s, Ψ)."""
         return bool(self.is_valid_batch([s], [psi])[0])
 
+    # ----------------------------------------------------------------- refinement
+    def with_slices(self, s_new: ArrayLike) -> FeasibilityMap:
+        """This map with F(s) computed at the extra parameters `s_new` (in [0, 1]) too.
+
+        Values already on the grid are ignored; the result's grid is sorted. The build time
+        grows by the time spent here.
+        """
+        import time
+
+        t0 = time.perf_counter()
+        extra = np.unique(np.clip(np.asarray(s_new, dtype=float).reshape(-1), 0.0, 1.0))
+        extra = extra[~np.isin(extra, self.s)]
+        if extra.size == 0:
+            return self
+        new = [_slice(self.robot, self.collision, T, self.gc) for T in self.path.pose(extra)]
+        s_all = np.concatenate([self.s, extra])
+        order = np.argsort(s_all, kind="stable")
+        lim = list(self.limits) + [n[0] for n in new]
+        fea = list(self.feasible) + [n[1] for n in new]
+        blk = list(self.blockers) + [n[2] for n in new]
+        return FeasibilityMap(
+            robot=self.robot,
+            path=self.path,
+            collision=self.collision,
+            gc=self.gc,
+            s=s_all[order],
+            limits=tuple(lim[i] for i in order),
+            feasible=tuple(fea[i] for i in order),
+            blockers=tuple(blk[i] for i in order),
+            build_time_s=self.build_time_s + time.perf_counter() - t0,
+        )
+
 
 def _slice(
     robot: Robot, collision: Any, T: NDArray[np.float64], gc: GC

@@ -5,27 +5,37 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import NoPlanError
+from planner.planning.connectivity import BlockedPathError, Connectivity, analyse_connectivity
 from planner.planning.feasibility import (
     FeasibilityMap,
     Progress,
     build_feasibility_map,
     limits_only_screen,
 )
+from planner.planning.objective import CorridorOracle, Objective, margin_values, with_joint_margin
 from planner.planning.paths import CartesianPath
-from planner.planning.search_types import SearchSettings
+from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["JOINT_PATH_DS", "MAX_JOINT_STEP", "PathFollow", "fail_message", "follow_path"]
+__all__ = [
+    "JOINT_PATH_DS",
+    "MAX_JOINT_STEP",
+    "PathFollow",
+    "fail_message",
+    "follow_path",
+    "furthest_json",
+    "objective_json",
+]
 
 #: Joint-path sampling step in s before timing (the spline through these points is timed).
 JOINT_PATH_DS = 0.002
@@ -46,6 +56,12 @@ class PathFollow:
         s: (N,) path parameters of the joint path, 0 to 1.
         q: (N, 7) joint path [rad] from the exact IK along Ψ(s).
         stage_times: seconds spent building maps ("map") and searching ("search").
+        components: {gc: Connectivity} for every configuration analysed.
+        objective: the objective the plan was chosen by.
+        objective_value: the margin of the returned Ψ(s) (worst over the joint-path samples;
+            reported for the length objective too).
+        objective_optimum: the exact grid optimum of the margin over all configurations (the
+            bottleneck search; nan for the length objective).
     """
 
     gc: GC
@@ -56,6 +72,32 @@ class PathFollow:
     s: NDArray[np.float64]
     q: NDArray[np.float64]
     stage_times: dict[str, float]
+    components: dict[GC, Connectivity] = field(default_factory=dict)
+    objective: Objective = field(default_factory=Objective)
+    objective_value: float = float("nan")
+    objective_optimum: float = float("nan")
+
+    def furthest_json(self) -> dict[str, Any]:
+        """{"a,e,w": connectivity entry} for summary.json."""
+        return furthest_json(self.components)
+
+
+def furthest_json(components: dict[GC, Connectivity]) -> dict[str, Any]:
+    """{"a,e,w": {"joined", "furthest_s", ...}} of every configuration analysed."""
+    return {",".join(str(v) for v in g): c.to_json() for g, c in components.items()}
+
+
+def objective_json(follow: PathFollow) -> dict[str, Any]:
+    """The "objective" entry of summary.json: type, the plan's value and the grid optimum."""
+
+    def num(x: float) -> float | None:
+        return round(float(x), 6) if np.isfinite(x) else None
+
+    return {
+        "type": follow.objective.type,
+        "value": num(follow.objective_value),
+        "optimum": num(follow.objective_optimum),
+    }
 
 
 def fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
@@ -67,6 +109,78 @@ def fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
     )
 
 
+def _blocked(
+    components: dict[GC, Connectivity], maps: dict[GC, FeasibilityMap]
+) -> BlockedPathError:
+    """The refusal when no configuration's region joins s = 0 to s = 1 (best one named)."""
+    best = max(components.values(), key=lambda c: (c.furthest_s, c.band_s))
+    s_fail = best.closed_s if np.isfinite(best.closed_s) else 0.0
+    msg = f"no plan: {best.reason()} (gc {tuple(best.gc)} gets furthest)"
+    return BlockedPathError(
+        msg,
+        components,
+        maps,
+        s=float(s_fail),
+        reason=str(best.blocker) if best.blocker is not None else "blocked",
+        gc=best.gc,
+        psi=best.blocking_psi,
+        blocker=best.blocker,
+    )
+
+
+def _search_in(
+    fmap: FeasibilityMap,
+    con: Connectivity,
+    settings: SearchSettings,
+    objective: Objective,
+    *,
+    start_psi: float | None,
+    joint_margin: float,
+    optimum: float,
+    seed_path: PsiPath | None,
+    deadline: float,
+) -> PsiPath:
+    """Ψ(s) inside the corridor of one configuration.
+
+    Margin objective with a positive grid optimum v: the grid path (the bottleneck search's),
+    if it passes the exact check with margin >= 0.9 v, smoothed under that threshold; else OMPL
+    in the region of margin >= 0.8 v; else OMPL on feasibility alone. Length objective: OMPL in
+    the corridor. Raises NoPlanError when nothing is found by the deadline.
+    """
+    from planner.planning.motion_check import MotionChecker
+    from planner.planning.search import search_psi
+    from planner.planning.smoothing import smooth_path
+
+    plain = CorridorOracle(fmap, con, objective, None, joint_margin)
+    if objective.type != "margin" or not optimum > 0.0:
+        left = max(deadline - time.perf_counter(), 0.05)
+        return search_psi(plain, replace(settings, time_limit=left), start_psi=start_psi)
+    t0 = time.perf_counter()
+    high = CorridorOracle(fmap, con, objective, 0.9 * optimum, joint_margin)
+    if seed_path is not None and seed_path.psi.size:
+        psi = np.array(seed_path.psi, dtype=float)
+        if start_psi is not None:
+            psi = psi + (start_psi - psi[0])  # the grid cell nearest start_psi, moved onto it
+        checker = MotionChecker(high, settings)
+        if checker.path_ok(seed_path.s, psi):
+            s2, p2 = (seed_path.s, psi)
+            if settings.simplify:
+                s2, p2 = smooth_path(checker, seed_path.s, psi)
+            return PsiPath(s2, p2, "bottleneck", time.perf_counter() - t0, checker.count)
+    for threshold in (0.8 * optimum, None):
+        oracle = CorridorOracle(fmap, con, objective, threshold, joint_margin)
+        left = deadline - time.perf_counter()
+        budget = 0.5 * left if threshold is not None else left
+        try:
+            return search_psi(
+                oracle, replace(settings, time_limit=max(budget, 0.05)), start_psi=start_psi
+            )
+        except NoPlanError:
+            if threshold is None:
+                raise
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 def follow_path(
     robot: Robot,
     collision: Any,
@@ -76,81 +190,109 @@ def follow_path(
     gcs: Sequence[GC] | None = None,
     start_psi: float | None = None,
     progress: Progress | None = None,
+    objective: Objective | None = None,
+    joint_margin: float = 0.0,
 ) -> PathFollow:
     """Find a configuration and Ψ(s) that follow the path, and the joint path q(s).
 
-    Configurations are screened on the joint limits alone first, then tried in order of how
-    far along the path their limits allow; the first one whose feasibility map has no gap and
-    whose search succeeds is taken.
+    Configurations are screened on the joint limits alone, then each one's feasibility map is
+    built and swept (planner.planning.connectivity): if no configuration's feasible region joins
+    s = 0 to s = 1 under the dΨ/ds bound, the path is refused at once (BlockedPathError, which
+    says where the band closes, what closes it and where the next band opens). OMPL runs only in
+    configurations that join, inside their corridor. With the margin objective every joining
+    configuration competes on the exact grid optimum of its worst margin (the bottleneck
+    search) and the best is planned first; with the length objective they are tried in order of
+    how far their limits allow.
 
     Args:
         robot: the arm.
         collision: a collision model (planner.sets.collision.CollisionModel) or None.
         path: the tool path T(s), s in [0, 1].
-        settings: search options.
+        settings: search options (time_limit is the budget of all searches together).
         gcs: configurations to try (default: all eight).
         start_psi: Ψ at s = 0 [rad], or None to let the search choose.
         progress: callback (stage label, fraction) for long stages.
+        objective: what Ψ(s) optimises (default: the margin objective).
+        joint_margin: keep every joint this far inside its limits [rad] (hard constraint).
 
     Raises:
-        NoPlanError: no configuration can follow the path (names s, pose and reason), or the
-            search found nothing in the time limit.
+        BlockedPathError: (a NoPlanError) no configuration's region joins s = 0 to s = 1.
+        NoPlanError: the searches found nothing in the time limit.
+        InputError: a joint_margin that is negative or closes a joint's range.
     """
-    from planner.planning.search import search_psi
+    from planner.planning.bottleneck import Bottleneck, bottleneck_dp
     from planner.planning.timing import check_continuity
 
+    objective = objective or Objective()
+    map_robot = with_joint_margin(robot, joint_margin)
     gcs = tuple(gcs) if gcs is not None else GC.all()
     t_map = time.perf_counter()
-    screen = limits_only_screen(robot, path, gcs)
+    screen = limits_only_screen(map_robot, path, gcs)
     tried: dict[GC, str] = {}
     order = sorted(gcs, key=lambda g: -screen[g][0])
-    furthest: tuple[float, str] = (-1.0, "")
-    for g in order:
-        first, why = screen[g]
-        if np.isfinite(first):
-            tried[g] = f"fails at s = {first:.3f}: {why}"
-            if first > furthest[0]:
-                furthest = (first, why)
-    candidates = [g for g in order if not np.isfinite(screen[g][0])]
-    map_time = time.perf_counter() - t_map
     maps: dict[GC, FeasibilityMap] = {}
-    search_time = 0.0
+    components: dict[GC, Connectivity] = {}
+    for g in order:
+        collide = collision if not np.isfinite(screen[g][0]) else None  # limits alone suffice
+        fmap = build_feasibility_map(map_robot, path, g, collide, progress=progress)
+        con, fmap = analyse_connectivity(fmap, settings.max_dpsi_ds, start_psi=start_psi)
+        components[g] = con
+        if collide is not None or collision is None:
+            maps[g] = fmap
+        tried[g] = "joins s = 0 to s = 1" if con.joined else con.reason()
+    map_time = time.perf_counter() - t_map
+    joined = [g for g in order if components[g].joined and g in maps]
+    if not joined:
+        raise _blocked(components, maps)
+
+    t_dp = time.perf_counter()
+    dps: dict[GC, Bottleneck] = {}
+    if objective.type == "margin":
+        for g in joined:
+            dps[g] = bottleneck_dp(
+                maps[g], components[g], objective, start_psi=start_psi, joint_margin=joint_margin
+            )
+        joined.sort(key=lambda g: -dps[g].value)
+    optimum = max((d.value for d in dps.values()), default=float("nan"))
+    dp_time = time.perf_counter() - t_dp
+
+    t0 = time.perf_counter()
+    deadline = t0 + float(settings.time_limit)
     chosen = None
-    for g in candidates:
-        t0 = time.perf_counter()
-        fmap = build_feasibility_map(robot, path, g, collision, progress=progress)
-        map_time += time.perf_counter() - t0
-        maps[g] = fmap
-        gap = fmap.first_gap()
-        if gap is not None:
-            s_gap = float(fmap.s[gap])
-            tried[g] = f"fails at s = {s_gap:.3f}: {fmap.reasons[gap]}"
-            if s_gap > furthest[0]:
-                furthest = (s_gap, fmap.reasons[gap])
-            continue
-        t0 = time.perf_counter()
+    for g in joined:
+        if progress is not None:
+            progress(f"search gc {tuple(g)}", 0.0)
+        dp = dps.get(g)
         try:
-            if progress is not None:
-                progress(f"search gc {tuple(g)}", 0.0)
-            psi_path = search_psi(fmap, settings, start_psi=start_psi)
+            psi_path = _search_in(
+                maps[g],
+                components[g],
+                settings,
+                objective,
+                start_psi=start_psi,
+                joint_margin=joint_margin,
+                optimum=dp.value if dp is not None else float("nan"),
+                seed_path=PsiPath(dp.s, dp.psi) if dp is not None and dp.psi.size else None,
+                deadline=deadline,
+            )
         except NoPlanError as exc:
-            search_time += time.perf_counter() - t0
             tried[g] = f"search failed: {exc}"
-            if np.isfinite(exc.s) and exc.s > furthest[0]:
-                furthest = (float(exc.s), exc.reason or "no path found")
+            if time.perf_counter() >= deadline:
+                break
             continue
-        search_time += time.perf_counter() - t0
         if progress is not None:
             progress(f"search gc {tuple(g)}", 1.0)
         tried[g] = "planned"
-        chosen = (g, fmap, psi_path)
+        chosen = (g, maps[g], psi_path)
         break
+    search_time = time.perf_counter() - t0
     if chosen is None:
-        s_fail, why = furthest if furthest[0] >= 0 else (0.0, "no configuration works")
+        names = ", ".join(str(tuple(g)) for g in joined)
         raise NoPlanError(
-            fail_message(s_fail, path.pose(min(max(s_fail, 0.0), 1.0)), why),
-            s=s_fail,
-            reason=why,
+            f"no plan: no path found within the {settings.time_limit:g} s time limit (the "
+            f"feasible arm angles join s = 0 to s = 1 for gc {names})",
+            reason="time limit",
+            gc=joined[0],
         )
     g, fmap, psi_path = chosen
 
@@ -163,6 +305,9 @@ def follow_path(
         bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
         raise NoPlanError(fail_message(bad, path.pose(bad), "unreachable"), s=bad)
     check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
+    value = float(
+        np.min(margin_values(fmap, s_dense, psi_dense, objective, joint_margin=joint_margin))
+    )
     return PathFollow(
         gc=g,
         psi_path=psi_path,
@@ -171,5 +316,9 @@ def follow_path(
         tried=tried,
         s=s_dense,
         q=q_dense,
-        stage_times={"map": map_time, "search": search_time},
+        stage_times={"map": map_time, "search": dp_time + search_time, "bottleneck": dp_time},
+        components=components,
+        objective=objective,
+        objective_value=value,
+        objective_optimum=optimum,
     )

@@ -1,0 +1,125 @@
+"""Exact bottleneck search over an (s, Ψ) grid: the path that maximises its worst margin.
+
+On a uniform grid (s_k = k h, Ψ cells of width c) with s increasing and at most
+w = floor(max_dpsi_ds h / c) cells of Ψ per step (so every grid path respects the bound), the
+best worst-margin to each cell is
+
+    V_0(i) = m(s_0, Ψ_i),   V_{k+1}(i) = min(m(s_{k+1}, Ψ_i), max_{|j - i| <= w} V_k(j)),
+
+a dynamic programme solved exactly in O(K N w); the optimum is max_i V_K(i) and the path is
+read back from the argmax of each window. Margins come from `objective.margin_values` at the
+grid states inside the connectivity corridor (one batch query per configuration).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.planning.connectivity import Connectivity
+from planner.planning.feasibility import FeasibilityMap
+from planner.planning.objective import Objective, margin_values
+from planner.robot.ik import GC
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Bottleneck", "bottleneck_dp", "window_max"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Bottleneck:
+    """The grid optimum of one configuration.
+
+    Attributes:
+        gc: the configuration.
+        value: the best worst-margin over grid paths (-inf if no grid path exists).
+        s: (K+1,) grid path parameters.
+        psi: (K+1,) the optimal grid path's Ψ [rad], unwrapped (empty if none).
+        n_states: grid states whose margin was evaluated.
+    """
+
+    gc: GC
+    value: float
+    s: FloatArray
+    psi: FloatArray
+    n_states: int
+
+
+def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Circular sliding maximum over i-w..i+w and the index attaining it (nearest on ties)."""
+    n = v.size
+    if w <= 0:
+        return v.copy(), np.arange(n)
+    w = min(w, n // 2)
+    shifts = np.array([0, *[x for r in range(1, w + 1) for x in (r, -r)]])
+    stack = np.stack([np.roll(v, -r) for r in shifts])  # stack[t, i] = v[i + shifts[t]]
+    t = np.argmax(stack, axis=0)
+    best = stack[t, np.arange(n)]
+    return best, (np.arange(n) + shifts[t]) % n
+
+
+def bottleneck_dp(
+    fmap: FeasibilityMap,
+    con: Connectivity,
+    objective: Objective,
+    *,
+    ds: float = 0.01,
+    dpsi: float = math.radians(1.0),
+    start_psi: float | None = None,
+    joint_margin: float = 0.0,
+) -> Bottleneck:
+    """The exact grid optimum of the margin objective inside the corridor (module docstring).
+
+    Args:
+        fmap: the configuration's map.
+        con: its connectivity (only corridor states are evaluated; must be joined).
+        objective: the margin scales.
+        ds: grid step in s.
+        dpsi: Ψ cell width [rad].
+        start_psi: fix the start (the cell nearest it), or None.
+        joint_margin: as in `margin_values`.
+    """
+    k_n = max(2, math.ceil(1.0 / ds - 1e-9))
+    s = np.linspace(0.0, 1.0, k_n + 1)
+    n = max(8, round(2 * math.pi / dpsi))
+    cell = 2 * math.pi / n
+    grid = -math.pi + (np.arange(n) + 0.5) * cell
+    w = math.floor(con.max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
+    empty = Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), 0)
+    if not con.joined:
+        return empty
+    ss = np.repeat(s, n)
+    pp = np.tile(grid, s.size)
+    inside = con.in_corridor(ss, pp)
+    vals = np.full(ss.size, -np.inf)
+    idx = np.flatnonzero(inside)
+    if idx.size:
+        vals[idx] = margin_values(fmap, ss[idx], pp[idx], objective, joint_margin=joint_margin)
+    m = vals.reshape(s.size, n)
+    v = m[0].copy()
+    if start_psi is not None:
+        keep = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+        v[np.arange(n) != keep] = -np.inf
+    parent = np.zeros((s.size, n), dtype=np.int64)
+    for k in range(1, s.size):
+        best, arg = window_max(v, w)
+        v = np.minimum(m[k], best)
+        parent[k] = arg
+    end = int(np.argmax(v))
+    value = float(v[end])
+    if not math.isfinite(value):
+        return Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), int(idx.size))
+    cells = np.zeros(s.size, dtype=np.int64)
+    cells[-1] = end
+    for k in range(s.size - 1, 0, -1):
+        cells[k - 1] = parent[k, cells[k]]
+    steps = (np.diff(cells) + n // 2) % n - n // 2  # shortest step in cells (|step| <= w)
+    psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
+    log.info("bottleneck gc %s: value %.4f (%d states)", tuple(fmap.gc), value, idx.size)
+    return Bottleneck(fmap.gc, value, s, psi, int(idx.size))

@@ -1,0 +1,385 @@
+"""Connected components of a feasibility map under s increasing and |dΨ/ds| bounded: an exact sweep.
+
+The feasible region of one configuration is {(s, Ψ): Ψ in F(s)}. A motion along the path moves
+s forward and Ψ by at most ``max_dpsi_ds * Δs``. Sweeping the map's grid forward, the set of arm
+angles reachable from the start is
+
+    R_0 = F(0) (or the start angle),  R_{k+1} = grow(R_k, max_dpsi_ds * Δs_k + tol) ∩ F(s_{k+1}),
+
+and backward from the goal B_M = F(1), B_k = grow(B_{k+1}, ...) ∩ F(s_k). Every continuous
+motion that respects the bound lies, at every grid slice, inside R_k ∩ B_k (the growth covers
+what any such motion can do between slices, and `tol` the certified sets' boundary tolerance),
+so an empty R_k proves that no motion joins s = 0 to s = 1: the refusal is sound. Where a band
+closes (R or B dies between two slices) the grid is refined by bisection down to `s_tol`, so
+the point of closure is located to that resolution and the over-approximation between slices is
+tight there. The corridor R_k ∩ B_k, interpolated between slices by the same growth, contains
+every joining motion: the search runs inside it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.core.intervals import IntervalSet
+from planner.errors import NoPlanError, UnreachableError
+from planner.planning.feasibility import FeasibilityMap
+from planner.robot.ik import GC
+from planner.sets.feasible import Blocker, BlockerKind
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "BlockedPathError",
+    "Connectivity",
+    "PSI_TOL",
+    "S_TOL",
+    "analyse_connectivity",
+    "blocker_phrase",
+    "sweep",
+]
+
+#: Slack [rad] added to every growth step: twice the certified scan's boundary tolerance.
+PSI_TOL = 2e-4
+#: Resolution in s [unit s] to which the closing point of a band is located.
+S_TOL = 1e-3
+_MAX_REFINE = 80  # extra slices one analysis may add
+_EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
+
+FloatArray = NDArray[np.float64]
+
+
+def sweep(
+    feasible: tuple[IntervalSet, ...] | list[IntervalSet],
+    s: FloatArray,
+    max_dpsi_ds: float,
+    initial: IntervalSet,
+    *,
+    backward: bool = False,
+    tol: float = PSI_TOL,
+) -> list[IntervalSet]:
+    """Propagate a set of arm angles slice to slice (the recurrence of the module docstring).
+
+    Args:
+        feasible: F(s_k) per slice.
+        s: (M,) increasing slice parameters.
+        max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
+        initial: the set at the first slice of the sweep (already intersected with F there).
+        backward: sweep from the last slice to the first.
+        tol: extra growth per step [rad].
+
+    Returns:
+        The reachable set per slice (in grid order); empty from where the band dies.
+    """
+    m = len(feasible)
+    order = range(m - 1, -1, -1) if backward else range(m)
+    out = [IntervalSet.empty()] * m
+    cur = initial
+    prev: int | None = None
+    for k in order:
+        if prev is not None:
+            if cur.is_empty:
+                break
+            grown = cur.grow(max_dpsi_ds * abs(float(s[k] - s[prev])) + tol)
+            cur = grown & feasible[k]
+        out[k] = cur
+        prev = k
+    return out
+
+
+def blocker_phrase(b: Blocker | None) -> str:
+    """What closes a band, for a person: ``post``, ``joint 6's limit``, ``self pair A-B``,
+    ``out of reach``."""
+    if b is None:
+        return "unknown"
+    if b.kind is BlockerKind.OBSTACLE and b.names:
+        return b.names[1]
+    if b.kind is BlockerKind.SELF and b.names:
+        return f"self pair {b.names[0]}-{b.names[1]}"
+    if b.kind is BlockerKind.JOINT_LIMITS:
+        return f"joint {b.joint}'s limit" if b.joint is not None else "the joint limits"
+    if b.kind is BlockerKind.UNREACHABLE:
+        return "out of reach"
+    return "a collision"
+
+
+def _fmt_set(x: IntervalSet) -> str:
+    return ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in x.arcs())
+
+
+@dataclass(frozen=True, eq=False)
+class Connectivity:
+    """Whether the feasible region of one configuration joins s = 0 to s = 1, and if not why.
+
+    Attributes:
+        gc: the configuration.
+        max_dpsi_ds: the bound on |dΨ/ds| used [rad per unit s].
+        s: (M,) slice parameters (the map's grid plus the refinements).
+        forward: per slice, the arm angles reachable from the start set [rad].
+        backward: per slice, the arm angles from which s = 1 can be reached [rad].
+        joined: whether some motion may join s = 0 to s = 1 (forward non-empty at s = 1).
+        furthest_s: the largest slice s with a non-empty forward set (1.0 when joined; -inf
+            when even the start set is empty).
+        closed_s: the first slice s where the forward set is empty (nan when joined).
+        blocker: what empties the forward band at `closed_s` (None when joined).
+        blocking_psi: an arm angle [rad] at `closed_s` showing the blocking pose (from the last
+            reachable set), or None.
+        band_s: the smallest slice s from which s = 1 can still be reached (nan when joined or
+            when nothing reaches s = 1).
+        band_psi: the arm angles at `band_s` from which s = 1 can be reached.
+    """
+
+    gc: GC
+    max_dpsi_ds: float
+    s: FloatArray
+    forward: tuple[IntervalSet, ...]
+    backward: tuple[IntervalSet, ...]
+    joined: bool
+    furthest_s: float
+    closed_s: float
+    blocker: Blocker | None
+    blocking_psi: float | None
+    band_s: float
+    band_psi: IntervalSet
+
+    # ----------------------------------------------------------------- corridor
+    @property
+    def corridor(self) -> tuple[IntervalSet, ...]:
+        """Per slice, forward ∩ backward: the arm angles on some joining motion."""
+        return tuple(f & b for f, b in zip(self.forward, self.backward, strict=True))
+
+    def start_set(self) -> list[tuple[float, float]]:
+        """Corridor pieces at s = 0."""
+        return self.corridor[0].intervals
+
+    def goal_set(self) -> list[tuple[float, float]]:
+        """Corridor pieces at s = 1."""
+        return self.corridor[-1].intervals
+
+    def in_corridor(self, s: ArrayLike, psi: ArrayLike, tol: float = PSI_TOL) -> NDArray[np.bool_]:
+        """Whether states (s_i, Ψ_i) lie in the corridor, interpolated between slices.
+
+        Between slices k and k+1 a joining motion stays within the dΨ/ds cones of the corridor
+        sets at both ends, so a state is inside when it is within ``max_dpsi_ds * (s - s_k) +
+        tol`` of corridor_k and within ``max_dpsi_ds * (s_{k+1} - s) + tol`` of corridor_{k+1}.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        psi = np.atleast_1d(np.asarray(psi, dtype=float))
+        out = np.zeros(s.size, dtype=bool)
+        if not self.joined:
+            return out
+        cor = self.corridor
+        grid = self.s
+        k = np.clip(np.searchsorted(grid, s, side="right") - 1, 0, grid.size - 2)
+        for kk in np.unique(k):
+            idx = np.flatnonzero(k == kk)
+            a, b = cor[kk], cor[kk + 1]
+            if a.is_empty or b.is_empty:
+                continue
+            da = a.distance(psi[idx])
+            db = b.distance(psi[idx])
+            ra = self.max_dpsi_ds * np.maximum(s[idx] - grid[kk], 0.0) + tol
+            rb = self.max_dpsi_ds * np.maximum(grid[kk + 1] - s[idx], 0.0) + tol
+            out[idx] = (da <= ra) & (db <= rb)
+        return out
+
+    # ----------------------------------------------------------------- explanation
+    def reason(self) -> str:
+        """One line: where the band closes, what closes it, where the next band opens."""
+        if self.joined:
+            return "the feasible arm angles join s = 0 to s = 1"
+        what = blocker_phrase(self.blocker)
+        if not math.isfinite(self.furthest_s):
+            head = f"no arm angle is feasible at s = 0 ({what})"
+        else:
+            head = (
+                f"at s = {self.closed_s:.3f} the arm angles reachable from the start run out "
+                f"(closed by {what})"
+            )
+        if self.band_psi.is_empty:
+            return f"{head}; no arm angles continue to s = 1"
+        return (
+            f"{head}; the arm angles that continue start at s = {self.band_s:.3f} at Ψ "
+            f"{_fmt_set(self.band_psi)}: no continuous motion joins them"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The per-configuration entry of summary.json."""
+        out: dict[str, Any] = {
+            "joined": self.joined,
+            "furthest_s": round(self.furthest_s, 6) if math.isfinite(self.furthest_s) else None,
+        }
+        if not self.joined:
+            out["closed_s"] = round(self.closed_s, 6)
+            out["blocker"] = str(self.blocker) if self.blocker is not None else None
+            out["blocking_psi"] = (
+                None if self.blocking_psi is None else round(float(self.blocking_psi), 6)
+            )
+            out["band_s"] = round(self.band_s, 6) if math.isfinite(self.band_s) else None
+            out["band_psi"] = self.band_psi.to_list()
+            out["reason"] = self.reason()
+        return out
+
+
+class BlockedPathError(NoPlanError):
+    """No configuration's feasible region joins s = 0 to s = 1 (proved by the sweep).
+
+    Attributes:
+        components: {gc: Connectivity} for every configuration analysed.
+        maps: {gc: FeasibilityMap} (refined by the analysis), for plots.
+        (and those of NoPlanError: s, reason, gc, psi, blocker, segment)
+    """
+
+    def __init__(
+        self,
+        message: str,
+        components: dict[GC, Connectivity],
+        maps: dict[GC, FeasibilityMap],
+        *,
+        s: float,
+        reason: str,
+        gc: Any = None,
+        psi: float | None = None,
+        blocker: Any = None,
+    ):
+        super().__init__(message, s=s, reason=reason, gc=gc, psi=psi, blocker=blocker)
+        self.components = dict(components)
+        self.maps = dict(maps)
+
+
+def _explain(fmap: FeasibilityMap, s: float, psi: NDArray[np.float64]) -> tuple[Blocker, float]:
+    """What makes the arm angles `psi` infeasible at s: the most common cause, and an example."""
+    T = fmap.path.pose(float(s))
+    mid = float(psi[psi.size // 2])
+    try:
+        per = fmap.robot.joint_limit_intervals(T, fmap.gc, per_joint=True)
+    except UnreachableError as exc:
+        return Blocker(BlockerKind.UNREACHABLE, detail=str(exc)), mid
+    causes: list[Blocker | None] = [None] * psi.size
+    for i, p in enumerate(psi):
+        for j, lim in per.items():
+            if not lim.contains(float(p), tol=1e-9):
+                causes[i] = Blocker(BlockerKind.JOINT_LIMITS, joint=int(j))
+                break
+    rest = [i for i, c in enumerate(causes) if c is None]
+    if rest and fmap.collision is not None:
+        cl = fmap.collision.clearance(T, fmap.gc, psi[rest])
+        for n, i in enumerate(rest):
+            pi = int(cl.pair_index[n])
+            if cl.free[n] or pi < 0:
+                continue
+            pair = fmap.collision.pairs[pi]
+            kind = BlockerKind.OBSTACLE if pair.kind == "obstacle" else BlockerKind.SELF
+            causes[i] = Blocker(kind, names=tuple(pair.names))
+    known = [c for c in causes if c is not None]
+    if not known:  # within the boundary tolerance of a feasible angle: say what is nearest
+        return Blocker(BlockerKind.COLLISION), mid
+    best = Counter(known).most_common(1)[0][0]
+    hits = [i for i, c in enumerate(causes) if c == best]
+    i_best = min(hits, key=lambda i: abs(i - psi.size // 2))
+    return best, float(psi[i_best])
+
+
+def _last_alive(sets: list[IntervalSet]) -> int:
+    alive = [k for k, x in enumerate(sets) if not x.is_empty]
+    return alive[-1] if alive else -1
+
+
+def _first_alive(sets: list[IntervalSet]) -> int:
+    alive = [k for k, x in enumerate(sets) if not x.is_empty]
+    return alive[0] if alive else len(sets)
+
+
+def analyse_connectivity(
+    fmap: FeasibilityMap,
+    max_dpsi_ds: float,
+    *,
+    start_psi: float | None = None,
+    s_tol: float = S_TOL,
+    tol: float = PSI_TOL,
+) -> tuple[Connectivity, FeasibilityMap]:
+    """Sweep the map forward and backward, refining where a band closes (module docstring).
+
+    Args:
+        fmap: the configuration's feasibility map.
+        max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
+        start_psi: the start arm angle [rad] (None: any of F(0)).
+        s_tol: locate where a band closes to this resolution in s.
+        tol: extra growth per step [rad] (the sets' boundary tolerance, twice).
+
+    Returns:
+        (the analysis, the map with the refinement slices added).
+    """
+    added = 0
+    while True:
+        s = fmap.s
+        f0 = fmap.feasible[0]
+        if start_psi is None:
+            init = f0
+        else:
+            init = f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
+        fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
+        k = _last_alive(fwd)
+        if 0 <= k < s.size - 1 and s[k + 1] - s[k] > s_tol and added < _MAX_REFINE:
+            fmap = fmap.with_slices([0.5 * (s[k] + s[k + 1])])
+            added += 1
+            continue
+        bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
+        k0 = _first_alive(bwd)
+        if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
+            fmap = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])])
+            added += 1
+            continue
+        break
+    joined = not fwd[-1].is_empty
+    blocker: Blocker | None = None
+    blocking_psi: float | None = None
+    if joined:
+        furthest, closed = 1.0, math.nan
+    elif k < 0:
+        furthest, closed = -math.inf, 0.0
+        blocker = fmap.blockers[0]
+        if blocker is None:  # F(0) non-empty: the start angle is not in it
+            blocker, blocking_psi = _explain(fmap, 0.0, np.array([float(start_psi or 0.0)]))
+    else:
+        furthest, closed = float(s[k]), float(s[k + 1])
+        if fmap.feasible[k + 1].is_empty and fmap.blockers[k + 1] is not None:
+            blocker = fmap.blockers[k + 1]
+        samples = fwd[k].sample(_EXPLAIN_SAMPLES) if fwd[k].measure() > 0 else None
+        if samples is None:
+            samples = np.array([fwd[k].intervals[0][0]])
+        found, blocking_psi = _explain(fmap, closed, np.sort(samples))
+        if blocker is None or found.kind is not BlockerKind.COLLISION:
+            blocker = found
+    if joined or k0 >= s.size:
+        band_s, band_psi = math.nan, IntervalSet.empty()
+    else:
+        band_s, band_psi = float(s[k0]), bwd[k0]
+    con = Connectivity(
+        gc=fmap.gc,
+        max_dpsi_ds=float(max_dpsi_ds),
+        s=np.array(s, dtype=float),
+        forward=tuple(fwd),
+        backward=tuple(bwd),
+        joined=joined,
+        furthest_s=furthest,
+        closed_s=closed,
+        blocker=blocker,
+        blocking_psi=blocking_psi,
+        band_s=band_s,
+        band_psi=band_psi,
+    )
+    log.info(
+        "connectivity gc %s: %s (%d slices, %d added)",
+        tuple(fmap.gc),
+        con.reason(),
+        s.size,
+        added,
+    )
+    return con, fmap

@@ -1,0 +1,163 @@
+"""The margin objective of Ψ(s): distance to the joint limits and obstacle clearance, per state.
+
+The margin of a state (s, Ψ) is min(d_joint / joint_scale, (clearance - margin) / clearance_scale),
+d_joint the distance [rad] of the nearest joint to its URDF limit, clearance the smallest
+robot-obstacle distance [m] and margin the scene's required clearance. A path's value is the
+worst margin along it; the planner maximises it (DESIGN.md, ``planner.objective``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.errors import InputError
+from planner.planning.connectivity import Connectivity
+from planner.planning.feasibility import FeasibilityMap
+
+__all__ = ["CorridorOracle", "Objective", "margin_values", "with_joint_margin"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What the Ψ(s) search optimises.
+
+    Attributes:
+        type: ``margin`` (maximise the worst margin along the path) or ``length`` (the
+            shortest Ψ(s), the search's own behaviour).
+        joint_scale: joint distance [rad] worth one unit of margin.
+        clearance_scale: clearance [m] worth one unit of margin.
+    """
+
+    type: str = "margin"
+    joint_scale: float = 0.1
+    clearance_scale: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.type not in ("margin", "length"):
+            raise InputError(f"objective.type: expected 'margin' or 'length', got {self.type!r}")
+        for name in ("joint_scale", "clearance_scale"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (0 < v < math.inf):
+                raise InputError(f"objective.{name}: expected a finite value > 0, got {v!r}")
+
+
+def with_joint_margin(robot: Any, joint_margin: float) -> Any:
+    """The robot with every joint limit moved `joint_margin` [rad] inwards (same model).
+
+    Raises:
+        InputError: a negative or non-finite margin, or one that closes a joint's range.
+    """
+    m = float(joint_margin)
+    if not (math.isfinite(m) and m >= 0.0):
+        raise InputError(f"joint_margin: expected a margin >= 0 [rad], got {joint_margin!r}")
+    if m == 0.0:
+        return robot
+    lower, upper = robot.lower + m, robot.upper - m
+    if np.any(lower >= upper):
+        j = int(np.flatnonzero(lower >= upper)[0]) + 1
+        raise InputError(f"joint_margin: {m:g} rad closes the range of joint {j}")
+    return dataclasses.replace(robot, lower=lower, upper=upper)
+
+
+def margin_values(
+    fmap: FeasibilityMap,
+    s: ArrayLike,
+    psi: ArrayLike,
+    objective: Objective,
+    *,
+    joint_margin: float = 0.0,
+) -> FloatArray:
+    """Margin of states (s_i, Ψ_i) (module docstring); -inf where the state is infeasible.
+
+    One batch IK and one batch clearance query (`CollisionModel.clearance_q`).
+
+    Args:
+        fmap: the map (its robot's limits are the hard ones: URDF limits less joint_margin).
+        s, psi: (N,) states.
+        objective: the scales.
+        joint_margin: how far fmap's robot's limits lie inside the URDF limits [rad]; the
+            joint distance is measured to the URDF limits.
+    """
+    q = fmap.joints(s, psi)
+    n = q.shape[0]
+    out = np.full(n, -np.inf)
+    ok = np.all(np.isfinite(q), axis=1)
+    if not ok.any():
+        return out
+    idx = np.flatnonzero(ok)
+    qq = q[idx]
+    lo, hi = fmap.robot.lower, fmap.robot.upper
+    d_joint = np.minimum(qq - lo, hi - qq).min(axis=1)
+    inside = d_joint >= 0.0
+    val = (d_joint + joint_margin) / objective.joint_scale
+    if fmap.collision is not None:
+        cl = fmap.collision.clearance_q(qq)
+        inside &= np.asarray(cl.free, dtype=bool)
+        excess = np.asarray(cl.obstacle_distance, dtype=float) - fmap.collision.margin
+        val = np.minimum(val, excess / objective.clearance_scale)
+    out[idx] = np.where(inside, val, -np.inf)
+    return out
+
+
+class CorridorOracle:
+    """A feasibility oracle for the search: the map, restricted to a joining corridor and,
+    optionally, to states whose margin is at least a threshold.
+
+    Args:
+        fmap: the map (exact state tests).
+        con: its connectivity (the corridor; must be joined).
+        objective: the margin scales (with `threshold`).
+        threshold: smallest accepted margin, or None for feasibility only.
+        joint_margin: as in `margin_values`.
+    """
+
+    def __init__(
+        self,
+        fmap: FeasibilityMap,
+        con: Connectivity,
+        objective: Objective | None = None,
+        threshold: float | None = None,
+        joint_margin: float = 0.0,
+    ) -> None:
+        if not con.joined:
+            raise InputError("CorridorOracle: the map's corridor does not join s = 0 to s = 1")
+        self.fmap, self.con = fmap, con
+        self.objective = objective or Objective()
+        self.threshold = threshold
+        self.joint_margin = float(joint_margin)
+
+    def is_valid_batch(self, s: FloatArray, psi: FloatArray) -> NDArray[np.bool_]:
+        """Exact test of (N,) states: in the corridor, feasible, margin >= threshold."""
+        s = np.asarray(s, dtype=float)
+        psi = np.asarray(psi, dtype=float)
+        ok = self.con.in_corridor(s, psi)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            if self.threshold is None:
+                ok[idx] = self.fmap.is_valid_batch(s[idx], psi[idx])
+            else:
+                v = margin_values(
+                    self.fmap, s[idx], psi[idx], self.objective, joint_margin=self.joint_margin
+                )
+                ok[idx] = v >= self.threshold
+        return ok
+
+    def is_valid(self, s: float, psi: float) -> bool:
+        """Exact test of one state."""
+        return bool(self.is_valid_batch(np.array([s]), np.array([psi]))[0])
+
+    def start_set(self) -> list[tuple[float, float]]:
+        """Corridor pieces at s = 0."""
+        return self.con.start_set()
+
+    def goal_set(self) -> list[tuple[float, float]]:
+        """Corridor pieces at s = 1."""
+        return self.con.goal_set()
