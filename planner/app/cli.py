@@ -13,7 +13,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from planner.errors import PlannerError
+from planner.errors import NoPlanError, PlannerError
 from planner.robot.ik import GC
 
 log = logging.getLogger(__name__)
@@ -248,6 +248,12 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
             plots=not args.no_plots,
             progress=bar,
         )
+    except NoPlanError as exc:
+        if args.out:
+            from planner.app.failed import write_failure
+
+            write_failure(exc, Path(args.out), plots=not args.no_plots)
+        raise
     finally:
         if bar is not None:
             bar.close()

@@ -51,7 +51,9 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True) -> None:
         from planner.app.plots import plot_feasibility_map, plot_joints
 
         fm = out / "feasibility_map.png"
-        plot_feasibility_map(result.fmap, fm, psi_path=result.psi_path)
+        plot_feasibility_map(
+            result.fmap, fm, psi_path=result.psi_path, margin=getattr(result, "margin_grid", None)
+        )
         result.files["feasibility_map"] = str(fm)
         jp = out / "joints.png"
         plot_joints(result.trajectory, result.robot, jp)

@@ -66,6 +66,7 @@ class PlanResult:
     max_path_error: tuple[float, float]
     files: dict[str, str] = field(default_factory=dict)
     objective: dict[str, Any] = field(default_factory=dict)
+    margin_grid: Any = None
 
     @property
     def planning_time_s(self) -> float:
@@ -220,6 +221,7 @@ def plan_scene(
         min_clearance_m=min_clear,
         max_path_error=path_err,
         objective=objective_json(follow),
+        margin_grid=follow.margin_grid,
     )
     if out_dir is not None:
         write_outputs(result, Path(out_dir), plots=plots)

@@ -17,8 +17,28 @@ def _pyplot() -> Any:
     return plt
 
 
-def plot_feasibility_map(fmap: Any, out: Path, *, psi_path: Any = None, title: str = "") -> Path:
-    """Draw F(s) (feasible green, joint-limit-only grey) with Ψ(s) on top; write PNG."""
+def plot_feasibility_map(
+    fmap: Any,
+    out: Path,
+    *,
+    psi_path: Any = None,
+    title: str = "",
+    margin: Any = None,
+    blocked: tuple[float, float | None, str] | None = None,
+) -> Path:
+    """Draw F(s) with Ψ(s) on top; write PNG.
+
+    Args:
+        fmap: the feasibility map.
+        out: the PNG file.
+        psi_path: the planned Ψ(s) (black line), or None.
+        title: the title (default: names the configuration).
+        margin: optional ``(s (K,), psi (N,), values (K, N))``: the margin objective on a grid,
+            shaded inside the feasible set (darker green: more margin); without it the
+            feasible set is plain green.
+        blocked: optional ``(s, psi or None, label)``: the point where the plan is blocked,
+            marked with a red cross (a red line at s when psi is None).
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     s = fmap.s
@@ -27,14 +47,27 @@ def plot_feasibility_map(fmap: Any, out: Path, *, psi_path: Any = None, title: s
         x0, x1 = edges[k], edges[k + 1]
         for lo, hi in fmap.limits[k].intervals:
             ax.fill_between([x0, x1], lo, hi, color="0.82", linewidth=0)
-        for lo, hi in fmap.feasible[k].intervals:
-            ax.fill_between([x0, x1], lo, hi, color="tab:green", alpha=0.55, linewidth=0)
+        if margin is None:
+            for lo, hi in fmap.feasible[k].intervals:
+                ax.fill_between([x0, x1], lo, hi, color="tab:green", alpha=0.55, linewidth=0)
+    if margin is not None:
+        ms, mp, mv = margin
+        vals = np.ma.masked_invalid(np.where(np.isfinite(mv), mv, np.nan)).T
+        mesh = ax.pcolormesh(ms, mp, vals, cmap="Greens", shading="nearest", vmin=0.0)
+        fig.colorbar(mesh, ax=ax, label="margin (joint / joint_scale, clearance / scale)")
     if psi_path is not None:
         ss = np.linspace(0.0, 1.0, 1000)
         psi = (psi_path.psi_at(ss) + np.pi) % (2 * np.pi) - np.pi
         jumps = np.flatnonzero(np.abs(np.diff(psi)) > np.pi)
         psi[jumps] = np.nan
         ax.plot(ss, psi, color="black", lw=1.8, label="planned Ψ(s)")
+    if blocked is not None:
+        bs, bp, label = blocked
+        if bp is None:
+            ax.axvline(bs, color="tab:red", lw=1.5, label=label)
+        else:
+            ax.plot([bs], [bp], "x", color="tab:red", ms=12, mew=3, label=label)
+    if psi_path is not None or blocked is not None:
         ax.legend(loc="upper right")
     ax.set_xlim(0, 1)
     ax.set_ylim(-np.pi, np.pi)

@@ -42,6 +42,8 @@ class Bottleneck:
         s: (K+1,) grid path parameters.
         psi: (K+1,) the optimal grid path's Ψ [rad], unwrapped (empty if none).
         n_states: grid states whose margin was evaluated.
+        grid_psi: (N,) Ψ cell centres [rad].
+        values: (K+1, N) margin at the grid states (-inf outside the corridor or infeasible).
     """
 
     gc: GC
@@ -49,6 +51,8 @@ class Bottleneck:
     s: FloatArray
     psi: FloatArray
     n_states: int
+    grid_psi: FloatArray
+    values: FloatArray
 
 
 def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
@@ -89,11 +93,13 @@ def bottleneck_dp(
     s = np.linspace(0.0, 1.0, k_n + 1)
     n = max(8, round(2 * math.pi / dpsi))
     cell = 2 * math.pi / n
-    grid = -math.pi + (np.arange(n) + 0.5) * cell
+    centres = -math.pi + (np.arange(n) + 0.5) * cell
     w = math.floor(con.max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
-    empty = Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), 0)
+    grid: FloatArray = np.asarray(centres, dtype=np.float64)
     if not con.joined:
-        return empty
+        return Bottleneck(
+            fmap.gc, -math.inf, s, np.zeros(0), 0, grid, np.full((s.size, n), -np.inf)
+        )
     ss = np.repeat(s, n)
     pp = np.tile(grid, s.size)
     inside = con.in_corridor(ss, pp)
@@ -114,7 +120,7 @@ def bottleneck_dp(
     end = int(np.argmax(v))
     value = float(v[end])
     if not math.isfinite(value):
-        return Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), int(idx.size))
+        return Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), int(idx.size), grid, m)
     cells = np.zeros(s.size, dtype=np.int64)
     cells[-1] = end
     for k in range(s.size - 1, 0, -1):
@@ -122,4 +128,4 @@ def bottleneck_dp(
     steps = (np.diff(cells) + n // 2) % n - n // 2  # shortest step in cells (|step| <= w)
     psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
     log.info("bottleneck gc %s: value %.4f (%d states)", tuple(fmap.gc), value, idx.size)
-    return Bottleneck(fmap.gc, value, s, psi, int(idx.size))
+    return Bottleneck(fmap.gc, value, s, psi, int(idx.size), grid, m)

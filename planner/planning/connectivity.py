@@ -49,7 +49,7 @@ __all__ = [
 PSI_TOL = 2e-4
 #: Resolution in s [unit s] to which the closing point of a band is located.
 S_TOL = 1e-3
-_MAX_REFINE = 80  # extra slices one analysis may add
+_MAX_REFINE = 200  # extra slices one analysis may add
 _EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
 
 FloatArray = NDArray[np.float64]
@@ -291,6 +291,21 @@ def _last_alive(sets: list[IntervalSet]) -> int:
     return alive[-1] if alive else -1
 
 
+def _first_jump(sets: list[IntervalSet], s: FloatArray, s_tol: float, backward: bool) -> int:
+    """First step k -> k+1 (in sweep order) wider than s_tol where the swept set gains an arc
+    that does not meet the previous set: the growth jumped a gap, so refine there."""
+    m = len(sets)
+    steps = range(m - 1, 0, -1) if backward else range(m - 1)
+    for k in steps:
+        a, b = (sets[k], sets[k - 1]) if backward else (sets[k], sets[k + 1])
+        if a.is_empty or b.is_empty or abs(float(s[k + (-1 if backward else 1)] - s[k])) <= s_tol:
+            continue
+        for arc_ in b.arcs():
+            if (IntervalSet([arc_]) & a).is_empty:
+                return min(k, k - 1) if backward else k
+    return -1
+
+
 def _first_alive(sets: list[IntervalSet]) -> int:
     alive = [k for k, x in enumerate(sets) if not x.is_empty]
     return alive[0] if alive else len(sets)
@@ -330,10 +345,20 @@ def analyse_connectivity(
             fmap = fmap.with_slices([0.5 * (s[k] + s[k + 1])])
             added += 1
             continue
+        j = _first_jump(fwd, s, s_tol, backward=False)
+        if j >= 0 and added < _MAX_REFINE:
+            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
+            added += 1
+            continue
         bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
         k0 = _first_alive(bwd)
         if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
             fmap = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])])
+            added += 1
+            continue
+        j = _first_jump(bwd, s, s_tol, backward=True)
+        if j >= 0 and added < _MAX_REFINE:
+            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
             added += 1
             continue
         break

@@ -62,6 +62,8 @@ class PathFollow:
             reported for the length objective too).
         objective_optimum: the exact grid optimum of the margin over all configurations (the
             bottleneck search; nan for the length objective).
+        margin_grid: (s (K,), Ψ (N,), margin (K, N)) of the chosen configuration, for the map
+            plot (None for the length objective).
     """
 
     gc: GC
@@ -76,6 +78,7 @@ class PathFollow:
     objective: Objective = field(default_factory=Objective)
     objective_value: float = float("nan")
     objective_optimum: float = float("nan")
+    margin_grid: tuple[Any, Any, Any] | None = None
 
     def furthest_json(self) -> dict[str, Any]:
         """{"a,e,w": connectivity entry} for summary.json."""
@@ -321,4 +324,5 @@ def follow_path(
         objective=objective,
         objective_value=value,
         objective_optimum=optimum,
+        margin_grid=(dps[g].s, dps[g].grid_psi, dps[g].values) if g in dps else None,
     )

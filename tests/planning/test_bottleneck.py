@@ -1,0 +1,79 @@
+"""The margin objective: plan value and grid optimum against a brute-force bottleneck search."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.app.pipeline import robot_for_scene
+from planner.app.scene import load_scene
+from planner.planning.follow import follow_path
+from planner.planning.objective import Objective
+from planner.planning.search_types import SearchSettings
+from planner.robot.ik import GC
+from planner.sets.collision import CollisionModel
+
+SCENES = Path(__file__).resolve().parents[2] / "configs" / "scenes"
+
+
+def brute_force(robot, col, path, gcs, obj, L, joint_margin=0.0):
+    """Bottleneck DP on a 1 deg x 1 % grid, written independently of planner.planning."""
+    s = np.linspace(0, 1, 101)
+    psi = np.radians(np.arange(-180, 180) + 0.5)
+    w = math.floor(L * 0.01 / math.radians(1.0) + 1e-9)
+    best = -np.inf
+    lo, hi = robot.lower + joint_margin, robot.upper - joint_margin
+    for g in gcs:
+        poses = path.pose(s)
+        m = np.full((s.size, psi.size), -np.inf)
+        for k, T in enumerate(poses):
+            q = robot.ik_batch(np.repeat(T[None], psi.size, 0), psi, g, on_unreachable="nan")
+            ok = np.all(np.isfinite(q), axis=1)
+            if not ok.any():
+                continue
+            qq = q[ok]
+            d = np.minimum(qq - lo, hi - qq).min(axis=1)
+            cl = col.clearance_q(qq)
+            v = np.minimum(
+                (d + joint_margin) / obj.joint_scale,
+                (cl.obstacle_distance - col.margin) / obj.clearance_scale,
+            )
+            v[(d < 0) | ~cl.free] = -np.inf
+            m[k, ok] = v
+        V = m[0]
+        for k in range(1, s.size):
+            win = np.max([np.roll(V, r) for r in range(-w, w + 1)], axis=0)
+            V = np.minimum(m[k], win)
+        best = max(best, float(V.max()))
+    return best
+
+
+@pytest.mark.parametrize("name", ["paper_fig27"])
+def test_plan_value_against_brute_force(name):
+    scene = load_scene(SCENES / f"{name}.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    gcs = (GC.coerce(scene.task.gc),) if scene.task.gc is not None else GC.all()
+    obj = Objective()
+    settings = SearchSettings(max_dpsi_ds=scene.planner.max_dpsi_ds, s_resolution=0.01)
+    fol = follow_path(robot, col, path, settings, gcs=gcs, objective=obj)
+    opt = brute_force(robot, col, path, gcs, obj, settings.max_dpsi_ds)
+    assert opt > 0
+    assert fol.objective_value >= 0.8 * opt
+    assert fol.objective_optimum <= opt + 1e-9  # the corridor never adds grid paths
+    assert fol.objective_optimum >= 0.95 * opt
+
+
+def test_joint_margin_is_kept_at_every_joint_path_sample():
+    scene = load_scene(SCENES / "paper_fig27.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    settings = SearchSettings(s_resolution=0.01)
+    fol = follow_path(robot, col, path, settings, gcs=(GC(1, 1, -1),), joint_margin=0.15)
+    assert np.all(fol.q >= robot.lower + 0.15 - 1e-9)
+    assert np.all(fol.q <= robot.upper - 0.15 + 1e-9)
