@@ -189,6 +189,29 @@ class Connectivity:
             out[idx] = (da <= ra) & (db <= rb)
         return out
 
+    def path(self) -> tuple[FloatArray, FloatArray] | None:
+        """A polyline (s, Ψ unwrapped) through the corridor slices, or None.
+
+        Read back from s = 1: at each slice the point of the corridor within the dΨ/ds reach of
+        the next point, taken in the middle of its arc (`IntervalSet.central_point`), so the
+        polyline keeps away from the boundaries where it can. Its segments between slices are
+        not checked here (the caller checks it exactly).
+        """
+        if not self.joined:
+            return None
+        cor = self.corridor
+        s = self.s
+        psi = np.zeros(s.size)
+        psi[-1] = cor[-1].arc_midpoint()
+        for k in range(s.size - 2, -1, -1):
+            reach = self.max_dpsi_ds * float(s[k + 1] - s[k])
+            here = IntervalSet([(psi[k + 1] - reach, psi[k + 1] + reach)]) & cor[k]
+            if here.is_empty:
+                return None
+            psi[k] = here.central_point(float(psi[k + 1]))
+        steps = (np.diff(psi) + math.pi) % (2 * math.pi) - math.pi
+        return s.copy(), psi[0] + np.concatenate([[0.0], np.cumsum(steps)])
+
     # ----------------------------------------------------------------- explanation
     def reason(self) -> str:
         """One line: where the band closes, what closes it, where the next band opens."""

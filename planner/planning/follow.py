@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -19,7 +19,7 @@ from planner.planning.feasibility import (
     build_feasibility_map,
     limits_only_screen,
 )
-from planner.planning.objective import CorridorOracle, Objective, margin_values, with_joint_margin
+from planner.planning.objective import Objective, margin_values, with_joint_margin
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC
@@ -131,59 +131,6 @@ def _blocked(
     )
 
 
-def _search_in(
-    fmap: FeasibilityMap,
-    con: Connectivity,
-    settings: SearchSettings,
-    objective: Objective,
-    *,
-    start_psi: float | None,
-    joint_margin: float,
-    optimum: float,
-    seed_path: PsiPath | None,
-    deadline: float,
-) -> PsiPath:
-    """Ψ(s) inside the corridor of one configuration.
-
-    Margin objective with a positive grid optimum v: the grid path (the bottleneck search's),
-    if it passes the exact check with margin >= 0.9 v, smoothed under that threshold; else OMPL
-    in the region of margin >= 0.8 v; else OMPL on feasibility alone. Length objective: OMPL in
-    the corridor. Raises NoPlanError when nothing is found by the deadline.
-    """
-    from planner.planning.motion_check import MotionChecker
-    from planner.planning.search import search_psi
-    from planner.planning.smoothing import smooth_path
-
-    plain = CorridorOracle(fmap, con, objective, None, joint_margin)
-    if objective.type != "margin" or not optimum > 0.0:
-        left = max(deadline - time.perf_counter(), 0.05)
-        return search_psi(plain, replace(settings, time_limit=left), start_psi=start_psi)
-    t0 = time.perf_counter()
-    high = CorridorOracle(fmap, con, objective, 0.9 * optimum, joint_margin)
-    if seed_path is not None and seed_path.psi.size:
-        psi = np.array(seed_path.psi, dtype=float)
-        if start_psi is not None:
-            psi = psi + (start_psi - psi[0])  # the grid cell nearest start_psi, moved onto it
-        checker = MotionChecker(high, settings)
-        if checker.path_ok(seed_path.s, psi):
-            s2, p2 = (seed_path.s, psi)
-            if settings.simplify:
-                s2, p2 = smooth_path(checker, seed_path.s, psi)
-            return PsiPath(s2, p2, "bottleneck", time.perf_counter() - t0, checker.count)
-    for threshold in (0.8 * optimum, None):
-        oracle = CorridorOracle(fmap, con, objective, threshold, joint_margin)
-        left = deadline - time.perf_counter()
-        budget = 0.5 * left if threshold is not None else left
-        try:
-            return search_psi(
-                oracle, replace(settings, time_limit=max(budget, 0.05)), start_psi=start_psi
-            )
-        except NoPlanError:
-            if threshold is None:
-                raise
-    raise AssertionError("unreachable")  # pragma: no cover
-
-
 def follow_path(
     robot: Robot,
     collision: Any,
@@ -224,6 +171,7 @@ def follow_path(
         InputError: a joint_margin that is negative or closes a joint's range.
     """
     from planner.planning.bottleneck import Bottleneck, bottleneck_dp
+    from planner.planning.corridor_search import search_corridor
     from planner.planning.timing import check_continuity
 
     objective = objective or Objective()
@@ -267,7 +215,7 @@ def follow_path(
             progress(f"search gc {tuple(g)}", 0.0)
         dp = dps.get(g)
         try:
-            psi_path = _search_in(
+            psi_path = search_corridor(
                 maps[g],
                 components[g],
                 settings,

@@ -10,6 +10,7 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene
+from planner.planning.connectivity import BlockedPathError
 from planner.planning.follow import follow_path
 from planner.planning.objective import Objective
 from planner.planning.search_types import SearchSettings
@@ -74,6 +75,15 @@ def test_joint_margin_is_kept_at_every_joint_path_sample():
     col = CollisionModel.from_scene(scene, robot)
     path = scene.task.path.build()
     settings = SearchSettings(s_resolution=0.01)
-    fol = follow_path(robot, col, path, settings, gcs=(GC(1, 1, -1),), joint_margin=0.15)
-    assert np.all(fol.q >= robot.lower + 0.15 - 1e-9)
-    assert np.all(fol.q <= robot.upper - 0.15 + 1e-9)
+    gcs = (GC(1, 1, -1),)
+    free = follow_path(robot, col, path, settings, gcs=gcs, objective=Objective(type="length"))
+    d_free = np.minimum(free.q - robot.lower, robot.upper - free.q).min()
+    margin = 0.05
+    fol = follow_path(robot, col, path, settings, gcs=gcs, joint_margin=margin)
+    assert np.all(fol.q >= robot.lower + margin - 1e-9)
+    assert np.all(fol.q <= robot.upper - margin + 1e-9)
+    # a margin the path cannot keep (joint 4 is within 0.15 rad of its limit somewhere on
+    # every path) is refused, naming the joint
+    with pytest.raises(BlockedPathError, match="joint 4's limit"):
+        follow_path(robot, col, path, settings, gcs=gcs, joint_margin=0.15)
+    assert d_free >= 0.0

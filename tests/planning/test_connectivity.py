@@ -11,8 +11,8 @@ import pytest
 
 from planner.core.intervals import IntervalSet
 from planner.planning.connectivity import S_TOL, analyse_connectivity
-from planner.planning.objective import CorridorOracle
-from planner.planning.search import search_psi
+from planner.planning.corridor_search import search_corridor
+from planner.planning.objective import Objective
 from planner.planning.search_types import SearchSettings
 from planner.robot.ik import GC
 from planner.sets.feasible import BlockerKind
@@ -135,22 +135,17 @@ def test_narrow_passage_against_grid_sweep(L, expect):
         assert abs(con.furthest_s - last) <= S_TOL + 1e-4
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: RRTConnect does not find the 0.04 rad x 0.01 s slanted passage in 10 s "
-    "even inside the corridor (the margin objective's grid path is the remedy, not yet wired "
-    "for oracles without IK)",
-)
 def test_narrow_passage_is_planned_inside_the_corridor():
     fmap = FakeMap(passage_bands(), np.linspace(0, 1, 41))
     con, fmap = analyse_connectivity(fmap, 35.0)
     assert con.joined
-    settings = SearchSettings(time_limit=10.0, max_dpsi_ds=35.0, s_resolution=0.001)
-    path = search_psi(CorridorOracle(fmap, con), settings)
-    s = np.linspace(0, 1, 5001)
+    settings = SearchSettings(time_limit=1.0, max_dpsi_ds=35.0, s_resolution=0.001)
+    path = search_corridor(fmap, con, settings, Objective(type="length"))
+    s = np.linspace(0, 1, 20001)
     psi = path.psi_at(s)
     assert np.all(fmap.is_valid_batch(s, psi))  # independent dense check of the analytic map
     assert path.max_dpsi_ds <= 35.0 * (1 + 1e-9)
+    assert np.ptp(psi) > 0.25  # it really crossed from band A to band B
 
 
 def test_corridor_contains_every_valid_state_of_a_joining_path():
