@@ -1,11 +1,18 @@
 """Benchmark `planner plan` per shipped path scene: stage times and success rate over seeds.
 
 Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH]
+      python scripts/bench_plan.py --blocked     # refusal times and map time per (pose, GC)
 
 For every scene with a path task, the robot and collision model are built once (not timed), then
 the plan is run once per seed; the table reports medians (and p95 of the total) of the stage times
 that make up `planning_time_s` (feasibility map + search + toppra; imports, the final step-by-step
-check, plotting and file output excluded) and the success count.
+check, plotting and file output excluded), the success count, and the margin objective: the
+plan's value and the exact grid optimum (median over seeds).
+
+`--blocked` times the refusal of blocked scenes (the test's ball-on-the-path scene and the
+packaged default scene with Drake's iiwa URDF, issue 15; both with gc (1, 1, 1) fixed) from the
+start of `plan_scene` to the NoPlanError, and the feasibility-map time per (pose, GC) of the
+default scene's path for the packaged and the Drake URDF.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from bench.machine import machine_info, print_machine
@@ -22,6 +30,8 @@ from planner.app.pipeline import plan_scene, robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
 from planner.errors import PlannerError
 from planner.sets.collision import CollisionModel
+
+DRAKE = Path(__file__).resolve().parents[1] / "tests" / "data" / "drake_iiwa14.urdf"
 
 
 def bench_scene(name: str, seeds: int) -> dict[str, object]:
@@ -40,16 +50,97 @@ def bench_scene(name: str, seeds: int) -> dict[str, object]:
             continue
         wall = time.perf_counter() - t0
         rows.append({**res.stage_times, "total": res.planning_time_s, "wall": wall,
-                     "duration": res.trajectory.duration, "gc": list(res.gc)})  # fmt: skip
+                     "duration": res.trajectory.duration, "gc": list(res.gc),
+                     "value": res.objective.get("value"),
+                     "optimum": res.objective.get("optimum")})  # fmt: skip
     out: dict[str, object] = {"scene": name, "seeds": seeds, "success": len(rows),
                               "failures": failures}  # fmt: skip
-    for key in ("map", "search", "timing", "check", "total", "wall", "duration"):
-        vals = np.array([r[key] for r in rows], dtype=float)
+    for key in (
+        "map",
+        "search",
+        "timing",
+        "check",
+        "total",
+        "wall",
+        "duration",
+        "value",
+        "optimum",
+    ):
+        vals = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
         out[key] = float(np.median(vals)) if vals.size else float("nan")
         if key == "total":
             out["total_p95"] = float(np.percentile(vals, 95)) if vals.size else float("nan")
     out["gcs"] = sorted({tuple(r["gc"]) for r in rows})  # type: ignore[arg-type]
     return out
+
+
+BLOCKED_BALL = """
+robot: {urdf: iiwa14, tip: iiwa_link_ee, margin: 0.01}
+obstacles:
+  - {name: ball, type: sphere, radius: 0.06, pose: {xyz: [0.5, 0.0, 0.4]}}
+task:
+  path:
+    type: line
+    from: {xyz: [0.5, -0.25, 0.4], rpy: [3.141592653589793, 0, 0]}
+    to: {xyz: [0.5, 0.25, 0.4], rpy: [3.141592653589793, 0, 0]}
+  gc: [1, 1, 1]
+"""
+
+
+def _drake_default() -> str:
+    text = packaged_scene_path("default").read_text()
+    text = text.replace("urdf: iiwa14", f"urdf: {DRAKE}")
+    return text.replace("task:\n", "task:\n  gc: [1, 1, 1]\n")
+
+
+def bench_blocked() -> None:
+    """Time to refuse the blocked scenes; map time per (pose, GC), packaged vs Drake URDF."""
+    import tempfile
+
+    from planner.planning.feasibility import build_feasibility_map
+    from planner.robot.ik import GC
+
+    print(f"# bench_plan: {' '.join(sys.argv)}")
+    print_machine(machine_info())
+    print("\n| blocked scene | refused in [s] | slices | message |")
+    print("|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, text in (
+            ("ball on the path", BLOCKED_BALL),
+            ("default, Drake URDF", _drake_default()),
+        ):
+            f = Path(tmp) / "s.yaml"
+            f.write_text(text)
+            scene = load_scene(f)
+            robot = robot_for_scene(scene)
+            col = CollisionModel.from_scene(scene, robot)
+            t0 = time.perf_counter()
+            try:
+                plan_scene(scene, robot=robot, collision=col)
+                msg, n = "PLANNED (not refused)", 0
+            except PlannerError as exc:
+                msg = str(exc)
+                maps = getattr(exc, "maps", {})
+                n = sum(m.s.size for m in maps.values())
+            print(f"| {name} | {time.perf_counter() - t0:.2f} | {n} | {msg} |", flush=True)
+    print("\n| URDF | gc | slices | map [s] | per (pose, GC) [ms] |")
+    print("|---|---|---|---|---|")
+    scene = load_scene(packaged_scene_path("default"))
+    path = scene.task.path.build()  # type: ignore[union-attr]
+    for label, text in (("packaged", packaged_scene_path("default").read_text()),
+                        ("Drake", _drake_default())):  # fmt: skip
+        with tempfile.TemporaryDirectory() as tmp:
+            f = Path(tmp) / "s.yaml"
+            f.write_text(text)
+            sc = load_scene(f)
+        robot = robot_for_scene(sc)
+        col = CollisionModel.from_scene(sc, robot)
+        g = GC(1, 1, 1)
+        t0 = time.perf_counter()
+        fmap = build_feasibility_map(robot, path, g, col)
+        dt = time.perf_counter() - t0
+        print(f"| {label} | {tuple(g)} | {fmap.s.size} | {dt:.2f} | "
+              f"{1000 * dt / fmap.s.size:.1f} |", flush=True)  # fmt: skip
 
 
 def main() -> None:
@@ -58,7 +149,11 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--scenes", nargs="*", help="scene names (default: every path scene)")
     ap.add_argument("--json", help="write the numbers to this file")
+    ap.add_argument("--blocked", action="store_true", help="refusal and map-time benchmark")
     args = ap.parse_args()
+    if args.blocked:
+        bench_blocked()
+        return
     names = args.scenes or [
         n
         for n in packaged_scenes()
@@ -68,14 +163,15 @@ def main() -> None:
     print_machine(machine_info())
     results = []
     print("\n| scene | success | map [s] | search [s] | toppra [s] | total [s] (median) | "
-          "total p95 [s] | trajectory [s] | GC used |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+          "total p95 [s] | trajectory [s] | GC used | objective value | optimum |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
         r = bench_scene(name, args.seeds)
         results.append(r)
         print(f"| {name} | {r['success']}/{r['seeds']} | {r['map']:.3f} | {r['search']:.3f} | "
               f"{r['timing']:.3f} | {r['total']:.3f} | {r['total_p95']:.3f} | "
-              f"{r['duration']:.2f} | {r['gcs']} |", flush=True)  # fmt: skip
+              f"{r['duration']:.2f} | {r['gcs']} | {r['value']:.3f} | {r['optimum']:.3f} |",
+              flush=True)  # fmt: skip
         for f in r["failures"]:  # type: ignore[attr-defined]
             print(f"  - {name}: {f}")
     if args.json:

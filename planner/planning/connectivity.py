@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import logging
 import math
-from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
-from planner.errors import NoPlanError, UnreachableError
+from planner.planning.blocking import blocker_phrase, explain_blocked
 from planner.planning.feasibility import FeasibilityMap
 from planner.robot.ik import GC
 from planner.sets.feasible import Blocker, BlockerKind
@@ -36,12 +35,10 @@ from planner.sets.feasible import Blocker, BlockerKind
 log = logging.getLogger(__name__)
 
 __all__ = [
-    "BlockedPathError",
     "Connectivity",
     "PSI_TOL",
     "S_TOL",
     "analyse_connectivity",
-    "blocker_phrase",
     "sweep",
 ]
 
@@ -91,22 +88,6 @@ def sweep(
         out[k] = cur
         prev = k
     return out
-
-
-def blocker_phrase(b: Blocker | None) -> str:
-    """What closes a band, for a person: ``post``, ``joint 6's limit``, ``self pair A-B``,
-    ``out of reach``."""
-    if b is None:
-        return "unknown"
-    if b.kind is BlockerKind.OBSTACLE and b.names:
-        return b.names[1]
-    if b.kind is BlockerKind.SELF and b.names:
-        return f"self pair {b.names[0]}-{b.names[1]}"
-    if b.kind is BlockerKind.JOINT_LIMITS:
-        return f"joint {b.joint}'s limit" if b.joint is not None else "the joint limits"
-    if b.kind is BlockerKind.UNREACHABLE:
-        return "out of reach"
-    return "a collision"
 
 
 def _fmt_set(x: IntervalSet) -> str:
@@ -250,65 +231,6 @@ class Connectivity:
         return out
 
 
-class BlockedPathError(NoPlanError):
-    """No configuration's feasible region joins s = 0 to s = 1 (proved by the sweep).
-
-    Attributes:
-        components: {gc: Connectivity} for every configuration analysed.
-        maps: {gc: FeasibilityMap} (refined by the analysis), for plots.
-        (and those of NoPlanError: s, reason, gc, psi, blocker, segment)
-    """
-
-    def __init__(
-        self,
-        message: str,
-        components: dict[GC, Connectivity],
-        maps: dict[GC, FeasibilityMap],
-        *,
-        s: float,
-        reason: str,
-        gc: Any = None,
-        psi: float | None = None,
-        blocker: Any = None,
-    ):
-        super().__init__(message, s=s, reason=reason, gc=gc, psi=psi, blocker=blocker)
-        self.components = dict(components)
-        self.maps = dict(maps)
-
-
-def _explain(fmap: FeasibilityMap, s: float, psi: NDArray[np.float64]) -> tuple[Blocker, float]:
-    """What makes the arm angles `psi` infeasible at s: the most common cause, and an example."""
-    T = fmap.path.pose(float(s))
-    mid = float(psi[psi.size // 2])
-    try:
-        per = fmap.robot.joint_limit_intervals(T, fmap.gc, per_joint=True)
-    except UnreachableError as exc:
-        return Blocker(BlockerKind.UNREACHABLE, detail=str(exc)), mid
-    causes: list[Blocker | None] = [None] * psi.size
-    for i, p in enumerate(psi):
-        for j, lim in per.items():
-            if not lim.contains(float(p), tol=1e-9):
-                causes[i] = Blocker(BlockerKind.JOINT_LIMITS, joint=int(j))
-                break
-    rest = [i for i, c in enumerate(causes) if c is None]
-    if rest and fmap.collision is not None:
-        cl = fmap.collision.clearance(T, fmap.gc, psi[rest])
-        for n, i in enumerate(rest):
-            pi = int(cl.pair_index[n])
-            if cl.free[n] or pi < 0:
-                continue
-            pair = fmap.collision.pairs[pi]
-            kind = BlockerKind.OBSTACLE if pair.kind == "obstacle" else BlockerKind.SELF
-            causes[i] = Blocker(kind, names=tuple(pair.names))
-    known = [c for c in causes if c is not None]
-    if not known:  # within the boundary tolerance of a feasible angle: say what is nearest
-        return Blocker(BlockerKind.COLLISION), mid
-    best = Counter(known).most_common(1)[0][0]
-    hits = [i for i, c in enumerate(causes) if c == best]
-    i_best = min(hits, key=lambda i: abs(i - psi.size // 2))
-    return best, float(psi[i_best])
-
-
 def _last_alive(sets: list[IntervalSet]) -> int:
     alive = [k for k, x in enumerate(sets) if not x.is_empty]
     return alive[-1] if alive else -1
@@ -394,7 +316,7 @@ def analyse_connectivity(
         furthest, closed = -math.inf, 0.0
         blocker = fmap.blockers[0]
         if blocker is None:  # F(0) non-empty: the start angle is not in it
-            blocker, blocking_psi = _explain(fmap, 0.0, np.array([float(start_psi or 0.0)]))
+            blocker, blocking_psi = explain_blocked(fmap, 0.0, np.array([float(start_psi or 0.0)]))
     else:
         furthest, closed = float(s[k]), float(s[k + 1])
         if fmap.feasible[k + 1].is_empty and fmap.blockers[k + 1] is not None:
@@ -402,7 +324,7 @@ def analyse_connectivity(
         samples = fwd[k].sample(_EXPLAIN_SAMPLES) if fwd[k].measure() > 0 else None
         if samples is None:
             samples = np.array([fwd[k].intervals[0][0]])
-        found, blocking_psi = _explain(fmap, closed, np.sort(samples))
+        found, blocking_psi = explain_blocked(fmap, closed, np.sort(samples))
         if blocker is None or found.kind is not BlockerKind.COLLISION:
             blocker = found
     if joined or k0 >= s.size:

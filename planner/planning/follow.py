@@ -12,7 +12,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import NoPlanError
-from planner.planning.connectivity import BlockedPathError, Connectivity, analyse_connectivity
+from planner.planning.blocking import BlockedPathError
+from planner.planning.connectivity import Connectivity, analyse_connectivity
 from planner.planning.feasibility import (
     FeasibilityMap,
     Progress,

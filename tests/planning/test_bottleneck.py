@@ -10,7 +10,7 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene
-from planner.planning.connectivity import BlockedPathError
+from planner.planning.blocking import BlockedPathError
 from planner.planning.follow import follow_path
 from planner.planning.objective import Objective
 from planner.planning.search_types import SearchSettings
