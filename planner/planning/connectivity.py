@@ -91,7 +91,12 @@ def sweep(
 
 
 def _fmt_set(x: IntervalSet) -> str:
-    return ", ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in x.arcs())
+    """Arcs as ``0.65 to 0.68`` (one value when they round alike), comma separated."""
+    parts = []
+    for lo, hi in x.arcs():
+        a, b = f"{lo:.2f}", f"{hi:.2f}"
+        parts.append(a if a == b else f"{a} to {b}")
+    return ", ".join(parts)
 
 
 @dataclass(frozen=True, eq=False)

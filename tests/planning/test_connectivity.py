@@ -116,6 +116,7 @@ def test_band_closing_located_and_explained():
     assert abs(con.band_s - 0.42) <= S_TOL
     lo, hi = con.band_psi.arcs()[0]
     assert 0.94 <= lo <= hi <= 1.06
+    assert f"at Ψ {lo:.2f} to {hi:.2f}" in con.reason()
     assert con.blocker is not None and con.blocker.kind is BlockerKind.JOINT_LIMITS
     assert con.blocker.joint == 1
     msg = con.reason()

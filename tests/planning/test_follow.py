@@ -39,9 +39,12 @@ def test_drake_default_scene_is_refused_with_the_reason(tmp_path: Path) -> None:
     m = re.search(r"at s = ([0-9.]+) the arm angles reachable from the start run out", line)
     assert m is not None, line
     assert 0.47 <= float(m.group(1)) <= 0.50  # issue 15: the band closes near s = 0.49
-    m2 = re.search(r"continue start at s = ([0-9.]+) at Ψ ([-0-9.]+)-([-0-9.]+)", line)
+    # Issue 15 read the band that continues as opening at s = 0.42 (Ψ 0.65); the refined sweep
+    # shows that band is cut from s = 1 by a 0.3 rad gap near s = 0.76 (the coarse grid's
+    # 0.5 rad growth per step jumped it), and the band that does continue opens at s = 0.735.
+    m2 = re.search(r"continue start at s = ([0-9.]+) at Ψ ([-0-9.]+)", line)
     assert m2 is not None, line
-    assert 0.40 <= float(m2.group(1)) <= 0.43 and 0.6 <= float(m2.group(2)) <= 0.72
+    assert 0.72 <= float(m2.group(1)) <= 0.75 and -0.3 <= float(m2.group(2)) <= -0.1
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["success"] is False and summary["configurations"]["1,1,1"]["joined"] is False
     # independent check of the named cause at the blocking pose: true placements, coal
