@@ -12,8 +12,10 @@ what any such motion can do between slices, and `tol` the certified sets' bounda
 so an empty R_k proves that no motion joins s = 0 to s = 1: the refusal is sound. Where a band
 closes (R or B dies between two slices) the grid is refined by bisection down to `s_tol`, so
 the point of closure is located to that resolution and the over-approximation between slices is
-tight there. The corridor R_k ∩ B_k, interpolated between slices by the same growth, contains
-every joining motion: the search runs inside it.
+tight there; where the growth of one step may have jumped a gap wider than JUMP_TOL (a new arc
+away from the previous set), the step is bisected until its growth is below JUMP_TOL. The
+corridor R_k ∩ B_k, interpolated between slices by the same growth, contains every joining
+motion: the search runs inside it.
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ __all__ = [
 PSI_TOL = 2e-4
 #: Resolution in s [unit s] to which the closing point of a band is located.
 S_TOL = 1e-3
+#: Gap [rad] the sweep may jump without refining (see `_first_jump`).
+JUMP_TOL = 0.05
 _MAX_REFINE = 200  # extra slices one analysis may add
 _EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
 
@@ -241,18 +245,22 @@ def _last_alive(sets: list[IntervalSet]) -> int:
     return alive[-1] if alive else -1
 
 
-def _first_jump(sets: list[IntervalSet], s: FloatArray, s_tol: float, backward: bool) -> int:
-    """First step k -> k+1 (in sweep order) wider than s_tol where the swept set gains an arc
-    that does not meet the previous set: the growth jumped a gap, so refine there."""
+def _first_jump(sets: list[IntervalSet], s: FloatArray, max_dpsi_ds: float, backward: bool) -> int:
+    """First step k -> k+1 (in sweep order) where the swept set gains an arc more than JUMP_TOL
+    away from the previous set while the step's growth exceeds JUMP_TOL: the growth may have
+    jumped a gap, so refine there (gaps narrower than JUMP_TOL may still be jumped)."""
     m = len(sets)
     steps = range(m - 1, 0, -1) if backward else range(m - 1)
     for k in steps:
-        a, b = (sets[k], sets[k - 1]) if backward else (sets[k], sets[k + 1])
-        if a.is_empty or b.is_empty or abs(float(s[k + (-1 if backward else 1)] - s[k])) <= s_tol:
+        k2 = k - 1 if backward else k + 1
+        a, b = sets[k], sets[k2]
+        if a.is_empty or b.is_empty or max_dpsi_ds * abs(float(s[k2] - s[k])) <= JUMP_TOL:
             continue
-        for arc_ in b.arcs():
-            if (IntervalSet([arc_]) & a).is_empty:
-                return min(k, k - 1) if backward else k
+        for lo, hi in b.arcs():
+            if (IntervalSet([(lo, hi)]) & a).is_empty and min(
+                a.distance(lo), a.distance(hi)
+            ) > JUMP_TOL:
+                return min(k, k2)
     return -1
 
 
@@ -295,7 +303,7 @@ def analyse_connectivity(
             fmap = fmap.with_slices([0.5 * (s[k] + s[k + 1])])
             added += 1
             continue
-        j = _first_jump(fwd, s, s_tol, backward=False)
+        j = _first_jump(fwd, s, max_dpsi_ds, backward=False)
         if j >= 0 and added < _MAX_REFINE:
             fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
             added += 1
@@ -306,7 +314,7 @@ def analyse_connectivity(
             fmap = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])])
             added += 1
             continue
-        j = _first_jump(bwd, s, s_tol, backward=True)
+        j = _first_jump(bwd, s, max_dpsi_ds, backward=True)
         if j >= 0 and added < _MAX_REFINE:
             fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
             added += 1

@@ -132,6 +132,36 @@ def _blocked(
     )
 
 
+def _joint_path(
+    robot: Robot, path: CartesianPath, g: GC, psi_path: PsiPath
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(s, q) from the exact IK along Ψ(s), every JOINT_PATH_DS in s; where a joint steps by more
+    than MAX_JOINT_STEP (fast near a wrist singularity, or an IK branch flip) it is sampled 4
+    times finer, and only a step that persists (a flip) is an error.
+
+    Raises:
+        NoPlanError: an unreachable sample, or a joint jump at the fine sampling.
+    """
+    from planner.planning.timing import check_continuity
+
+    for ds in (JOINT_PATH_DS, 0.25 * JOINT_PATH_DS):
+        n = max(int(np.ceil(1.0 / ds)) + 1, 51)
+        s_dense = np.linspace(0.0, 1.0, n)
+        psi_dense = psi_path.psi_at(s_dense)
+        q_dense = robot.ik_batch(path.pose(s_dense), psi_dense, g, on_unreachable="nan")
+        if not np.all(np.isfinite(q_dense)):
+            bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
+            raise NoPlanError(fail_message(bad, path.pose(bad), "unreachable"), s=bad)
+        try:
+            check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
+        except NoPlanError:
+            if ds < JOINT_PATH_DS:
+                raise
+            continue
+        return s_dense, q_dense
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 def follow_path(
     robot: Robot,
     collision: Any,
@@ -173,7 +203,6 @@ def follow_path(
     """
     from planner.planning.bottleneck import Bottleneck, bottleneck_dp
     from planner.planning.corridor_search import search_corridor
-    from planner.planning.timing import check_continuity
 
     objective = objective or Objective()
     map_robot = with_joint_margin(robot, joint_margin)
@@ -234,6 +263,11 @@ def follow_path(
             continue
         if progress is not None:
             progress(f"search gc {tuple(g)}", 1.0)
+        try:
+            s_dense, q_dense = _joint_path(robot, path, g, psi_path)
+        except NoPlanError as exc:
+            tried[g] = f"joint path failed: {exc}"
+            continue
         tried[g] = "planned"
         chosen = (g, maps[g], psi_path)
         break
@@ -247,16 +281,8 @@ def follow_path(
             gc=joined[0],
         )
     g, fmap, psi_path = chosen
-
-    # Joint path from the exact IK along the chosen Ψ(s).
-    n = max(int(np.ceil(1.0 / JOINT_PATH_DS)) + 1, 51)
-    s_dense = np.linspace(0.0, 1.0, n)
     psi_dense = psi_path.psi_at(s_dense)
-    q_dense = robot.ik_batch(path.pose(s_dense), psi_dense, g, on_unreachable="nan")
-    if not np.all(np.isfinite(q_dense)):
-        bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
-        raise NoPlanError(fail_message(bad, path.pose(bad), "unreachable"), s=bad)
-    check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
+
     value = float(
         np.min(margin_values(fmap, s_dense, psi_dense, objective, joint_margin=joint_margin))
     )
