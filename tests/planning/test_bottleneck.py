@@ -52,7 +52,17 @@ def brute_force(robot, col, path, gcs, obj, L, joint_margin=0.0):
     return best
 
 
-@pytest.mark.parametrize("name", ["paper_fig27"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "paper_fig27",
+        # all eight configurations each: the brute force alone is ~290,000 coal queries
+        pytest.param("default", marks=pytest.mark.slow),
+        pytest.param("tabletop", marks=pytest.mark.slow),
+        pytest.param("shelf", marks=pytest.mark.slow),
+        pytest.param("mesh_bin", marks=pytest.mark.slow),
+    ],
+)
 def test_plan_value_against_brute_force(name):
     scene = load_scene(SCENES / f"{name}.yaml")
     robot = robot_for_scene(scene)
@@ -87,3 +97,36 @@ def test_joint_margin_is_kept_at_every_joint_path_sample():
     with pytest.raises(BlockedPathError, match="joint 4's limit"):
         follow_path(robot, col, path, settings, gcs=gcs, joint_margin=0.15)
     assert d_free >= 0.0
+
+
+@pytest.mark.parametrize(
+    ("extra", "field"),
+    [
+        ({"planner": {"objective": {"type": "speed"}}}, "planner.objective.type"),
+        ({"planner": {"objective": {"joint_scale": -1}}}, "planner.objective.joint_scale"),
+        ({"planner": {"objective": {"typo": 1}}}, "planner.objective"),
+        ({"limits": {"joint_margin": -0.1}}, "limits.joint_margin"),
+    ],
+)
+def test_scene_objective_and_joint_margin_are_validated(extra, field):
+    from planner.app.scene import parse_scene
+    from planner.errors import SceneError
+
+    data = {"task": {"goal": {"xyz": [0.5, 0, 0.5]}}, **extra}
+    with pytest.raises(SceneError) as info:
+        parse_scene(data, SCENES)
+    assert info.value.field.startswith(field)
+
+
+def test_scene_objective_parsed():
+    from planner.app.scene import parse_scene
+
+    data = {
+        "task": {"goal": {"xyz": [0.5, 0, 0.5]}},
+        "planner": {"objective": {"type": "length"}},
+        "limits": {"joint_margin": 0.1},
+    }
+    scene = parse_scene(data, SCENES)
+    assert Objective(*scene.planner.objective).type == "length"
+    assert scene.limits.joint_margin == 0.1
+    assert Objective(*parse_scene({"task": data["task"]}, SCENES).planner.objective) == Objective()
