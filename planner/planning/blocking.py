@@ -20,19 +20,14 @@ __all__ = ["BlockedPathError", "blocker_phrase", "explain_blocked"]
 
 
 def blocker_phrase(b: Blocker | None) -> str:
-    """What closes a band, for a person: ``post``, ``joint 6's limit``, ``self pair A-B``,
-    ``out of reach``."""
+    """What closes a band, for a person: ``collision with post``, ``joint limits (joint 6)``,
+    ``self-collision A / B``, ``the reach boundary (unreachable)`` (str(Blocker) but for the
+    last)."""
     if b is None:
-        return "unknown"
-    if b.kind is BlockerKind.OBSTACLE and b.names:
-        return b.names[1]
-    if b.kind is BlockerKind.SELF and b.names:
-        return f"self pair {b.names[0]}-{b.names[1]}"
-    if b.kind is BlockerKind.JOINT_LIMITS:
-        return f"joint {b.joint}'s limit" if b.joint is not None else "the joint limits"
+        return "an unknown cause"
     if b.kind is BlockerKind.UNREACHABLE:
-        return "out of reach"
-    return "a collision"
+        return "the reach boundary (unreachable)"
+    return str(b)
 
 
 def explain_blocked(

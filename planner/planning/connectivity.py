@@ -203,17 +203,25 @@ class Connectivity:
         return s.copy(), psi[0] + np.concatenate([[0.0], np.cumsum(steps)])
 
     # ----------------------------------------------------------------- explanation
-    def reason(self) -> str:
-        """One line: where the band closes, what closes it, where the next band opens."""
+    def reason(self, tool: ArrayLike | None = None) -> str:
+        """One line: where the band closes, what closes it, where the next band opens.
+
+        Args:
+            tool: the tool position [m] at `closed_s`, named in the line when given.
+        """
         if self.joined:
             return "the feasible arm angles join s = 0 to s = 1"
         what = blocker_phrase(self.blocker)
+        at = ""
+        if tool is not None:
+            x, y, z = (float(v) for v in np.asarray(tool, dtype=float)[:3])
+            at = f" (tool at x={x:.3f} y={y:.3f} z={z:.3f} m)"
         if not math.isfinite(self.furthest_s):
-            head = f"no arm angle is feasible at s = 0 ({what})"
+            head = f"no arm angle is feasible at s = 0{at}, closed by {what}"
         else:
             head = (
-                f"at s = {self.closed_s:.3f} the arm angles reachable from the start run out "
-                f"(closed by {what})"
+                f"at s = {self.closed_s:.3f}{at} the arm angles reachable from the start run "
+                f"out, closed by {what}"
             )
         if self.band_psi.is_empty:
             return f"{head}; no arm angles continue to s = 1"

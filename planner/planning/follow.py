@@ -114,12 +114,13 @@ def fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
 
 
 def _blocked(
-    components: dict[GC, Connectivity], maps: dict[GC, FeasibilityMap]
+    components: dict[GC, Connectivity], maps: dict[GC, FeasibilityMap], path: CartesianPath
 ) -> BlockedPathError:
     """The refusal when no configuration's region joins s = 0 to s = 1 (best one named)."""
     best = max(components.values(), key=lambda c: (c.furthest_s, c.band_s))
     s_fail = best.closed_s if np.isfinite(best.closed_s) else 0.0
-    msg = f"no plan: {best.reason()} (gc {tuple(best.gc)} gets furthest)"
+    tool = path.pose(min(max(float(s_fail), 0.0), 1.0))[:3, 3]
+    msg = f"no plan: {best.reason(tool)} (gc {tuple(best.gc)} gets furthest)"
     return BlockedPathError(
         msg,
         components,
@@ -224,7 +225,7 @@ def follow_path(
     map_time = time.perf_counter() - t_map
     joined = [g for g in order if components[g].joined and g in maps]
     if not joined:
-        raise _blocked(components, maps)
+        raise _blocked(components, maps, path)
 
     t_dp = time.perf_counter()
     dps: dict[GC, Bottleneck] = {}

@@ -120,7 +120,7 @@ def test_band_closing_located_and_explained():
     assert con.blocker is not None and con.blocker.kind is BlockerKind.JOINT_LIMITS
     assert con.blocker.joint == 1
     msg = con.reason()
-    assert f"at s = {con.closed_s:.3f}" in msg and "joint 1's limit" in msg
+    assert f"at s = {con.closed_s:.3f}" in msg and "closed by joint limits (joint 1)" in msg
     assert f"start at s = {con.band_s:.3f}" in msg
     assert refined.s.size > fmap.s.size  # refined where the band closes
 
