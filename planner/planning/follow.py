@@ -213,19 +213,21 @@ def follow_path(
     tried: dict[GC, str] = {}
     order = sorted(gcs, key=lambda g: -screen[g][0])
     maps: dict[GC, FeasibilityMap] = {}
+    all_maps: dict[GC, FeasibilityMap] = {}
     components: dict[GC, Connectivity] = {}
     for g in order:
         collide = collision if not np.isfinite(screen[g][0]) else None  # limits alone suffice
         fmap = build_feasibility_map(map_robot, path, g, collide, progress=progress)
         con, fmap = analyse_connectivity(fmap, settings.max_dpsi_ds, start_psi=start_psi)
         components[g] = con
+        all_maps[g] = fmap  # limits-only maps too: the refusal's plot may need one
         if collide is not None or collision is None:
             maps[g] = fmap
         tried[g] = "joins s = 0 to s = 1" if con.joined else con.reason()
     map_time = time.perf_counter() - t_map
     joined = [g for g in order if components[g].joined and g in maps]
     if not joined:
-        raise _blocked(components, maps, path)
+        raise _blocked(components, all_maps, path)
 
     t_dp = time.perf_counter()
     dps: dict[GC, Bottleneck] = {}
