@@ -94,7 +94,7 @@ def test_joint_margin_is_kept_at_every_joint_path_sample():
     assert np.all(fol.q <= robot.upper - margin + 1e-9)
     # a margin the path cannot keep (joint 4 is within 0.15 rad of its limit somewhere on
     # every path) is refused, naming the joint
-    with pytest.raises(BlockedPathError, match="joint 4's limit"):
+    with pytest.raises(BlockedPathError, match=r"joint limits \(joint 4\)"):
         follow_path(robot, col, path, settings, gcs=gcs, joint_margin=0.15)
     assert d_free >= 0.0
 
