@@ -323,8 +323,10 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
             progress=bar,
         )
     except NoPlanError as exc:
-        if args.out and not args.no_view:
-            _write_failure_view(scene, exc, out_dir)
+        if out_dir is not None:
+            from planner.app.failed import write_failure
+
+            write_failure(exc, out_dir, plots=not args.no_plots, view=not args.no_view, scene=scene)
         raise
     finally:
         if bar is not None:
@@ -335,18 +337,6 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     else:
         print(result.report(), file=out)
     return EXIT_OK
-
-
-def _write_failure_view(scene: Any, exc: NoPlanError, out_dir: Any) -> None:
-    from planner.app.atomic import AtomicFiles
-    from planner.app.view import write_failure_view
-
-    try:
-        with AtomicFiles(out_dir) as files:
-            write_failure_view(scene, exc, files.path("scene.html"))
-            files.commit()
-    except Exception as view_exc:  # the failure to report is the plan's, not the view's
-        log.warning("no 3-D view of the failure: %s: %s", type(view_exc).__name__, view_exc)
 
 
 def _cmd_view(args: argparse.Namespace, out: Any) -> int:

@@ -93,7 +93,10 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
                 # the first path's map keeps the DESIGN.md name; later paths' carry the segment
                 name = "feasibility_map.png" if i == 0 else f"feasibility_map_{piece.segment}.png"
                 plot_feasibility_map(
-                    piece.follow.fmap, files.path(name), psi_path=piece.follow.psi_path
+                    piece.follow.fmap,
+                    files.path(name),
+                    psi_path=piece.follow.psi_path,
+                    margin=piece.follow.margin_grid,
                 )
                 result.files[name.removesuffix(".png")] = str(out / name)
             bounds = result.segment_bounds() if len(result.segment_names) > 1 else None

@@ -14,8 +14,9 @@ from planner.app.outputs import write_outputs
 from planner.app.scene import Scene, robot_for_scene
 from planner.errors import SceneError
 from planner.planning.feasibility import FeasibilityMap, Progress
-from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP
+from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, objective_json
 from planner.planning.free_motion import MotionLimits
+from planner.planning.objective import Objective
 from planner.planning.search_types import SearchSettings
 from planner.planning.task import TaskSettings
 from planner.planning.verify import verify_trajectory
@@ -73,6 +74,8 @@ class PlanResult:
     max_path_error: tuple[float, float]
     files: dict[str, str] = field(default_factory=dict)
     task: Any = None
+    objective: dict[str, Any] = field(default_factory=dict)
+    margin_grid: Any = None
 
     @property
     def planning_time_s(self) -> float:
@@ -174,6 +177,7 @@ class PlanResult:
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
             "planner": self.planner_name,
             "segments": self.segment_summaries(),
+            "objective": self.objective,
         }
 
     def report(self) -> str:
@@ -229,9 +233,12 @@ def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSe
         time_limit=scene.planner.time_limit,
         seed=seed,
     )
-    # limits.joint_margin comes with the margin objective (issue 11 part 4); 0 until then
-    margin = float(getattr(scene.limits, "joint_margin", 0.0))
-    return TaskSettings(search=search, motion=motion, joint_margin=margin)
+    return TaskSettings(
+        search=search,
+        motion=motion,
+        joint_margin=scene.limits.joint_margin,
+        objective=Objective(*scene.planner.objective),
+    )
 
 
 def plan_scene(
@@ -291,6 +298,8 @@ def plan_scene(
         min_clearance_m=min(p.min_clearance_m for p in plan.pieces),
         max_path_error=(max(e[0] for e in errors), max(e[1] for e in errors)),
         task=plan,
+        objective=objective_json(first) if first is not None else {},
+        margin_grid=first.margin_grid if first is not None else None,
     )
     if out_dir is not None:
         write_outputs(result, Path(out_dir), plots=plots, view=view)

@@ -196,6 +196,8 @@ class _Planner:
                         fol = follow_path(
                             self.robot, self.collision, path, half, gcs=(g_q,),
                             start_psi=float(psi0), progress=self.progress,
+                            objective=self.settings.objective,
+                            joint_margin=self.settings.joint_margin,
                         )  # fmt: skip
                         self._count(fol)
                         return fol
@@ -203,7 +205,8 @@ class _Planner:
                         log.info("path from gc %s, psi %.4f failed: %s", tuple(g_q), psi0, exc)
         fol = follow_path(
             self.robot, self.collision, path, s, gcs=self.gcs, start_psi=start_psi,
-            progress=self.progress,
+            progress=self.progress, objective=self.settings.objective,
+            joint_margin=self.settings.joint_margin,
         )  # fmt: skip
         self._count(fol)
         return fol

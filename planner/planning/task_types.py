@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,12 +30,16 @@ class TaskSettings:
     Attributes:
         search: options of the (s, Ψ) search of path segments.
         motion: limits of the timing and options of the free motions.
-        joint_margin: keep free motions this far inside the joint limits [rad].
+        joint_margin: keep every joint this far inside its limits [rad] (paths and free
+            motions).
+        objective: what path segments optimise (planner.planning.objective.Objective; None:
+            the default margin objective).
     """
 
     search: SearchSettings
     motion: MotionLimits
     joint_margin: float = 0.0
+    objective: Any = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,132 @@
+"""The margin objective: plan value and grid optimum against a brute-force bottleneck search."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.app.pipeline import robot_for_scene
+from planner.app.scene import load_scene
+from planner.planning.blocking import BlockedPathError
+from planner.planning.follow import follow_path
+from planner.planning.objective import Objective
+from planner.planning.search_types import SearchSettings
+from planner.robot.ik import GC
+from planner.sets.collision import CollisionModel
+
+SCENES = Path(__file__).resolve().parents[2] / "configs" / "scenes"
+
+
+def brute_force(robot, col, path, gcs, obj, L, joint_margin=0.0):
+    """Bottleneck DP on a 1 deg x 1 % grid, written independently of planner.planning."""
+    s = np.linspace(0, 1, 101)
+    psi = np.radians(np.arange(-180, 180) + 0.5)
+    w = math.floor(L * 0.01 / math.radians(1.0) + 1e-9)
+    best = -np.inf
+    lo, hi = robot.lower + joint_margin, robot.upper - joint_margin
+    for g in gcs:
+        poses = path.pose(s)
+        m = np.full((s.size, psi.size), -np.inf)
+        for k, T in enumerate(poses):
+            q = robot.ik_batch(np.repeat(T[None], psi.size, 0), psi, g, on_unreachable="nan")
+            ok = np.all(np.isfinite(q), axis=1)
+            if not ok.any():
+                continue
+            qq = q[ok]
+            d = np.minimum(qq - lo, hi - qq).min(axis=1)
+            cl = col.clearance_q(qq)
+            v = np.minimum(
+                (d + joint_margin) / obj.joint_scale,
+                (cl.obstacle_distance - col.margin) / obj.clearance_scale,
+            )
+            v[(d < 0) | ~cl.free] = -np.inf
+            m[k, ok] = v
+        V = m[0]
+        for k in range(1, s.size):
+            win = np.max([np.roll(V, r) for r in range(-w, w + 1)], axis=0)
+            V = np.minimum(m[k], win)
+        best = max(best, float(V.max()))
+    return best
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "paper_fig27",
+        # all eight configurations each: the brute force alone is ~290,000 coal queries
+        pytest.param("default", marks=pytest.mark.slow),
+        pytest.param("tabletop", marks=pytest.mark.slow),
+        pytest.param("shelf", marks=pytest.mark.slow),
+        pytest.param("mesh_bin", marks=pytest.mark.slow),
+    ],
+)
+def test_plan_value_against_brute_force(name):
+    scene = load_scene(SCENES / f"{name}.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    gcs = (GC.coerce(scene.task.gc),) if scene.task.gc is not None else GC.all()
+    obj = Objective()
+    settings = SearchSettings(max_dpsi_ds=scene.planner.max_dpsi_ds, s_resolution=0.01)
+    fol = follow_path(robot, col, path, settings, gcs=gcs, objective=obj)
+    opt = brute_force(robot, col, path, gcs, obj, settings.max_dpsi_ds)
+    assert opt > 0
+    assert fol.objective_value >= 0.8 * opt
+    assert fol.objective_optimum <= opt + 1e-9  # the corridor never adds grid paths
+    assert fol.objective_optimum >= 0.95 * opt
+
+
+def test_joint_margin_is_kept_at_every_joint_path_sample():
+    scene = load_scene(SCENES / "paper_fig27.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    settings = SearchSettings(s_resolution=0.01)
+    gcs = (GC(1, 1, -1),)
+    free = follow_path(robot, col, path, settings, gcs=gcs, objective=Objective(type="length"))
+    d_free = np.minimum(free.q - robot.lower, robot.upper - free.q).min()
+    margin = 0.05
+    fol = follow_path(robot, col, path, settings, gcs=gcs, joint_margin=margin)
+    assert np.all(fol.q >= robot.lower + margin - 1e-9)
+    assert np.all(fol.q <= robot.upper - margin + 1e-9)
+    # a margin the path cannot keep (joint 4 is within 0.15 rad of its limit somewhere on
+    # every path) is refused, naming the joint
+    with pytest.raises(BlockedPathError, match=r"joint limits \(joint 4\)"):
+        follow_path(robot, col, path, settings, gcs=gcs, joint_margin=0.15)
+    assert d_free >= 0.0
+
+
+@pytest.mark.parametrize(
+    ("extra", "field"),
+    [
+        ({"planner": {"objective": {"type": "speed"}}}, "planner.objective.type"),
+        ({"planner": {"objective": {"joint_scale": -1}}}, "planner.objective.joint_scale"),
+        ({"planner": {"objective": {"typo": 1}}}, "planner.objective"),
+        ({"limits": {"joint_margin": -0.1}}, "limits.joint_margin"),
+    ],
+)
+def test_scene_objective_and_joint_margin_are_validated(extra, field):
+    from planner.app.scene import parse_scene
+    from planner.errors import SceneError
+
+    data = {"task": {"goal": {"xyz": [0.5, 0, 0.5]}}, **extra}
+    with pytest.raises(SceneError) as info:
+        parse_scene(data, SCENES)
+    assert info.value.field.startswith(field)
+
+
+def test_scene_objective_parsed():
+    from planner.app.scene import parse_scene
+
+    data = {
+        "task": {"goal": {"xyz": [0.5, 0, 0.5]}},
+        "planner": {"objective": {"type": "length"}},
+        "limits": {"joint_margin": 0.1},
+    }
+    scene = parse_scene(data, SCENES)
+    assert Objective(*scene.planner.objective).type == "length"
+    assert scene.limits.joint_margin == 0.1
+    assert Objective(*parse_scene({"task": data["task"]}, SCENES).planner.objective) == Objective()
