@@ -22,12 +22,14 @@ from numpy.typing import NDArray
 
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
-from planner.planning.objective import Objective, margin_values
+from planner.planning.objective import Objective, margin_values, state_margins
+from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
+from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Bottleneck", "bottleneck_dp", "window_max"]
+__all__ = ["Bottleneck", "bottleneck_dp", "estimate_bottleneck", "window_max"]
 
 FloatArray = NDArray[np.float64]
 
@@ -129,3 +131,56 @@ def bottleneck_dp(
     psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
     log.info("bottleneck gc %s: value %.4f (%d states)", tuple(fmap.gc), value, idx.size)
     return Bottleneck(fmap.gc, value, s, psi, int(idx.size), grid, m)
+
+
+def estimate_bottleneck(
+    robot: Robot,
+    collision: object,
+    path: CartesianPath,
+    gc: GC,
+    objective: Objective,
+    max_dpsi_ds: float,
+    *,
+    ds: float = 0.05,
+    dpsi: float = math.radians(5.0),
+    start_psi: float | None = None,
+    joint_margin: float = 0.0,
+) -> float:
+    """A cheap estimate of a configuration's optimum: the same programme on a coarse grid.
+
+    No feasibility map and no certified sets: the margin is evaluated at the grid states only
+    (one batch IK and one batch clearance query), so a narrow gap between grid states can be
+    missed and the estimate is neither a lower nor an upper bound of `bottleneck_dp`'s value; it
+    only ranks configurations (`planner.planning.follow`).
+
+    Args:
+        robot: the arm with the hard limits (URDF limits less joint_margin).
+        collision: the collision model, or None.
+        path: the tool path.
+        gc: the configuration.
+        objective: the margin scales.
+        max_dpsi_ds: the |dΨ/ds| bound [rad per unit s].
+        ds: grid step in s; dpsi: Ψ cell width [rad].
+        start_psi: fix the start (the cell nearest it), or None.
+        joint_margin: as in `margin_values`.
+
+    Returns:
+        The best worst-margin over coarse grid paths (-inf if none).
+    """
+    k_n = max(2, math.ceil(1.0 / ds - 1e-9))
+    s = np.linspace(0.0, 1.0, k_n + 1)
+    n = max(8, round(2 * math.pi / dpsi))
+    cell = 2 * math.pi / n
+    grid = -math.pi + (np.arange(n) + 0.5) * cell
+    w = math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
+    poses = path.pose(np.repeat(s, n))
+    q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
+    m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
+    m = m.reshape(s.size, n)
+    v = m[0].copy()
+    if start_psi is not None:
+        keep = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+        v[np.arange(n) != keep] = -np.inf
+    for k in range(1, s.size):
+        v = np.minimum(m[k], window_max(v, w)[0])
+    return float(v.max())

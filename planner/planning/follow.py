@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from planner.planning.feasibility import (
 from planner.planning.objective import Objective, margin_values, with_joint_margin
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
-from planner.robot.ik import GC
+from planner.robot.ik import GC, FloatArray
 from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
@@ -202,7 +203,7 @@ def follow_path(
         NoPlanError: the searches found nothing in the time limit.
         InputError: a joint_margin that is negative or closes a joint's range.
     """
-    from planner.planning.bottleneck import Bottleneck, bottleneck_dp
+    from planner.planning.bottleneck import Bottleneck, bottleneck_dp, estimate_bottleneck
     from planner.planning.corridor_search import search_corridor
 
     objective = objective or Objective()
@@ -215,7 +216,10 @@ def follow_path(
     maps: dict[GC, FeasibilityMap] = {}
     all_maps: dict[GC, FeasibilityMap] = {}
     components: dict[GC, Connectivity] = {}
-    for g in order:
+    margin = objective.type == "margin"
+
+    def analyse(g: GC) -> bool:
+        """Map and sweep configuration g; whether its region joins s = 0 to s = 1."""
         collide = collision if not np.isfinite(screen[g][0]) else None  # limits alone suffice
         fmap = build_feasibility_map(map_robot, path, g, collide, progress=progress)
         con, fmap = analyse_connectivity(fmap, settings.max_dpsi_ds, start_psi=start_psi)
@@ -224,57 +228,115 @@ def follow_path(
         if collide is not None or collision is None:
             maps[g] = fmap
         tried[g] = "joins s = 0 to s = 1" if con.joined else con.reason()
-    map_time = time.perf_counter() - t_map
-    joined = [g for g in order if components[g].joined and g in maps]
-    if not joined:
-        raise _blocked(components, all_maps, path)
+        return con.joined and g in maps
 
-    t_dp = time.perf_counter()
     dps: dict[GC, Bottleneck] = {}
-    if objective.type == "margin":
-        for g in joined:
+    dp_time = 0.0
+    bounds: dict[GC, float] = {}
+    if margin and collision is not None:
+        # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
+        # map), then map them in that order and stop at the first whose estimate does not beat
+        # the best exact optimum found: the exact grid optimum decides among those mapped.
+        t_dp = time.perf_counter()
+        for g in order:
+            if not np.isfinite(screen[g][0]):
+                bounds[g] = estimate_bottleneck(
+                    map_robot,
+                    collision,
+                    path,
+                    g,
+                    objective,
+                    settings.max_dpsi_ds,
+                    start_psi=start_psi,
+                    joint_margin=joint_margin,
+                )
+        dp_time += time.perf_counter() - t_dp
+        todo = sorted(bounds, key=lambda g: -bounds[g])
+        todo += [g for g in order if g not in bounds]
+    else:
+        todo = list(order)
+    deadline = time.perf_counter() + float(settings.time_limit)
+    search_time = 0.0
+
+    def attempt(g: GC) -> tuple[PsiPath, FloatArray, FloatArray] | None:
+        """Search configuration g's corridor; (Ψ(s), s, q(s)) or None (reason in `tried`)."""
+        nonlocal search_time
+        t0 = time.perf_counter()
+        try:
+            if progress is not None:
+                progress(f"search gc {tuple(g)}", 0.0)
+            dp = dps.get(g)
+            try:
+                psi_path = search_corridor(
+                    maps[g],
+                    components[g],
+                    settings,
+                    objective,
+                    start_psi=start_psi,
+                    joint_margin=joint_margin,
+                    optimum=dp.value if dp is not None else float("nan"),
+                    seed_path=PsiPath(dp.s, dp.psi) if dp is not None and dp.psi.size else None,
+                    deadline=deadline,
+                )
+            except NoPlanError as exc:
+                tried[g] = f"search failed: {exc}"
+                return None
+            if progress is not None:
+                progress(f"search gc {tuple(g)}", 1.0)
+            try:
+                s_dense, q_dense = _joint_path(robot, path, g, psi_path)
+            except NoPlanError as exc:
+                tried[g] = f"joint path failed: {exc}"
+                return None
+            tried[g] = "planned"
+            return psi_path, s_dense, q_dense
+        finally:
+            search_time += time.perf_counter() - t0
+
+    joined: list[GC] = []
+    best = -math.inf
+    chosen: tuple[GC, PsiPath, FloatArray, FloatArray] | None = None
+    for g in todo:
+        if g in bounds and bounds[g] <= best:
+            tried[g] = (
+                f"not mapped: its coarse margin estimate {bounds[g]:.3f} does not exceed the "
+                f"optimum {best:.3f} found"
+            )
+            continue
+        if not analyse(g):
+            continue
+        joined.append(g)
+        if margin:
+            t_dp = time.perf_counter()
             dps[g] = bottleneck_dp(
                 maps[g], components[g], objective, start_psi=start_psi, joint_margin=joint_margin
             )
+            dp_time += time.perf_counter() - t_dp
+            best = max(best, dps[g].value)
+            continue
+        # the length objective: the first joining configuration (in order) whose search works
+        found = attempt(g)
+        if found is not None:
+            chosen = (g, *found)
+            break
+        if time.perf_counter() >= deadline:
+            break
+    if not joined:
+        for g in order:  # a refusal explains every configuration
+            if g not in components:
+                analyse(g)
+        raise _blocked(components, all_maps, path)
+    if margin:
         joined.sort(key=lambda g: -dps[g].value)
-    optimum = max((d.value for d in dps.values()), default=float("nan"))
-    dp_time = time.perf_counter() - t_dp
-
-    t0 = time.perf_counter()
-    deadline = t0 + float(settings.time_limit)
-    chosen = None
-    for g in joined:
-        if progress is not None:
-            progress(f"search gc {tuple(g)}", 0.0)
-        dp = dps.get(g)
-        try:
-            psi_path = search_corridor(
-                maps[g],
-                components[g],
-                settings,
-                objective,
-                start_psi=start_psi,
-                joint_margin=joint_margin,
-                optimum=dp.value if dp is not None else float("nan"),
-                seed_path=PsiPath(dp.s, dp.psi) if dp is not None and dp.psi.size else None,
-                deadline=deadline,
-            )
-        except NoPlanError as exc:
-            tried[g] = f"search failed: {exc}"
+        for g in joined:
+            found = attempt(g)
+            if found is not None:
+                chosen = (g, *found)
+                break
             if time.perf_counter() >= deadline:
                 break
-            continue
-        if progress is not None:
-            progress(f"search gc {tuple(g)}", 1.0)
-        try:
-            s_dense, q_dense = _joint_path(robot, path, g, psi_path)
-        except NoPlanError as exc:
-            tried[g] = f"joint path failed: {exc}"
-            continue
-        tried[g] = "planned"
-        chosen = (g, maps[g], psi_path)
-        break
-    search_time = time.perf_counter() - t0
+    optimum = max((d.value for d in dps.values()), default=float("nan"))
+    map_time = time.perf_counter() - t_map - dp_time - search_time
     if chosen is None:
         names = ", ".join(str(tuple(g)) for g in joined)
         raise NoPlanError(
@@ -283,7 +345,8 @@ def follow_path(
             reason="time limit",
             gc=joined[0],
         )
-    g, fmap, psi_path = chosen
+    g, psi_path, s_dense, q_dense = chosen
+    fmap = maps[g]
     psi_dense = psi_path.psi_at(s_dense)
 
     value = float(

@@ -19,8 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 from planner.errors import InputError
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
+from planner.robot.model import Robot
 
-__all__ = ["CorridorOracle", "Objective", "margin_values", "with_joint_margin"]
+__all__ = ["CorridorOracle", "Objective", "margin_values", "state_margins", "with_joint_margin"]
 
 FloatArray = NDArray[np.float64]
 
@@ -86,7 +87,28 @@ def margin_values(
         joint_margin: how far fmap's robot's limits lie inside the URDF limits [rad]; the
             joint distance is measured to the URDF limits.
     """
-    q = fmap.joints(s, psi)
+    return state_margins(
+        fmap.robot, fmap.collision, fmap.joints(s, psi), objective, joint_margin=joint_margin
+    )
+
+
+def state_margins(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    *,
+    joint_margin: float = 0.0,
+) -> FloatArray:
+    """Margin of joint vectors q (N, 7) (NaN rows: unreachable); -inf where infeasible.
+
+    Args:
+        robot: the arm whose limits are the hard ones (URDF limits less joint_margin).
+        collision: the collision model, or None (joint term only).
+        q: (N, 7) joint vectors [rad].
+        objective: the scales.
+        joint_margin: as in `margin_values`.
+    """
     n = q.shape[0]
     out = np.full(n, -np.inf)
     ok = np.all(np.isfinite(q), axis=1)
@@ -94,14 +116,14 @@ def margin_values(
         return out
     idx = np.flatnonzero(ok)
     qq = q[idx]
-    lo, hi = fmap.robot.lower, fmap.robot.upper
+    lo, hi = robot.lower, robot.upper
     d_joint = np.minimum(qq - lo, hi - qq).min(axis=1)
     inside = d_joint >= 0.0
     val = (d_joint + joint_margin) / objective.joint_scale
-    if fmap.collision is not None:
-        cl = fmap.collision.clearance_q(qq)
+    if collision is not None:
+        cl = collision.clearance_q(qq)
         inside &= np.asarray(cl.free, dtype=bool)
-        excess = np.asarray(cl.obstacle_distance, dtype=float) - fmap.collision.margin
+        excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
         val = np.minimum(val, excess / objective.clearance_scale)
     out[idx] = np.where(inside, val, -np.inf)
     return out

@@ -494,7 +494,13 @@ def test_error_mapping(
     got, _, err = run("plan", "--out", str(old_run(tmp_path / "out")))
     assert got == code
     assert_one_line(err, needle)
-    assert_nothing_left(tmp_path / "out")
+    if code == 3:  # no plan: a failure summary (success false) and its view, no trajectory
+        out = tmp_path / "out"
+        assert sorted(p.name for p in out.iterdir()) == ["scene.html", "summary.json"]
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["success"] is False and summary["reason"].startswith("no plan: multi")
+    else:
+        assert_nothing_left(tmp_path / "out")
 
 
 def test_warnings_of_a_successful_command_are_one_line_each(
