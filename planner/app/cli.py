@@ -1,4 +1,4 @@
-"""The `planner` command: `ik`, `intervals` and `plan` (DESIGN.md, "Command line")."""
+"""The `planner` command: `ik`, `intervals`, `plan` and `batch` (DESIGN.md, "Command line")."""
 
 from __future__ import annotations
 
@@ -77,6 +77,16 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    ba = sub.add_parser("batch", help="plan many scenes in parallel (local processes or Ray)")
+    ba.add_argument("scenes", nargs="+", metavar="SCENE.yaml", help="scene files")
+    ba.add_argument("--out", required=True, help="folder: one subfolder per scene, results.csv")
+    ba.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
+    ba.add_argument("--ray", metavar="ADDRESS", help="run on Ray: auto, ray://HOST:PORT, HOST:PORT")
+    ba.add_argument("--seed", type=int, help="planner seed for every scene (default: their own)")
+    ba.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ba.add_argument("--json", action="store_true", help="results.json's content on stdout")
+    ba.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return ap
 
 
@@ -259,6 +269,40 @@ def _cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     return EXIT_OK
 
 
+def _cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
+    from planner.app.batch import run_batch
+
+    show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
+    bar = _ProgressBar(err) if show else None
+
+    def done(row: Any, n: int, total: int) -> None:
+        if bar is not None:
+            bar(f"{n}/{total} {row.folder}"[:24], n / total)
+
+    try:
+        result = run_batch(
+            args.scenes,
+            Path(args.out),
+            workers=args.workers,
+            ray_address=args.ray,
+            seed=args.seed,
+            plots=not args.no_plots,
+            on_done=done,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        print((Path(args.out) / "results.json").read_text().strip(), file=out)
+    else:
+        for r in result.rows:
+            what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else r.reason
+            print(f"{r.folder}: {r.status.value} ({what})", file=out)
+        n_ok = sum(r.success for r in result.rows)
+        print(f"{n_ok}/{len(result.rows)} planned -> {Path(args.out) / 'results.csv'}", file=out)
+    return result.exit_code
+
+
 def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None) -> int:
     """Run the command; return the exit code (0 ok, 2 bad input, 3 no solution, 1 bug)."""
     out = sys.stdout if out is None else out
@@ -274,6 +318,8 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
         args = build_parser().parse_args(argv)
         if args.command == "plan":
             return _cmd_plan(args, out, err)
+        if args.command == "batch":
+            return _cmd_batch(args, out, err)
         cmd = {"ik": _cmd_ik, "intervals": _cmd_intervals}[args.command]
         return cmd(args, out)
     except _UsageError as exc:

@@ -1,0 +1,216 @@
+"""`planner batch`: plan many scenes in parallel, one folder each, and a results table."""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from planner.app.batch_jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
+from planner.app.batch_runner import ItemOutcome, check_ray_address, default_workers, run_items
+from planner.errors import PlannerError
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "CSV_COLUMNS",
+    "BatchResult",
+    "SceneRow",
+    "Status",
+    "folder_names",
+    "run_batch",
+    "write_results",
+]
+
+#: Columns of results.csv (one row per scene, in the order given).
+CSV_COLUMNS: tuple[str, ...] = (
+    "scene",
+    "folder",
+    "status",
+    "success",
+    "gc",
+    "planning_time_s",
+    "duration_s",
+    "min_clearance_m",
+    "objective",
+    "reason",
+)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """What `run_batch` produced.
+
+    Attributes:
+        rows: one per scene, in the order given.
+        executor: ``local`` or ``ray ADDRESS``.
+        workers: local worker processes (None on Ray).
+        wall_time_s: from the first submission to the last result [s].
+    """
+
+    rows: tuple[SceneRow, ...]
+    executor: str
+    workers: int | None
+    wall_time_s: float
+
+    @property
+    def exit_code(self) -> int:
+        """0 if every scene was planned, 3 if some were not, 2 if none was even valid input."""
+        if all(r.success for r in self.rows):
+            return 0
+        if all(r.status is Status.BAD_INPUT for r in self.rows):
+            return 2
+        return 3
+
+
+def folder_names(scenes: Sequence[str | Path]) -> list[str]:
+    """One folder name per scene: the file's stem, ``-2``, ``-3``... on repeats (unique)."""
+    used: set[str] = set()
+    names = []
+    for s in scenes:
+        stem = Path(s).stem or "scene"
+        name, k = stem, 1
+        while name.lower() in used:
+            k += 1
+            name = f"{stem}-{k}"
+        used.add(name.lower())
+        names.append(name)
+    return names
+
+
+def _check_input(job: SceneJob) -> SceneRow | None:
+    """A bad-input row if the scene file is missing or does not parse, else None."""
+    from planner.app.scene import load_scene
+
+    folder = Path(job.out_dir).name
+    path = Path(job.path)
+    if not path.is_file():
+        return SceneRow(job.scene, folder, Status.BAD_INPUT, reason=f"file not found: {job.scene}")
+    try:
+        load_scene(path)
+    except PlannerError as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return SceneRow(job.scene, folder, Status.BAD_INPUT, reason=reason)
+    return None
+
+
+def run_batch(
+    scenes: Sequence[str | Path],
+    out: Path,
+    *,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    seed: int | None = None,
+    plots: bool = True,
+    on_done: Callable[[SceneRow, int, int], None] | None = None,
+    plan: Callable[[SceneJob], SceneRow] = plan_job,
+) -> BatchResult:
+    """Plan every scene into ``out/<folder>/`` and write ``out/results.csv`` and ``results.json``.
+
+    A scene that does not parse or has no plan is a row, not an error: the others still run.
+
+    Args:
+        scenes: scene YAML files.
+        out: batch folder (created).
+        workers: local worker processes (default: the CPU count).
+        ray_address: run on Ray instead (``auto``, ``ray://HOST:PORT`` or ``HOST:PORT``).
+        seed: planner seed for every scene (default: each scene's own).
+        plots: write the PNG plots of each plan.
+        on_done: called with (row, scenes done, scenes in all) as each scene finishes.
+        plan: the module-level function that plans one job in a worker (`plan_job`).
+
+    Raises:
+        PlannerError: no scene given, `workers` < 1, a bad Ray address, Ray missing or not
+            reachable (exit code 2).
+    """
+    if not scenes:
+        raise PlannerError("batch: expected at least one SCENE.yaml")
+    if workers is not None and workers < 1:
+        raise PlannerError(f"--workers: expected at least 1, got {workers}")
+    if ray_address is not None:
+        check_ray_address(ray_address)
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [
+        SceneJob(i, str(s), str(Path(s).resolve()), str(out / name), seed, plots)
+        for i, (s, name) in enumerate(zip(scenes, folder_names(scenes), strict=True))
+    ]
+    rows: dict[int, SceneRow] = {}
+    done = 0
+
+    def finish(i: int, row: SceneRow) -> None:
+        nonlocal done
+        rows[i] = row
+        done += 1
+        if on_done is not None:
+            on_done(row, done, len(jobs))
+
+    todo: list[SceneJob] = []
+    for job in jobs:
+        bad = _check_input(job)
+        if bad is None:
+            todo.append(job)
+        else:
+            write_failure(bad, Path(job.out_dir))
+            finish(job.index, bad)
+
+    def collect(o: ItemOutcome) -> None:
+        job = todo[o.index]
+        row = o.value
+        if o.error is not None:
+            row = SceneRow(job.scene, Path(job.out_dir).name, Status.FAILED, reason=o.error)
+            write_failure(row, Path(job.out_dir))
+        finish(job.index, row)
+
+    t0 = time.perf_counter()
+    n_workers = None if ray_address else min(workers or default_workers(), max(len(todo), 1))
+    run_items(
+        plan,
+        todo,
+        workers=n_workers,
+        ray_address=ray_address,
+        initializer=init_worker,
+        on_done=collect,
+    )
+    result = BatchResult(
+        rows=tuple(rows[i] for i in range(len(jobs))),
+        executor=f"ray {ray_address}" if ray_address else "local",
+        workers=n_workers,
+        wall_time_s=time.perf_counter() - t0,
+    )
+    write_results(result, out)
+    return result
+
+
+def _cell(value: Any) -> Any:
+    if value is None:
+        return ""
+    if isinstance(value, tuple):
+        return " ".join(str(v) for v in value)
+    return value
+
+
+def write_results(result: BatchResult, out: Path) -> None:
+    """Write ``out/results.csv`` (CSV_COLUMNS; gc as ``1 1 -1``) and ``out/results.json``."""
+    with (out / "results.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(CSV_COLUMNS)
+        for row in result.rows:
+            d = row.to_dict()
+            d["gc"] = row.gc
+            w.writerow([_cell(d[c]) for c in CSV_COLUMNS])
+    payload = {
+        "scenes": [r.to_dict() for r in result.rows],
+        "planned": sum(r.success for r in result.rows),
+        "total": len(result.rows),
+        "exit_code": result.exit_code,
+        "executor": result.executor,
+        "workers": result.workers,
+        "wall_time_s": round(result.wall_time_s, 3),
+    }
+    (out / "results.json").write_text(json.dumps(payload, indent=2) + "\n")

@@ -1,0 +1,240 @@
+"""One function over many items on a local process pool (Pebble) or a Ray cluster, no item lost.
+
+The runner is the toolkit's only parallel executor: `planner batch` and the benchmarks use it.
+It schedules nothing itself: the local executor is Pebble's process pool (spawned workers; a
+worker that dies fails only the item it was running, and Pebble starts a new one), the
+distributed one is Ray (tasks with ``max_retries=0``, so a crashed item is reported, not
+silently re-run). Each worker runs ``initializer(*initargs)`` once before its first item.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import re
+import uuid
+from collections.abc import Callable, Sequence
+from concurrent.futures import as_completed
+from dataclasses import dataclass
+from typing import Any
+
+from planner.errors import PlannerError
+
+log = logging.getLogger(__name__)
+
+__all__ = ["ItemOutcome", "check_ray_address", "default_workers", "run_items"]
+
+#: `--ray` addresses: ``auto``, a Ray Client ``ray://HOST:PORT``, or a head's ``HOST:PORT``.
+_RAY_ADDRESS = re.compile(r"^(auto|ray://[^\s:/]+:\d{1,5}|[^\s:/]+:\d{1,5})$")
+
+#: Threads per worker for the numerical libraries (one core each).
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@dataclass(frozen=True)
+class ItemOutcome:
+    """What became of one item.
+
+    Attributes:
+        index: position of the item in the input.
+        value: what the function returned (None when `error` is set).
+        error: why there is no value: the worker died (its exit code or Ray's word), or the
+            function raised (type and first line); None on success.
+    """
+
+    index: int
+    value: Any = None
+    error: str | None = None
+
+
+def default_workers() -> int:
+    """Worker count when none is given: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def check_ray_address(address: str) -> str:
+    """Return `address` if it is a `--ray` address, else raise.
+
+    Raises:
+        PlannerError: not ``auto``, ``ray://HOST:PORT`` or ``HOST:PORT`` (exit code 2).
+    """
+    if not _RAY_ADDRESS.match(address):
+        raise PlannerError(f"--ray: expected auto, ray://HOST:PORT or HOST:PORT, got {address!r}")
+    return address
+
+
+def run_items(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    *,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    initializer: Callable[..., None] | None = None,
+    initargs: tuple[Any, ...] = (),
+    on_done: Callable[[ItemOutcome], None] | None = None,
+    pythonpath: Sequence[str] = (),
+) -> list[ItemOutcome]:
+    """Run ``fn(item)`` for every item, in parallel; one outcome per item, in input order.
+
+    Args:
+        fn: a module-level function (workers import it by name).
+        items: picklable inputs.
+        workers: local worker processes (default: the CPU count); ignored with `ray_address`
+            (Ray uses the cluster's CPUs, one per item).
+        ray_address: run on this Ray cluster instead (see `check_ray_address`).
+        initializer: run once in each worker before its first item, with `initargs`.
+        on_done: called in this process as each item finishes (any order).
+        pythonpath: folders the Ray workers need on their path to import `fn` (e.g. scripts/);
+            local workers inherit this process's path.
+
+    Raises:
+        PlannerError: `workers` < 1, a bad Ray address, Ray not installed or not reachable.
+    """
+    if workers is not None and workers < 1:
+        raise PlannerError(f"--workers: expected at least 1, got {workers}")
+    if not items:
+        return []
+    if ray_address is not None:
+        outcomes = _run_ray(
+            fn, items, check_ray_address(ray_address), initializer, initargs, on_done, pythonpath
+        )
+    else:
+        outcomes = _run_local(
+            fn, items, workers or default_workers(), initializer, initargs, on_done
+        )
+    return sorted(outcomes, key=lambda o: o.index)
+
+
+def _error_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
+
+
+# ------------------------------------------------------------------------- local processes
+def _run_local(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    workers: int,
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+    on_done: Callable[[ItemOutcome], None] | None,
+) -> list[ItemOutcome]:
+    from pebble import ProcessExpired, ProcessPool
+
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, "1")
+    ctx = multiprocessing.get_context("spawn")
+    outcomes: list[ItemOutcome] = []
+    pool = ProcessPool(
+        max_workers=min(workers, len(items)),
+        context=ctx,
+        initializer=initializer,
+        initargs=initargs,
+    )
+    try:
+        futures: dict[Any, int] = {
+            pool.schedule(fn, args=(item,)): i for i, item in enumerate(items)
+        }
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                out = ItemOutcome(i, value=fut.result())
+            except ProcessExpired as exc:
+                out = ItemOutcome(i, error=f"worker process died (exit code {exc.exitcode})")
+            except Exception as exc:
+                out = ItemOutcome(i, error=_error_line(exc))
+            outcomes.append(out)
+            if on_done is not None:
+                on_done(out)
+    finally:
+        pool.stop()  # workers still running (only after an interrupt) are ended
+        pool.join()
+    return outcomes
+
+
+# ------------------------------------------------------------------------------------- Ray
+_INITIALISED: set[str] = set()
+
+
+def _ray_call(
+    token: str, fn: Callable[[Any], Any], item: Any, init: Any, initargs: tuple[Any, ...]
+) -> Any:
+    """Body of a Ray task: the worker's initializer once per run, then ``fn(item)``."""
+    if token not in _INITIALISED:
+        if init is not None:
+            init(*initargs)
+        _INITIALISED.add(token)
+    return fn(item)
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise PlannerError(
+            "--ray: Ray is not installed; install the cluster extra: pip install 'planner[cluster]'"
+        ) from None
+    return ray
+
+
+def _run_ray(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    address: str,
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+    on_done: Callable[[ItemOutcome], None] | None,
+    pythonpath: Sequence[str],
+) -> list[ItemOutcome]:
+    ray = _import_ray()
+    env = {var: "1" for var in _THREAD_VARS}
+    if pythonpath:
+        env["PYTHONPATH"] = os.pathsep.join(
+            [*pythonpath, *filter(None, [os.environ.get("PYTHONPATH", "")])]
+        )
+    elif os.environ.get("PYTHONPATH"):
+        env["PYTHONPATH"] = os.environ["PYTHONPATH"]
+    try:
+        ray.init(
+            address=address,
+            runtime_env={"env_vars": env},
+            logging_level=logging.WARNING,
+            log_to_driver=False,
+        )
+    except ImportError as exc:  # ray:// needs Ray Client (grpcio)
+        raise PlannerError(f"--ray {address}: {exc}; pip install 'planner[cluster]'") from None
+    except Exception as exc:  # ConnectionError, or Ray's own errors for a bad head
+        raise PlannerError(f"--ray {address}: cannot connect ({_error_line(exc)})") from None
+    outcomes: list[ItemOutcome] = []
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(_ray_call)
+        token = uuid.uuid4().hex
+        args_ref = ray.put(initargs)
+        refs = {
+            task.remote(token, fn, item, initializer, args_ref): i for i, item in enumerate(items)
+        }
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                out = _ray_outcome(ray, ref, refs[ref])
+                outcomes.append(out)
+                if on_done is not None:
+                    on_done(out)
+    finally:
+        ray.shutdown()
+    return outcomes
+
+
+def _ray_outcome(ray: Any, ref: Any, index: int) -> ItemOutcome:
+    try:
+        return ItemOutcome(index, value=ray.get(ref))
+    except ray.exceptions.RayTaskError as exc:  # fn raised: report its own exception
+        cause = getattr(exc, "cause", None)
+        return ItemOutcome(index, error=_error_line(cause if cause is not None else exc))
+    except ray.exceptions.RayError as exc:  # the worker or its node died
+        return ItemOutcome(index, error=f"worker process died ({_error_line(exc)})")

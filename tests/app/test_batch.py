@@ -1,0 +1,269 @@
+"""`planner batch`: shipped scenes plus a blocked and a malformed one, locally and on a Ray head.
+
+The Ray head is started once for the module (``ray.init`` in a subprocess on 127.0.0.1, two
+CPUs: its start-up takes several seconds) and shut down at the end; the test checks that every
+process it had started is gone.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import yaml
+
+from planner.app.batch import CSV_COLUMNS, folder_names, run_batch
+from planner.app.batch_jobs import SceneJob, SceneRow, Status, models_for, plan_job
+from planner.app.cli import main
+from planner.app.pipeline import plan_scene
+from planner.app.scene import load_scene
+
+REPO = Path(__file__).resolve().parents[2]
+#: The fast shipped scenes (the others take 10-20 s each on 2 shared cores).
+SHIPPED = [REPO / "configs" / "scenes" / f"{n}.yaml" for n in ("paper_fig27", "mesh_bin")]
+HERE = str(Path(__file__).resolve().parent)
+
+
+@pytest.fixture(scope="module")
+def scenes(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """The fast shipped scenes, a blocked one (a ball on the tool path) and a malformed one."""
+    d = tmp_path_factory.mktemp("scenes")
+    data = yaml.safe_load(SHIPPED[0].read_text())
+    ball = {"name": "block", "type": "sphere", "radius": 0.08, "pose": {"xyz": [0.5, -0.2, 0.56]}}
+    data["obstacles"].append(ball)
+    data["planner"]["time_limit"] = 1.0
+    blocked = d / "blocked.yaml"
+    blocked.write_text(yaml.safe_dump(data))
+    malformed = d / "malformed.yaml"
+    malformed.write_text("robot: {urdf: iiwa14\nobstacles: [\n")
+    return [*SHIPPED, blocked, malformed]
+
+
+def _batch(argv: list[str]) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["batch", *argv], out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def _csv_rows(out: Path) -> list[dict[str, str]]:
+    with (out / "results.csv").open() as fh:
+        reader = csv.DictReader(fh)
+        assert tuple(reader.fieldnames or ()) == CSV_COLUMNS
+        return list(reader)
+
+
+def _key(rows: list[dict[str, str]]) -> list[tuple[str, str, str, str]]:
+    return [(r["folder"], r["status"], r["gc"], r["duration_s"]) for r in rows]
+
+
+@pytest.fixture(scope="module")
+def local(scenes: list[Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[int, Path, str]:
+    out = tmp_path_factory.mktemp("local")
+    code, stdout, err = _batch(
+        [*map(str, scenes), "--out", str(out), "--workers", "2", "--no-plots"]
+    )
+    return code, out, stdout + err
+
+
+# ----------------------------------------------------------------------------- the Ray head
+_HEAD = textwrap.dedent(
+    """
+    import json, logging, sys
+    import ray
+    ray.init(address="local", num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1",
+             logging_level=logging.ERROR, log_to_driver=False)
+    node = ray._private.worker._global_node
+    print(json.dumps({"address": node.gcs_address}), flush=True)
+    sys.stdin.read()
+    ray.shutdown()
+    """
+)
+
+
+def _descendants(pid: int) -> set[int]:
+    """Pids of every live descendant of `pid` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = set(), [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.add(c)
+            todo.append(c)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+@pytest.fixture(scope="module")
+def ray_head() -> Iterator[str]:
+    pytest.importorskip("ray", reason="the cluster extra (pip install '.[cluster]') is required")
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    env["PYTHONPATH"] = os.pathsep.join([HERE, str(REPO), env.get("PYTHONPATH", "")])
+    head = subprocess.Popen(
+        [sys.executable, "-c", _HEAD],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        text=True,
+    )
+    assert head.stdout is not None and head.stdin is not None
+    try:
+        line = head.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the Ray head did not start (exit code {head.wait(60)})")
+        yield json.loads(line)["address"]
+    finally:
+        started = _descendants(head.pid)
+        head.stdin.close()
+        try:
+            head.wait(60)
+        except subprocess.TimeoutExpired:
+            head.kill()
+            head.wait(10)
+        deadline = time.monotonic() + 30
+        while any(_alive(p) for p in started) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        left = sorted(p for p in started if _alive(p))
+        for p in left:  # never leave them running, but fail the test
+            os.kill(p, signal.SIGKILL)
+        assert not left, f"Ray processes left running after shutdown: {left}"
+
+
+# -------------------------------------------------------------------------------- the tests
+def test_local_batch_plans_scenes_and_reports_failures(
+    local: tuple[int, Path, str], scenes: list[Path]
+) -> None:
+    code, out, text = local
+    assert code == 3, text
+    rows = _csv_rows(out)
+    assert [r["scene"] for r in rows] == [str(s) for s in scenes]
+    by = {r["folder"]: r for r in rows}
+    # Oracle for the planned rows: the scene's own plan in this process (same seed).
+    direct = plan_scene(load_scene(SHIPPED[0]), plots=False).summary()
+    fig = by["paper_fig27"]
+    assert (fig["status"], fig["success"]) == ("planned", "True")
+    assert fig["gc"] == " ".join(map(str, direct["gc"])) == "1 1 -1"  # the scene's fixed gc
+    assert float(fig["duration_s"]) == pytest.approx(direct["duration_s"], abs=1e-9)
+    assert by["mesh_bin"]["status"] == "planned"
+    for name in ("paper_fig27", "mesh_bin"):
+        traj = (out / name / "trajectory.csv").read_text().splitlines()
+        assert traj[0].startswith("t,s,psi,q1") and len(traj) > 10
+        assert json.loads((out / name / "summary.json").read_text())["success"] is True
+    assert by["blocked"]["status"] == "no plan"
+    assert "collision with block" in by["blocked"]["reason"]
+    assert by["malformed"]["status"] == "bad input"
+    assert "YAML" in by["malformed"]["reason"] and "malformed.yaml" in by["malformed"]["reason"]
+    failed = json.loads((out / "malformed" / "summary.json").read_text())
+    assert failed == {"success": False, "status": "bad input", "reason": by["malformed"]["reason"]}
+    js = json.loads((out / "results.json").read_text())
+    assert js["exit_code"] == 3 and js["planned"] == 2 and js["total"] == 4
+    assert [s["folder"] for s in js["scenes"]] == [r["folder"] for r in rows]
+    assert js["scenes"][0]["gc"] == [1, 1, -1]
+
+
+def test_ray_batch_gives_the_local_results(
+    local: tuple[int, Path, str], scenes: list[Path], ray_head: str, tmp_path: Path
+) -> None:
+    code, stdout, err = _batch(
+        [*map(str, scenes), "--out", str(tmp_path), "--ray", ray_head, "--no-plots"]
+    )
+    assert code == 3, stdout + err
+    assert _key(_csv_rows(tmp_path)) == _key(_csv_rows(local[1]))
+    assert json.loads((tmp_path / "results.json").read_text())["executor"] == f"ray {ray_head}"
+
+
+def _plan_or_die(job: SceneJob) -> SceneRow:
+    """Plan the job, except that the worker planning `victim.yaml` is killed (SIGKILL)."""
+    if Path(job.path).name == "victim.yaml":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return plan_job(job)
+
+
+@pytest.mark.parametrize("executor", ["local", "ray"])
+def test_a_killed_worker_loses_only_its_scene(
+    executor: str, request: pytest.FixtureRequest, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    victim = tmp_path / "victim.yaml"
+    victim.write_text(SHIPPED[0].read_text())
+    # Locally the pool replaces the killed worker and plans the third scene; on Ray (whose
+    # workers start per connection, several seconds each) two scenes show the same.
+    scenes = [SHIPPED[0], victim, SHIPPED[0]]
+    kw: dict[str, object] = {"workers": 2}
+    if executor == "ray":
+        scenes = scenes[:2]
+        kw = {"ray_address": request.getfixturevalue("ray_head")}
+        # The Ray workers import this module (for _plan_or_die) through the job's PYTHONPATH.
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join([HERE, os.environ.get("PYTHONPATH", "")]))
+    res = run_batch(scenes, tmp_path / "out", plots=False, plan=_plan_or_die, **kw)  # type: ignore[arg-type]
+    rows = res.rows
+    assert [r.folder for r in rows] == ["paper_fig27", "victim", "paper_fig27-2"][: len(scenes)]
+    assert rows[1].status is Status.FAILED and "worker process died" in rows[1].reason
+    assert not rows[1].success
+    for r in (rows[0], *rows[2:]):
+        assert r.status is Status.PLANNED and r.gc == (1, 1, -1)
+        assert (tmp_path / "out" / r.folder / "trajectory.csv").is_file()
+    assert res.exit_code == 3
+    assert _csv_rows(tmp_path / "out")[1]["status"] == "failed"
+
+
+def test_folder_names_are_unique_for_equal_file_names() -> None:
+    names = folder_names(["a/s.yaml", "b/s.yaml", "s-2.yaml", "c/S.yaml", "t.yaml"])
+    assert names == ["s", "s-2", "s-2-2", "S-3", "t"]
+    assert len({n.lower() for n in names}) == len(names)
+
+
+def test_models_are_built_once_per_worker(scenes: list[Path]) -> None:
+    a, same, blocked = (load_scene(p) for p in (scenes[0], scenes[0], scenes[2]))
+    robot, collision = models_for(a)
+    assert models_for(same) == (robot, collision)  # a second load of the file: reused
+    robot_b, collision_b = models_for(blocked)  # same robot, one more obstacle
+    assert robot_b is robot and collision_b is not collision
+
+
+def test_missing_ray_is_bad_input(
+    scenes: list[Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    code, _, err = _batch([str(scenes[0]), "--out", str(tmp_path), "--ray", "auto"])
+    assert code == 2
+    assert err.strip() == (
+        "planner: error: --ray: Ray is not installed; install the cluster extra: "
+        "pip install 'planner[cluster]'"
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--ray", "nohost"], "--ray: expected auto, ray://HOST:PORT or HOST:PORT, got 'nohost'"),
+        (["--workers", "0"], "--workers: expected at least 1, got 0"),
+    ],
+)
+def test_bad_options_exit_2(
+    argv: list[str], message: str, scenes: list[Path], tmp_path: Path
+) -> None:
+    code, _, err = _batch([str(scenes[0]), "--out", str(tmp_path), *argv])
+    assert code == 2 and err.strip() == f"planner: error: {message}"
