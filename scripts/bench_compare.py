@@ -28,7 +28,7 @@ rejected before it reaches the model and is not counted); ``coal_queries`` count
 distance queries behind all of them, the final trajectory check included.
 
 Run:
-    python scripts/bench_compare.py [SUITE.yaml] [--quick] [--workers N] [--out DIR]
+    python scripts/bench_compare.py [SUITE.yaml] [--quick] [--workers N] [--ray ADDRESS] [--out DIR]
         [--seeds N] [--tasks a,b] [--methods a,b] [--no-plots] [--no-progress]
 
 Writes DIR/results.csv (one row per method x task x seed), DIR/results.md (tables, the command,
@@ -61,6 +61,7 @@ from bench.suite import (
     suite_error,
 )
 
+from planner.app.batch_runner import check_ray_address
 from planner.errors import PlannerError
 
 __all__ = [
@@ -92,6 +93,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quick", action="store_true", help="the suite's CI-sized subset")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        default=None,
+        help="run the jobs on Ray (auto, ray://HOST:PORT or HOST:PORT; the cluster extra)",
+    )
     p.add_argument("--out", type=Path, default=Path("out/bench"), help="output folder")
     p.add_argument("--seeds", type=int, default=None, help="override: seeds 0..N-1")
     p.add_argument("--tasks", default=None, help="comma-separated task names")
@@ -117,6 +124,8 @@ def _main(args: argparse.Namespace) -> int:
     try:
         if args.workers < 1:
             raise suite_error("--workers", f"expected at least 1, got {args.workers}")
+        if args.ray is not None:
+            check_ray_address(args.ray)
         if args.seeds is not None and args.seeds < 1:
             raise suite_error("--seeds", f"expected at least 1, got {args.seeds}")
         if args.suite is None:
@@ -144,7 +153,12 @@ def _main(args: argparse.Namespace) -> int:
         return 2
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    rows = sort_rows(run_jobs(suite, jobs, args.workers, not args.no_progress, args.verbose), suite)
+    try:
+        rows = run_jobs(suite, jobs, args.workers, not args.no_progress, args.verbose, args.ray)
+    except PlannerError as exc:  # Ray missing or not reachable
+        print(f"bench_compare: {exc}", file=sys.stderr)
+        return 2
+    rows = sort_rows(rows, suite)
     wall = time.perf_counter() - t0
     write_csv(rows, out / "results.csv")
     env = environment()
@@ -167,6 +181,7 @@ def _main(args: argparse.Namespace) -> int:
                 command=command,
                 wall_time_s=round(wall, 1),
                 workers=args.workers,
+                ray=args.ray,
                 suite=str(suite.source),
                 jobs=len(jobs),
             ),

@@ -1,16 +1,18 @@
-"""Running the benchmark jobs: in this process or in spawned worker processes, with progress."""
+"""Running the benchmark jobs here or on `planner.app.batch_runner` (processes or Ray)."""
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 from typing import Any
 
-from bench.runners import init_worker, run_job
+from bench.runners import failed_row, init_worker, run_job
 from bench.suite import Suite
+from planner.app.batch_runner import ItemOutcome, run_items
+
+#: The folder holding the `bench` package: Ray workers need it on their path.
+SCRIPTS = str(Path(__file__).resolve().parents[1])
 
 
 class Progress:
@@ -51,25 +53,38 @@ def run_jobs(
     workers: int,
     progress: bool = True,
     verbose: bool = False,
+    ray_address: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the jobs in this process (workers = 1) or in `workers` spawned processes."""
+    """Run the jobs in this process (workers = 1), in `workers` worker processes, or on Ray.
+
+    A job whose worker dies is a failed row with the reason; the other jobs' rows are kept.
+
+    Raises:
+        PlannerError: a bad Ray address, Ray missing or not reachable.
+    """
     bar = Progress(len(jobs), progress)
     rows: list[dict[str, Any]] = []
-    if workers <= 1:
+    if workers <= 1 and ray_address is None:
         init_worker(suite, verbose)
         for job in jobs:
             rows.append(run_job(job))
             bar.update(f"{job[1]} {job[0]} seed {job[2]}")
         return rows
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")  # one core per worker
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=init_worker, initargs=(suite, verbose)
-    ) as pool:
-        futures = {pool.submit(run_job, job): job for job in jobs}
-        for fut in as_completed(futures):
-            job = futures[fut]
-            rows.append(fut.result())
-            bar.update(f"{job[1]} {job[0]} seed {job[2]}")
+
+    def done(o: ItemOutcome) -> None:
+        job = jobs[o.index]
+        bar.update(f"{job[1]} {job[0]} seed {job[2]}")
+
+    outcomes = run_items(
+        run_job,
+        jobs,
+        workers=min(workers, len(jobs)),
+        ray_address=ray_address,
+        initializer=init_worker,
+        initargs=(suite, verbose),
+        on_done=done,
+        pythonpath=[SCRIPTS],
+    )
+    for o in outcomes:
+        rows.append(o.value if o.error is None else failed_row(suite, jobs[o.index], o.error))
     return rows

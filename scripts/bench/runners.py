@@ -347,6 +347,31 @@ RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
 }
 
 
+def failed_row(suite: Suite, job: tuple[str, str, int], reason: str) -> dict[str, Any]:
+    """The results row of a job that produced nothing (its worker died): failed, with `reason`."""
+    name, method, seed = job
+    task = next(t for t in suite.tasks if t.name == name)
+    row: dict[str, Any] = {
+        "method": method,
+        "task": name,
+        "kind": task.kind,
+        "scene": task.scene.stem,
+        "seed": seed,
+        "success": False,
+        "reason": reason,
+        "planning_time_s": 0.0,
+        "adjustments": 0,
+        "goal_adjustments": None,
+        "ik_solves": 0,
+        "set_computations": 0,
+        "collision_checks": 0,
+        "coal_queries": 0,
+        "path_fraction": 0.0,
+    }
+    row.update({k: None for k in SUCCESS_NUMERIC})
+    return row
+
+
 def run_job(job: tuple[str, str, int]) -> dict[str, Any]:
     """Run one (task, method, seed) in this process; returns its results row."""
     suite = _SUITE[0]
