@@ -49,8 +49,15 @@ def scenes(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
     return [*SHIPPED, blocked, malformed]
 
 
-def _batch(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
+class _Terminal(io.StringIO):
+    """A stderr that says it is a terminal (the progress bar is drawn on terminals only)."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def _batch(argv: list[str], *, tty: bool = False) -> tuple[int, str, str]:
+    out, err = io.StringIO(), _Terminal() if tty else io.StringIO()
     code = main(["batch", *argv], out=out, err=err)
     return code, out.getvalue(), err.getvalue()
 
@@ -158,6 +165,8 @@ def test_local_batch_plans_scenes_and_reports_failures(
 ) -> None:
     code, out, text = local
     assert code == 3, text
+    assert "\r4/4 " in text and "[" + "#" * 30 + "] 100.0%" in text  # the progress bar
+    assert "2/4 planned" in text
     rows = _csv_rows(out)
     assert [r["scene"] for r in rows] == [str(s) for s in scenes]
     by = {r["folder"]: r for r in rows}
@@ -191,6 +200,7 @@ def test_ray_batch_gives_the_local_results(
         [*map(str, scenes), "--out", str(tmp_path), "--ray", ray_head, "--no-plots"]
     )
     assert code == 3, stdout + err
+    assert err == ""  # no progress bar when stderr is not a terminal, and no Ray chatter
     assert _key(_csv_rows(tmp_path)) == _key(_csv_rows(local[1]))
     assert json.loads((tmp_path / "results.json").read_text())["executor"] == f"ray {ray_head}"
 
@@ -267,3 +277,15 @@ def test_bad_options_exit_2(
 ) -> None:
     code, _, err = _batch([str(scenes[0]), "--out", str(tmp_path), *argv])
     assert code == 2 and err.strip() == f"planner: error: {message}"
+
+
+def test_only_bad_scenes_exit_2(scenes: list[Path], tmp_path: Path) -> None:
+    code, stdout, _ = _batch([str(scenes[3]), str(tmp_path / "nope.yaml"), "--out", str(tmp_path)])
+    assert code == 2
+    rows = _csv_rows(tmp_path)
+    assert [(r["folder"], r["status"]) for r in rows] == [
+        ("malformed", "bad input"),
+        ("nope", "bad input"),
+    ]
+    assert rows[1]["reason"] == f"file not found: {tmp_path / 'nope.yaml'}"
+    assert "0/2 planned" in stdout
