@@ -273,3 +273,18 @@ def test_summaries_and_markdown_of_synthetic_rows(tmp_path: Path) -> None:
     )
     md = (tmp_path / "r.md").read_text()
     assert "| line | armangle | 2/2 |" in md and "greedy: 1 of 2 failed" in md
+
+
+def test_ray_option_errors_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    suite = str(_write(tmp_path, MINIMAL))
+    base = [suite, "--methods", "greedy", "--tasks", "line", "--out", str(tmp_path), "--no-plots"]
+    assert bc.main([*base, "--ray", "no-port"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == (
+        "bench_compare: --ray: expected auto, ray://HOST:PORT or HOST:PORT, got 'no-port'"
+    )
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    assert bc.main([*base, "--ray", "auto", "--no-progress"]) == 2
+    assert "Ray is not installed" in capsys.readouterr().err
