@@ -76,9 +76,8 @@ def _key(rows: list[dict[str, str]]) -> list[tuple[str, str, str, str]]:
 @pytest.fixture(scope="module")
 def local(scenes: list[Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[int, Path, str]:
     out = tmp_path_factory.mktemp("local")
-    code, stdout, err = _batch(
-        [*map(str, scenes), "--out", str(out), "--workers", "2", "--no-plots"]
-    )
+    argv = [*map(str, scenes), "--out", str(out), "--workers", "2", "--no-plots"]
+    code, stdout, err = _batch(argv, tty=True)
     return code, out, stdout + err
 
 
