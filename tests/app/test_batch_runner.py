@@ -1,0 +1,55 @@
+"""The batch runner on local processes: order, a raising item, a dying worker, the initializer."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from planner.app.batch_runner import ItemOutcome, check_ray_address, run_items
+from planner.errors import PlannerError
+
+_STATE: dict[str, int] = {}
+
+
+def _init(value: int) -> None:
+    _STATE["init"] = _STATE.get("init", 0) + value
+
+
+def _job(x: int) -> tuple[int, int, int]:
+    """x squared, the worker's pid and how often its initializer ran; 3 raises, 5 dies."""
+    if x == 3:
+        raise ValueError("three is bad\nsecond line")
+    if x == 5:
+        os._exit(7)
+    return x * x, os.getpid(), _STATE["init"]
+
+
+def test_outcomes_in_order_with_errors_and_crashes() -> None:
+    seen: list[int] = []
+    out = run_items(
+        _job,
+        list(range(8)),
+        workers=2,
+        initializer=_init,
+        initargs=(1,),
+        on_done=lambda o: seen.append(o.index),
+    )
+    assert [o.index for o in out] == list(range(8)) and sorted(seen) == list(range(8))
+    assert out[3] == ItemOutcome(3, error="ValueError: three is bad")
+    assert out[5] == ItemOutcome(5, error="worker process died (exit code 7)")
+    good = [o for o in out if o.error is None]
+    assert [o.value[0] for o in good] == [x * x for x in (0, 1, 2, 4, 6, 7)]
+    assert all(o.value[2] == 1 for o in good)  # the initializer ran once in each worker
+    assert os.getpid() not in {o.value[1] for o in good}  # in worker processes
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(PlannerError, match="--workers: expected at least 1, got 0"):
+        run_items(_job, [1], workers=0)
+    assert run_items(_job, []) == []
+    for ok in ("auto", "ray://10.1.2.3:10001", "head.local:6379", "127.0.0.1:6379"):
+        assert check_ray_address(ok) == ok
+    for bad in ("", "ray://host", "host", "http://h:1", "h:port"):
+        with pytest.raises(PlannerError, match="--ray: expected auto"):
+            check_ray_address(bad)
