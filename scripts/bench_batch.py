@@ -58,6 +58,9 @@ class RayHead:
 
     def __enter__(self) -> RayHead:
         t0 = time.perf_counter()
+        # Ray turns 127.0.0.1 into the machine's routable address unless told it is not a
+        # cluster node (read when Ray is imported: main() sets it for the driver too).
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
         self._proc = subprocess.Popen(
             [sys.executable, "-c", _HEAD, str(self.cpus)],
@@ -123,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         print("bench_batch: --repeat and --workers: expected positive integers", file=sys.stderr)
         return 2
     if not args.no_ray:
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback only
         try:
             import ray  # noqa: F401
         except ImportError:

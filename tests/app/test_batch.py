@@ -82,6 +82,7 @@ def local(scenes: list[Path], tmp_path_factory: pytest.TempPathFactory) -> tuple
 
 
 # ----------------------------------------------------------------------------- the Ray head
+_LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 _HEAD = textwrap.dedent(
     """
     import json, logging, sys
@@ -123,25 +124,38 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.fixture(scope="module")
-def ray_head() -> Iterator[str]:
+def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     pytest.importorskip("ray", reason="the cluster extra (pip install '.[cluster]') is required")
+    # Ray turns 127.0.0.1 into the machine's routable address unless told it is not a
+    # cluster node (this variable, read when Ray is imported: the driver needs it too).
+    saved = os.environ.get(_LOOPBACK)
+    os.environ[_LOOPBACK] = "0"
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     env["PYTHONPATH"] = os.pathsep.join([HERE, str(REPO), env.get("PYTHONPATH", "")])
-    head = subprocess.Popen(
-        [sys.executable, "-c", _HEAD],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        env=env,
-        text=True,
-    )
+    log = tmp_path_factory.mktemp("ray") / "head.log"
+    with log.open("w") as err:
+        head = subprocess.Popen(
+            [sys.executable, "-c", _HEAD],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            env=env,
+            text=True,
+        )
     assert head.stdout is not None and head.stdin is not None
     try:
         line = head.stdout.readline()
         if not line:
-            raise RuntimeError(f"the Ray head did not start (exit code {head.wait(60)})")
-        yield json.loads(line)["address"]
+            code = head.wait(60)
+            raise RuntimeError(f"the Ray head did not start ({code}): {log.read_text()[-800:]}")
+        address = json.loads(line)["address"]
+        assert address.startswith("127.0.0.1:"), address
+        yield address
     finally:
+        if saved is None:
+            os.environ.pop(_LOOPBACK, None)
+        else:
+            os.environ[_LOOPBACK] = saved
         started = _descendants(head.pid)
         head.stdin.close()
         try:
