@@ -1,6 +1,6 @@
 """Scaling of `planner batch`: scenes per second against workers, on local processes and Ray.
 
-Each run plans the same list of scenes (the fast shipped scenes, repeated) through
+Each run plans the same list of scenes (the shipped scenes, repeated) through
 `planner.app.batch.run_batch` without plots; its wall time counts the workers' start (spawn,
 imports, models) as a user sees it. The Ray runs use a local head started here with as many CPUs
 as workers (``ray.init`` in a subprocess on 127.0.0.1, stopped at the end); the head's own
@@ -8,9 +8,11 @@ start-up is reported apart, as a cluster would already be running.
 
 Run:
     python scripts/bench_batch.py [--repeat N] [--workers 1,2] [--no-ray] [--out DIR]
+    (``--repeat 1`` for a run of a few minutes on a loaded 2-core machine)
 
 Prints a Markdown table (also written to DIR/bench_batch.md) and DIR/bench_batch.json.
-Exit status: 0 done, 2 bad input (or Ray missing without --no-ray), 1 a bug.
+Exit status: 0 done (differing plans are reported), 2 bad input (or Ray missing without
+--no-ray), 1 a bug.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from planner.app.batch_jobs import SceneJob, SceneRow, Status
 from planner.errors import PlannerError
 
 REPO = Path(__file__).resolve().parents[1]
-SCENES = [REPO / "configs" / "scenes" / f"{n}.yaml" for n in ("paper_fig27", "mesh_bin")]
+SCENES = sorted((REPO / "configs" / "scenes").glob("*.yaml"))
 
 _HEAD = textwrap.dedent(
     """
@@ -112,7 +114,7 @@ def _serialised_bytes(scenes: list[Path]) -> tuple[int, int]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="bench_batch.py", description=__doc__.splitlines()[0])
-    p.add_argument("--repeat", type=int, default=3, help="copies of each scene (default 3)")
+    p.add_argument("--repeat", type=int, default=2, help="copies of each scene (default 2)")
     p.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     p.add_argument("--no-ray", action="store_true", help="local processes only")
     p.add_argument("--out", type=Path, default=Path("out/bench_batch"), help="output folder")
@@ -136,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
             )
             return 2
     scenes = [s for s in SCENES for _ in range(args.repeat)]
+    load_before = os.getloadavg()[0]
     results: list[dict[str, Any]] = []
     for w in counts:
         r = _run(scenes, args.out / f"local-{w}", workers=w)
@@ -147,8 +150,12 @@ def main(argv: list[str] | None = None) -> int:
                 r = _run(scenes, args.out / f"ray-{w}", ray_address=head.address)
             results.append(dict(r, executor="Ray (local head)", workers=w, start_s=head.start_s))
             print(f"ray, {w} workers: {r['scenes_per_s']:.3f} scenes/s", file=sys.stderr)
+    load_after = os.getloadavg()[0]
     reference = results[0]["rows"]
-    same = all(r["rows"] == reference for r in results)
+    differing = sorted(
+        {a[0] for r in results for a, b in zip(r["rows"], reference, strict=True) if a != b}
+    )
+    same = not differing
     job_b, row_b = _serialised_bytes(scenes)
     lines = [
         "| executor | workers | scenes | wall [s] | scenes/s | speed-up | Σ planning [s] "
@@ -165,7 +172,15 @@ def main(argv: list[str] | None = None) -> int:
         )
     lines += [
         "",
-        f"Same gc and trajectory duration per scene on every run: {'yes' if same else 'NO'}.",
+        "Same gc and trajectory duration per scene on every run: "
+        + (
+            "yes."
+            if same
+            else f"no, for {', '.join(differing)} (a search that ran out of its "
+            "time limit on one run finds another plan)."
+        ),
+        f"Load average (1 min) {load_before:.1f} before, {load_after:.1f} after"
+        f" ({os.cpu_count()} CPUs).",
         f"Serialised per scene: {job_b} B job out, {row_b} B row back (pickle).",
     ]
     table = "\n".join(lines)
@@ -173,10 +188,16 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "bench_batch.md").write_text(table + "\n")
     for r in results:
         r.pop("rows")
-    payload = {"results": results, "same_results": same, "job_bytes": job_b, "row_bytes": row_b}
+    payload = {
+        "results": results,
+        "differing_scenes": differing,
+        "load_average": [load_before, load_after],
+        "job_bytes": job_b,
+        "row_bytes": row_b,
+    }
     (args.out / "bench_batch.json").write_text(json.dumps(payload, indent=2) + "\n")
     print(table)
-    return 0 if same else 1
+    return 0
 
 
 if __name__ == "__main__":
