@@ -125,11 +125,14 @@ def _alive(pid: int) -> bool:
 
 @pytest.fixture(scope="module")
 def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    pytest.importorskip("ray", reason="the cluster extra (pip install '.[cluster]') is required")
     # Ray turns 127.0.0.1 into the machine's routable address unless told it is not a
-    # cluster node (this variable, read when Ray is imported: the driver needs it too).
+    # cluster node: this variable, read when Ray is first imported (the driver, this
+    # process, needs it too, or it looks for its node at the other address and waits).
     saved = os.environ.get(_LOOPBACK)
     os.environ[_LOOPBACK] = "0"
+    if "ray" in sys.modules and sys.modules["ray"] is not None:
+        raise RuntimeError("Ray was imported before the test could keep it on 127.0.0.1")
+    pytest.importorskip("ray", reason="the cluster extra (pip install '.[cluster]') is required")
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     env["PYTHONPATH"] = os.pathsep.join([HERE, str(REPO), env.get("PYTHONPATH", "")])
     log = tmp_path_factory.mktemp("ray") / "head.log"
