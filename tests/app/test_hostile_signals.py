@@ -131,7 +131,7 @@ task:
     from: {xyz: [0.5, 0, 0.5], rpy: [3.14159, 0, 0]}
     to: {xyz: [0.5, 0.05, 0.5], rpy: [3.14159, 0, 0]}
   gc: [1, 1, 1]
-planner: {time_limit: 2.0}
+planner: {time_limit: 2.0, objective: {type: length}}  # OMPL runs (the margin DP may not)
 """
 # The console script runs `from planner.app.cli import main_entry; main_entry()`.
 ENTRY = [sys.executable, "-c", "import sys; from planner.app.cli import main_entry; main_entry()"]
@@ -206,7 +206,7 @@ def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
         (
             [sys.executable, "-m", "planner", "ik", "--pose", "0.5", "0", "0.5", "0", "0", "0",
              "--psi", "0", "--gc", "1", "1", "1", "--urdf", str(bad)],
-            "cannot parse",
+            "is not valid XML",
         ),
     ]:  # fmt: skip
         proc = subprocess.run(argv, capture_output=True, env=_env(), timeout=GUARD_S)
