@@ -193,3 +193,27 @@ def test_plan_subprocess_output_is_clean(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
     assert json.loads(proc.stdout)["success"] is True
+
+
+def test_velocity_scale_halves_the_velocity_limits() -> None:
+    """limits.velocity_scale 0.5: every joint velocity (finite differences of q, an oracle
+    independent of the timing's own dq) stays within half the URDF limits, and the motion is
+    slower than at full speed (the scale is used, not ignored)."""
+    import dataclasses
+
+    scene = load_scene(packaged_scene_path("paper_fig27"))
+    full = plan_scene(scene, seed=3)
+    half_scene = dataclasses.replace(
+        scene, limits=dataclasses.replace(scene.limits, velocity_scale=0.5)
+    )
+    half = plan_scene(half_scene, seed=3)
+    robot = half.robot
+    for result, scale in ((full, 1.0), (half, 0.5)):
+        traj = result.trajectory
+        dq_fd = np.diff(traj.q, axis=0) / np.diff(traj.t)[:, None]
+        assert np.all(np.abs(dq_fd) <= scale * robot.velocity_limits * (1 + 1e-3) + 1e-9)
+    peak_half = np.max(np.abs(half.trajectory.dq) / robot.velocity_limits)
+    peak_full = np.max(np.abs(full.trajectory.dq) / robot.velocity_limits)
+    assert peak_half <= 0.5 + 1e-6
+    assert half.trajectory.duration > full.trajectory.duration * 1.2
+    assert peak_full > 0.5  # at full speed some joint goes faster than half its limit
