@@ -36,7 +36,9 @@ def test_drake_default_scene_is_refused_with_the_reason(tmp_path: Path) -> None:
     code = main(["plan", str(scene_file), "--out", str(tmp_path / "o")], out=out, err=err)
     assert code == 3
     line = err.getvalue().strip()
-    m = re.search(r"at s = ([0-9.]+) the arm angles reachable from the start run out", line)
+    m = re.search(
+        r"at s = ([0-9.]+) \(tool at [^)]*\) the arm angles reachable from the start run out", line
+    )
     assert m is not None, line
     assert 0.47 <= float(m.group(1)) <= 0.50  # issue 15: the band closes near s = 0.49
     # Issue 15 read the band that continues as opening at s = 0.42 (Ψ 0.65); the refined sweep
