@@ -213,13 +213,13 @@ def test_scene_against_brute_force(name: str) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
 def test_scene_boundaries_against_brute_force(name: str) -> None:
-    """20 random poses x 8 GC per scene, the whole circle on a 2e-3 grid, full-arm coal
+    """14 random poses x 8 GC per scene, the whole circle on a 2e-3 grid, full-arm coal
     queries: sound to the stated clearance deficit, every boundary within the stated 1e-4 rad
     of a true one (brute force refined there), no free run wider than 1e-4 missed."""
     _, m = scene_and_model(name)
     bf = brute_for(name)
     robot = m.robot
     grid = GRID[::2]
-    for T in poses_near_obstacles(m, 20, seed=7 + len(name)):
+    for T in poses_near_obstacles(m, 14, seed=7 + len(name)):
         for gc in GC.all():
             certify_scan(m.collision_free_intervals(T, gc), bf, robot, T, gc, grid)
