@@ -513,7 +513,7 @@ def test_warnings_of_a_successful_command_are_one_line_each(
         )
         return 0
 
-    monkeypatch.setattr(cli, "_cmd_ik", ok)
+    monkeypatch.setattr(cli, "cmd_ik", ok)
     code, _, err = run("ik", *POSE, "--psi", "0", *GC1)
     assert code == 0
     assert err.splitlines() == [
