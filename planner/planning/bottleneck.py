@@ -70,6 +70,16 @@ def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
     return best, (np.arange(n) + shifts[t]) % n
 
 
+def _grid(ds: float, dpsi: float, max_dpsi_ds: float) -> tuple[FloatArray, FloatArray, float, int]:
+    """(s grid, Ψ cell centres [rad], cell width [rad], cells per s step the bound allows)."""
+    k_n = max(2, math.ceil(1.0 / ds - 1e-9))
+    s = np.linspace(0.0, 1.0, k_n + 1)
+    n = max(8, round(2 * math.pi / dpsi))
+    cell = 2 * math.pi / n
+    grid = np.asarray(-math.pi + (np.arange(n) + 0.5) * cell, dtype=np.float64)
+    return s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
+
+
 def bottleneck_dp(
     fmap: FeasibilityMap,
     con: Connectivity,
@@ -91,13 +101,8 @@ def bottleneck_dp(
         start_psi: fix the start (the cell nearest it), or None.
         joint_margin: as in `margin_values`.
     """
-    k_n = max(2, math.ceil(1.0 / ds - 1e-9))
-    s = np.linspace(0.0, 1.0, k_n + 1)
-    n = max(8, round(2 * math.pi / dpsi))
-    cell = 2 * math.pi / n
-    centres = -math.pi + (np.arange(n) + 0.5) * cell
-    w = math.floor(con.max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
-    grid: FloatArray = np.asarray(centres, dtype=np.float64)
+    s, grid, cell, w = _grid(ds, dpsi, con.max_dpsi_ds)
+    n = grid.size
     if not con.joined:
         return Bottleneck(
             fmap.gc, -math.inf, s, np.zeros(0), 0, grid, np.full((s.size, n), -np.inf)
@@ -167,12 +172,8 @@ def estimate_bottleneck(
     Returns:
         The best worst-margin over coarse grid paths (-inf if none).
     """
-    k_n = max(2, math.ceil(1.0 / ds - 1e-9))
-    s = np.linspace(0.0, 1.0, k_n + 1)
-    n = max(8, round(2 * math.pi / dpsi))
-    cell = 2 * math.pi / n
-    grid = -math.pi + (np.arange(n) + 0.5) * cell
-    w = math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
+    s, grid, _, w = _grid(ds, dpsi, max_dpsi_ds)
+    n = grid.size
     poses = path.pose(np.repeat(s, n))
     q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
     m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
