@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bench_plan import BLOCKED_BALL
 
 from planner.core.intervals import IntervalSet
 from planner.planning.connectivity import S_TOL, analyse_connectivity
@@ -159,18 +160,8 @@ def test_corridor_contains_every_valid_state_of_a_joining_path():
     assert np.all(con.in_corridor(s, psi))
 
 
-BLOCKED_SCENE = """
-robot: {urdf: iiwa14, tip: iiwa_link_ee, margin: 0.01}
-obstacles:
-  - {name: ball, type: sphere, radius: 0.06, pose: {xyz: [0.5, 0.0, 0.4]}}
-task:
-  path:
-    type: line
-    from: {xyz: [0.5, -0.25, 0.4], rpy: [3.141592653589793, 0, 0]}
-    to: {xyz: [0.5, 0.25, 0.4], rpy: [3.141592653589793, 0, 0]}
-  gc: [1, 1, 1]
-planner: {time_limit: 5.0}
-"""
+# The ball-on-the-path scene that `scripts/bench_plan.py --blocked` times (one copy).
+BLOCKED_SCENE = BLOCKED_BALL + "planner: {time_limit: 5.0}\n"
 
 
 def test_blocked_scene_refused_with_exit_3(tmp_path: Path):
