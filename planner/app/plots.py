@@ -18,6 +18,19 @@ def _pyplot() -> Any:
     return plt
 
 
+def _slabs(edges: Any, sets: Sequence[Any], color: str, alpha: float) -> Any:
+    """One collection of rectangles: slice k's intervals of ``sets`` between edges k and k+1
+    (one artist for the whole map: a fill per interval costs ~5 ms each to draw)."""
+    from matplotlib.collections import PolyCollection
+
+    boxes = [
+        ((x0, lo), (x1, lo), (x1, hi), (x0, hi))
+        for x0, x1, slice_set in zip(edges[:-1], edges[1:], sets, strict=True)
+        for lo, hi in slice_set.intervals
+    ]
+    return PolyCollection(boxes, facecolors=color, alpha=alpha, linewidths=0, edgecolors="none")
+
+
 def plot_feasibility_map(
     fmap: Any,
     out: Path,
@@ -44,13 +57,9 @@ def plot_feasibility_map(
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     s = fmap.s
     edges = np.concatenate([[s[0]], 0.5 * (s[1:] + s[:-1]), [s[-1]]])
-    for k in range(s.size):
-        x0, x1 = edges[k], edges[k + 1]
-        for lo, hi in fmap.limits[k].intervals:
-            ax.fill_between([x0, x1], lo, hi, color="0.82", linewidth=0)
-        if margin is None:
-            for lo, hi in fmap.feasible[k].intervals:
-                ax.fill_between([x0, x1], lo, hi, color="tab:green", alpha=0.55, linewidth=0)
+    ax.add_collection(_slabs(edges, fmap.limits, "0.82", 1.0))
+    if margin is None:
+        ax.add_collection(_slabs(edges, fmap.feasible, "tab:green", 0.55))
     if margin is not None:
         ms, mp, mv = margin
         vals = np.ma.masked_invalid(np.where(np.isfinite(mv), mv, np.nan)).T
@@ -75,7 +84,8 @@ def plot_feasibility_map(
     ax.set_xlabel("path parameter s")
     ax.set_ylabel("arm angle Ψ [rad]")
     ax.set_title(title or f"feasible arm angles, gc {tuple(fmap.gc)} (grey: limits only)")
-    fig.tight_layout()
+    # a fixed layout: tight_layout measures every text twice (~0.3 s per figure)
+    fig.subplots_adjust(left=0.08, right=0.99 if margin is None else 1.0, bottom=0.11, top=0.93)
     fig.savefig(out)
     plt.close(fig)
     return out
@@ -126,7 +136,7 @@ def plot_joints(
     top = " (segments dotted)" if segments else ""
     axes[0][0].set_title(f"joint positions (limits dashed){top}", pad=14 if segments else 6)
     axes[0][1].set_title(f"joint velocities (limits dashed){top}", pad=14 if segments else 6)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.985, bottom=0.045, top=0.955, hspace=0.18, wspace=0.26)
     fig.savefig(out)
     plt.close(fig)
     return out
