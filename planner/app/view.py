@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat
+from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat, meshcat_visualizer_class
 from planner.errors import PlannerError
 
 if TYPE_CHECKING:
@@ -196,9 +196,7 @@ class _Builder:
         return viz
 
     def _visualizer(self, model: Any, geometry: Any, root: str) -> Any:
-        from pinocchio.visualize import MeshcatVisualizer
-
-        viz = MeshcatVisualizer(model, None, geometry)
+        viz = meshcat_visualizer_class()(model, None, geometry)
         viz.initViewer(viewer=self.vis)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

@@ -330,11 +330,56 @@ _CONTROLS_JS = """
 
 
 def import_meshcat() -> Any:
-    """Import meshcat without its pyzmq deprecation warning (it imports zmq.eventloop.ioloop,
-    which this module never uses; the CLI would print the warning on every plan)."""
+    """Import meshcat without what the recorded view never uses.
+
+    meshcat's visualizer imports ``IPython.display`` for its notebook helpers (~0.4 s, the
+    largest part of importing meshcat) and ``zmq.eventloop.ioloop`` (a pyzmq deprecation
+    warning the CLI would print on every plan). When IPython is not imported yet, a stand-in
+    ``IPython.display`` (an ``HTML`` that is a plain ``str``) is used for that one import and
+    removed afterwards, so a later ``import IPython`` gets the real one; only meshcat's
+    notebook cells (``Visualizer.jupyter_cell``, never called here) see the stand-in.
+    """
+    import sys
+    import types
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
+    if "meshcat.visualizer" in sys.modules:
         import meshcat
+
+        return meshcat
+    stand_in = None
+    if "IPython" not in sys.modules:
+        stand_in = types.ModuleType("IPython.display")
+        stand_in.HTML = str  # type: ignore[attr-defined]
+        sys.modules["IPython.display"] = stand_in
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+    finally:
+        if stand_in is not None and sys.modules.get("IPython.display") is stand_in:
+            del sys.modules["IPython.display"]
     return meshcat
+
+
+def meshcat_visualizer_class() -> Any:
+    """Pinocchio's MeshcatVisualizer, without importing its viser visualizer's trimesh.
+
+    ``pinocchio.visualize`` imports every visualizer; its viser one imports trimesh (~0.5 s)
+    and then viser, which is not installed. When trimesh is not imported yet, that one import
+    is made to fail (viser's visualizer then reports itself unavailable, as without viser) and
+    trimesh is importable again afterwards.
+    """
+    import sys
+
+    import_meshcat()
+    if "pinocchio.visualize" not in sys.modules and "trimesh" not in sys.modules:
+        sys.modules["trimesh"] = None  # type: ignore[assignment]
+        try:
+            import pinocchio.visualize  # noqa: F401  (imported with trimesh blocked)
+        finally:
+            if sys.modules.get("trimesh", 0) is None:
+                del sys.modules["trimesh"]
+    from pinocchio.visualize import MeshcatVisualizer
+
+    return MeshcatVisualizer
