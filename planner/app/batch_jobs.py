@@ -94,7 +94,9 @@ _ROBOTS: dict[tuple[str, str | None, bytes], Any] = {}
 def init_worker() -> None:
     """Worker initialiser: import the heavy modules once (OMPL, toppra, coal)."""
     logging.getLogger("toppra").setLevel(logging.ERROR)
-    import toppra  # noqa: F401
+    from planner.planning.toppra_import import import_toppra
+
+    import_toppra()
     from ompl import base  # noqa: F401
 
     import planner.app.pipeline

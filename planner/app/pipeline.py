@@ -269,11 +269,11 @@ def plan_scene(
             feasible configuration, or a search found nothing in the time limit; for tasks
             with a start or segments the message names the segment.
     """
-    import toppra  # noqa: F401  (imported here so its import time is not counted as timing)
-
     from planner.planning.task import plan_task
+    from planner.planning.toppra_import import import_toppra
     from planner.sets.collision import CollisionModel
 
+    import_toppra()  # here, so that its import time is not counted as timing
     if scene.task is None:
         raise SceneError("a task is required for `plan` (task.path, task.goal or task.segments)",
                          field="task")  # fmt: skip

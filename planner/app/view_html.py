@@ -334,31 +334,16 @@ def import_meshcat() -> Any:
 
     meshcat's visualizer imports ``IPython.display`` for its notebook helpers (~0.4 s, the
     largest part of importing meshcat) and ``zmq.eventloop.ioloop`` (a pyzmq deprecation
-    warning the CLI would print on every plan). When IPython is not imported yet, a stand-in
-    ``IPython.display`` (an ``HTML`` that is a plain ``str``) is used for that one import and
-    removed afterwards, so a later ``import IPython`` gets the real one; only meshcat's
-    notebook cells (``Visualizer.jupyter_cell``, never called here) see the stand-in.
+    warning the CLI would print on every plan). IPython is deferred until meshcat's notebook
+    helpers use it.
     """
-    import sys
-    import types
     import warnings
 
-    if "meshcat.visualizer" in sys.modules:
-        import meshcat
+    from planner.core.deferred import deferred
 
-        return meshcat
-    stand_in = None
-    if "IPython" not in sys.modules:
-        stand_in = types.ModuleType("IPython.display")
-        stand_in.HTML = str  # type: ignore[attr-defined]
-        sys.modules["IPython.display"] = stand_in
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat
-    finally:
-        if stand_in is not None and sys.modules.get("IPython.display") is stand_in:
-            del sys.modules["IPython.display"]
+    with deferred("IPython.display", callables=("HTML",)), warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import meshcat
     return meshcat
 
 

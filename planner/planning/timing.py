@@ -266,9 +266,9 @@ def _run_toppra(
     path: CubicSpline, grid: FloatArray, vel: FloatArray, acc: FloatArray, c: float
 ) -> TimeLaw:
     """Run TOPP-RA on the spline over ``grid`` and return the time law in s units."""
-    import toppra  # local: toppra imports matplotlib.pyplot, slow for users who never time paths
-    import toppra.algorithm
-    import toppra.constraint
+    from planner.planning.toppra_import import import_toppra
+
+    toppra = import_toppra()  # local: slow for users who never time paths
 
     s0, s1 = float(grid[0]), float(grid[-1])
     scale = c / (s1 - s0)

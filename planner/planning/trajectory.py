@@ -85,8 +85,9 @@ class TimeLaw:
         if np.any(pair <= 0.0):
             i = int(np.argmax(pair <= 0.0))
             raise InputError(f"sd: path speed is zero at two consecutive gridpoints (stage {i})")
-        # local: importing toppra costs ~0.5 s (it imports matplotlib.pyplot)
-        from toppra.parametrizer import ParametrizeConstAccel
+        from planner.planning.toppra_import import import_toppra
+
+        ParametrizeConstAccel = import_toppra().parametrizer.ParametrizeConstAccel
 
         # The geometric path is only stored by the parametrizer (for its __call__): not needed.
         ref = ParametrizeConstAccel(None, s_grid, sd)
