@@ -109,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("scene", nargs="?", help="scene YAML (default: the packaged default.yaml)")
     pl.add_argument("--out", help="folder for trajectory.csv, summary.json and plots")
     pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    pl.add_argument("--seed", type=int, help="planner seed (default: the scene's planner.seed)")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")

@@ -220,11 +220,19 @@ class _ProgressBar:
             self.stream.flush()
 
 
+def _seed(seed: int | None) -> int | None:
+    """The --seed value, checked like a scene's planner.seed."""
+    if seed is not None and not 0 <= seed <= 2**32 - 1:
+        raise UsageError(f"--seed: expected an integer in [0, 4294967295], got {seed}")
+    return seed
+
+
 def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     from planner.app.outputs import prepare_out_dir  # light: before numpy & co. are imported
 
     # The old run's files go first, so that a run that fails or is interrupted from here on
     # leaves none of them (and an unwritable --out is refused before any planning).
+    seed = _seed(args.seed)
     out_dir = prepare_out_dir(Path(args.out)) if args.out else None
     from planner.app.pipeline import plan_scene
     from planner.app.scene import load_scene, packaged_scene_path
@@ -242,6 +250,7 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
             plots=not args.no_plots,
             view=not args.no_view,
             progress=bar,
+            seed=seed,
         )
     except NoPlanError as exc:
         if out_dir is not None:
@@ -292,7 +301,7 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
             Path(args.out),
             workers=args.workers,
             ray_address=args.ray,
-            seed=args.seed,
+            seed=_seed(args.seed),
             plots=not args.no_plots,
             on_done=done,
         )

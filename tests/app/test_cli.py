@@ -82,6 +82,10 @@ GC1 = ["--gc", "1", "1", "1"]
         (["ik", *POSE, "--psi", "0", *GC1, "--urdf", "/nonexistent.urdf"], 2, "not found"),
         (["intervals", *FAR, *GC1], 3, "out of reach"),
         (["plan", "/nonexistent/scene.yaml"], 2, "not found"),
+        (["plan", "--seed", "-1"], 2, "--seed"),
+        (["plan", "--seed", "4294967296"], 2, "--seed"),
+        (["plan", "--seed", "one"], 2, "--seed"),
+        (["batch", "x.yaml", "--out", "o", "--seed", "-3"], 2, "--seed"),
         (["frobnicate"], 2, "invalid choice"),
     ],
 )
@@ -89,6 +93,25 @@ def test_errors_are_one_line(argv: list[str], code: int, needle: str) -> None:
     got, _, err = run(*argv)
     assert got == code, err
     assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_plan_seed_overrides_the_scene_seed(monkeypatch: pytest.MonkeyPatch) -> None:
+    """`plan --seed N` hands N to plan_scene (no --seed: None, the scene's own seed)."""
+    import planner.app.pipeline as pipeline
+
+    real, seen = pipeline.plan_scene, []
+
+    def spy(scene: object, **kwargs: object) -> object:
+        seen.append(kwargs["seed"])
+        return real(scene, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(pipeline, "plan_scene", spy)
+    path = str(planner.app.scene.packaged_scene_path("paper_fig27"))
+    for argv in (["--seed", "7"], ["--seed", "0"], []):
+        code, out, err = run("plan", path, *argv, "--json", "--quiet")
+        assert code == 0, err
+        assert json.loads(out)["success"] is True
+    assert seen == [7, 0, None]
 
 
 def test_non_srs_urdf_exits_2(panda_urdf: Path) -> None:
