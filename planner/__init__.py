@@ -20,6 +20,7 @@ from planner.errors import (
 )
 
 if TYPE_CHECKING:
+    from planner.app.batch import BatchResult, run_batch
     from planner.app.pipeline import PlanResult, plan_scene
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
@@ -27,6 +28,7 @@ if TYPE_CHECKING:
     from planner.planning.path_curves import CirclePath, EllipsePath, LinePath, WaypointsPath
     from planner.planning.search import search_psi
     from planner.planning.search_types import PsiPath, SearchSettings
+    from planner.planning.task_spec import TaskSpec
     from planner.planning.timing import time_parameterize
     from planner.planning.trajectory import Trajectory
     from planner.robot.ik import GC
@@ -35,6 +37,7 @@ if TYPE_CHECKING:
 
 #: Public name -> module that defines it.
 _LAZY: dict[str, str] = {
+    "BatchResult": "planner.app.batch",
     "CirclePath": "planner.planning.path_curves",
     "CollisionModel": "planner.sets.collision",
     "EllipsePath": "planner.planning.path_curves",
@@ -47,17 +50,20 @@ _LAZY: dict[str, str] = {
     "Robot": "planner.robot.model",
     "Scene": "planner.app.scene",
     "SearchSettings": "planner.planning.search_types",
+    "TaskSpec": "planner.planning.task_spec",
     "Trajectory": "planner.planning.trajectory",
     "WaypointsPath": "planner.planning.path_curves",
     "build_feasibility_map": "planner.planning.feasibility",
     "load_robot": "planner.robot.model",
     "load_scene": "planner.app.scene",
     "plan_scene": "planner.app.pipeline",
+    "run_batch": "planner.app.batch",
     "search_psi": "planner.planning.search",
     "time_parameterize": "planner.planning.timing",
 }
 
 __all__ = [
+    "BatchResult",
     "CirclePath",
     "CollisionModel",
     "EllipsePath",
@@ -75,6 +81,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "SearchSettings",
+    "TaskSpec",
     "Trajectory",
     "UnreachableError",
     "WaypointsPath",
@@ -82,6 +89,7 @@ __all__ = [
     "load_robot",
     "load_scene",
     "plan_scene",
+    "run_batch",
     "search_psi",
     "time_parameterize",
 ]
