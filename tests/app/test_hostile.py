@@ -235,6 +235,7 @@ TETRA_F = [[1, 2, 3], [1, 2, 4], [1, 3, 4], [2, 3, 4]]
         ([[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]], [[1, 2, 3]], "1.0", "triangle"),  # collinear
         (TETRA_V, TETRA_F, "1e-300", "degenerate"),
         (TETRA_V, TETRA_F, "-1", "must be > 0"),
+        (TETRA_V, TETRA_F, "[-1, 1, 1]", "must be > 0"),  # a mirror: would turn the mesh inside out
         (TETRA_V, TETRA_F, "[1, 1, 0]", "must be > 0"),
         (TETRA_V, TETRA_F, "1e300", "must be <= 10000"),
         ([[0, 0, 0], [2e4, 0, 0], [0, 1, 0]], [[1, 2, 3]], "1.0", "at most 10000 m"),
