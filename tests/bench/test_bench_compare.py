@@ -138,9 +138,7 @@ def test_quick_results_match_known_outcomes(
     assert all(r["success"] == "false" for r in blocked.values())
     assert int(blocked["armangle+RRTConnect"]["goal_adjustments"]) == 8
     assert int(blocked["numik+RRTConnect"]["ik_solves"]) == 1000
-    assert float(blocked["armangle+RRTConnect"]["planning_time_s"]) < float(
-        blocked["numik+RRTConnect"]["planning_time_s"]
-    )
+    # (no wall-clock comparison here: the counts above are the claim; benchmarks measure speed)
     md = (out / "results.md").read_text()
     assert "## Results" in md and "| task | method | success" in md
     assert "python scripts/bench_compare.py --quick" in md

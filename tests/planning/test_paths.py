@@ -93,7 +93,21 @@ def test_position_is_continuous(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_vectorised_equals_scalar(name: str) -> None:
+def test_tangent_is_the_derivative_of_the_position(name: str) -> None:
+    """Oracle: central finite differences of `position` (h = 1e-6), away from waypoints."""
+    path = PATHS[name]
+    s = np.linspace(0.01, 0.99, 57)
+    if isinstance(path, WaypointsPath):
+        s = s[np.min(np.abs(s[:, None] - np.asarray(path.breaks)[None, :]), axis=1) > 1e-4]
+    h = 1e-6
+    fd = (path.position(s + h) - path.position(s - h)) / (2 * h)
+    np.testing.assert_allclose(path.tangent(s), fd, atol=1e-6 * max(1.0, path.length))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_vectorised_shapes(name: str) -> None:
+    """The shape contract of scalar and array s (one code path: the values are checked by the
+    oracles of the other tests; here only that both forms and grids give the same rows)."""
     path = PATHS[name]
     s = np.array([0.0, 0.1, 0.37, 0.5, 0.93, 1.0])
     P = path.pose(s)

@@ -100,9 +100,11 @@ def test_arm_angle_inverts_ik(which: str, request: pytest.FixtureRequest) -> Non
     psi, gcs = robot.arm_angle(qs)
     for q, p, g in zip(qs, psi, gcs, strict=True):
         np.testing.assert_allclose(robot.ik(robot.fk(q), p, g), q, atol=1e-9)
-    # the scalar form agrees with the batch form
+    # the scalar form returns (float, GC), and its Ψ goes back through the scalar IK (the
+    # plain-float code of ik_scalar, not the numpy code that produced the batch above)
     p0, g0 = robot.arm_angle(qs[0])
-    assert p0 == pytest.approx(psi[0]) and tuple(g0) == tuple(gcs[0])
+    assert isinstance(p0, float) and isinstance(g0, GC)
+    np.testing.assert_allclose(robot.ik(robot.fk(qs[0]), p0, g0), qs[0], atol=1e-9)
 
 
 def test_ik_vectorised_matches_scalar(iiwa: Robot) -> None:

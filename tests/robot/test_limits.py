@@ -76,13 +76,18 @@ def _check_against_sampling(robot: Robot, T: np.ndarray, gc: GC, grid: np.ndarra
 def _check_poses_against_sampling(robot: Robot, n: int, seed: int) -> None:
     grid = np.linspace(-np.pi, np.pi, 3142)  # ~2e-3 rad apart
     qs = random_in_limits(robot, n, seed=seed)
-    n_nonempty = 0
+    n_nonempty = n_partial = 0
     for q in qs:
         T = robot.fk(q)
+        sets = [robot.joint_limit_intervals(T, gc) for gc in GC.all()]
         for gc in GC.all():
             _check_against_sampling(robot, T, gc, grid)
-        n_nonempty += 1
+        n_nonempty += any(not s.is_empty for s in sets)
+        n_partial += any(not (s.is_empty or s.is_full) for s in sets)
+    # every pose comes from a joint vector within limits, so one of its sets holds its Ψ; and
+    # most sets have boundaries (the boundary checks above are not vacuous)
     assert n_nonempty == n
+    assert n_partial >= n // 2
 
 
 @pytest.mark.slow
