@@ -51,8 +51,10 @@ class Mutant:
         id: short unique name.
         file: path relative to the tree root.
         original, replacement: exact source snippets.
-        tests: pytest paths (files or node ids, relative to the tree) that should catch it.
+        tests: pytest paths (files or node ids, relative to the tree) that should catch it,
+            run with the marker expression of the run (default ``not slow``).
         why: the plausible bug it stands for.
+        slow: node ids of `slow` oracles run (without a marker filter) if `tests` pass.
     """
 
     id: str
@@ -61,6 +63,7 @@ class Mutant:
     replacement: str
     tests: tuple[str, ...]
     why: str
+    slow: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,11 @@ _VER = "planner/planning/verify.py"
 _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
 
-T_IK = ("tests/robot/test_ik.py", "tests/robot/test_singular_paths.py")
+T_IK = (
+    "tests/robot/test_ik.py",
+    "tests/robot/test_ik_mutants.py",
+    "tests/robot/test_singular_paths.py",
+)
 T_IK_ALL = (*T_IK, "tests/robot/test_limits.py", "tests/robot/test_model.py")
 T_LIM = (
     "tests/robot/test_limits.py",
@@ -95,14 +102,26 @@ T_LIM = (
 )
 T_INT = ("tests/core/test_intervals.py",)
 T_SCAN = ("tests/sets/collision/test_scan.py", "tests/sets/collision/test_model.py")
-T_VER = ("tests/planning/test_verify.py",)
+#: The certified-set oracles (certify_scan against brute-force coal), slow: ~1-2 min in all.
+S_SCAN = (
+    "tests/sets/collision/test_scan.py::test_scan_matches_brute_force_small",
+    "tests/sets/collision/test_scan.py::test_scene_boundaries_against_brute_force[tabletop]",
+    "tests/sets/collision/test_scan.py::test_scene_against_brute_force[default]",
+)
+T_VER = ("tests/planning/test_verify.py", "tests/planning/test_verify_mutants.py")
 T_SCENE = ("tests/app/test_scene.py", "tests/app/test_hostile.py")
 
 
 def _m(
-    id_: str, file: str, original: str, replacement: str, tests: Sequence[str], why: str
+    id_: str,
+    file: str,
+    original: str,
+    replacement: str,
+    tests: Sequence[str],
+    why: str,
+    slow: Sequence[str] = (),
 ) -> Mutant:
-    return Mutant(id_, file, original, replacement, tuple(tests), why)
+    return Mutant(id_, file, original, replacement, tuple(tests), why, tuple(slow))
 
 
 MUTANTS: tuple[Mutant, ...] = (
@@ -367,6 +386,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "a, b = max(lo, grid[t] - 2 * r), min(hi, grid[t] + 2 * r)",
         T_SCAN,
         "certified radius doubled on the first grid",
+        S_SCAN,
     ),
     _m(
         "scan-tol-x5",
@@ -375,6 +395,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "todo = [g for g in gaps if g[1] - g[0] > 5 * tol]",
         T_SCAN,
         "boundary tolerance 5x looser than documented",
+        S_SCAN,
     ),
     _m(
         "scan-window-free",
@@ -383,6 +404,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "if ls == _FREE or rs == _FREE]",
         T_SCAN,
         "windows next to one free side reported free",
+        S_SCAN,
     ),
     _m(
         "scan-bound-no-margin",
@@ -391,6 +413,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "e_lb = lb[col[i]]",
         T_SCAN,
         "bounding-volume shortcut ignores the margin",
+        S_SCAN,
     ),
     _m(
         "scan-penetration-not-margin",
@@ -399,6 +422,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "            e = d\n",
         T_SCAN,
         "coal distances checked for penetration, not the margin",
+        S_SCAN,
     ),
     _m(
         "scan-speed-max",
@@ -407,6 +431,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "                s = max(ma[0], mb[0])",
         T_SCAN,
         "pair speed bound = max of the two members, not their sum (too low)",
+        S_SCAN,
     ),
     _m(
         "scan-const-penetration",
@@ -415,6 +440,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "if d < 0.0]",
         T_SCAN,
         "pairs that do not move with Ψ checked for penetration only",
+        S_SCAN,
     ),
     # ---- final trajectory verification
     _m(
@@ -611,18 +637,29 @@ def run_mutant(
         shutil.rmtree(tree)
     shutil.copytree(pristine, tree)
     (tree / m.file).write_text(mutated)
+    slow, missing_slow = present_tests(pristine, m.slow)
+    missing += missing_slow
+    stages = [(tests, marker)] + ([(slow, "")] if slow else [])
     t0 = time.monotonic()
-    code, tail = _run_pytest(tree, tests, timeout, marker)
-    dt = time.monotonic() - t0
-    shutil.rmtree(tree, ignore_errors=True)
+    try:
+        for stage, (paths, mark) in enumerate(stages):
+            code, tail = _run_pytest(tree, paths, timeout, mark)
+            where = " (by the slow oracles)" if stage else ""
+            if code is None:
+                return Result(
+                    m.id, m.file, "timeout", time.monotonic() - t0, f"no result after {timeout:g} s"
+                )
+            if code in (1, 2):  # failures, or an import / collection error the mutant caused
+                last = tail.splitlines()[-1] if tail else ""
+                return Result(m.id, m.file, "killed", time.monotonic() - t0, last + where)
+            if code != 0:
+                return Result(
+                    m.id, m.file, "error", time.monotonic() - t0, f"pytest exit {code}: {tail}"
+                )
+    finally:
+        shutil.rmtree(tree, ignore_errors=True)
     note = f"tests not in this tree: {missing}" if missing else ""
-    if code is None:
-        return Result(m.id, m.file, "timeout", dt, f"no result after {timeout:g} s")
-    if code == 0:
-        return Result(m.id, m.file, "survived", dt, note)
-    if code in (1, 2):  # failures, or an import / collection error the mutant caused
-        return Result(m.id, m.file, "killed", dt, tail.splitlines()[-1] if tail else "")
-    return Result(m.id, m.file, "error", dt, f"pytest exit {code}: {tail}")
+    return Result(m.id, m.file, "survived", time.monotonic() - t0, note)
 
 
 def kill_rate(results: Sequence[Result]) -> tuple[int, int, float]:
@@ -668,16 +705,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         work.mkdir()
         if not args.no_baseline:
             union = sorted({t for m in mutants for t in m.tests})
+            union_slow = sorted({t for m in mutants for t in m.slow})
             have, _ = present_tests(pristine, union)
+            have_slow, _ = present_tests(pristine, union_slow)
             base = work / "baseline"
             shutil.copytree(pristine, base)
-            code, tail = _run_pytest(base, have, args.timeout * 2, args.marker)
+            for paths, mark in ((have, args.marker), (have_slow, "")):
+                code, tail = (
+                    (0, "") if not paths else _run_pytest(base, paths, 4 * args.timeout, mark)
+                )
+                if code != 0:
+                    print(
+                        f"mutation: the unmutated tests fail (exit {code}):\n{tail}",
+                        file=sys.stderr,
+                    )
+                    return 2
             shutil.rmtree(base, ignore_errors=True)
-            if code != 0:
-                print(f"mutation: the unmutated tests fail (exit {code}):\n{tail}", file=sys.stderr)
-                return 2
             print(
-                f"baseline: {len(have)} test files pass unmutated ({tail.splitlines()[-1]})",
+                f"baseline: {len(have)} + {len(have_slow)} slow test paths pass unmutated",
                 flush=True,
             )
         results = []

@@ -91,3 +91,26 @@ def test_export_tree_copies_the_parts_without_caches(tmp_path: Path) -> None:
     assert (out / "planner" / "robot" / "ik.py").is_file()
     assert (out / "pyproject.toml").is_file()
     assert not list(out.rglob("__pycache__"))
+
+
+def test_slow_oracles_run_only_when_the_quick_tests_pass(tmp_path: Path) -> None:
+    pristine = _tiny_tree(tmp_path / "pristine")
+    (pristine / "tests" / "test_more.py").write_text(
+        "from pkg.mod import add\n\ndef test_one_plus_one():\n    assert add(1, 1) == 2\n"
+    )
+    work = tmp_path / "work"
+    work.mkdir()
+    # 2 a + 1 equals a + b at (2, 3), the quick test's only point, but not at (1, 1)
+    m = mutation.Mutant("w", "pkg/mod.py", "a + b", "2 * a + 1", ("tests/test_mod.py",), "")
+    assert mutation.run_mutant(pristine, work, m, 120.0, "").status == "survived"
+    m2 = mutation.Mutant(
+        "w2",
+        "pkg/mod.py",
+        "a + b",
+        "2 * a + 1",
+        ("tests/test_mod.py",),
+        "",
+        slow=("tests/test_more.py::test_one_plus_one",),
+    )
+    r = mutation.run_mutant(pristine, work, m2, 120.0, "")
+    assert r.status == "killed" and "slow oracles" in r.detail
