@@ -352,3 +352,27 @@ def test_generating_configuration_is_in_its_set(
     # and the IK at that Ψ reproduces the pose (the split of q1 + q3 may differ from q's)
     pe, re = pin_pose_errors(robot, robot.ik(T, np.array([psi]), gc), T)
     assert pe < POSE_TOL and re < POSE_TOL
+
+
+@pytest.mark.parametrize("robot_name", ["iiwa", "drake"])
+@pytest.mark.parametrize("kind", ["q2", "q6", "both", "q4_q2"])
+@pytest.mark.parametrize("path", sorted(IK_PATHS))
+def test_even_split_every_path(
+    path: str, kind: str, robot_name: str, request: pytest.FixtureRequest
+) -> None:
+    """At an exactly aligned shoulder (wrist) every path splits q1 + q3 (q5 + q7) evenly.
+
+    The module docstring of `planner.robot.ik` promises the split; at the generating Ψ of a pose
+    made with q2 = 0 (q6 = 0) the IK's own sin q2 is ~1e-17, inside `ALIGN_TOL`, so every path
+    must give q1 = q3 (q5 = q7) in the canonical chain, and the sum of the generating vector.
+    """
+    robot: Robot = request.getfixturevalue(robot_name)
+    qc0 = _canonical(kind, 0.0)
+    q0 = robot.srs.from_canonical(qc0)
+    T = robot.fk(q0)
+    psi, gc = robot.arm_angle(q0)
+    qc = robot.srs.to_canonical(IK_PATHS[path](robot, T, np.array([psi]), gc))[0]
+    pairs = [(0, 2)] if kind in ("q2", "q4_q2") else [(4, 6)] if kind == "q6" else [(0, 2), (4, 6)]
+    for a, b in pairs:
+        assert _angle_diff(qc[a], qc[b]) < 1e-9, (path, kind, qc)
+        assert _angle_diff(qc[a] + qc[b], qc0[a] + qc0[b]) < 1e-9, (path, kind, qc)
