@@ -98,15 +98,28 @@ REVERSED_LIMITS = {
     6: (-1.2, 2.0),
     7: (-1.5, 3.0),
 }
-REVERSED_FLIPS = {1: "-z", 2: "-y", 4: "-z", 5: "-y", 6: "-y"}
+#: Reversed axes, and the canonical signs they come out as. A reversed joint 1 or 2 turns the
+#: canonical base frame over instead (its sign stays +1, offsets of pi appear downstream), so the
+#: three variants cover both: reversed canonical signs on every joint 2..7, and offsets.
+REVERSED = {
+    "rev_base": ({1: "-z", 2: "-y", 4: "-z", 5: "-y", 6: "-y"}, (1, 1, 1, 1, -1, 1, 1)),
+    "rev_2467": ({2: "-z", 4: "-y", 6: "-z", 7: "-y"}, (1, -1, 1, -1, 1, -1, -1)),
+    "rev_34567": ({3: "-z", 4: "-z", 5: "-y", 6: "-z", 7: "-z"}, (1, 1, -1, -1, -1, -1, -1)),
+}
 #: asymmetric q4 that excludes the stretched arm and the whole elbow -1 branch, axes as shipped.
 Q4_LIMITS = {4: (0.3, 2.05), 2: (-0.5, 1.9)}
 
 
-@pytest.fixture(scope="module")
-def reversed_robot(tmp_path_factory: pytest.TempPathFactory) -> Robot:
-    path = write_urdf(tmp_path_factory.mktemp("urdf"), "rev", REVERSED_LIMITS, REVERSED_FLIPS)
-    return load_robot(path)
+@pytest.fixture(scope="module", params=sorted(REVERSED))
+def reversed_robot(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Robot:
+    flips, signs = REVERSED[request.param]
+    path = write_urdf(tmp_path_factory.mktemp("urdf"), request.param, REVERSED_LIMITS, flips)
+    robot = load_robot(path)
+    # the premise of the variant: these joints run backwards in the canonical chain
+    assert tuple(int(v) for v in robot.srs.sign) == signs, robot.srs.sign
+    return robot
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +130,8 @@ def q4_robot(tmp_path_factory: pytest.TempPathFactory) -> Robot:
 def test_written_urdf_is_the_packaged_robot_with_joints_negated(
     reversed_robot: Robot, iiwa: Robot
 ) -> None:
-    flip = np.array([-1.0 if j + 1 in REVERSED_FLIPS else 1.0 for j in range(7)])
+    flips = REVERSED[reversed_robot.urdf_path.stem][0]
+    flip = np.array([-1.0 if j + 1 in flips else 1.0 for j in range(7)])
     for q in random_in_limits(iiwa, 50, seed=31):
         np.testing.assert_allclose(reversed_robot.fk(q), iiwa.fk(flip * q), atol=1e-12)
     # and the limits are the asymmetric ones, read unchanged
@@ -149,14 +163,14 @@ def _check(robot: Robot, n: int, seed: int) -> tuple[int, int]:
 
 
 def test_reversed_axes_asymmetric_limits_quick(reversed_robot: Robot) -> None:
-    n_nonempty, n_partial = _check(reversed_robot, 4, seed=32)
-    assert n_nonempty >= 4 and n_partial >= 4  # the sets checked are not trivially full / empty
+    n_nonempty, n_partial = _check(reversed_robot, 3, seed=32)
+    assert n_nonempty >= 3 and n_partial >= 3  # the sets checked are not trivially full / empty
 
 
 @pytest.mark.slow
 def test_reversed_axes_asymmetric_limits(reversed_robot: Robot) -> None:
-    n_nonempty, n_partial = _check(reversed_robot, 40, seed=33)
-    assert n_nonempty >= 40 and n_partial >= 40
+    n_nonempty, n_partial = _check(reversed_robot, 30, seed=33)
+    assert n_nonempty >= 30 and n_partial >= 30
 
 
 def test_asymmetric_q4_quick(q4_robot: Robot) -> None:
@@ -169,16 +183,21 @@ def test_asymmetric_q4(q4_robot: Robot) -> None:
     _check(q4_robot, 40, seed=35)
 
 
-@pytest.mark.parametrize("which", ["reversed_robot", "q4_robot"])
-def test_q4_set_is_all_or_nothing_by_the_urdf_limit(
-    which: str, request: pytest.FixtureRequest
-) -> None:
+def test_q4_set_reversed(reversed_robot: Robot) -> None:
+    check_q4_all_or_nothing(reversed_robot)
+
+
+def test_q4_set_asymmetric(q4_robot: Robot) -> None:
+    check_q4_all_or_nothing(q4_robot)
+
+
+def check_q4_all_or_nothing(robot: Robot) -> None:
     """Joint 4 does not move with Ψ: its set is full iff the IK's URDF q4 is within its limits.
 
     Poses over the whole q4 range, both elbow signs: the oracle is the IK's q4 (checked by FK)
     against the URDF limits, so an asymmetric or reversed q4 limit mapped the wrong way fails.
     """
-    robot: Robot = request.getfixturevalue(which)
+    which = robot.urdf_path.stem
     rng = np.random.default_rng(36)
     seen = {True: 0, False: 0}
     for q4 in np.linspace(-2.0, 2.0, 41):
