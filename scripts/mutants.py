@@ -58,7 +58,11 @@ T_LIM = (
     "tests/robot/test_singular_paths.py",
 )
 T_INT = ("tests/core/test_intervals.py", "tests/core/test_sinusoid_mutants.py")
-T_SCAN = ("tests/sets/collision/test_scan.py", "tests/sets/collision/test_model.py")
+T_SCAN = (
+    "tests/sets/collision/test_scan.py",
+    "tests/sets/collision/test_model.py",
+    "tests/sets/collision/test_scan_mutants.py",
+)
 #: The certified-set oracles (certify_scan against brute-force coal), slow: ~1-2 min in all.
 S_SCAN = (
     "tests/sets/collision/test_scan.py::test_scan_matches_brute_force_small",
