@@ -207,6 +207,20 @@ def summarise(
     return Clearance(psi, dist, names, obs, slf, free, idx, n_queries)
 
 
+def check_joints(q: ArrayLike) -> FloatArray:
+    """q as an (N, 7) float array (a (7,) vector is one row).
+
+    Raises:
+        InputError: q is not (N, 7) (or (7,)) finite joint angles.
+    """
+    qa = np.asarray(q, dtype=float)
+    if qa.ndim == 1:
+        qa = qa[None]
+    if qa.ndim != 2 or qa.shape[1] != 7 or not np.all(np.isfinite(qa)):
+        raise InputError(f"q: expected (N, 7) finite joint angles, got shape {qa.shape}")
+    return qa
+
+
 def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:
     """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
 
@@ -215,11 +229,7 @@ def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:
     Raises:
         InputError: q is not (N, 7) (or (7,)) finite joint angles.
     """
-    q = np.asarray(q, dtype=float)
-    if q.ndim == 1:
-        q = q[None]
-    if q.ndim != 2 or q.shape[1] != 7 or not np.all(np.isfinite(q)):
-        raise InputError(f"q: expected (N, 7) finite joint angles, got shape {q.shape}")
+    q = check_joints(q)
     tables = model.tables
     X = model.robot.link_placements(q)[:, tables.joint] @ tables.placement  # (N, G, 4, 4)
     inf = (math.inf, -1)

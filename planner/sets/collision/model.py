@@ -15,15 +15,16 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
 from planner.errors import InputError, SceneError
 from planner.robot.ik import GC, FloatArray
-from planner.sets.collision.checker import BoundTables, Clearance, bound_tables
+from planner.sets.collision.checker import BoundTables, Clearance, bound_tables, check_joints
 from planner.sets.collision.checker import clearance_q as _clearance_q
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
+from planner.sets.collision.pin_world import PinWorld
 from planner.sets.collision.scan import DEFAULT_TOL, CollisionFreeResult
 from planner.sets.collision.scan import clearance as _clearance
 from planner.sets.collision.scan import collision_free as _collision_free
@@ -84,8 +85,9 @@ class CollisionModel:
     obstacle pairs need ``margin``, self pairs ``self_margin``. Per pose and configuration:
     `clearance` (distances at given Ψ), `collision_free_intervals` / `collision_free`
     (certified set of clear Ψ; `planner.sets.feasible` intersects it with the joint limits);
-    `clearance_q` for joint vectors. Each result says how many coal queries it took. Several
-    threads may query one model.
+    `clearance_q` for joint vectors (distances), `free_q` for joint vectors (yes/no, in C++,
+    `pin_world`). Each `Clearance` says how many coal queries it took. Several threads may
+    query one model.
 
     Args:
         robot: a `planner.robot.model.Robot` with collision geometry.
@@ -151,6 +153,7 @@ class CollisionModel:
         self.tables = self._tables()
         fixed: list[FloatArray | None] = [None] * G + [p.placement for p in self.parts]
         self._scratch = PerThread(shapes, fixed, [(p.a, p.b) for p in self.pairs])
+        self._pin = PinWorld(robot, self.parts, self.pairs, self.margin, self.self_margin)
         log.debug(
             "collision model: %d geometries (%d moving, %d general), %d obstacle pieces, "
             "%d pairs (%d vary with psi)",
@@ -242,6 +245,20 @@ class CollisionModel:
         (`checker.clearance_q`).
         """
         return _clearance_q(self, q)
+
+    def free_q(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.
+
+        Free means obstacle clearance >= margin and self clearance >= self_margin, as
+        ``clearance_q(q).free``, decided in C++ by Pinocchio and coal (`pin_world.PinWorld`),
+        conservatively: a configuration called free has every pair above its required
+        clearance; one whose every pair is more than ``pin_world.FREE_SLACK +
+        pin_world.BOUNDARY_TOL`` (12 um) above it is called free.
+
+        Raises:
+            InputError: q is not (N, 7) (or (7,)) finite joint angles.
+        """
+        return self._pin.free(check_joints(q))
 
     def collision_free_intervals(
         self,
