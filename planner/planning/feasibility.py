@@ -96,7 +96,7 @@ class FeasibilityMap:
         ok[ok] = self.robot.within_limits(q[ok])
         if self.collision is not None and np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = self.collision.clearance_q(q[idx]).free
+            ok[idx] = self.collision.free_q(q[idx])
         return ok
 
     def is_valid(self, s: float, psi: float) -> bool:

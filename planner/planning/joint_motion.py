@@ -78,17 +78,20 @@ class JointSpaceChecker:
     """Validity of joint vectors and straight joint-space motions in a scene.
 
     A configuration is valid when it is finite, lies within the URDF joint limits (shrunk by
-    `joint_margin`) and the collision model reports it free (``collision.clearance_q(q).free``:
-    obstacle clearance >= the model's margin and self clearance >= its self margin), the test
-    the arm-angle planner's final check uses. A straight motion qa -> qb is valid when the
-    configurations along it at most `resolution` apart (Euclidean joint distance) are valid, qb
-    included; qa is assumed checked already (as OMPL's discrete motion validator does). Only
-    configurations within the limits reach the collision model.
+    `joint_margin`) and the collision model reports it free (``collision.free_q(q)``: obstacle
+    clearance >= the model's margin and self clearance >= its self margin, decided in C++; see
+    `planner.sets.collision.CollisionModel.free_q`). A straight motion qa -> qb is valid when
+    the configurations along it at most `resolution` apart (Euclidean joint distance) are
+    valid, qb included; qa is assumed checked already (as OMPL's discrete motion validator
+    does). Only configurations within the limits reach the collision model. A motion's states
+    go to the collision model in one batch, coarse to fine (every `STRIDE`-th state first), that
+    stops at the first collision.
 
     Args:
         robot: the arm (joint limits).
         collision: the scene's `planner.sets.collision.CollisionModel` (anything with
-            ``clearance_q(q (N, 7)) -> .free (N,)``), or None to check the limits only.
+            ``free_q(q (N, 7)) -> (N,) bool``, ``all_free_q(q (N, 7)) -> bool`` and, for
+            `why_invalid`, ``clearance_q``), or None to check the limits only.
         resolution: checking step along motions [rad], > 0.
         joint_margin: keep every joint this far inside its limits [rad], >= 0.
 
@@ -96,8 +99,8 @@ class JointSpaceChecker:
         InputError: a bad resolution or margin.
     """
 
-    #: Configurations checked per batch along a motion (a collision stops the motion check).
-    CHUNK = 32
+    #: Stride of the coarse pass of a motion check (those states are checked first).
+    STRIDE = 8
 
     __slots__ = ("collision", "lower", "resolution", "robot", "upper")
 
@@ -134,27 +137,45 @@ class JointSpaceChecker:
         ok = np.all(np.isfinite(qa), axis=1)
         ok[ok] = np.all((qa[ok] >= self.lower) & (qa[ok] <= self.upper), axis=1)
         if self.collision is not None and ok.any():
-            ok[ok] = np.asarray(self.collision.clearance_q(qa[ok]).free, dtype=bool)
+            ok[ok] = np.asarray(self.collision.free_q(qa[ok]), dtype=bool)
         return ok
 
     def valid(self, q: ArrayLike) -> bool:
         """Validity of one joint vector (7,) [rad]."""
         return bool(self.valid_batch(np.asarray(q, dtype=float).reshape(1, -1))[0])
 
-    def motion_ok(self, qa: ArrayLike, qb: ArrayLike) -> bool:
-        """Whether the straight joint-space motion qa -> qb [rad] is valid (qb included, qa not)."""
+    def all_valid(self, q: ArrayLike) -> bool:
+        """Whether every joint vector of q (N, 7) [rad] is valid; the collision model sees the
+        rows in order (put the likeliest collisions first) and stops at the first collision.
+
+        Raises:
+            InputError: q is not of shape (N, 7).
+        """
+        qa = np.asarray(q, dtype=float)
+        if qa.ndim != 2 or qa.shape[1] != 7:
+            raise InputError(f"q: expected joint vectors of shape (N, 7), got {qa.shape}")
+        if not (np.all(np.isfinite(qa)) and np.all((qa >= self.lower) & (qa <= self.upper))):
+            return False
+        return self.collision is None or qa.shape[0] == 0 or bool(self.collision.all_free_q(qa))
+
+    def motion_states(self, qa: ArrayLike, qb: ArrayLike) -> FloatArray:
+        """The states (n, 7) [rad] a motion check of qa -> qb tests, qb included, qa not:
+        every `STRIDE`-th state and qb first (coarse), then the rest."""
         a = np.asarray(qa, dtype=float)
         b = np.asarray(qb, dtype=float)
         n = max(1, math.ceil(float(np.linalg.norm(b - a)) / self.resolution - 1e-12))
-        t = np.arange(1, n + 1, dtype=float) / n
-        for k in range(0, n, self.CHUNK):
-            tk = t[k : k + self.CHUNK, None]
-            if not np.all(self.valid_batch(a + tk * (b - a))):
-                return False
-        return True
+        k = np.arange(1, n + 1)
+        coarse = (k % self.STRIDE == 0) | (k == n)
+        order = np.concatenate([k[coarse], k[~coarse]])
+        return np.asarray(a + (order[:, None] / n) * (b - a), dtype=float)
+
+    def motion_ok(self, qa: ArrayLike, qb: ArrayLike) -> bool:
+        """Whether the straight joint-space motion qa -> qb [rad] is valid (qb included, qa not)."""
+        return self.all_valid(self.motion_states(qa, qb))
 
     def path_ok(self, q: ArrayLike) -> bool:
-        """Whether the joint polyline q (M, 7) [rad] is valid: its first point and every segment.
+        """Whether the joint polyline q (M, 7) [rad] is valid: its first point and every segment
+        (all states of all segments in one batch).
 
         Raises:
             InputError: q is not of shape (M >= 1, 7).
@@ -162,9 +183,8 @@ class JointSpaceChecker:
         qa = np.asarray(q, dtype=float)
         if qa.ndim != 2 or qa.shape[1] != 7 or qa.shape[0] < 1:
             raise InputError(f"q: expected a joint path of shape (M, 7), got {qa.shape}")
-        if not self.valid(qa[0]):
-            return False
-        return all(self.motion_ok(qa[i], qa[i + 1]) for i in range(qa.shape[0] - 1))
+        states = [qa[:1]] + [self.motion_states(qa[i], qa[i + 1]) for i in range(len(qa) - 1)]
+        return self.all_valid(np.concatenate(states))
 
     def why_invalid(self, q: ArrayLike) -> str:
         """Why the configuration q (7,) [rad] is invalid ("" if it is valid)."""
@@ -392,13 +412,14 @@ _VALIDATOR: list[Any] = []
 
 
 def _motion_validator_class() -> Any:
-    """An OMPL MotionValidator that checks a whole motion with batched collision queries.
+    """An OMPL MotionValidator that checks a whole motion with one batched collision query.
 
     Same test as OMPL's discrete validator at the same resolution (`JointSpaceChecker.motion_ok`),
-    but the interpolated states go to the collision model in batches, which is about twice as
-    fast per state as one Python callback per state. Built on first use (importing this module
-    does not import OMPL). Overloads with a last-valid-state output (KPIECE family) get a plain
-    yes/no answer: they then discard a failed motion instead of keeping its valid part.
+    but the interpolated states go to the collision model in one C++ batch (coarse to fine,
+    stopping at the first collision) instead of one Python callback per state. Built on first
+    use (importing this module does not import OMPL). Overloads with a last-valid-state output
+    (KPIECE family) get a plain yes/no answer: they then discard a failed motion instead of
+    keeping its valid part.
     """
     if _VALIDATOR:
         return _VALIDATOR[0]

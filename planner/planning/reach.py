@@ -80,7 +80,7 @@ def reach_goal(
     middle half of the nearest arc (`IntervalSet.central_point`: a quarter of the arc's width
     from either end, for clearance); without one, the middle of the widest arc
     (`IntervalSet.arc_midpoint`). q = ``robot.ik(T, Ψ, GC)`` is verified once (limits and
-    ``collision.clearance_q``); certified sets make a rejection impossible unless the sets and
+    ``collision.free_q``); certified sets make a rejection impossible unless the sets and
     the check disagree, which is logged and the next GC tried.
 
     Args:
@@ -148,4 +148,4 @@ def _valid(robot: Robot, collision: Any, q: FloatArray) -> bool:
     """Whether q (7,) [rad] is finite, within the joint limits and collision-free."""
     if not (np.all(np.isfinite(q)) and bool(robot.within_limits(q))):
         return False
-    return collision is None or bool(collision.clearance_q(q[None]).free[0])
+    return collision is None or bool(collision.free_q(q[None])[0])

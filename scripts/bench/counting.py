@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.errors import InputError
@@ -18,7 +19,8 @@ __all__ = ["CountingCollision", "as_counting", "configs_checked", "counted_check
 class CountingCollision:
     """Proxy of a `planner.sets.collision.CollisionModel` that counts the work done through it.
 
-    Counts configurations collision-checked (rows passed to `clearance_q`), collision-free set
+    Counts configurations collision-checked (rows passed to `clearance_q`, `free_q` and
+    `all_free_q`; the last stops at the first collision, so it may check fewer), collision-free set
     scans (`collision_free` / `collision_free_intervals` calls) and coal distance queries (read
     from the results: ``Clearance.n_queries`` and ``CollisionFreeResult.stats.n_queries``).
     Every other attribute is the wrapped model's, so the proxy can stand in for it anywhere
@@ -31,7 +33,7 @@ class CountingCollision:
 
     Attributes:
         wrapped: the wrapped model.
-        configs_checked: configurations passed to `clearance_q`.
+        configs_checked: configurations passed to `clearance_q`, `free_q` and `all_free_q`.
         scans: collision-free set scans.
         coal_queries: coal distance queries of all calls through the proxy.
     """
@@ -54,6 +56,17 @@ class CountingCollision:
         self.configs_checked += len(res.distance)
         self.coal_queries += int(res.n_queries)
         return res
+
+    def free_q(self, q: ArrayLike) -> Any:
+        """`CollisionModel.free_q`, counting its rows."""
+        res = self.wrapped.free_q(q)
+        self.configs_checked += len(res)
+        return res
+
+    def all_free_q(self, q: ArrayLike) -> bool:
+        """`CollisionModel.all_free_q`, counting its rows."""
+        self.configs_checked += int(np.atleast_2d(np.asarray(q)).shape[0])
+        return bool(self.wrapped.all_free_q(q))
 
     def clearance(self, T: ArrayLike, gc: Any, psi: ArrayLike) -> Any:
         """`CollisionModel.clearance`, counting its coal queries."""

@@ -28,6 +28,9 @@ def test_counts_rows_and_queries_of_clearance() -> None:
     n = proxy.coal_queries
     c = proxy.clearance(POSE_A, (1, 1, 1), [0.0, 0.5])
     assert proxy.configs_checked == 6 and proxy.coal_queries == n + c.n_queries
+    np.testing.assert_array_equal(proxy.free_q(q), cm.free_q(q))
+    assert proxy.configs_checked == 11
+    assert proxy.all_free_q(q) == bool(cm.free_q(q).all()) and proxy.configs_checked == 16
     # delegation: everything else is the model's
     assert proxy.margin == cm.margin and proxy.robot is cm.robot and proxy.pairs is cm.pairs
     assert as_counting(proxy) is proxy and CountingCollision(proxy).wrapped is cm

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -51,7 +52,8 @@ def walled(free: tuple[Robot, CollisionModel]) -> CollisionModel:
 
 
 class _Counting(JointSpaceChecker):
-    """Counts the configurations asked about (every row of every `valid_batch` call)."""
+    """Counts the configurations asked about (every row of every `valid_batch` and
+    `all_valid` call)."""
 
     __slots__ = ("n",)
 
@@ -62,6 +64,10 @@ class _Counting(JointSpaceChecker):
     def valid_batch(self, q: ArrayLike) -> NDArray[np.bool_]:
         self.n += int(np.atleast_2d(np.asarray(q)).shape[0])
         return super().valid_batch(q)
+
+    def all_valid(self, q: ArrayLike) -> bool:
+        self.n += int(np.asarray(q).shape[0])
+        return super().all_valid(q)
 
 
 def _q(robot: Robot, T: np.ndarray, psi: float = 0.0) -> np.ndarray:
@@ -78,8 +84,10 @@ def test_checker_agrees_with_the_collision_model_and_limits(
     chk = _Counting(robot, walled)
     rng = np.random.default_rng(3)
     q = rng.uniform(robot.lower, robot.upper, size=(60, 7))
-    expected = walled.clearance_q(q).free
+    c = walled.clearance_q(q)
+    expected = c.free
     assert 0 < expected.sum() < 60  # both kinds present
+    assert np.all(np.abs(c.distance - walled.margin) > 1e-4)  # none in free_q's 12 um band
     np.testing.assert_array_equal(chk.valid_batch(q), expected)
     assert chk.n == 60
     out = q[expected][0].copy()
@@ -122,6 +130,50 @@ def test_motion_check_catches_a_collision_between_valid_ends(
     assert free_chk.motion_ok(qa, qb)
     # every configuration at most `resolution` apart is checked, the end included
     assert free_chk.n - n0 == math.ceil(np.linalg.norm(qb - qa) / 0.02)
+
+
+def test_motion_states_are_the_uniform_grid_coarse_first(
+    free: tuple[Robot, CollisionModel],
+) -> None:
+    robot, _ = free
+    chk = JointSpaceChecker(robot, None, resolution=0.02)
+    qa, qb = _q(robot, POSE_A), _q(robot, POSE_B)
+    n = math.ceil(np.linalg.norm(qb - qa) / 0.02)
+    st = chk.motion_states(qa, qb)
+    t = np.arange(1, n + 1) / n
+    grid = qa + t[:, None] * (qb - qa)
+    k = n // chk.STRIDE
+    np.testing.assert_allclose(st[:k], grid[chk.STRIDE - 1 :: chk.STRIDE][:k], atol=1e-15)
+    np.testing.assert_allclose(st[k], qb, atol=1e-15)  # the end is in the coarse pass
+    np.testing.assert_allclose(np.sort(st, axis=0), np.sort(grid, axis=0), atol=1e-15)
+    one = chk.motion_states(qa, qa + 0.001)
+    np.testing.assert_allclose(one, (qa + 0.001)[None], atol=1e-15)
+
+
+def test_motion_and_path_checks_equal_state_by_state(
+    free: tuple[Robot, CollisionModel], walled: CollisionModel
+) -> None:
+    """Batched motion checks (one C++ call per edge or path) equal the states checked one by
+    one with `valid` on OMPL's grid, for random motions through the walled scene."""
+    robot, _ = free
+    chk = JointSpaceChecker(robot, walled, resolution=0.05)
+    rng = np.random.default_rng(5)
+    ends = rng.uniform(robot.lower, robot.upper, size=(80, 7))
+    ends = ends[chk.valid_batch(ends)]
+    results = []
+    for a, end in itertools.pairwise(ends):
+        b = a + rng.uniform(0.1, 1.0) * (end - a)  # some short motions, which often pass
+        n = max(1, math.ceil(np.linalg.norm(b - a) / 0.05 - 1e-12))
+        grid = a + (np.arange(1, n + 1)[:, None] / n) * (b - a)
+        one_by_one = all(chk.valid(x) for x in grid)
+        assert chk.motion_ok(a, b) == one_by_one
+        assert chk.path_ok(np.stack([a, b])) == one_by_one
+        results.append(one_by_one)
+    assert 3 < sum(results) < len(results) - 3
+    path = ends[:4]
+    seg = [chk.motion_ok(path[i], path[i + 1]) for i in range(3)]
+    assert chk.path_ok(path) == all(seg)
+    assert chk.all_valid(ends) and not chk.all_valid(np.vstack([ends, [robot.upper + 0.1]]))
 
 
 # ------------------------------------------------------------------------------ densify

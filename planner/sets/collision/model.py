@@ -260,6 +260,17 @@ class CollisionModel:
         """
         return self._pin.free(check_joints(q))
 
+    def all_free_q(self, q: ArrayLike) -> bool:
+        """Whether every joint vector of q (N, 7) [rad] is collision-free (as `free_q`).
+
+        One C++ loop over the rows in order, stopping at the first collision: put the rows
+        most likely to collide first (e.g. a motion's states coarse to fine).
+
+        Raises:
+            InputError: q is not (N, 7) (or (7,)) finite joint angles.
+        """
+        return self._pin.all_free(check_joints(q))
+
     def collision_free_intervals(
         self,
         T: ArrayLike,

@@ -154,3 +154,16 @@ class PinWorld:
             threads, self._pool(), np.asfortranarray(q.T, dtype=float), True, False
         )
         return ~np.asarray(hit, dtype=bool)
+
+    def all_free(self, q: FloatArray) -> bool:
+        """Whether every joint vector of q (N, 7) [rad] is free (`free`), in one C++ loop that
+        stops at the first colliding configuration (rows are checked in order).
+
+        q must be finite (the caller validates it).
+        """
+        if q.shape[0] == 0 or not self.required:
+            return True
+        hit = pin.computeCollisionsInParallel(
+            1, self._pool(), np.asfortranarray(q.T, dtype=float), True, True
+        )
+        return not bool(np.any(hit))
