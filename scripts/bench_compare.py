@@ -1,9 +1,11 @@
 """Benchmark the arm-angle planner against the usual 7-D joint-space approach, in one run.
 
 Every method runs on the same scenes with the same coal collision model (one
-`CollisionModel.from_scene` per scene, shared by all methods), the same URDF joint limits and the
-same velocity / acceleration limits; each joint path is timed with toppra and checked at every
-control step by the same clearance query.
+`CollisionModel.from_scene` per scene, shared by all methods; every yes/no check of a joint
+vector, the planner's and the 7-D baselines' alike, goes through its C++ check
+`CollisionModel.free_q`), the same URDF joint limits and the same velocity / acceleration limits;
+each joint path is timed with toppra and checked at every control step by the same clearance
+query.
 
 Methods (see the ``bench`` package for the baselines' details and parameters):
 
@@ -11,6 +13,8 @@ path tasks (follow the scene's Cartesian tool path)
     armangle               ``planner.app.pipeline.plan_scene``: feasible (s, Ψ) maps + OMPL search
     ladder                 sampled numerical-IK solutions per waypoint + DP (Descartes-style)
     greedy                 greedy seeded numerical IK with a jump threshold (computeCartesianPath)
+    tracik                 the same greedy steps on TRAC-IK (C++, PyPI pytracik): the MoveIt-style
+                           peer (computeCartesianPath with the TRAC-IK plugin)
     mplib-screw            mplib's plan_screw (C++ peer) chained along the path
 reach tasks (move from a start configuration to a goal pose among obstacles)
     armangle+RRTConnect    goal from the exact feasible Ψ set, approach by 7-D RRTConnect
@@ -32,9 +36,10 @@ Adjustments (the paper's section VI count) are solve-and-judge operations: numer
 tasks: feasibility-map slices + the configurations `plan_scene` passed to the collision model,
 i.e. the in-limit (s, Ψ) states its search checked and its final check of the control steps).
 All work is counted by wrapping the shared collision model in ``bench.counting.CountingCollision``
-(configurations = rows passed to ``clearance_q``; a configuration outside the joint limits is
-rejected before it reaches the model and is not counted); ``coal_queries`` counts the coal
-distance queries behind all of them, the final trajectory check included.
+(configurations = rows passed to ``clearance_q``, ``free_q`` and ``all_free_q``; a configuration
+outside the joint limits is rejected before it reaches the model and is not counted);
+``coal_queries`` counts the coal distance queries behind all of them, the final trajectory check
+included.
 
 Run:
     python scripts/bench_compare.py [SUITE.yaml] [--quick] [--workers N] [--ray ADDRESS] [--out DIR]

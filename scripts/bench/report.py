@@ -235,6 +235,7 @@ def write_markdown(
         "configuration, `numik-random` does not.",
         f"- ladder: {_params('LadderParams', b.ladder)}.",
         f"- greedy: {_params('GreedyParams', b.greedy)}.",
+        *_tracik_params(suite),
         *_mplib_params(suite),
         "",
     ]
@@ -246,10 +247,29 @@ def _params(cls_name: str, overrides: dict[str, Any]) -> str:
 
     from bench.greedy import GreedyParams
     from bench.ladder import LadderParams
+    from bench.tracik import TracIKParams
 
     classes = {"LadderParams": LadderParams, "GreedyParams": GreedyParams}
+    classes["TracIKParams"] = TracIKParams
     p = asdict(classes[cls_name](**overrides))
     return ", ".join(f"{k} {v}" for k, v in p.items())
+
+
+def _tracik_params(suite: Suite) -> list[str]:
+    """The tracik method's parameters (when it ran)."""
+    if "tracik" not in suite.path_methods:
+        return []
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ver = f"pytracik {version('pytracik')}"
+    except PackageNotFoundError:
+        ver = "pytracik not installed"
+    b = suite.baselines
+    return [
+        f"- tracik ({ver}, SolveType.Speed, joints {b.ik_limit_margin} rad inside their limits, "
+        f"the same C++ collision check): {_params('TracIKParams', b.tracik)}."
+    ]
 
 
 def _mplib_params(suite: Suite) -> list[str]:

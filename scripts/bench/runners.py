@@ -218,6 +218,7 @@ def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 def _run_cartesian_7d(ctx: TaskContext, suite: Suite, seed: int, which: str) -> Outcome:
     from bench.greedy import GreedyParams, greedy_cartesian_path
     from bench.ladder import LadderParams, ladder_graph_path
+    from bench.tracik import TracIKParams, tracik_cartesian_path
     from planner.errors import NoPlanError
 
     chk = _checker(ctx, suite)
@@ -232,6 +233,15 @@ def _run_cartesian_7d(ctx: TaskContext, suite: Suite, seed: int, which: str) -> 
             rng=rng,
             ik_params=ik,
             params=LadderParams(**suite.baselines.ladder),
+        )
+    elif which == "tracik":
+        jp = tracik_cartesian_path(
+            ctx.robot,
+            chk,
+            ctx.path,
+            rng=rng,
+            params=TracIKParams(**suite.baselines.tracik),
+            limit_margin=suite.baselines.ik_limit_margin,
         )
     else:
         jp = greedy_cartesian_path(
@@ -329,6 +339,11 @@ def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: st
     return out
 
 
+def run_tracik(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
+    """computeCartesianPath-style greedy TRAC-IK steps with a jump threshold (`bench.tracik`)."""
+    return _run_cartesian_7d(ctx, suite, seed, "tracik")
+
+
 def _reach_runner(goal: str, planner: str) -> Callable[[TaskContext, Suite, int], Outcome]:
     def run(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
         return _run_reach(ctx, suite, seed, goal, planner)
@@ -349,6 +364,7 @@ RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
     "armangle": run_armangle_path,
     "ladder": run_ladder,
     "greedy": run_greedy,
+    "tracik": run_tracik,
     "armangle+RRTConnect": _reach_runner("armangle", "RRTConnect"),
     "numik+RRTConnect": _reach_runner("numik", "RRTConnect"),
     "numik+BKPIECE1": _reach_runner("numik", "BKPIECE1"),

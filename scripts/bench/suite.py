@@ -12,7 +12,7 @@ import yaml
 
 from planner.errors import SceneError
 
-PATH_METHODS = ("armangle", "ladder", "greedy", "mplib-screw")
+PATH_METHODS = ("armangle", "ladder", "greedy", "tracik", "mplib-screw")
 
 REACH_METHODS = (
     "armangle+RRTConnect",
@@ -38,6 +38,7 @@ class BaselineSettings:
     ik_limit_margin: float = 0.01
     ladder: dict[str, Any] = field(default_factory=dict)
     greedy: dict[str, Any] = field(default_factory=dict)
+    tracik: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,7 @@ def load_suite(path: Path) -> Suite:
             "ik_limit_margin",
             "ladder",
             "greedy",
+            "tracik",
         ),
     )
     rng_value = b.get("ompl_range", 0.5)
@@ -157,6 +159,7 @@ def load_suite(path: Path) -> Suite:
         ik_limit_margin=_nonnegative(b.get("ik_limit_margin", 0.01), "baselines.ik_limit_margin"),
         ladder=dict(_keys(b.get("ladder") or {}, "baselines.ladder", _LADDER_KEYS)),
         greedy=dict(_keys(b.get("greedy") or {}, "baselines.greedy", _GREEDY_KEYS)),
+        tracik=dict(_keys(b.get("tracik") or {}, "baselines.tracik", _TRACIK_KEYS)),
     )
     m = _keys(data.get("methods") or {}, "methods", ("path", "reach"))
     path_methods = tuple(m.get("path", PATH_METHODS))
@@ -241,6 +244,9 @@ _GREEDY_KEYS = (
     "start_attempts",
     "start_max_attempts",
 )
+
+
+_TRACIK_KEYS = (*_GREEDY_KEYS, "timeout", "eps")
 
 
 def _parse_start(value: Any, field_: str) -> dict[str, Any]:
