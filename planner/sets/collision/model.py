@@ -246,7 +246,7 @@ class CollisionModel:
         """
         return _clearance_q(self, q)
 
-    def free_q(self, q: ArrayLike) -> NDArray[np.bool_]:
+    def free_q(self, q: ArrayLike, *, margin: float | None = None) -> NDArray[np.bool_]:
         """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.
 
         Free means obstacle clearance >= margin and self clearance >= self_margin, as
@@ -255,10 +255,19 @@ class CollisionModel:
         clearance; one whose every pair is more than ``pin_world.FREE_SLACK +
         pin_world.BOUNDARY_TOL`` (12 um) above it is called free.
 
+        Args:
+            q: joint vectors [rad].
+            margin: the obstacle clearance to require [m] instead of the model's (e.g. the
+                model's plus a clearance objective's threshold); self pairs keep self_margin.
+                A new margin costs ~1 ms once per thread (its geometry data; the 8 most
+                recently used are kept).
+
         Raises:
-            InputError: q is not (N, 7) (or (7,)) finite joint angles.
+            InputError: q is not (N, 7) (or (7,)) finite joint angles, or a margin < 0.
         """
-        return self._pin.free(check_joints(q))
+        if margin is not None and not (math.isfinite(margin) and margin >= 0.0):
+            raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
+        return self._pin.free(check_joints(q), margin)
 
     def all_free_q(self, q: ArrayLike) -> bool:
         """Whether every joint vector of q (N, 7) [rad] is collision-free (as `free_q`).

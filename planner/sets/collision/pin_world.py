@@ -60,6 +60,8 @@ BOUNDARY_TOL = 2e-6
 PARALLEL_MIN = 1024
 #: OpenMP threads of a large batch (each thread's pool holds this many managers).
 PARALLEL_THREADS = 2
+#: Obstacle margins whose geometry data each thread keeps (`PinWorld.free`'s ``margin``).
+MARGINS_KEPT = 8
 
 _Pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager
 
@@ -110,39 +112,65 @@ class PinWorld:
         if got != [(p.a, p.b) for p in pairs]:
             raise ValueError("PinWorld: Pinocchio reordered or dropped collision pairs")
         self.geometry_model = gm
-        self.required = [float(margin if p.kind == "obstacle" else self_margin) for p in pairs]
+        self.margin = float(margin)
+        self.self_margin = float(self_margin)
+        self.obstacle = [p.kind == "obstacle" for p in pairs]
+        self.required = [self.margin if o else self.self_margin for o in self.obstacle]
+        # Pinocchio's default request (no contact, one contact at most) without the cached guess
+        req = coal.CollisionRequest(coal.CollisionRequestFlag.NO_REQUEST, 1)
+        req.gjk_tolerance = GJK_TOLERANCE
+        req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+        with warnings.catch_warnings():  # deprecated, but coal 3.0.3 still reads it
+            warnings.simplefilter("ignore", DeprecationWarning)
+            req.enable_cached_gjk_guess = False
+        self._request = req
         self._local = threading.local()
 
-    def geometry_data(self) -> Any:
-        """A fresh GeometryData: every pair active, at its margin, without cached GJK guesses."""
+    def geometry_data(self, margin: float | None = None) -> Any:
+        """A fresh GeometryData: every pair active, at its required clearance (obstacle pairs
+        at `margin` [m] if given) plus `FREE_SLACK`, without cached GJK guesses."""
         gd = self.geometry_model.createData()
         # placements at q = 0 (a fresh GeometryData's are uninitialised; the broad phase reads
         # them when it is built)
         pin.updateGeometryPlacements(
             self.model, self.model.createData(), self.geometry_model, gd, np.zeros(self.model.nq)
         )
+        reqs = gd.collisionRequests
         for i, need in enumerate(self.required):
-            req = gd.collisionRequests[i]
-            req.security_margin = need + FREE_SLACK
-            req.gjk_tolerance = GJK_TOLERANCE
-            req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-            with warnings.catch_warnings():  # deprecated, but coal 3.0.3 still reads it
-                warnings.simplefilter("ignore", DeprecationWarning)
-                req.enable_cached_gjk_guess = False
+            reqs[i] = self._request  # copied
+            reqs[i].security_margin = (
+                margin if margin is not None and self.obstacle[i] else need
+            ) + FREE_SLACK
         return gd
 
-    def _pool(self) -> Any:
-        """This thread's broad-phase manager pool (made on the thread's first query)."""
+    def _pool(self, margin: float | None = None) -> Any:
+        """This thread's broad-phase manager pool, set to an obstacle margin [m] (None: the
+        model's). One pool per thread; the geometry data of the `MARGINS_KEPT` most recently
+        used margins are kept, so switching between them costs a copy."""
+        key = self.margin if margin is None else float(margin)
+        loc = self._local
         try:
-            return self._local.pool
+            pool, current, datas = loc.pool, loc.current, loc.datas
         except AttributeError:
-            pool = _Pool(self.model, self.geometry_model, PARALLEL_THREADS)
-            pool.update(self.geometry_data())
-            self._local.pool = pool
+            pool, current, datas = None, None, {}
+            loc.datas = datas
+        if key == current:
             return pool
+        gd = datas.pop(key, None)
+        if gd is None:
+            gd = self.geometry_data(key)
+            while len(datas) >= MARGINS_KEPT:
+                datas.pop(next(iter(datas)))  # the least recently used
+        datas[key] = gd  # most recently used last
+        if pool is None:
+            pool = loc.pool = _Pool(self.model, self.geometry_model, PARALLEL_THREADS)
+        pool.update(gd)
+        loc.current = key
+        return pool
 
-    def free(self, q: FloatArray) -> NDArray[np.bool_]:
-        """(N,) whether each joint vector of q (N, 7) [rad] clears every pair's margin.
+    def free(self, q: FloatArray, margin: float | None = None) -> NDArray[np.bool_]:
+        """(N,) whether each joint vector of q (N, 7) [rad] clears every pair's margin
+        (obstacle pairs: `margin` [m] if given, else the model's).
 
         q must be finite (the caller validates it).
         """
@@ -151,7 +179,7 @@ class PinWorld:
             return np.ones(n, dtype=bool)
         threads = PARALLEL_THREADS if n >= PARALLEL_MIN else 1
         hit = pin.computeCollisionsInParallel(
-            threads, self._pool(), np.asfortranarray(q.T, dtype=float), True, False
+            threads, self._pool(margin), np.asfortranarray(q.T, dtype=float), True, False
         )
         return ~np.asarray(hit, dtype=bool)
 

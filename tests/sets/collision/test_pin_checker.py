@@ -193,3 +193,20 @@ def test_shapes_and_errors(iiwa: Robot) -> None:
             m.free_q(bad)
     empty = CollisionModel(iiwa, self_collision=False)
     assert empty.pairs == () and np.all(empty.free_q(np.zeros((3, 7))))
+
+
+def test_free_q_with_another_obstacle_margin() -> None:
+    """free_q(q, margin=m) is the model built with margin m (self pairs unchanged), whichever
+    margins were asked before (per-thread geometry data switched, not rebuilt)."""
+    sc, m = scene_and_model("tabletop")
+    robot = m.robot
+    q = np.random.default_rng(16).uniform(robot.lower, robot.upper, size=(500, 7))
+    others = {mm: CollisionModel.from_scene(sc, robot, margin=mm) for mm in (0.0, 0.06)}
+    want = {mm: o.free_q(q) for mm, o in others.items()}
+    for mm in (0.06, 0.0, None, 0.06, m.margin, 0.0):
+        got = m.free_q(q, margin=mm)
+        np.testing.assert_array_equal(got, m.free_q(q) if mm in (None, m.margin) else want[mm])
+    assert want[0.0].sum() > want[0.06].sum() > 0
+    assert_agrees(others[0.06], q)
+    with pytest.raises(InputError, match="margin"):
+        m.free_q(q, margin=-0.01)
