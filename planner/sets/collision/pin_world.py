@@ -56,8 +56,10 @@ FREE_SLACK = 1e-5
 #: (GJK tolerance `world.GJK_TOLERANCE`, Pinocchio's early stop at ``margin + 1e-6``).
 BOUNDARY_TOL = 2e-6
 #: Configurations per batch from which `PinWorld.free` splits a batch over
-#: `PARALLEL_THREADS` OpenMP threads (below it: one thread, a plain C++ loop).
-PARALLEL_MIN = 1024
+#: `PARALLEL_THREADS` OpenMP threads (below it: one thread, a plain C++ loop). Large: on the
+#: shared 2-core machine (load 9) two threads were 2-20 times slower per configuration than one
+#: (scripts/bench_checker.py), and the planner's batches are a few hundred configurations.
+PARALLEL_MIN = 4096
 #: OpenMP threads of a large batch (each thread's pool holds this many managers).
 PARALLEL_THREADS = 2
 #: Obstacle margins whose geometry data each thread keeps (`PinWorld.free`'s ``margin``).
