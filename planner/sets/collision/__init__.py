@@ -4,7 +4,8 @@ Modules, each importing only those before it: `memo` (the per-robot cache), `wor
 as coal pieces, coal query helpers, per-thread scratch objects), `geometry` (how each robot
 geometry moves with Ψ, speed bounds), `srdf` (disabled pairs from an SRDF), `pairs` (which pairs
 are checked), `checker` (distances over joint vectors), `pose` (per-pose context, placements at
-any Ψ), `scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of a scene).
+any Ψ), `scan` (the certified Ψ scan), `pin_world` (the scene as a Pinocchio GeometryModel: yes/no
+checks of joint vectors in C++), `model` (`CollisionModel`, the static data of a scene).
 """
 
 from __future__ import annotations

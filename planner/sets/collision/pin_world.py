@@ -160,6 +160,7 @@ class PinWorld:
             return pool
         gd = datas.pop(key, None)
         if gd is None:
+            log.debug("pin world: geometry data for obstacle margin %g m", key)
             gd = self.geometry_data(key)
             while len(datas) >= MARGINS_KEPT:
                 datas.pop(next(iter(datas)))  # the least recently used
