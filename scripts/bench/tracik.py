@@ -57,7 +57,12 @@ class TracIKParams:
             absolute revolute jump threshold).
         start_attempts: tries, each from a new valid start solution.
         start_max_attempts: TRAC-IK solves (random seeds) allowed for each start solution.
-        timeout: TRAC-IK time budget per solve [s] (its default, 5 ms).
+        timeout: TRAC-IK wall-clock budget per solve [s]. TRAC-IK's (and MoveIt's) default is
+            5 ms; with Speed a solve returns at its first solution (well under 1 ms for a
+            seeded 1 cm step), so the budget only matters for a solve that would otherwise run
+            out of time, which on the shared machine (load 7-10) happened on most tasks: 50 ms
+            here makes the outcome independent of the load (measured: 3 of 18 runs successful
+            at 5 ms with 2 workers, 13 of 18 at 50 ms, no failure left from the budget).
         eps: TRAC-IK Cartesian error tolerance (its default, 1e-6 m / rad per component).
     """
 
@@ -68,7 +73,7 @@ class TracIKParams:
     jump_threshold: float = 0.3
     start_attempts: int = 5
     start_max_attempts: int = 1000
-    timeout: float = 0.005
+    timeout: float = 0.05
     eps: float = 1e-6
 
     def __post_init__(self) -> None:
