@@ -36,8 +36,9 @@ Adjustments (the paper's section VI count) are solve-and-judge operations: numer
 tasks: feasibility-map slices + the configurations `plan_scene` passed to the collision model,
 i.e. the in-limit (s, Ψ) states its search checked and its final check of the control steps).
 All work is counted by wrapping the shared collision model in ``bench.counting.CountingCollision``
-(configurations = rows passed to ``clearance_q``, ``free_q`` and ``all_free_q``; a configuration
-outside the joint limits is rejected before it reaches the model and is not counted);
+(configurations = rows passed to ``clearance_q`` and ``free_q``, and the rows a motion check's
+``first_collision_q`` checked, up to its first collision; a configuration outside the joint
+limits is rejected before it reaches the model and is not counted);
 ``coal_queries`` counts the coal distance queries behind all of them, the final trajectory check
 included.
 

@@ -19,8 +19,9 @@ __all__ = ["CountingCollision", "as_counting", "configs_checked", "counted_check
 class CountingCollision:
     """Proxy of a `planner.sets.collision.CollisionModel` that counts the work done through it.
 
-    Counts configurations collision-checked (rows passed to `clearance_q`, `free_q` and
-    `all_free_q`; the last stops at the first collision, so it may check fewer), collision-free set
+    Counts configurations collision-checked (rows passed to `clearance_q` and `free_q`; for
+    `all_free_q` and `first_collision_q`, which stop at the first collision, the rows up to and
+    including it), collision-free set
     scans (`collision_free` / `collision_free_intervals` calls) and coal distance queries (read
     from the results: ``Clearance.n_queries`` and ``CollisionFreeResult.stats.n_queries``).
     Every other attribute is the wrapped model's, so the proxy can stand in for it anywhere
@@ -33,7 +34,7 @@ class CountingCollision:
 
     Attributes:
         wrapped: the wrapped model.
-        configs_checked: configurations passed to `clearance_q`, `free_q` and `all_free_q`.
+        configs_checked: configurations collision-checked (see above).
         scans: collision-free set scans.
         coal_queries: coal distance queries of all calls through the proxy.
     """
@@ -63,10 +64,15 @@ class CountingCollision:
         self.configs_checked += len(res)
         return res
 
+    def first_collision_q(self, q: ArrayLike) -> int:
+        """`CollisionModel.first_collision_q`, counting the rows it checked."""
+        k = int(self.wrapped.first_collision_q(q))
+        self.configs_checked += k + 1 if k >= 0 else int(np.atleast_2d(np.asarray(q)).shape[0])
+        return k
+
     def all_free_q(self, q: ArrayLike) -> bool:
-        """`CollisionModel.all_free_q`, counting its rows."""
-        self.configs_checked += int(np.atleast_2d(np.asarray(q)).shape[0])
-        return bool(self.wrapped.all_free_q(q))
+        """`CollisionModel.all_free_q` (through `first_collision_q`, counted)."""
+        return self.first_collision_q(q) < 0
 
     def clearance(self, T: ArrayLike, gc: Any, psi: ArrayLike) -> Any:
         """`CollisionModel.clearance`, counting its coal queries."""

@@ -30,7 +30,12 @@ def test_counts_rows_and_queries_of_clearance() -> None:
     assert proxy.configs_checked == 6 and proxy.coal_queries == n + c.n_queries
     np.testing.assert_array_equal(proxy.free_q(q), cm.free_q(q))
     assert proxy.configs_checked == 11
-    assert proxy.all_free_q(q) == bool(cm.free_q(q).all()) and proxy.configs_checked == 16
+    folded = np.array([0.0, 2.0, 0.0, 2.09, 0.0, 2.0, 0.0])  # the hand in the base
+    qc = np.vstack([q[cm.free_q(q)][:2], folded, q])
+    assert proxy.first_collision_q(qc) == 2 == cm.first_collision_q(qc)
+    assert proxy.configs_checked == 11 + 3  # checked up to the collision, not beyond
+    n = proxy.configs_checked
+    assert proxy.all_free_q(qc[:2]) and proxy.configs_checked == n + 2
     # delegation: everything else is the model's
     assert proxy.margin == cm.margin and proxy.robot is cm.robot and proxy.pairs is cm.pairs
     assert as_counting(proxy) is proxy and CountingCollision(proxy).wrapped is cm

@@ -269,16 +269,26 @@ class CollisionModel:
             raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
         return self._pin.free(check_joints(q), margin)
 
-    def all_free_q(self, q: ArrayLike) -> bool:
-        """Whether every joint vector of q (N, 7) [rad] is collision-free (as `free_q`).
+    def first_collision_q(self, q: ArrayLike) -> int:
+        """Index of the first row of q (N, 7) [rad] that is not collision-free (as `free_q`), or
+        -1 if every row is free.
 
-        One C++ loop over the rows in order, stopping at the first collision: put the rows
-        most likely to collide first (e.g. a motion's states coarse to fine).
+        One C++ loop over the rows in order, stopping at the first collision (later rows are
+        not checked): put the rows most likely to collide first (e.g. a motion's states coarse
+        to fine).
 
         Raises:
             InputError: q is not (N, 7) (or (7,)) finite joint angles.
         """
-        return self._pin.all_free(check_joints(q))
+        return self._pin.first_collision(check_joints(q))
+
+    def all_free_q(self, q: ArrayLike) -> bool:
+        """Whether every row of q (N, 7) [rad] is collision-free (``first_collision_q(q) < 0``).
+
+        Raises:
+            InputError: q is not (N, 7) (or (7,)) finite joint angles.
+        """
+        return self.first_collision_q(q) < 0
 
     def collision_free_intervals(
         self,

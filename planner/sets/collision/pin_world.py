@@ -186,15 +186,18 @@ class PinWorld:
         )
         return ~np.asarray(hit, dtype=bool)
 
-    def all_free(self, q: FloatArray) -> bool:
-        """Whether every joint vector of q (N, 7) [rad] is free (`free`), in one C++ loop that
-        stops at the first colliding configuration (rows are checked in order).
+    def first_collision(self, q: FloatArray) -> int:
+        """Index of the first joint vector of q (N, 7) [rad] that is not free (`free`), or -1;
+        one C++ loop over the rows in order that stops there (later rows are not checked).
 
         q must be finite (the caller validates it).
         """
         if q.shape[0] == 0 or not self.required:
-            return True
-        hit = pin.computeCollisionsInParallel(
-            1, self._pool(), np.asfortranarray(q.T, dtype=float), True, True
+            return -1
+        hit = np.asarray(
+            pin.computeCollisionsInParallel(
+                1, self._pool(), np.asfortranarray(q.T, dtype=float), True, True
+            ),
+            dtype=bool,
         )
-        return not bool(np.any(hit))
+        return int(np.argmax(hit)) if hit.any() else -1

@@ -156,6 +156,20 @@ def test_penetrating_cylinders_found_in_long_batches() -> None:
     assert not any(m.free_q(x)[0] for x in q[deep])
 
 
+def test_first_collision_stops_at_the_first_colliding_row() -> None:
+    _, m = scene_and_model("default")
+    robot = m.robot
+    q = np.random.default_rng(17).uniform(robot.lower, robot.upper, size=(400, 7))
+    f = m.free_q(q)
+    for k in range(0, 400, 23):
+        rows = q[k : k + 30]
+        bad = np.flatnonzero(~f[k : k + 30])
+        first = int(bad[0]) if bad.size else -1
+        assert m.first_collision_q(rows) == first
+        assert m.all_free_q(rows) == (first < 0)
+    assert m.first_collision_q(q[f]) == -1 and m.first_collision_q(np.zeros((0, 7))) == -1
+
+
 def test_parallel_batches_equal_one_thread(monkeypatch: pytest.MonkeyPatch) -> None:
     _, m = scene_and_model("shelf")
     robot = m.robot
