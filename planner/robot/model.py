@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import math
 import threading
 from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -17,12 +16,13 @@ from numpy.typing import ArrayLike, NDArray
 from planner.core.poses import invert_pose
 from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
-from planner.robot import ik_scalar as _iks
-from planner.robot import limits as _limits
+from planner.robot import kernels_layout as _lay
 from planner.robot.description import read_description
 from planner.robot.ik import GC, ChainGeometry, FloatArray
 from planner.robot.limits import LIMIT_SLACK, JointLimits
 from planner.robot.polish import URDFChain
+from planner.robot.self_motion import SelfMotion, ik_kernels, kernel_array, robot_constants
+from planner.robot.self_motion import unreachable_error as _unreachable
 from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap, derive_srs_map
 from planner.robot.urdf import arm_chain, parse_urdf
 
@@ -86,12 +86,8 @@ class Robot:
     _pre: FloatArray = field(init=False, repr=False)
     _post: FloatArray = field(init=False, repr=False)
     _identity_maps: bool = field(init=False, repr=False)
-    _sign_list: tuple[float, ...] = field(init=False, repr=False)
-    _offset_list: tuple[float, ...] = field(init=False, repr=False)
     _joint_limits: JointLimits = field(init=False, repr=False)
     _root_from_world: FloatArray = field(init=False, repr=False)
-    _lo_list: tuple[float, ...] = field(init=False, repr=False)
-    _hi_list: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         # Read-only copies: a robot is shared by threads, workers' caches and every caller.
@@ -107,16 +103,12 @@ class Robot:
         object.__setattr__(self, "_post", post)
         ident = bool(np.array_equal(pre, np.eye(4)) and np.array_equal(post, np.eye(4)))
         object.__setattr__(self, "_identity_maps", ident)
-        object.__setattr__(self, "_sign_list", tuple(float(v) for v in self.srs.sign))
-        object.__setattr__(self, "_offset_list", tuple(float(v) for v in self.srs.offset))
         srs = self.srs
         limits = JointLimits(
             tuple(self.lower), tuple(self.upper), tuple(srs.sign), tuple(srs.offset)
         )
         object.__setattr__(self, "_joint_limits", limits)
         object.__setattr__(self, "_root_from_world", invert_pose(self.base))
-        object.__setattr__(self, "_lo_list", tuple(float(v) for v in self.lower))
-        object.__setattr__(self, "_hi_list", tuple(float(v) for v in self.upper))
         object.__setattr__(self, "_local", threading.local())
         object.__setattr__(self, "_memo", {})
         object.__setattr__(self, "_memo_lock", threading.Lock())
@@ -208,6 +200,18 @@ class Robot:
         """World tip pose(s) -> canonical flange pose(s) in canonical base frame 0."""
         return self._pre @ _ik.check_pose(T) @ self._post
 
+    def self_motion(self, T: ArrayLike) -> SelfMotion:
+        """The self-motion manifold of tip pose T (4, 4) [m, world frame], prepared once.
+
+        ``sm.ik(psi, gc)`` and ``sm.joint_limit_intervals(gc)`` equal `ik` and
+        `joint_limit_intervals` for this T, at a fraction of their cost per call.
+
+        Raises:
+            UnreachableError: the wrist centre is out of reach (says by how much).
+            InputError: T is not a pose.
+        """
+        return SelfMotion(self, T)
+
     def ik(self, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
         """Analytic IK (eqs. 1-24): joint angles for a tip pose at arm angle(s) psi.
 
@@ -224,36 +228,7 @@ class Robot:
             UnreachableError: the wrist centre is out of reach (says by how much).
             InputError: T is not a pose.
         """
-        if isinstance(psi, (float, int)) and math.isfinite(psi):
-            g = GC.coerce(gc)
-            terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
-            qc = _iks.joints_scalar(terms, float(psi), g.arm, g.wrist)
-            tau = 2.0 * math.pi
-            q = [
-                (s * (a - o) + math.pi) % tau - math.pi
-                for s, a, o in zip(self._sign_list, qc, self._offset_list, strict=True)
-            ]
-            if self.chain is not None:
-                return self._finish(T, np.array(q))
-            e = LIMIT_SLACK
-            return np.array(
-                [
-                    lo if lo - e <= v < lo else (hi if hi < v <= hi + e else v)
-                    for v, lo, hi in zip(q, self._lo_list, self._hi_list, strict=True)
-                ]
-            )
-        psi_arr = np.asarray(psi, dtype=float)
-        if psi_arr.ndim > 1 or not np.all(np.isfinite(psi_arr)):
-            raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
-        if psi_arr.ndim == 1:
-            T = np.asarray(T, dtype=float)
-            if T.shape != (4, 4):
-                raise InputError(f"pose: expected a 4x4 matrix, got shape {T.shape}")
-            return self.ik_batch(T, psi_arr, gc)
-        g = GC.coerce(gc)
-        terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
-        qc = _iks.joints_scalar(terms, float(psi_arr), g.arm, g.wrist)
-        return self._finish(T, self.srs.from_canonical(qc))
+        return SelfMotion(self, T).ik(psi, gc)
 
     def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
         """One world tip pose -> canonical flange pose as nested lists (the scalar fast path)."""
@@ -293,9 +268,26 @@ class Robot:
         """
         g = GC.coerce(gc)
         Tf = self.to_canonical_pose(T)
-        terms, _ = _ik.arm_angle_terms(Tf, self.geometry, g.elbow, on_unreachable=on_unreachable)
-        qc = _ik.joints_from_terms(terms, psi, g.arm, g.wrist)
-        return self._finish(T, self.srs.from_canonical(qc))
+        batch = Tf.shape[:-2]
+        K = ik_kernels()
+        P = K.prepare_flanges(kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(self).C, g.elbow)
+        bad = P[:, _lay.STATUS] != 0.0
+        if on_unreachable == "raise" and bad.any():
+            worst = int(np.argmax(P[:, _lay.EXCESS]))
+            far = P[:, _lay.D_SW] - (self.geometry.d_se + self.geometry.d_ew) > _ik.REACH_TOL
+            d_sw = float(P[worst, _lay.D_SW]) if not far.any() else float(P[far, _lay.D_SW][0])
+            raise _unreachable(float(P[worst, _lay.EXCESS]), d_sw, self.geometry)
+        psi = np.asarray(psi, dtype=float)
+        rows = np.arange(P.shape[0]).reshape(batch + (1,) * max(psi.ndim - len(batch), 0))
+        shape = np.broadcast_shapes(rows.shape, psi.shape)
+        q = K.joints_indexed(
+            P,
+            np.broadcast_to(rows, shape).ravel(),
+            float(g.arm),
+            float(g.wrist),
+            kernel_array(np.broadcast_to(psi, shape).ravel()),
+        ).reshape(shape + (7,))
+        return self._finish(T, q) if self.chain is not None else q
 
     def ik_all(self, T: ArrayLike, psi: float) -> list[tuple[GC, FloatArray]]:
         """All eight IK solutions at one arm angle: list of (GC, q (7,)), (+1, +1, +1) first.
@@ -345,9 +337,7 @@ class Robot:
         Raises:
             UnreachableError: the pose is out of reach.
         """
-        g = GC.coerce(gc)
-        terms = _iks.terms_scalar(self.canonical_pose_rows(T), self.geometry, g.elbow)
-        return _limits.joint_limit_intervals(self._joint_limits, terms, g, per_joint=per_joint)
+        return SelfMotion(self, T).joint_limit_intervals(gc, per_joint=per_joint)
 
     # ------------------------------------------------------------------ helpers
     def _finish(self, T: ArrayLike, q: FloatArray) -> FloatArray:

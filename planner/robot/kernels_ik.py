@@ -1,0 +1,262 @@
+"""Compiled (numba) kernels of the arm-angle IK: pose preparation and joints at any Ψ.
+
+The equations are those of `planner.robot.ik_scalar` (the reference these kernels are tested
+against, equal to 1e-12), operation for operation, so that the two round alike. This module
+imports numba: import it lazily (`planner.robot.self_motion` does, on the first IK), never at
+``import planner``. Kernels are compiled with ``cache=True`` (on-disk cache next to this file, or
+numba's user-wide cache directory when that is not writable).
+
+Array layouts: `planner.robot.kernels_layout`. The dispatch is cheapest for writable C-contiguous
+float64 arrays (a read-only one costs about 1 µs more per call).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planner.robot.ik import ALIGN_TOL, REACH_TOL
+from planner.robot.kernels_layout import D_SW, EXCESS, MAP, MAP_SIZE, ROW, STATUS
+from planner.robot.limits import LIMIT_SLACK
+
+_PI = math.pi
+_TAU = 2.0 * math.pi
+_ORTHO_FAST = 1e-13  # as Robot.canonical_pose_rows: within it the pose is used unprojected
+
+
+@njit(cache=True)
+def _wrap(v: float) -> float:
+    return (v + _PI) % _TAU - _PI
+
+
+@njit(cache=True)
+def _terms_into(Tf: np.ndarray, C: np.ndarray, elbow: float, P: np.ndarray, r: int) -> None:
+    """Row r of P: the arm-angle terms of canonical flange pose Tf (`ik_scalar.terms_scalar`)."""
+    d_bs, d_se, d_ew, d_wt = C[0], C[1], C[2], C[3]
+    for k in range(MAP_SIZE):
+        P[r, MAP + k] = C[MAP + k]
+    wx = Tf[0, 3] - d_wt * Tf[0, 2]
+    wy = Tf[1, 3] - d_wt * Tf[1, 2]
+    wz = Tf[2, 3] - d_wt * Tf[2, 2] - d_bs
+    d_sw = math.sqrt(wx * wx + wy * wy + wz * wz)
+    excess = max(d_sw - (d_se + d_ew), abs(d_se - d_ew) - d_sw)
+    P[r, EXCESS] = excess
+    P[r, D_SW] = d_sw
+    if not excess <= REACH_TOL:  # also catches NaN
+        P[r, STATUS] = 2.0
+        for k in range(MAP):
+            P[r, k] = math.nan
+        return
+    P[r, STATUS] = 0.0
+    one_plus = max((d_se + d_ew - d_sw) * (d_se + d_ew + d_sw), 0.0)
+    one_minus = max((d_sw - d_se + d_ew) * (d_sw + d_se - d_ew), 0.0)
+    q4 = elbow * 2.0 * math.atan2(math.sqrt(one_plus), math.sqrt(one_minus))
+    s4, c4 = math.sin(q4), math.cos(q4)
+    vx, vz = d_ew * s4, d_se + d_ew * c4
+    n = math.hypot(vx, vz)
+    ox0, ox2 = vx / n, vz / n
+    sy = elbow if abs(ox0) < 1e-12 else math.copysign(1.0, ox0)
+    oz0, oz2 = -ox2 * sy, ox0 * sy
+    if d_sw > 1e-12:
+        dx0, dx1, dx2 = wx / d_sw, wy / d_sw, wz / d_sw
+    else:
+        dx0, dx1, dx2 = 1.0, 0.0, 0.0
+    h = math.hypot(dx0, dx1)
+    if h >= 1e-12:
+        dy0, dy1, dy2 = -dx1 / h, dx0 / h, 0.0
+    else:
+        dy0, dy1, dy2 = 0.0, 1.0, 0.0
+    dz0 = dx1 * dy2 - dx2 * dy1
+    dz1 = dx2 * dy0 - dx0 * dy2
+    dz2 = dx0 * dy1 - dx1 * dy0
+    o = ((ox0, 0.0, ox2), (0.0, sy, 0.0), (oz0, 0.0, oz2))
+    d = ((dx0, dx1, dx2), (dy0, dy1, dy2), (dz0, dz1, dz2))
+    P[r, 0] = q4
+    for k in range(3):
+        P[r, 1 + 3 * k] = o[k][0]
+        P[r, 2 + 3 * k] = o[k][1]
+        P[r, 3 + 3 * k] = o[k][2]
+        P[r, 10 + 3 * k] = d[k][0]
+        P[r, 11 + 3 * k] = d[k][1]
+        P[r, 12 + 3 * k] = d[k][2]
+        # p* = Ry(q4)^T o*, r* = R_07^T d*
+        P[r, 19 + 3 * k] = c4 * o[k][0] - s4 * o[k][2]
+        P[r, 20 + 3 * k] = o[k][1]
+        P[r, 21 + 3 * k] = s4 * o[k][0] + c4 * o[k][2]
+        for i in range(3):
+            P[r, 28 + 3 * k + i] = Tf[0, i] * d[k][0] + Tf[1, i] * d[k][1] + Tf[2, i] * d[k][2]
+
+
+@njit(cache=True)
+def _status(T: np.ndarray) -> float:
+    """0 if T is finite with a rotation orthonormal to 1e-13 and det > 0, else 1."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(T[i, j]):
+                return 1.0
+    dev = 0.0
+    for i in range(3):
+        for j in range(i, 3):
+            v = T[0, i] * T[0, j] + T[1, i] * T[1, j] + T[2, i] * T[2, j] - (1.0 if i == j else 0.0)
+            dev = max(dev, abs(v))
+    det = (
+        T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1])
+        - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+        + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0])
+    )
+    return 0.0 if (dev <= _ORTHO_FAST and det > 0.0) else 1.0
+
+
+@njit(cache=True)
+def _to_canonical(T: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """pre @ T @ post (4x4), with pre and post read from C."""
+    A = np.empty((4, 4))
+    for i in range(4):
+        for j in range(4):
+            s = 0.0
+            for k in range(4):
+                s += C[4 + 4 * i + k] * T[k, j]
+            A[i, j] = s
+    B = np.empty((4, 4))
+    for i in range(4):
+        for j in range(4):
+            s = 0.0
+            for k in range(4):
+                s += A[i, k] * C[20 + 4 * k + j]
+            B[i, j] = s
+    return B
+
+
+@njit(cache=True)
+def prepare_pose(T: np.ndarray, C: np.ndarray, canonical: bool) -> np.ndarray:
+    """Prepared pose P (2, ROW) of a world tip pose T (4, 4) (or, if canonical, a canonical
+    flange pose). Row 0 STATUS = 1 asks the caller to validate T in Python."""
+    P = np.empty((2, ROW))
+    if not canonical:
+        st = _status(T)
+        if st != 0.0:
+            P[:, :] = math.nan
+            P[:, STATUS] = st
+            return P
+    Tf = T if (canonical or C[36] == 1.0) else _to_canonical(T, C)
+    _terms_into(Tf, C, 1.0, P, 0)
+    _terms_into(Tf, C, -1.0, P, 1)
+    return P
+
+
+@njit(cache=True)
+def prepare_flanges(Tf: np.ndarray, C: np.ndarray, elbow: float) -> np.ndarray:
+    """Prepared rows (M, ROW) of canonical flange poses Tf (M, 4, 4) for one elbow sign."""
+    M = Tf.shape[0]
+    P = np.empty((M, ROW))
+    for m in range(M):
+        _terms_into(Tf[m], C, elbow, P, m)
+    return P
+
+
+@njit(cache=True)
+def _euler_into(
+    r00: float,
+    r01: float,
+    r02: float,
+    r10: float,
+    r11: float,
+    r12: float,
+    r22: float,
+    sign: float,
+    out: np.ndarray,
+    k: int,
+    j0: int,
+) -> None:
+    """`ik_scalar._euler_scalar`: R = Rz(a) Ry(b) Rz(c) -> out[k, j0:j0+3]; c at j0 + 2."""
+    sb = math.hypot(r02, r12)
+    b = sign * math.atan2(sb, r22)
+    summ = math.atan2(r10 - r01, r00 + r11)
+    diff = math.atan2(-(r10 + r01), r11 - r00)
+    if sb < ALIGN_TOL:
+        a = (summ if r22 > 0 else diff) / 2.0
+    else:
+        a = math.atan2(sign * r12, sign * r02)
+    c = summ - a if r22 >= 0 else a - diff
+    out[k, j0] = a
+    out[k, j0 + 1] = b
+    out[k, j0 + 2] = _wrap(c)
+
+
+@njit(cache=True)
+def _joints_into(
+    P: np.ndarray, r: int, arm: float, wrist: float, psi: float, out: np.ndarray, k: int
+) -> None:
+    """URDF joints at arm angle psi from prepared row r of P -> out[k] (`ik_scalar.joints_scalar`
+    and the URDF map of `Robot.ik`: wrap, then snap within LIMIT_SLACK onto a limit if flagged)."""
+    if P[r, STATUS] != 0.0 or not math.isfinite(psi):
+        for j in range(7):
+            out[k, j] = math.nan
+        return
+    s, c = math.sin(psi), math.cos(psi)
+    # e1 = c dy + s dz, e2 = c dz - s dy; f1 = c ry + s rz, f2 = c rz - s ry (tuples: no heap)
+    dy = (P[r, 13], P[r, 14], P[r, 15])
+    dz = (P[r, 16], P[r, 17], P[r, 18])
+    ry = (P[r, 31], P[r, 32], P[r, 33])
+    rz = (P[r, 34], P[r, 35], P[r, 36])
+    e1 = (c * dy[0] + s * dz[0], c * dy[1] + s * dz[1], c * dy[2] + s * dz[2])
+    e2 = (c * dz[0] - s * dy[0], c * dz[1] - s * dy[1], c * dz[2] - s * dy[2])
+    f1 = (c * ry[0] + s * rz[0], c * ry[1] + s * rz[1], c * ry[2] + s * rz[2])
+    f2 = (c * rz[0] - s * ry[0], c * rz[1] - s * ry[1], c * rz[2] - s * ry[2])
+
+    def rs(i: int, j: int) -> float:  # R_S = dx ox^T + e1 oy^T + e2 oz^T
+        return P[r, 10 + i] * P[r, 1 + j] + e1[i] * P[r, 4 + j] + e2[i] * P[r, 7 + j]
+
+    def rw(i: int, j: int) -> float:  # R_W = px rx^T + py f1^T + pz f2^T
+        return P[r, 19 + i] * P[r, 28 + j] + P[r, 22 + i] * f1[j] + P[r, 25 + i] * f2[j]
+
+    _euler_into(
+        rs(0, 0), rs(0, 1), rs(0, 2), rs(1, 0), rs(1, 1), rs(1, 2), rs(2, 2), arm, out, k, 0
+    )
+    _euler_into(
+        rw(0, 0), rw(0, 1), rw(0, 2), rw(1, 0), rw(1, 1), rw(1, 2), rw(2, 2), wrist, out, k, 4
+    )
+    out[k, 3] = P[r, 0]
+    snap = P[r, MAP + 28] != 0.0
+    e = LIMIT_SLACK
+    for j in range(7):
+        v = _wrap(P[r, MAP + j] * (out[k, j] - P[r, MAP + 7 + j]))
+        if snap:
+            lo, hi = P[r, MAP + 14 + j], P[r, MAP + 21 + j]
+            if lo - e <= v < lo:
+                v = lo
+            elif hi < v <= hi + e:
+                v = hi
+        out[k, j] = v
+
+
+@njit(cache=True)
+def joints_one(P: np.ndarray, r: int, arm: float, wrist: float, psi: float) -> np.ndarray:
+    """URDF joints (7,) at one arm angle psi [rad] from prepared row r."""
+    out = np.empty((1, 7))
+    _joints_into(P, r, arm, wrist, psi, out, 0)
+    return out[0]
+
+
+@njit(cache=True)
+def joints_many(P: np.ndarray, r: int, arm: float, wrist: float, psi: np.ndarray) -> np.ndarray:
+    """URDF joints (N, 7) at arm angles psi (N,) [rad] from prepared row r."""
+    n = psi.shape[0]
+    out = np.empty((n, 7))
+    for k in range(n):
+        _joints_into(P, r, arm, wrist, psi[k], out, k)
+    return out
+
+
+@njit(cache=True)
+def joints_indexed(
+    P: np.ndarray, rows: np.ndarray, arm: float, wrist: float, psi: np.ndarray
+) -> np.ndarray:
+    """URDF joints (N, 7): row rows[k] of P at arm angle psi[k] [rad], for k < N."""
+    n = psi.shape[0]
+    out = np.empty((n, 7))
+    for k in range(n):
+        _joints_into(P, rows[k], arm, wrist, psi[k], out, k)
+    return out

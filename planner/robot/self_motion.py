@@ -1,0 +1,250 @@
+"""SelfMotion: one tip pose's self-motion manifold, prepared once, with compiled IK and limit sets.
+
+For a tool pose the elbow swings on a circle (the arm angle Ψ); everything about the pose that
+does not depend on Ψ or on the arm / wrist signs (the wrist centre, the reach check, q4 and the
+eq. 27 terms A, B, C of both elbow signs) is computed once here, by a compiled kernel
+(`planner.robot.kernels_ik`), and every `SelfMotion.ik` / `SelfMotion.joint_limit_intervals`
+call reuses it. `Robot.ik`, `Robot.ik_batch` and `Robot.joint_limit_intervals` go through the
+same kernels. Numba is imported on the first SelfMotion, not at ``import planner``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planner.core.intervals import IntervalSet
+from planner.errors import InputError, PlannerError, UnreachableError
+from planner.robot import kernels_layout as _lay
+from planner.robot.ik import GC, REACH_TOL, ChainGeometry, FloatArray
+
+if TYPE_CHECKING:
+    from planner.robot.model import Robot
+
+#: gc (any hashable spelling: GC, tuple of ±1) -> (row of the prepared pose, arm, wrist).
+_GC_ROWS: dict[Any, tuple[int, float, float]] = {
+    g: (0 if g.elbow > 0 else 1, float(g.arm), float(g.wrist)) for g in GC.all()
+}
+_KI: Any = None  # planner.robot.kernels_ik, imported on first use (it imports numba)
+_KL: Any = None  # planner.robot.kernels_limits
+_MEMO_KEY = ("planner.robot.self_motion", "constants")
+
+
+def ik_kernels() -> Any:
+    """The IK kernel module `planner.robot.kernels_ik` (imports numba on the first call)."""
+    global _KI
+    if _KI is None:
+        from planner.robot import kernels_ik
+
+        _KI = kernels_ik
+    return _KI
+
+
+def limit_kernels() -> Any:
+    """The limit-set kernel module `planner.robot.kernels_limits` (imports numba)."""
+    global _KL
+    if _KL is None:
+        from planner.robot import kernels_limits
+
+        _KL = kernels_limits
+    return _KL
+
+
+class RobotConstants:
+    """A robot's kernel constants: ``C`` (IK) and ``L`` (limits), layouts in `kernels_layout`.
+
+    The arrays are private to the kernels and never written after construction; they are kept
+    writable only because numba dispatches writable arrays about 1 µs faster per call.
+    """
+
+    __slots__ = ("C", "L")
+
+    C: FloatArray
+    L: FloatArray
+
+    def __init__(self, robot: Robot) -> None:
+        srs = robot.srs
+        pre = np.asarray(robot._pre)
+        post = np.asarray(robot._post)
+        C = _lay.ik_constants(
+            srs.geometry,
+            pre,
+            post,
+            srs.sign,
+            srs.offset,
+            robot.lower,
+            robot.upper,
+            snap=robot.chain is None,
+        )
+        object.__setattr__(self, "C", C)
+        object.__setattr__(self, "L", _lay.limit_constants(robot._joint_limits))
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("RobotConstants is immutable")
+
+
+def robot_constants(robot: Robot) -> RobotConstants:
+    """The kernel constants of a robot, computed once and kept in its memo."""
+    try:
+        return robot._memo[_MEMO_KEY]  # type: ignore[no-any-return]
+    except KeyError:
+        return robot.memo(_MEMO_KEY, lambda: RobotConstants(robot))
+
+
+def unreachable_error(excess: float, d_sw: float, geo: ChainGeometry) -> UnreachableError:
+    """The UnreachableError of a wrist centre `excess` [m] outside the shell at |SW| = d_sw."""
+    side = "beyond" if d_sw - (geo.d_se + geo.d_ew) > REACH_TOL else "inside"
+    return UnreachableError(
+        f"pose out of reach: the wrist centre lies {excess * 1000:.1f} mm {side} the "
+        f"reachable shell (|SW| in [{abs(geo.d_se - geo.d_ew):.3f}, "
+        f"{geo.d_se + geo.d_ew:.3f}] m)",
+        distance_m=excess,
+    )
+
+
+def _gc_row(gc: Any) -> tuple[int, float, float]:
+    try:
+        return _GC_ROWS[gc]
+    except (KeyError, TypeError):
+        return _GC_ROWS[GC.coerce(gc)]  # raises InputError for a bad gc
+
+
+def kernel_array(a: ArrayLike) -> FloatArray:
+    """a as a C-contiguous, writable float64 array (a copy only if it is not one already)."""
+    out = np.asarray(a, dtype=np.float64)
+    if not (out.flags.c_contiguous and out.flags.writeable):
+        out = np.array(out, dtype=np.float64, order="C")
+    return out
+
+
+def _interval_set(block: FloatArray) -> IntervalSet:
+    """IntervalSet of a kernel set block (count, then pieces): already canonical."""
+    n = int(block[0])
+    if n == 0:
+        return IntervalSet.empty()
+    v = block[1 : 1 + 2 * n].tolist()
+    return IntervalSet._make(tuple(zip(v[::2], v[1::2], strict=True)))
+
+
+class SelfMotion:
+    """The self-motion manifold of one tip pose: IK at any Ψ and the joint-limit Ψ sets.
+
+    Made by `Robot.self_motion(T)`. Equivalent to `Robot.ik(T, psi, gc)` and
+    `Robot.joint_limit_intervals(T, gc)` for this T, but the pose is validated, mapped into the
+    canonical chain and its arm-angle terms computed once, so each call costs only the Ψ part.
+
+    Attributes:
+        robot: the robot.
+        T: (4, 4) tip pose in the world frame [m] (a read-only copy).
+        reach_excess: signed distance [m] of the wrist centre outside the reachable shell
+            (<= 0 inside; at most `planner.robot.ik.REACH_TOL` for a SelfMotion to exist).
+
+    Immutable (attributes cannot be set; the prepared terms are private); thread-safe (calls
+    share no scratch state); picklable (rebuilt from the robot and T).
+
+    Raises:
+        InputError: T is not a pose.
+        UnreachableError: the wrist centre is out of reach (says by how much).
+    """
+
+    __slots__ = ("T", "_P", "reach_excess", "robot")
+
+    robot: Robot
+    T: FloatArray
+    reach_excess: float
+    _P: FloatArray
+
+    def __init__(self, robot: Robot, T: ArrayLike) -> None:
+        Tw = np.asarray(T, dtype=np.float64)
+        if Tw.shape != (4, 4):
+            raise InputError(f"pose: expected a 4x4 homogeneous matrix, got shape {Tw.shape}")
+        K = ik_kernels()
+        C = robot_constants(robot).C
+        P = K.prepare_pose(kernel_array(Tw), C, False)
+        if P[0, _lay.STATUS] == 1.0:  # validate (raises) or project as Robot.to_canonical_pose
+            P = K.prepare_pose(kernel_array(robot.to_canonical_pose(Tw)), C, True)
+        if P[0, _lay.STATUS] == 2.0:
+            raise unreachable_error(
+                float(P[0, _lay.EXCESS]), float(P[0, _lay.D_SW]), robot.geometry
+            )
+        Tc = np.array(Tw)
+        Tc.setflags(write=False)
+        object.__setattr__(self, "robot", robot)
+        object.__setattr__(self, "T", Tc)
+        object.__setattr__(self, "reach_excess", float(P[0, _lay.EXCESS]))
+        object.__setattr__(self, "_P", P)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("SelfMotion is immutable")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("SelfMotion is immutable")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (SelfMotion, (self.robot, self.T))
+
+    def __repr__(self) -> str:
+        p = self.T[:3, 3]
+        return f"SelfMotion(tip at [{p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}] m)"
+
+    def q4(self, elbow: int) -> float:
+        """The Ψ-independent canonical elbow angle q4 [rad] for an elbow sign ±1."""
+        if elbow not in (1, -1):
+            raise InputError(f"elbow: expected +1 or -1, got {elbow!r}")
+        return float(self._P[0 if elbow > 0 else 1, 0])
+
+    def ik(self, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
+        """Joint angles at arm angle(s) psi: as `Robot.ik(T, psi, gc)` for this pose.
+
+        Args:
+            psi: arm angle [rad], scalar or 1-D array (N,).
+            gc: configuration (arm, elbow, wrist), each ±1.
+
+        Returns:
+            (7,) for scalar psi, (N, 7) for an array [rad]: URDF joint angles wrapped to
+            [-pi, pi), a joint within LIMIT_SLACK beyond a limit set onto it. Joint limits are
+            not enforced (see `joint_limit_intervals`).
+
+        Raises:
+            InputError: psi is not finite or not a scalar / 1-D array; gc is not three ±1.
+        """
+        row, arm, wrist = _gc_row(gc)
+        if type(psi) is float and math.isfinite(psi):
+            q = _KI.joints_one(self._P, row, arm, wrist, psi)
+        else:
+            p = np.asarray(psi, dtype=np.float64)
+            if p.ndim > 1 or not np.all(np.isfinite(p)):
+                raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
+            if p.ndim == 0:
+                q = _KI.joints_one(self._P, row, arm, wrist, float(p))
+            else:
+                q = _KI.joints_many(self._P, row, arm, wrist, kernel_array(p))
+        if self.robot.chain is not None:
+            return self.robot._finish(self.T, q)
+        return q  # type: ignore[no-any-return]
+
+    def joint_limit_intervals(self, gc: ArrayLike | GC, per_joint: bool = False) -> Any:
+        """Exact Ψ set keeping every joint within its limits (paper section III, eq. 34).
+
+        As `Robot.joint_limit_intervals(T, gc, per_joint)` for this pose.
+
+        Args:
+            gc: configuration (arm, elbow, wrist).
+            per_joint: if True, return {1: IntervalSet, ..., 7: IntervalSet}.
+
+        Returns:
+            IntervalSet of Ψ [rad], or the per-joint dict.
+        """
+        row, arm, wrist = _gc_row(gc)
+        KL = _KL if _KL is not None else limit_kernels()
+        S = KL.joint_limit_sets(self._P, row, arm, wrist, robot_constants(self.robot).L)
+        if not S[7, 0] >= 0.0:
+            raise PlannerError(
+                f"joint-limit sets: a set has more than {_lay.MAX_PIECES} pieces (kernel limit)"
+            )
+        if per_joint:
+            return {j + 1: _interval_set(S[j]) for j in range(7)}
+        return _interval_set(S[7])
