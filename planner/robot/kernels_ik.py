@@ -130,20 +130,19 @@ def _to_canonical(T: np.ndarray, C: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def prepare_pose(T: np.ndarray, C: np.ndarray, canonical: bool) -> np.ndarray:
-    """Prepared pose P (2, ROW) of a world tip pose T (4, 4) (or, if canonical, a canonical
-    flange pose). Row 0 STATUS = 1 asks the caller to validate T in Python."""
-    P = np.empty((2, ROW))
+def prepare_pose(T: np.ndarray, C: np.ndarray, canonical: bool, P: np.ndarray) -> None:
+    """Prepared pose -> P (2, ROW) of a world tip pose T (4, 4) (or, if canonical, a canonical
+    flange pose). Row 0 STATUS = 1 asks the caller to validate T in Python. (Outputs are
+    arguments: numba returns a new array about 1.5 µs slower than it fills one.)"""
     if not canonical:
         st = _status(T)
         if st != 0.0:
             P[:, :] = math.nan
             P[:, STATUS] = st
-            return P
+            return
     Tf = T if (canonical or C[36] == 1.0) else _to_canonical(T, C)
     _terms_into(Tf, C, 1.0, P, 0)
     _terms_into(Tf, C, -1.0, P, 1)
-    return P
 
 
 @njit(cache=True)
@@ -167,10 +166,9 @@ def _euler_into(
     r22: float,
     sign: float,
     out: np.ndarray,
-    k: int,
     j0: int,
 ) -> None:
-    """`ik_scalar._euler_scalar`: R = Rz(a) Ry(b) Rz(c) -> out[k, j0:j0+3]; c at j0 + 2."""
+    """`ik_scalar._euler_scalar`: R = Rz(a) Ry(b) Rz(c) -> out[j0:j0+3]; c at j0 + 2."""
     sb = math.hypot(r02, r12)
     b = sign * math.atan2(sb, r22)
     summ = math.atan2(r10 - r01, r00 + r11)
@@ -180,20 +178,20 @@ def _euler_into(
     else:
         a = math.atan2(sign * r12, sign * r02)
     c = summ - a if r22 >= 0 else a - diff
-    out[k, j0] = a
-    out[k, j0 + 1] = b
-    out[k, j0 + 2] = _wrap(c)
+    out[j0] = a
+    out[j0 + 1] = b
+    out[j0 + 2] = _wrap(c)
 
 
 @njit(cache=True)
 def _joints_into(
-    P: np.ndarray, r: int, arm: float, wrist: float, psi: float, out: np.ndarray, k: int
+    P: np.ndarray, r: int, arm: float, wrist: float, psi: float, out: np.ndarray
 ) -> None:
-    """URDF joints at arm angle psi from prepared row r of P -> out[k] (`ik_scalar.joints_scalar`
+    """URDF joints at arm angle psi from prepared row r of P -> out (7,) (`ik_scalar.joints_scalar`
     and the URDF map of `Robot.ik`: wrap, then snap within LIMIT_SLACK onto a limit if flagged)."""
     if P[r, STATUS] != 0.0 or not math.isfinite(psi):
         for j in range(7):
-            out[k, j] = math.nan
+            out[j] = math.nan
         return
     s, c = math.sin(psi), math.cos(psi)
     # e1 = c dy + s dz, e2 = c dz - s dy; f1 = c ry + s rz, f2 = c rz - s ry (tuples: no heap)
@@ -212,42 +210,50 @@ def _joints_into(
     def rw(i: int, j: int) -> float:  # R_W = px rx^T + py f1^T + pz f2^T
         return P[r, 19 + i] * P[r, 28 + j] + P[r, 22 + i] * f1[j] + P[r, 25 + i] * f2[j]
 
-    _euler_into(
-        rs(0, 0), rs(0, 1), rs(0, 2), rs(1, 0), rs(1, 1), rs(1, 2), rs(2, 2), arm, out, k, 0
-    )
-    _euler_into(
-        rw(0, 0), rw(0, 1), rw(0, 2), rw(1, 0), rw(1, 1), rw(1, 2), rw(2, 2), wrist, out, k, 4
-    )
-    out[k, 3] = P[r, 0]
+    _euler_into(rs(0, 0), rs(0, 1), rs(0, 2), rs(1, 0), rs(1, 1), rs(1, 2), rs(2, 2), arm, out, 0)
+    _euler_into(rw(0, 0), rw(0, 1), rw(0, 2), rw(1, 0), rw(1, 1), rw(1, 2), rw(2, 2), wrist, out, 4)
+    out[3] = P[r, 0]
     snap = P[r, MAP + 28] != 0.0
     e = LIMIT_SLACK
     for j in range(7):
-        v = _wrap(P[r, MAP + j] * (out[k, j] - P[r, MAP + 7 + j]))
+        v = _wrap(P[r, MAP + j] * (out[j] - P[r, MAP + 7 + j]))
         if snap:
             lo, hi = P[r, MAP + 14 + j], P[r, MAP + 21 + j]
             if lo - e <= v < lo:
                 v = lo
             elif hi < v <= hi + e:
                 v = hi
-        out[k, j] = v
+        out[j] = v
 
 
 @njit(cache=True)
-def joints_one(P: np.ndarray, r: int, arm: float, wrist: float, psi: float) -> np.ndarray:
-    """URDF joints (7,) at one arm angle psi [rad] from prepared row r."""
-    out = np.empty((1, 7))
-    _joints_into(P, r, arm, wrist, psi, out, 0)
-    return out[0]
+def _decode(gi: int) -> tuple[int, float, float]:
+    """GC index (position in `GC.all()`) -> (prepared row, arm, wrist)."""
+    return (gi >> 1) & 1, 1.0 - 2.0 * ((gi >> 2) & 1), 1.0 - 2.0 * (gi & 1)
 
 
 @njit(cache=True)
-def joints_many(P: np.ndarray, r: int, arm: float, wrist: float, psi: np.ndarray) -> np.ndarray:
-    """URDF joints (N, 7) at arm angles psi (N,) [rad] from prepared row r."""
-    n = psi.shape[0]
-    out = np.empty((n, 7))
-    for k in range(n):
-        _joints_into(P, r, arm, wrist, psi[k], out, k)
-    return out
+def joints_one(P: np.ndarray, gi: int, psi: float, out: np.ndarray) -> None:
+    """URDF joints -> out (7,) at one arm angle psi [rad], configuration GC.all()[gi]."""
+    r, arm, wrist = _decode(gi)
+    _joints_into(P, r, arm, wrist, psi, out)
+
+
+@njit(cache=True)
+def joints_many(P: np.ndarray, gi: int, psi: np.ndarray, out: np.ndarray) -> None:
+    """URDF joints -> out (N, 7) at arm angles psi (N,) [rad], configuration GC.all()[gi]."""
+    r, arm, wrist = _decode(gi)
+    for k in range(psi.shape[0]):
+        _joints_into(P, r, arm, wrist, psi[k], out[k])
+
+
+@njit(cache=True)
+def ik_pose(T: np.ndarray, C: np.ndarray, gi: int, psi: float, out: np.ndarray) -> None:
+    """One-shot IK -> out (7,): `prepare_pose` then `joints_one` in one call; NaN joints if the
+    pose needs the caller (STATUS != 0: validation in Python, or out of reach)."""
+    P = np.empty((2, ROW))
+    prepare_pose(T, C, False, P)
+    joints_one(P, gi, psi, out)
 
 
 @njit(cache=True)
@@ -258,5 +264,5 @@ def joints_indexed(
     n = psi.shape[0]
     out = np.empty((n, 7))
     for k in range(n):
-        _joints_into(P, rows[k], arm, wrist, psi[k], out, k)
+        _joints_into(P, rows[k], arm, wrist, psi[k], out[k])
     return out

@@ -300,17 +300,19 @@ def _entry(P: np.ndarray, r: int, wrist: bool, i: int, k: int) -> tuple[float, f
 
 
 @njit(cache=True)
-def joint_limit_sets(P: np.ndarray, r: int, arm: float, wrist: float, L: np.ndarray) -> np.ndarray:
-    """Per-joint Ψ sets of prepared row r of P and their intersection, (8, SET_W).
+def joint_limit_sets(
+    P: np.ndarray, r: int, arm: float, wrist: float, L: np.ndarray, out: np.ndarray
+) -> None:
+    """Per-joint Ψ sets of prepared row r of P and their intersection -> out (8, SET_W).
 
     Rows 0..6 are joints 1..7, row 7 the set keeping all joints within limits (eq. 34). On a
     pose that is not prepared (STATUS != 0) or a set overflowing MAX_PIECES, out[7, 0] is NaN
     or OVERFLOW.
     """
-    out = np.zeros((8, SET_W))
+    out[:, 0] = 0.0
     if P[r, STATUS] != 0.0:
         out[7, 0] = math.nan
-        return out
+        return
     for j in range(7):
         kind = L[j, 0]
         o = out[j]
@@ -342,7 +344,7 @@ def joint_limit_sets(P: np.ndarray, r: int, arm: float, wrist: float, L: np.ndar
                 _tangent_joint(sign * an, sign * bn, sign * cn, s2 * ad, s2 * bd, s2 * cd, L, j, o)
         if _bad(o):
             out[7, 0] = OVERFLOW
-            return out
+            return
     total = out[7]
     _set_full(total)
     res = np.empty(SET_W)
@@ -351,4 +353,3 @@ def joint_limit_sets(P: np.ndarray, r: int, arm: float, wrist: float, L: np.ndar
             break
         _intersect(total, out[j], res)
         _copy(res, total)
-    return out

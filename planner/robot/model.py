@@ -16,13 +16,11 @@ from numpy.typing import ArrayLike, NDArray
 from planner.core.poses import invert_pose
 from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
-from planner.robot import kernels_layout as _lay
 from planner.robot.description import read_description
 from planner.robot.ik import GC, ChainGeometry, FloatArray
 from planner.robot.limits import LIMIT_SLACK, JointLimits
 from planner.robot.polish import URDFChain
-from planner.robot.self_motion import SelfMotion, ik_kernels, kernel_array, robot_constants
-from planner.robot.self_motion import unreachable_error as _unreachable
+from planner.robot.self_motion import SelfMotion, batch_ik, one_shot_ik
 from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap, derive_srs_map
 from planner.robot.urdf import arm_chain, parse_urdf
 
@@ -228,7 +226,7 @@ class Robot:
             UnreachableError: the wrist centre is out of reach (says by how much).
             InputError: T is not a pose.
         """
-        return SelfMotion(self, T).ik(psi, gc)
+        return one_shot_ik(self, T, psi, gc)
 
     def canonical_pose_rows(self, T: ArrayLike) -> list[list[float]]:
         """One world tip pose -> canonical flange pose as nested lists (the scalar fast path)."""
@@ -266,28 +264,7 @@ class Robot:
         Returns:
             Joint angles of shape psi.shape + (7,) [rad] (URDF convention).
         """
-        g = GC.coerce(gc)
-        Tf = self.to_canonical_pose(T)
-        batch = Tf.shape[:-2]
-        K = ik_kernels()
-        P = K.prepare_flanges(kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(self).C, g.elbow)
-        bad = P[:, _lay.STATUS] != 0.0
-        if on_unreachable == "raise" and bad.any():
-            worst = int(np.argmax(P[:, _lay.EXCESS]))
-            far = P[:, _lay.D_SW] - (self.geometry.d_se + self.geometry.d_ew) > _ik.REACH_TOL
-            d_sw = float(P[worst, _lay.D_SW]) if not far.any() else float(P[far, _lay.D_SW][0])
-            raise _unreachable(float(P[worst, _lay.EXCESS]), d_sw, self.geometry)
-        psi = np.asarray(psi, dtype=float)
-        rows = np.arange(P.shape[0]).reshape(batch + (1,) * max(psi.ndim - len(batch), 0))
-        shape = np.broadcast_shapes(rows.shape, psi.shape)
-        q = K.joints_indexed(
-            P,
-            np.broadcast_to(rows, shape).ravel(),
-            float(g.arm),
-            float(g.wrist),
-            kernel_array(np.broadcast_to(psi, shape).ravel()),
-        ).reshape(shape + (7,))
-        return self._finish(T, q) if self.chain is not None else q
+        return batch_ik(self, T, psi, gc, on_unreachable)
 
     def ik_all(self, T: ArrayLike, psi: float) -> list[tuple[GC, FloatArray]]:
         """All eight IK solutions at one arm angle: list of (GC, q (7,)), (+1, +1, +1) first.

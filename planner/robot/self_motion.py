@@ -24,10 +24,9 @@ from planner.robot.ik import GC, REACH_TOL, ChainGeometry, FloatArray
 if TYPE_CHECKING:
     from planner.robot.model import Robot
 
-#: gc (any hashable spelling: GC, tuple of ±1) -> (row of the prepared pose, arm, wrist).
-_GC_ROWS: dict[Any, tuple[int, float, float]] = {
-    g: (0 if g.elbow > 0 else 1, float(g.arm), float(g.wrist)) for g in GC.all()
-}
+#: gc (any hashable spelling: GC, tuple of ±1) -> its index in GC.all() (the kernels' gc).
+GC_INDEX: dict[Any, int] = {g: i for i, g in enumerate(GC.all())}
+_GC_ROWS = {g: (0 if g.elbow > 0 else 1, float(g.arm), float(g.wrist)) for g in GC.all()}
 _KI: Any = None  # planner.robot.kernels_ik, imported on first use (it imports numba)
 _KL: Any = None  # planner.robot.kernels_limits
 _MEMO_KEY = ("planner.robot.self_motion", "constants")
@@ -105,11 +104,58 @@ def unreachable_error(excess: float, d_sw: float, geo: ChainGeometry) -> Unreach
     )
 
 
-def _gc_row(gc: Any) -> tuple[int, float, float]:
+def gc_index(gc: Any) -> int:
+    """Index of a configuration in `GC.all()` (raises InputError for a bad gc)."""
     try:
-        return _GC_ROWS[gc]
+        return GC_INDEX[gc]
     except (KeyError, TypeError):
-        return _GC_ROWS[GC.coerce(gc)]  # raises InputError for a bad gc
+        return GC_INDEX[GC.coerce(gc)]
+
+
+def one_shot_ik(robot: Robot, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
+    """`Robot.ik`: ``SelfMotion(robot, T).ik(psi, gc)``, fused into one kernel call for a
+    scalar float psi on an exact SRS robot (same kernels, same result)."""
+    if type(psi) is float and robot.chain is None and math.isfinite(psi):
+        try:
+            gi = GC_INDEX[gc]
+        except (KeyError, TypeError):
+            gi = -1
+        Ta = kernel_array(T)
+        if gi >= 0 and Ta.shape == (4, 4):
+            K = _KI if _KI is not None else ik_kernels()
+            q = np.empty(7)
+            K.ik_pose(Ta, robot_constants(robot).C, gi, psi, q)
+            if not math.isnan(q[0]):
+                return q  # type: ignore[no-any-return]
+    return SelfMotion(robot, T).ik(psi, gc)  # validates, raises or projects
+
+
+def batch_ik(
+    robot: Robot, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC, on_unreachable: str
+) -> FloatArray:
+    """`Robot.ik_batch`: IK over poses T (..., 4, 4) and arm angles psi, through the kernels."""
+    g = GC.coerce(gc)
+    Tf = robot.to_canonical_pose(T)
+    batch = Tf.shape[:-2]
+    K = ik_kernels()
+    P = K.prepare_flanges(kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(robot).C, g.elbow)
+    bad = P[:, _lay.STATUS] != 0.0
+    if on_unreachable == "raise" and bad.any():
+        worst = int(np.argmax(P[:, _lay.EXCESS]))
+        far = P[:, _lay.D_SW] - (robot.geometry.d_se + robot.geometry.d_ew) > REACH_TOL
+        d_sw = float(P[worst, _lay.D_SW]) if not far.any() else float(P[far, _lay.D_SW][0])
+        raise unreachable_error(float(P[worst, _lay.EXCESS]), d_sw, robot.geometry)
+    psi = np.asarray(psi, dtype=float)
+    rows = np.arange(P.shape[0]).reshape(batch + (1,) * max(psi.ndim - len(batch), 0))
+    shape = np.broadcast_shapes(rows.shape, psi.shape)
+    q = K.joints_indexed(
+        P,
+        np.array(np.broadcast_to(rows, shape).ravel(), dtype=np.int64),
+        float(g.arm),
+        float(g.wrist),
+        kernel_array(np.broadcast_to(psi, shape).ravel()),
+    ).reshape(shape + (7,))
+    return robot._finish(T, q) if robot.chain is not None else q
 
 
 def kernel_array(a: ArrayLike) -> FloatArray:
@@ -150,12 +196,14 @@ class SelfMotion:
         UnreachableError: the wrist centre is out of reach (says by how much).
     """
 
-    __slots__ = ("T", "_P", "reach_excess", "robot")
+    __slots__ = ("T", "_P", "_exact", "_one", "reach_excess", "robot")
 
     robot: Robot
     T: FloatArray
     reach_excess: float
     _P: FloatArray
+    _exact: bool  # an exact SRS robot: no polish on the URDF chain
+    _one: Any  # kernels_ik.joints_one (one attribute lookup on the hot path)
 
     def __init__(self, robot: Robot, T: ArrayLike) -> None:
         Tw = np.asarray(T, dtype=np.float64)
@@ -163,9 +211,10 @@ class SelfMotion:
             raise InputError(f"pose: expected a 4x4 homogeneous matrix, got shape {Tw.shape}")
         K = ik_kernels()
         C = robot_constants(robot).C
-        P = K.prepare_pose(kernel_array(Tw), C, False)
+        P = np.empty((2, _lay.ROW))
+        K.prepare_pose(kernel_array(Tw), C, False, P)
         if P[0, _lay.STATUS] == 1.0:  # validate (raises) or project as Robot.to_canonical_pose
-            P = K.prepare_pose(kernel_array(robot.to_canonical_pose(Tw)), C, True)
+            K.prepare_pose(kernel_array(robot.to_canonical_pose(Tw)), C, True, P)
         if P[0, _lay.STATUS] == 2.0:
             raise unreachable_error(
                 float(P[0, _lay.EXCESS]), float(P[0, _lay.D_SW]), robot.geometry
@@ -176,6 +225,8 @@ class SelfMotion:
         object.__setattr__(self, "T", Tc)
         object.__setattr__(self, "reach_excess", float(P[0, _lay.EXCESS]))
         object.__setattr__(self, "_P", P)
+        object.__setattr__(self, "_exact", robot.chain is None)
+        object.__setattr__(self, "_one", K.joints_one)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("SelfMotion is immutable")
@@ -211,20 +262,28 @@ class SelfMotion:
         Raises:
             InputError: psi is not finite or not a scalar / 1-D array; gc is not three ±1.
         """
-        row, arm, wrist = _gc_row(gc)
+        try:
+            gi = GC_INDEX[gc]
+        except (KeyError, TypeError):
+            gi = gc_index(gc)
         if type(psi) is float and math.isfinite(psi):
-            q = _KI.joints_one(self._P, row, arm, wrist, psi)
+            q = np.empty(7)
+            self._one(self._P, gi, psi, q)
+            if self._exact:
+                return q
         else:
             p = np.asarray(psi, dtype=np.float64)
             if p.ndim > 1 or not np.all(np.isfinite(p)):
                 raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
             if p.ndim == 0:
-                q = _KI.joints_one(self._P, row, arm, wrist, float(p))
+                q = np.empty(7)
+                _KI.joints_one(self._P, gi, float(p), q)
             else:
-                q = _KI.joints_many(self._P, row, arm, wrist, kernel_array(p))
-        if self.robot.chain is not None:
-            return self.robot._finish(self.T, q)
-        return q  # type: ignore[no-any-return]
+                q = np.empty((p.shape[0], 7))
+                _KI.joints_many(self._P, gi, kernel_array(p), q)
+        if self._exact:
+            return q
+        return self.robot._finish(self.T, q)
 
     def joint_limit_intervals(self, gc: ArrayLike | GC, per_joint: bool = False) -> Any:
         """Exact Ψ set keeping every joint within its limits (paper section III, eq. 34).
@@ -238,9 +297,10 @@ class SelfMotion:
         Returns:
             IntervalSet of Ψ [rad], or the per-joint dict.
         """
-        row, arm, wrist = _gc_row(gc)
+        row, arm, wrist = _GC_ROWS[GC.all()[gc_index(gc)]]
         KL = _KL if _KL is not None else limit_kernels()
-        S = KL.joint_limit_sets(self._P, row, arm, wrist, robot_constants(self.robot).L)
+        S = np.empty((8, _lay.SET_W))
+        KL.joint_limit_sets(self._P, row, arm, wrist, robot_constants(self.robot).L, S)
         if not S[7, 0] >= 0.0:
             raise PlannerError(
                 f"joint-limit sets: a set has more than {_lay.MAX_PIECES} pieces (kernel limit)"
