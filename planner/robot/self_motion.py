@@ -52,6 +52,38 @@ def limit_kernels() -> Any:
     return _KL
 
 
+def compile_kernels() -> float:
+    """Compile (or load from numba's on-disk cache) every kernel now; returns the seconds taken.
+
+    The first IK of a process pays this anyway (about 1 s with a warm cache; the first run after
+    installing compiles, once per machine); call it where that cost is better paid up front,
+    e.g. in a container build step (``python -c "from planner.robot.self_motion import
+    compile_kernels; compile_kernels()"``).
+    """
+    import time
+
+    from planner.robot.limits import JointLimits
+
+    t0 = time.perf_counter()
+    K, KL = ik_kernels(), limit_kernels()
+    geo = ChainGeometry(0.36, 0.42, 0.4, 0.126)
+    eye, zero, one = np.eye(4), np.zeros(7), np.ones(7)
+    lim = JointLimits(tuple(-2.0 * one), tuple(2.0 * one), tuple(one), tuple(zero))
+    C = _lay.ik_constants(geo, eye, eye, one, zero, -2.0 * one, 2.0 * one, snap=True)
+    L = _lay.limit_constants(lim)
+    T = np.eye(4)
+    T[:3, 3] = (0.4, 0.1, 0.6)
+    P = np.empty((2, _lay.ROW))
+    K.prepare_pose(T, C, False, P)
+    K.joints_one(P, 0, 0.1, np.empty(7))
+    K.joints_many(P, 0, np.zeros(2), np.empty((2, 7)))
+    K.ik_pose(T, C, 0, 0.1, np.empty(7))
+    Pm = K.prepare_flanges(T[None].copy(), C, 1)
+    K.joints_indexed(Pm, np.zeros(2, dtype=np.int64), 1.0, 1.0, np.zeros(2))
+    KL.joint_limit_sets(P, 0, 1.0, 1.0, L, np.empty((8, _lay.SET_W)))
+    return time.perf_counter() - t0
+
+
 class RobotConstants:
     """A robot's kernel constants: ``C`` (IK) and ``L`` (limits), layouts in `kernels_layout`.
 

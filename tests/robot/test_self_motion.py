@@ -186,3 +186,30 @@ def test_numba_is_imported_only_on_the_first_ik() -> None:
         "assert 'planner.robot.kernels_ik' in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=600)
+
+
+def test_compile_kernels_uses_the_product_signatures(iiwa: Robot) -> None:
+    """compile_kernels compiles exactly the specialisations the product calls (one each)."""
+    from planner.robot import kernels_ik, kernels_limits
+    from planner.robot.self_motion import compile_kernels
+
+    assert compile_kernels() >= 0.0
+    T = iiwa.fk(np.full(7, 0.2))
+    sm = iiwa.self_motion(T)
+    sm.ik(0.1, (1, 1, 1))
+    sm.ik(np.array([0.1, 0.2]), (1, -1, 1))
+    sm.joint_limit_intervals((-1, 1, -1))
+    iiwa.ik(T, 0.3, (1, 1, -1))
+    iiwa.ik_batch(np.stack([T, T]), np.zeros((2, 3)), (1, 1, 1))
+    iiwa.ik_batch(T, np.zeros(3), (1, 1, 1))
+    kernels = [
+        kernels_ik.prepare_pose,
+        kernels_ik.joints_one,
+        kernels_ik.joints_many,
+        kernels_ik.ik_pose,
+        kernels_ik.prepare_flanges,
+        kernels_ik.joints_indexed,
+        kernels_limits.joint_limit_sets,
+    ]
+    for k in kernels:
+        assert len(k.signatures) == 1, (k, k.signatures)
