@@ -28,6 +28,10 @@ _ORTHO_FAST = 1e-13  # as Robot.canonical_pose_rows: within it the pose is used 
 
 @njit(cache=True)
 def _wrap(v: float) -> float:
+    """v wrapped to [-pi, pi): unchanged (bit for bit, as `intervals.wrap_angle`) if inside,
+    else (v + pi) % 2pi - pi as `ik.wrap` (the two differ by at most one rounding of pi)."""
+    if -_PI <= v < _PI:
+        return v
     return (v + _PI) % _TAU - _PI
 
 
@@ -249,11 +253,17 @@ def joints_many(P: np.ndarray, gi: int, psi: np.ndarray, out: np.ndarray) -> Non
 
 @njit(cache=True)
 def ik_pose(T: np.ndarray, C: np.ndarray, gi: int, psi: float, out: np.ndarray) -> None:
-    """One-shot IK -> out (7,): `prepare_pose` then `joints_one` in one call; NaN joints if the
-    pose needs the caller (STATUS != 0: validation in Python, or out of reach)."""
+    """One-shot IK -> out (7,): `prepare_pose` (only the row of gi's elbow) then `joints_one`
+    in one call; NaN joints if the pose needs the caller (STATUS != 0: validation in Python, or
+    out of reach)."""
+    r, arm, wrist = _decode(gi)
+    if _status(T) != 0.0:
+        out[:] = math.nan
+        return
     P = np.empty((2, ROW))
-    prepare_pose(T, C, False, P)
-    joints_one(P, gi, psi, out)
+    Tf = T if C[36] == 1.0 else _to_canonical(T, C)
+    _terms_into(Tf, C, 1.0 if r == 0 else -1.0, P, r)
+    _joints_into(P, r, arm, wrist, psi, out)
 
 
 @njit(cache=True)

@@ -78,7 +78,7 @@ def compile_kernels() -> float:
     K.joints_one(P, 0, 0.1, np.empty(7))
     K.joints_many(P, 0, np.zeros(2), np.empty((2, 7)))
     K.ik_pose(T, C, 0, 0.1, np.empty(7))
-    Pm = K.prepare_flanges(T[None].copy(), C, 1)
+    Pm = K.prepare_flanges(T[None].copy(), C, 1.0)
     K.joints_indexed(Pm, np.zeros(2, dtype=np.int64), 1.0, 1.0, np.zeros(2))
     KL.joint_limit_sets(P, 0, 1.0, 1.0, L, np.empty((8, _lay.SET_W)))
     return time.perf_counter() - t0
@@ -170,7 +170,9 @@ def batch_ik(
     Tf = robot.to_canonical_pose(T)
     batch = Tf.shape[:-2]
     K = ik_kernels()
-    P = K.prepare_flanges(kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(robot).C, g.elbow)
+    P = K.prepare_flanges(
+        kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(robot).C, float(g.elbow)
+    )
     bad = P[:, _lay.STATUS] != 0.0
     if on_unreachable == "raise" and bad.any():
         worst = int(np.argmax(P[:, _lay.EXCESS]))
