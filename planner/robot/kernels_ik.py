@@ -28,10 +28,7 @@ _ORTHO_FAST = 1e-13  # as Robot.canonical_pose_rows: within it the pose is used 
 
 @njit(cache=True)
 def _wrap(v: float) -> float:
-    """v wrapped to [-pi, pi): unchanged (bit for bit, as `intervals.wrap_angle`) if inside,
-    else (v + pi) % 2pi - pi as `ik.wrap` (the two differ by at most one rounding of pi)."""
-    if -_PI <= v < _PI:
-        return v
+    """v wrapped to [-pi, pi) as `ik_scalar` / `Robot.ik` do it (bit for bit)."""
     return (v + _PI) % _TAU - _PI
 
 
