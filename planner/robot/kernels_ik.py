@@ -13,6 +13,7 @@ float64 arrays (a read-only one costs about 1 µs more per call).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -23,6 +24,18 @@ from planner.robot.limits import LIMIT_SLACK
 
 _PI = math.pi
 _TAU = 2.0 * math.pi
+
+
+def entry_point(kernel: Any, *example: Any) -> Any:
+    """The compiled entry of `kernel` for the argument types of `example` (compiling or loading
+    it first), callable without numba's per-call type dispatch (about 0.2 µs faster). Only for
+    callers that always pass exactly those types (no conversion is attempted)."""
+    from numba import typeof
+
+    kernel(*example)
+    return kernel.overloads[tuple(typeof(a) for a in example)].entry_point
+
+
 _ORTHO_FAST = 1e-13  # as Robot.canonical_pose_rows: within it the pose is used unprojected
 
 

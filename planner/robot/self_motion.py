@@ -27,6 +27,8 @@ if TYPE_CHECKING:
 #: gc (any hashable spelling: GC, tuple of ±1) -> its index in GC.all() (the kernels' gc).
 GC_INDEX: dict[Any, int] = {g: i for i, g in enumerate(GC.all())}
 _GC_ROWS = {g: (0 if g.elbow > 0 else 1, float(g.arm), float(g.wrist)) for g in GC.all()}
+_empty = np.empty
+_ONE: Any = None  # compiled entry of kernels_ik.joints_one (see _joints_one_entry)
 _KI: Any = None  # planner.robot.kernels_ik, imported on first use (it imports numba)
 _KL: Any = None  # planner.robot.kernels_limits
 _MEMO_KEY = ("planner.robot.self_motion", "constants")
@@ -40,6 +42,15 @@ def ik_kernels() -> Any:
 
         _KI = kernels_ik
     return _KI
+
+
+def _joints_one_entry(P: FloatArray) -> Any:
+    """`kernels_ik.joints_one` without numba's type dispatch, for (P, int, float, (7,) out)."""
+    global _ONE
+    if _ONE is None:
+        K = ik_kernels()
+        _ONE = K.entry_point(K.joints_one, P, 0, 0.0, np.empty(7))
+    return _ONE
 
 
 def limit_kernels() -> Any:
@@ -237,7 +248,7 @@ class SelfMotion:
     reach_excess: float
     _P: FloatArray
     _exact: bool  # an exact SRS robot: no polish on the URDF chain
-    _one: Any  # kernels_ik.joints_one (one attribute lookup on the hot path)
+    _one: Any  # kernels_ik.joints_one's compiled entry: (P, int, float, out (7,)) only
 
     def __init__(self, robot: Robot, T: ArrayLike) -> None:
         Tw = np.asarray(T, dtype=np.float64)
@@ -260,7 +271,7 @@ class SelfMotion:
         object.__setattr__(self, "reach_excess", float(P[0, _lay.EXCESS]))
         object.__setattr__(self, "_P", P)
         object.__setattr__(self, "_exact", robot.chain is None)
-        object.__setattr__(self, "_one", K.joints_one)
+        object.__setattr__(self, "_one", _ONE if _ONE is not None else _joints_one_entry(P))
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("SelfMotion is immutable")
@@ -300,8 +311,8 @@ class SelfMotion:
             gi = GC_INDEX[gc]
         except (KeyError, TypeError):
             gi = gc_index(gc)
-        if type(psi) is float and math.isfinite(psi):
-            q = np.empty(7)
+        if type(psi) is float and psi - psi == 0.0:  # a finite float (the hot path)
+            q = _empty(7)
             self._one(self._P, gi, psi, q)
             if self._exact:
                 return q
@@ -311,7 +322,7 @@ class SelfMotion:
                 raise InputError("psi: expected a finite scalar or 1-D array of arm angles [rad]")
             if p.ndim == 0:
                 q = np.empty(7)
-                _KI.joints_one(self._P, gi, float(p), q)
+                self._one(self._P, gi, float(p), q)
             else:
                 q = np.empty((p.shape[0], 7))
                 _KI.joints_many(self._P, gi, kernel_array(p), q)
