@@ -1,6 +1,13 @@
-"""Benchmark the analytic arm-angle IK against Pinocchio FK and a numerical IK baseline.
+"""Benchmark the analytic arm-angle IK against ssik, Pinocchio FK and a numerical IK baseline.
 
 Measures, on this machine and in one run, for the packaged KUKA LBR iiwa 14:
+
+* against ssik (PyPI ``ssik``, C++; `bench.ssik_peer`), on the same poses, interleaved in one
+  process: one-shot IK (pose + Ψ -> q: ours ``robot.ik``; ssik: build the pose's charts, one q),
+  prepared per-pose calls (ours ``robot.self_motion(T).ik(psi, gc)``; ssik ``chart.q(t)``), a
+  batch of 100,000 Ψ, and the in-limit Ψ sets per (pose, branch) (ours
+  ``sm.joint_limit_intervals(gc)``; ssik ``chart.in_limits()``), both through ssik's public
+  API and its native C++ objects; the answers are compared (same q, same sets) first;
 
 * the analytic IK per call (scalar fast path, one pose and one Ψ) and per solve in a vectorised
   batch of 100,000 Ψ for one pose (and, for reference, vectorised over all poses);
@@ -20,7 +27,8 @@ pose has an in-limit solution. Times are medians over repeated runs (time.perf_c
 For scale: TRAC-IK reports 99.84 % at 0.31 ms on the iiwa 14 (C++), KDL 37.6 % at 3.4 ms.
 
 Run:
-    python scripts/bench_ik.py [--poses 1000] [--seed 0] [--repeats 5] [--json out.json]
+    python scripts/bench_ik.py [--poses 1000] [--peer-poses 200] [--set-poses 40] [--seed 0]
+        [--repeats 5] [--peers-only] [--json out.json]
 """
 
 from __future__ import annotations
@@ -28,12 +36,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from bench.ik_compare import Timing, peer_table, run_peers, startup
 from bench.machine import machine_info, print_machine
 from bench.numik import numerical_ik
 
@@ -43,19 +53,6 @@ from planner.robot.model import Robot, load_robot
 TOL = 1e-9
 TARGET_SCALAR_US = 20.0
 TARGET_BATCH_US = 0.5
-
-
-class Timing(NamedTuple):
-    """Median wall-clock and process CPU time [s] of repeated runs."""
-
-    wall: float
-    cpu: float
-
-    def __truediv__(self, n: float) -> Timing:
-        return Timing(self.wall / n, self.cpu / n)
-
-    def us(self) -> tuple[float, float]:
-        return self.wall * 1e6, self.cpu * 1e6
 
 
 def median_time(fn: Callable[[], object], repeats: int) -> Timing:
@@ -291,16 +288,38 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--repeats", type=int, default=5, help="timing repeats (default 5)")
     parser.add_argument("--batch", type=int, default=100_000, help="Ψ per vectorised batch")
+    parser.add_argument("--peer-poses", type=int, default=200, help="poses against ssik")
+    parser.add_argument("--set-poses", type=int, default=40, help="poses x 8 for the sets")
+    parser.add_argument("--peers-only", action="store_true", help="only the ssik comparison")
+    parser.add_argument(
+        "--startup", action="store_true", help="also the one-time numba / kernel costs"
+    )
     parser.add_argument("--json", metavar="PATH", help="also write the numbers as JSON")
     args = parser.parse_args()
-    if args.poses < 1 or args.repeats < 1 or args.batch < 1:
-        parser.error("--poses, --repeats and --batch must be positive")
+    if min(args.poses, args.repeats, args.batch, args.peer_poses, args.set_poses) < 1:
+        parser.error("--poses, --repeats, --batch, --peer-poses, --set-poses must be positive")
+    if args.peer_poses < 5:
+        parser.error("--peer-poses must be at least 5")
     info = machine_info()
     print_machine(info)
     t0 = time.perf_counter()
-    res = run(args.poses, args.seed, args.repeats, args.batch)
+    robot = load_robot()
+    res = run_peers(robot, args.peer_poses, args.set_poses, args.seed, args.repeats, args.batch)
+    print(peer_table(res) + "\n")
+    if not args.peers_only:
+        res.update(run(args.poses, args.seed, args.repeats, args.batch))
+        print(table(res))
+    if args.startup:
+        res.update(startup(3))
+        print(
+            f"\nOne-time costs (fresh processes): import numba "
+            f"{res['startup_import_numba_s']:.2f} s; every kernel loaded from the on-disk cache "
+            f"{res['startup_kernels_warm_s']:.2f} s (median of 3); compiled with an empty cache "
+            f"(first run after installing) {res['startup_kernels_cold_s']:.1f} s."
+        )
+    res["load_average_1min_end"] = os.getloadavg()[0]
     res["wall_time_s"] = time.perf_counter() - t0
-    print(table(res))
+    print(f"Load average (1 min) at the end: {res['load_average_1min_end']}")
     print(f"\nTotal benchmark time: {res['wall_time_s']:.1f} s")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
