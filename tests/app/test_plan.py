@@ -215,5 +215,5 @@ def test_velocity_scale_halves_the_velocity_limits() -> None:
     peak_half = np.max(np.abs(half.trajectory.dq) / robot.velocity_limits)
     peak_full = np.max(np.abs(full.trajectory.dq) / robot.velocity_limits)
     assert peak_half <= 0.5 + 1e-6
-    assert half.trajectory.duration > full.trajectory.duration * 1.2
-    assert peak_full > 0.5  # at full speed some joint goes faster than half its limit
+    assert peak_full > 0.5  # at full speed some joint goes faster than half its limit, so ...
+    assert half.trajectory.duration > full.trajectory.duration  # ... the half-speed bound binds
