@@ -7,8 +7,10 @@ best worst-margin to each cell is
     V_0(i) = m(s_0, Ψ_i),   V_{k+1}(i) = min(m(s_{k+1}, Ψ_i), max_{|j - i| <= w} V_k(j)),
 
 a dynamic programme solved exactly in O(K N w); the optimum is max_i V_K(i) and the path is
-read back from the argmax of each window. Margins come from `objective.margin_values` at the
-grid states inside the connectivity corridor (one batch query per configuration).
+read back from the argmax of each window (the compiled kernel of planner.planning.lazy_dp).
+Margins are those of `objective.state_margins` at the grid states (inside the connectivity
+corridor for `bottleneck_dp`), evaluated lazily: the joint term bounds the margin from above,
+and the clearance is asked only at the states the programme needs to certify its optimum.
 """
 
 from __future__ import annotations
@@ -20,16 +22,24 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.errors import InternalError
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
-from planner.planning.objective import Objective, margin_values, state_margins
+from planner.planning.lazy_dp import LazyResult, dp_solve, lazy_bottleneck
+from planner.planning.objective import Objective, joint_margins, state_margins
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Bottleneck", "bottleneck_dp", "estimate_bottleneck", "window_max"]
+__all__ = [
+    "Bottleneck",
+    "bottleneck_dp",
+    "estimate_bottleneck",
+    "grid_bottleneck",
+    "window_max",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -43,9 +53,12 @@ class Bottleneck:
         value: the best worst-margin over grid paths (-inf if no grid path exists).
         s: (K+1,) grid path parameters.
         psi: (K+1,) the optimal grid path's Ψ [rad], unwrapped (empty if none).
-        n_states: grid states whose margin was evaluated.
+        n_states: grid states whose clearance was asked (the lazy programme's evaluations).
         grid_psi: (N,) Ψ cell centres [rad].
-        values: (K+1, N) margin at the grid states (-inf outside the corridor or infeasible).
+        values: (K+1, N) margin at the grid states: exact where evaluated, -inf outside the
+            corridor or infeasible, nan where the programme did not need it.
+        complete: False when the evaluation budget ran out: `value` is then an upper bound
+            of the optimum and `psi` is empty.
     """
 
     gc: GC
@@ -55,6 +68,7 @@ class Bottleneck:
     n_states: int
     grid_psi: FloatArray
     values: FloatArray
+    complete: bool = True
 
 
 def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
@@ -80,6 +94,81 @@ def _grid(ds: float, dpsi: float, max_dpsi_ds: float) -> tuple[FloatArray, Float
     return s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
 
 
+def _lazy_grid(
+    robot: Robot,
+    collision: object,
+    path: CartesianPath,
+    gc: GC,
+    objective: Objective,
+    s: FloatArray,
+    grid: FloatArray,
+    w: int,
+    eligible: NDArray[np.bool_],
+    start_psi: float | None,
+    joint_margin: float,
+    prior: FloatArray | None = None,
+    max_evaluations: int | None = None,
+    probe: int = 0,
+    min_feasible: float = 0.0,
+) -> tuple[LazyResult, NDArray[np.float64]]:
+    """The lazy programme over the eligible states of an (s, Ψ) grid (planner.planning.lazy_dp):
+    one batch IK of the eligible states, their joint term as the upper bound, the clearance
+    asked only where the programme needs it; `prior` (K, N): margins known already (nan where
+    not), reused at eligible states. Returns (result, values (K, N) for the plot: margins
+    where evaluated, -inf where infeasible or not eligible, nan where not evaluated)."""
+    k_n, n = eligible.shape
+    rows, cells = np.nonzero(eligible)
+    q = np.full((k_n * n, 7), np.nan)
+    flat = rows * n + cells
+    if flat.size:
+        poses = path.pose(s)
+        q[flat] = robot.ik_batch(poses[rows], grid[cells], gc, on_unreachable="nan")
+    upper = np.full(k_n * n, -np.inf)
+    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
+    upper = upper.reshape(k_n, n)
+    start = -1
+    if start_psi is not None:
+        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+    if collision is None:  # the joint term is the margin: every value is known
+        known = np.ones((k_n, n), dtype=bool)
+        res = lazy_bottleneck(upper, _never, w, start=start, known=known)
+    else:
+        known = None
+        if prior is not None:
+            known = eligible & ~np.isnan(prior)
+            upper[known] = prior[known]
+
+        def exact(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:
+            return state_margins(
+                robot, collision, q[r * n + c], objective, joint_margin=joint_margin
+            )
+
+        res = lazy_bottleneck(
+            upper, exact, w, start=start, known=known, max_evaluations=max_evaluations,
+            probe=probe, min_feasible=min_feasible,
+        )  # fmt: skip
+    return res, res.values
+
+
+def _never(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:  # pragma: no cover
+    raise InternalError("lazy grid: a value was asked although every value is known")
+
+
+def _result(
+    gc: GC, res: LazyResult, s: FloatArray, grid: FloatArray, cell: float, values: FloatArray
+) -> Bottleneck:
+    n = grid.size
+    if not res.complete:
+        return Bottleneck(gc, res.value, s, np.zeros(0), res.n_evaluated, grid, values, False)
+    if not math.isfinite(res.value):
+        return Bottleneck(gc, -math.inf, s, np.zeros(0), res.n_evaluated, grid, values)
+    cells = res.cells
+    steps = (np.diff(cells) + n // 2) % n - n // 2  # shortest step in cells (|step| <= w)
+    psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
+    log.info("bottleneck gc %s: value %.4f (%d states)", tuple(gc), res.value, res.n_evaluated)
+    return Bottleneck(gc, res.value, s, psi, res.n_evaluated, grid, values)
+
+
 def bottleneck_dp(
     fmap: FeasibilityMap,
     con: Connectivity,
@@ -89,8 +178,12 @@ def bottleneck_dp(
     dpsi: float = math.radians(1.0),
     start_psi: float | None = None,
     joint_margin: float = 0.0,
+    prior: FloatArray | None = None,
 ) -> Bottleneck:
     """The exact grid optimum of the margin objective inside the corridor (module docstring).
+
+    The margins are evaluated lazily (planner.planning.lazy_dp): the result is that of the
+    programme over every corridor state, with the clearance asked only where it matters.
 
     Args:
         fmap: the configuration's map.
@@ -100,6 +193,8 @@ def bottleneck_dp(
         dpsi: Ψ cell width [rad].
         start_psi: fix the start (the cell nearest it), or None.
         joint_margin: as in `margin_values`.
+        prior: (K+1, N) margins known already on this grid (nan where not), e.g. the
+            `values` of an incomplete `grid_bottleneck`: not asked again.
     """
     s, grid, cell, w = _grid(ds, dpsi, con.max_dpsi_ds)
     n = grid.size
@@ -107,35 +202,58 @@ def bottleneck_dp(
         return Bottleneck(
             fmap.gc, -math.inf, s, np.zeros(0), 0, grid, np.full((s.size, n), -np.inf)
         )
-    ss = np.repeat(s, n)
-    pp = np.tile(grid, s.size)
-    inside = con.in_corridor(ss, pp)
-    vals = np.full(ss.size, -np.inf)
-    idx = np.flatnonzero(inside)
-    if idx.size:
-        vals[idx] = margin_values(fmap, ss[idx], pp[idx], objective, joint_margin=joint_margin)
-    m = vals.reshape(s.size, n)
-    v = m[0].copy()
-    if start_psi is not None:
-        keep = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
-        v[np.arange(n) != keep] = -np.inf
-    parent = np.zeros((s.size, n), dtype=np.int64)
-    for k in range(1, s.size):
-        best, arg = window_max(v, w)
-        v = np.minimum(m[k], best)
-        parent[k] = arg
-    end = int(np.argmax(v))
-    value = float(v[end])
-    if not math.isfinite(value):
-        return Bottleneck(fmap.gc, -math.inf, s, np.zeros(0), int(idx.size), grid, m)
-    cells = np.zeros(s.size, dtype=np.int64)
-    cells[-1] = end
-    for k in range(s.size - 1, 0, -1):
-        cells[k - 1] = parent[k, cells[k]]
-    steps = (np.diff(cells) + n // 2) % n - n // 2  # shortest step in cells (|step| <= w)
-    psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
-    log.info("bottleneck gc %s: value %.4f (%d states)", tuple(fmap.gc), value, idx.size)
-    return Bottleneck(fmap.gc, value, s, psi, int(idx.size), grid, m)
+    inside = con.in_corridor(np.repeat(s, n), np.tile(grid, s.size)).reshape(s.size, n)
+    res, values = _lazy_grid(
+        fmap.robot, fmap.collision, fmap.path, fmap.gc, objective, s, grid, w, inside,
+        start_psi, joint_margin, prior=prior,
+    )  # fmt: skip
+    return _result(fmap.gc, res, s, grid, cell, values)
+
+
+def grid_bottleneck(
+    robot: Robot,
+    collision: object,
+    path: CartesianPath,
+    gc: GC,
+    objective: Objective,
+    max_dpsi_ds: float,
+    *,
+    ds: float = 0.01,
+    dpsi: float = math.radians(1.0),
+    start_psi: float | None = None,
+    joint_margin: float = 0.0,
+    max_evaluations: int | None = None,
+    probe: int = 0,
+    min_feasible: float = 0.0,
+) -> Bottleneck:
+    """The exact grid optimum of the margin objective over the whole grid, with no map.
+
+    The same programme as `bottleneck_dp` without the corridor: every grid state is eligible
+    (so the value is at least the corridor's), the margins evaluated lazily. Its path is a
+    candidate only: grid states are feasible, the motions between them are not checked here.
+
+    Args:
+        robot: the arm with the hard limits (URDF limits less joint_margin).
+        collision: the collision model, or None.
+        path: the tool path.
+        gc: the configuration.
+        objective: the margin scales.
+        max_dpsi_ds: the |dΨ/ds| bound [rad per unit s].
+        ds: grid step in s; dpsi: Ψ cell width [rad].
+        start_psi: fix the start (the cell nearest it), or None.
+        joint_margin: as in `margin_values`.
+        max_evaluations: clearance queries allowed (None: no budget); past it the result is
+            incomplete (`Bottleneck.complete` False, its value an upper bound).
+        probe, min_feasible: incomplete too when, after `probe` queries, fewer than the
+            fraction `min_feasible` of them were feasible (planner.planning.lazy_dp).
+    """
+    s, grid, cell, w = _grid(ds, dpsi, max_dpsi_ds)
+    eligible = np.ones((s.size, grid.size), dtype=bool)
+    res, values = _lazy_grid(
+        robot, collision, path, gc, objective, s, grid, w, eligible, start_psi, joint_margin,
+        max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible,
+    )  # fmt: skip
+    return _result(gc, res, s, grid, cell, values)
 
 
 def estimate_bottleneck(
@@ -154,9 +272,9 @@ def estimate_bottleneck(
     """A cheap estimate of a configuration's optimum: the same programme on a coarse grid.
 
     No feasibility map and no certified sets: the margin is evaluated at the grid states only
-    (one batch IK and one batch clearance query), so a narrow gap between grid states can be
-    missed and the estimate is neither a lower nor an upper bound of `bottleneck_dp`'s value; it
-    only ranks configurations (`planner.planning.follow`).
+    (one batch: on a grid this coarse that beats the lazy rounds), so a narrow gap between
+    grid states can be missed and the estimate is neither a lower nor an upper bound of
+    `bottleneck_dp`'s value; it only ranks configurations (`planner.planning.follow`).
 
     Args:
         robot: the arm with the hard limits (URDF limits less joint_margin).
@@ -177,11 +295,7 @@ def estimate_bottleneck(
     poses = path.pose(np.repeat(s, n))
     q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
     m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
-    m = m.reshape(s.size, n)
-    v = m[0].copy()
+    start = -1
     if start_psi is not None:
-        keep = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
-        v[np.arange(n) != keep] = -np.inf
-    for k in range(1, s.size):
-        v = np.minimum(m[k], window_max(v, w)[0])
-    return float(v.max())
+        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+    return dp_solve(m.reshape(s.size, n), w, start)[0]

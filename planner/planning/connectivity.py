@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -30,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
 from planner.planning.blocking import blocker_phrase, explain_blocked
+from planner.planning.corridor_arrays import CorridorArrays
 from planner.planning.feasibility import FeasibilityMap
 from planner.robot.ik import GC
 from planner.sets.feasible import Blocker, BlockerKind
@@ -139,10 +141,15 @@ class Connectivity:
     band_psi: IntervalSet
 
     # ----------------------------------------------------------------- corridor
-    @property
+    @cached_property
     def corridor(self) -> tuple[IntervalSet, ...]:
-        """Per slice, forward ∩ backward: the arm angles on some joining motion."""
+        """Per slice, forward ∩ backward: the arm angles on some joining motion (computed
+        once)."""
         return tuple(f & b for f, b in zip(self.forward, self.backward, strict=True))
+
+    @cached_property
+    def _arrays(self) -> CorridorArrays:
+        return CorridorArrays.build(self.s, self.corridor, self.max_dpsi_ds)
 
     def start_set(self) -> list[tuple[float, float]]:
         """Corridor pieces at s = 0."""
@@ -157,27 +164,14 @@ class Connectivity:
 
         Between slices k and k+1 a joining motion stays within the dΨ/ds cones of the corridor
         sets at both ends, so a state is inside when it is within ``max_dpsi_ds * (s - s_k) +
-        tol`` of corridor_k and within ``max_dpsi_ds * (s_{k+1} - s) + tol`` of corridor_{k+1}.
+        tol`` of corridor_k and within ``max_dpsi_ds * (s_{k+1} - s) + tol`` of corridor_{k+1}
+        (one compiled pass, planner.planning.corridor_arrays).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         psi = np.atleast_1d(np.asarray(psi, dtype=float))
-        out = np.zeros(s.size, dtype=bool)
         if not self.joined:
-            return out
-        cor = self.corridor
-        grid = self.s
-        k = np.clip(np.searchsorted(grid, s, side="right") - 1, 0, grid.size - 2)
-        for kk in np.unique(k):
-            idx = np.flatnonzero(k == kk)
-            a, b = cor[kk], cor[kk + 1]
-            if a.is_empty or b.is_empty:
-                continue
-            da = a.distance(psi[idx])
-            db = b.distance(psi[idx])
-            ra = self.max_dpsi_ds * np.maximum(s[idx] - grid[kk], 0.0) + tol
-            rb = self.max_dpsi_ds * np.maximum(grid[kk + 1] - s[idx], 0.0) + tol
-            out[idx] = (da <= ra) & (db <= rb)
-        return out
+            return np.zeros(s.size, dtype=bool)
+        return self._arrays.contains(s, psi, tol)
 
     def path(self) -> tuple[FloatArray, FloatArray] | None:
         """A polyline (s, Ψ unwrapped) through the corridor slices, or None.

@@ -13,11 +13,11 @@ from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
 from planner.planning.motion_check import MotionChecker
 from planner.planning.objective import CorridorOracle, Objective
-from planner.planning.search_types import PsiPath, SearchSettings
+from planner.planning.search_types import FeasibilityOracle, PsiPath, SearchSettings
 
 log = logging.getLogger(__name__)
 
-__all__ = ["search_corridor"]
+__all__ = ["search_corridor", "seeded_path"]
 
 #: Margin thresholds, as fractions of the grid optimum: the grid path is accepted at HIGH,
 #: OMPL searches the region of margin >= LOW before falling back to feasibility alone.
@@ -25,8 +25,8 @@ HIGH, LOW = 0.9, 0.8
 _POLY_ROUNDS = 12  # refinements of the corridor polyline
 
 
-def _seeded(
-    oracle: CorridorOracle,
+def seeded_path(
+    oracle: FeasibilityOracle,
     settings: SearchSettings,
     s: np.ndarray,
     psi: np.ndarray,
@@ -94,7 +94,7 @@ def search_corridor(
     if objective.type == "margin" and optimum > 0.0:
         high = CorridorOracle(fmap, con, objective, HIGH * optimum, joint_margin)
         if seed_path is not None:
-            got = _seeded(high, settings, seed_path.s, seed_path.psi, start_psi, "bottleneck")
+            got = seeded_path(high, settings, seed_path.s, seed_path.psi, start_psi, "bottleneck")
             if got is not None:
                 return got
         low = CorridorOracle(fmap, con, objective, LOW * optimum, joint_margin)
@@ -135,7 +135,7 @@ def _corridor_polyline(
         checker = MotionChecker(oracle, settings)
         bad = np.flatnonzero(~checker.segments_ok(s, psi))
         if bad.size == 0:
-            return _seeded(oracle, settings, s, psi, None, "corridor")
+            return seeded_path(oracle, settings, s, psi, None, "corridor")
         mids = 0.5 * (s[bad] + s[bad + 1])
         mids = mids[np.diff(s)[bad] > 1e-6]
         if mids.size == 0:

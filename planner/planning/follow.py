@@ -21,7 +21,8 @@ from planner.planning.feasibility import (
     build_feasibility_map,
     limits_only_screen,
 )
-from planner.planning.objective import Objective, margin_values, with_joint_margin
+from planner.planning.joint_path import JOINT_PATH_DS, MAX_JOINT_STEP, fail_message, joint_path
+from planner.planning.objective import Objective, state_margins, with_joint_margin
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC, FloatArray
@@ -38,11 +39,6 @@ __all__ = [
     "furthest_json",
     "objective_json",
 ]
-
-#: Joint-path sampling step in s before timing (the spline through these points is timed).
-JOINT_PATH_DS = 0.002
-#: Largest joint step [rad] allowed between consecutive joint-path samples (IK branch flips).
-MAX_JOINT_STEP = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,15 +101,6 @@ def objective_json(follow: PathFollow) -> dict[str, Any]:
     }
 
 
-def fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
-    """The one-line "cannot be followed at s" message, with the tool position at s."""
-    p = T[:3, 3]
-    return (
-        f"no plan: the path cannot be followed at s = {s:.3f} (tool at x={p[0]:.3f} "
-        f"y={p[1]:.3f} z={p[2]:.3f} m): {reason}"
-    )
-
-
 def _blocked(
     components: dict[GC, Connectivity], maps: dict[GC, FeasibilityMap], path: CartesianPath
 ) -> BlockedPathError:
@@ -134,34 +121,11 @@ def _blocked(
     )
 
 
-def _joint_path(
-    robot: Robot, path: CartesianPath, g: GC, psi_path: PsiPath
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(s, q) from the exact IK along Ψ(s), every JOINT_PATH_DS in s; where a joint steps by more
-    than MAX_JOINT_STEP (fast near a wrist singularity, or an IK branch flip) it is sampled 4
-    times finer, and only a step that persists (a flip) is an error.
-
-    Raises:
-        NoPlanError: an unreachable sample, or a joint jump at the fine sampling.
-    """
-    from planner.planning.timing import check_continuity
-
-    for ds in (JOINT_PATH_DS, 0.25 * JOINT_PATH_DS):
-        n = max(int(np.ceil(1.0 / ds)) + 1, 51)
-        s_dense = np.linspace(0.0, 1.0, n)
-        psi_dense = psi_path.psi_at(s_dense)
-        q_dense = robot.ik_batch(path.pose(s_dense), psi_dense, g, on_unreachable="nan")
-        if not np.all(np.isfinite(q_dense)):
-            bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
-            raise NoPlanError(fail_message(bad, path.pose(bad), "unreachable"), s=bad)
-        try:
-            check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
-        except NoPlanError:
-            if ds < JOINT_PATH_DS:
-                raise
-            continue
-        return s_dense, q_dense
-    raise AssertionError("unreachable")  # pragma: no cover
+def _value(
+    robot: Robot, collision: Any, q: FloatArray, objective: Objective, joint_margin: float
+) -> float:
+    """The margin of a joint path: the worst over its samples (robot: the hard limits)."""
+    return float(np.min(state_margins(robot, collision, q, objective, joint_margin=joint_margin)))
 
 
 def follow_path(
@@ -204,6 +168,7 @@ def follow_path(
         InputError: a joint_margin that is negative or closes a joint's range.
     """
     from planner.planning.bottleneck import Bottleneck, bottleneck_dp, estimate_bottleneck
+    from planner.planning.candidate import grid_candidate
     from planner.planning.corridor_search import search_corridor
 
     objective = objective or Objective()
@@ -257,6 +222,31 @@ def follow_path(
         todo = list(order)
     deadline = time.perf_counter() + float(settings.time_limit)
     search_time = 0.0
+    cand = None
+    if margin and collision is not None:
+        # The cheap candidate first (planner.planning.candidate): no map unless it fails.
+        cand = grid_candidate(
+            map_robot, robot, collision, path, settings, objective, todo, bounds,
+            start_psi=start_psi, joint_margin=joint_margin,
+        )  # fmt: skip
+        dp_time += cand.dp_time
+        search_time += cand.check_time
+        if cand.found is not None:
+            g, psi_path, s_dense, q_dense = cand.found
+            t_lim = time.perf_counter()
+            fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
+            tried.update(cand.tried)
+            d = cand.dps[g]
+            return PathFollow(
+                gc=g, psi_path=psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
+                stage_times={"map": time.perf_counter() - t_map - dp_time - search_time,
+                             "search": dp_time + search_time, "bottleneck": dp_time,
+                             "limits_map": time.perf_counter() - t_lim},
+                objective=objective,
+                objective_value=_value(map_robot, collision, q_dense, objective, joint_margin),
+                objective_optimum=max(x.value for x in cand.dps.values()),
+                margin_grid=(d.s, d.grid_psi, d.values),
+            )  # fmt: skip
 
     def attempt(g: GC) -> tuple[PsiPath, FloatArray, FloatArray] | None:
         """Search configuration g's corridor; (Ψ(s), s, q(s)) or None (reason in `tried`)."""
@@ -284,7 +274,7 @@ def follow_path(
             if progress is not None:
                 progress(f"search gc {tuple(g)}", 1.0)
             try:
-                s_dense, q_dense = _joint_path(robot, path, g, psi_path)
+                s_dense, q_dense = joint_path(robot, path, g, psi_path)
             except NoPlanError as exc:
                 tried[g] = f"joint path failed: {exc}"
                 return None
@@ -308,9 +298,11 @@ def follow_path(
         joined.append(g)
         if margin:
             t_dp = time.perf_counter()
+            prior = cand.dps[g].values if cand is not None and g in cand.dps else None
             dps[g] = bottleneck_dp(
-                maps[g], components[g], objective, start_psi=start_psi, joint_margin=joint_margin
-            )
+                maps[g], components[g], objective, start_psi=start_psi,
+                joint_margin=joint_margin, prior=prior,
+            )  # fmt: skip
             dp_time += time.perf_counter() - t_dp
             best = max(best, dps[g].value)
             continue
@@ -347,11 +339,8 @@ def follow_path(
         )
     g, psi_path, s_dense, q_dense = chosen
     fmap = maps[g]
-    psi_dense = psi_path.psi_at(s_dense)
 
-    value = float(
-        np.min(margin_values(fmap, s_dense, psi_dense, objective, joint_margin=joint_margin))
-    )
+    value = _value(map_robot, collision, q_dense, objective, joint_margin)
     return PathFollow(
         gc=g,
         psi_path=psi_path,

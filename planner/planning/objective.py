@@ -21,7 +21,14 @@ from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
 from planner.robot.model import Robot
 
-__all__ = ["CorridorOracle", "Objective", "margin_values", "state_margins", "with_joint_margin"]
+__all__ = [
+    "CorridorOracle",
+    "Objective",
+    "joint_margins",
+    "margin_values",
+    "state_margins",
+    "with_joint_margin",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -92,6 +99,25 @@ def margin_values(
     )
 
 
+def joint_margins(
+    robot: Robot, q: FloatArray, objective: Objective, *, joint_margin: float = 0.0
+) -> FloatArray:
+    """The joint term of the margin of joint vectors q (N, 7): an upper bound of the margin.
+
+    (d_joint + joint_margin) / joint_scale, d_joint the distance [rad] of the nearest joint to
+    the robot's (hard) limit; -inf where a joint is outside its limit or the row is NaN
+    (unreachable). `state_margins` is the minimum of this and the clearance term.
+    """
+    out = np.full(q.shape[0], -np.inf)
+    ok = np.all(np.isfinite(q), axis=1)
+    if not ok.any():
+        return out
+    qq = q[ok]
+    d_joint = np.minimum(qq - robot.lower, robot.upper - qq).min(axis=1)
+    out[ok] = np.where(d_joint >= 0.0, (d_joint + joint_margin) / objective.joint_scale, -np.inf)
+    return out
+
+
 def state_margins(
     robot: Robot,
     collision: Any,
@@ -102,6 +128,8 @@ def state_margins(
 ) -> FloatArray:
     """Margin of joint vectors q (N, 7) (NaN rows: unreachable); -inf where infeasible.
 
+    The clearance is asked only for the rows within the joint limits (one batch query).
+
     Args:
         robot: the arm whose limits are the hard ones (URDF limits less joint_margin).
         collision: the collision model, or None (joint term only).
@@ -109,23 +137,16 @@ def state_margins(
         objective: the scales.
         joint_margin: as in `margin_values`.
     """
-    n = q.shape[0]
-    out = np.full(n, -np.inf)
-    ok = np.all(np.isfinite(q), axis=1)
-    if not ok.any():
+    out = joint_margins(robot, q, objective, joint_margin=joint_margin)
+    if collision is None:
         return out
-    idx = np.flatnonzero(ok)
-    qq = q[idx]
-    lo, hi = robot.lower, robot.upper
-    d_joint = np.minimum(qq - lo, hi - qq).min(axis=1)
-    inside = d_joint >= 0.0
-    val = (d_joint + joint_margin) / objective.joint_scale
-    if collision is not None:
-        cl = collision.clearance_q(qq)
-        inside &= np.asarray(cl.free, dtype=bool)
-        excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
-        val = np.minimum(val, excess / objective.clearance_scale)
-    out[idx] = np.where(inside, val, -np.inf)
+    idx = np.flatnonzero(np.isfinite(out))
+    if idx.size == 0:
+        return out
+    cl = collision.clearance_q(q[idx])
+    excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
+    val = np.minimum(out[idx], excess / objective.clearance_scale)
+    out[idx] = np.where(np.asarray(cl.free, dtype=bool), val, -np.inf)
     return out
 
 

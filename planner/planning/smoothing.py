@@ -16,6 +16,8 @@ __all__ = ["laplacian", "shortcut", "smooth_path", "unwrap_path"]
 logger = logging.getLogger(__name__)
 
 _SMOOTH_ITERS = 40  # projected Laplacian sweeps
+_CHUNK = 8  # sweeps between checks while they pass
+_MAX_CHECKS = 16  # exact checks of the smoothed curve (a tight corridor stops early)
 
 FloatArray = NDArray[np.float64]
 
@@ -52,8 +54,11 @@ def laplacian(
 
     The grid is the uniform s_resolution grid merged with the polyline's vertices, so the
     starting curve is the (valid) input itself. Each sweep moves every interior sample toward
-    the chord of its neighbours; moves that make an adjacent segment invalid or break the
-    dΨ/ds bound are undone, so every accepted iterate stays valid.
+    the chord of its neighbours. Sweeps run in chunks of _CHUNK with one exact check of the
+    chunk's result (far fewer checks than one per sweep); after a chunk that fails, one sweep
+    whose moves that make an adjacent segment invalid or break the dΨ/ds bound are undone
+    (only the segments with a moved end are re-checked), then chunks grow again. At most
+    _MAX_CHECKS checks are spent. Every accepted iterate is checked, so it stays valid.
     """
     n = max(2, math.ceil(1.0 / checker.s_res - 1e-9))
     uni = np.linspace(0.0, 1.0, n + 1)
@@ -63,25 +68,49 @@ def laplacian(
     if not checker.path_ok(grid, cur):
         return s, psi
     w = (grid[1:-1] - grid[:-2]) / (grid[2:] - grid[:-2])
-    for _ in range(_SMOOTH_ITERS):
-        target = cur[:-2] + w * (cur[2:] - cur[:-2])
-        cand = cur.copy()
-        cand[1:-1] = 0.5 * cur[1:-1] + 0.5 * target
+
+    def sweep(x: FloatArray) -> FloatArray:
+        target = x[:-2] + w * (x[2:] - x[:-2])
+        out = x.copy()
+        out[1:-1] = 0.5 * x[1:-1] + 0.5 * target
+        return out
+
+    done, chunk, checks = 0, _CHUNK, 0
+    while done < _SMOOTH_ITERS and checks < _MAX_CHECKS:
+        # `chunk` sweeps with one check of the result; where that fails, one sweep whose
+        # failing moves are undone, and chunks growing again from one sweep after it
+        k = min(chunk, _SMOOTH_ITERS - done)
+        trial = cur
+        for _ in range(k):
+            prev, trial = trial, sweep(trial)
+        step = float(np.max(np.abs(trial - prev)))
+        checks += 1
+        if checker.path_ok(grid, trial):
+            cur, done, chunk = trial, done + k, min(2 * chunk, _CHUNK)
+            if step < 1e-6:
+                break
+            continue
+        chunk = 1
+        cand = sweep(cur)
         moved = np.zeros(cur.size, dtype=bool)
         moved[1:-1] = np.abs(cand[1:-1] - cur[1:-1]) > 1e-12
-        if not moved.any():
-            break
-        while True:
+        passed = False
+        while moved.any() and checks < _MAX_CHECKS:
             trial = np.where(moved, cand, cur)
-            bad = ~checker.segments_ok(grid, trial)
-            if not bad.any():
+            # only segments with a moved end can have changed (the others were verified)
+            seg = np.flatnonzero(moved[:-1] | moved[1:])
+            checks += 1
+            ok = checker.pairs_ok(grid[seg], trial[seg], grid[seg + 1], trial[seg + 1])
+            if ok.all():
+                passed = True
                 break
-            undo = np.zeros(cur.size, dtype=bool)
-            undo[:-1] |= bad
-            undo[1:] |= bad
-            moved &= ~undo
+            bad = seg[~ok]
+            moved[bad] = False
+            moved[bad + 1] = False
+        if not passed:
+            break
         step = float(np.max(np.abs(trial - cur)))
-        cur = trial
+        cur, done = trial, done + 1
         if step < 1e-6:
             break
     return grid, cur

@@ -13,7 +13,7 @@ import pytest
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path
 from planner.errors import NoPlanError
-from planner.planning import corridor_search
+from planner.planning import candidate, corridor_search
 from planner.planning.follow import follow_path
 from planner.planning.search_types import SearchSettings
 from planner.robot.ik import GC
@@ -67,6 +67,7 @@ def test_time_limit_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
         raise NoPlanError("search: no path found", s=1.0, reason="no path found")
 
     monkeypatch.setattr(corridor_search, "search_corridor", no_path)
+    monkeypatch.setattr(candidate, "check_candidate", lambda *a, **k: None)  # no shortcut
     scene = load_scene(ROOT / "configs" / "scenes" / "paper_fig27.yaml")
     robot = robot_for_scene(scene)
     col = CollisionModel.from_scene(scene, robot)

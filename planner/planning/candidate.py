@@ -1,0 +1,254 @@
+"""The cheap candidate first: Ψ(s) of the margin objective with no feasibility map.
+
+`planner.planning.follow` tries this before it builds any map: the exact grid optimum of the
+margin over the whole (s, Ψ) grid of a configuration (`bottleneck.grid_bottleneck`, margins
+evaluated lazily), its grid path checked exactly state by state along every motion (the
+IK, the joint limits and coal, as the corridor search checks) with the margin at least
+HIGH x the optimum, then smoothed under the same threshold. No map means no certified sets
+and no connectivity sweep: when the candidate fails its check, the caller falls back to the
+maps, their connectivity analysis (which alone may refuse a path) and the corridor search.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.core.intervals import IntervalSet
+from planner.errors import NoPlanError, UnreachableError
+from planner.planning.objective import Objective, state_margins
+from planner.planning.paths import CartesianPath
+from planner.planning.search_types import PsiPath, SearchSettings
+from planner.robot.ik import GC
+from planner.robot.model import Robot
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "CANDIDATE_BUDGET",
+    "CandidateOutcome",
+    "MarginOracle",
+    "check_candidate",
+    "grid_candidate",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Clearance queries the map-free programme of one configuration may make before the
+#: candidate is given up for the maps (whose corridor programme reuses the margins found)...
+CANDIDATE_BUDGET = 10_000
+#: ... and after PROBE queries, when fewer than MIN_FEASIBLE of them were collision-free (a
+#: thin feasible region: paper_fig27 has none free among its first 2,000, the shelf 21 %, the
+#: other shipped scenes 34-87 %), the map, which rules out whole arcs at once, is cheaper.
+PROBE, MIN_FEASIBLE = 2000, 0.3
+
+
+class MarginOracle:
+    """Exact state test without a map: reachable, within the limits, collision-free with the
+    margin objective at least `threshold` (planner.planning.search_types.FeasibilityOracle).
+
+    Args:
+        robot: the arm with the hard limits (URDF limits less joint_margin).
+        collision: the collision model, or None.
+        path: the tool path.
+        gc: the configuration.
+        objective: the margin scales.
+        threshold: smallest accepted margin.
+        joint_margin: as in `planner.planning.objective.margin_values`.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        collision: Any,
+        path: CartesianPath,
+        gc: GC,
+        objective: Objective,
+        threshold: float,
+        joint_margin: float = 0.0,
+    ) -> None:
+        self.robot, self.collision, self.path, self.gc = robot, collision, path, gc
+        self.objective = objective
+        self.threshold = float(threshold)
+        self.joint_margin = float(joint_margin)
+
+    def margins(self, s: FloatArray, psi: FloatArray) -> FloatArray:
+        """Margins of states (s_i, Ψ_i) [rad]; -inf where infeasible."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        psi = np.atleast_1d(np.asarray(psi, dtype=float))
+        q = self.robot.ik_batch(self.path.pose(np.clip(s, 0.0, 1.0)), psi, self.gc,
+                                on_unreachable="nan")  # fmt: skip
+        return state_margins(
+            self.robot, self.collision, q, self.objective, joint_margin=self.joint_margin
+        )
+
+    def is_valid_batch(self, s: FloatArray, psi: FloatArray) -> NDArray[np.bool_]:
+        """Exact test of (N,) states: margin >= threshold."""
+        return np.asarray(self.margins(s, psi) >= self.threshold, dtype=bool)
+
+    def is_valid(self, s: float, psi: float) -> bool:
+        """Exact test of one state."""
+        return bool(self.is_valid_batch(np.array([s]), np.array([psi]))[0])
+
+    def _limits(self, s: float) -> list[tuple[float, float]]:
+        try:
+            return self.robot.joint_limit_intervals(self.path.pose(s), self.gc).intervals
+        except UnreachableError:
+            return IntervalSet.empty().intervals
+
+    def start_set(self) -> list[tuple[float, float]]:
+        """Joint-limit pieces at s = 0 (a superset of the valid start states)."""
+        return self._limits(0.0)
+
+    def goal_set(self) -> list[tuple[float, float]]:
+        """Joint-limit pieces at s = 1 (a superset of the valid goal states)."""
+        return self._limits(1.0)
+
+
+def check_candidate(
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    gc: GC,
+    settings: SearchSettings,
+    objective: Objective,
+    grid_s: FloatArray,
+    grid_psi: FloatArray,
+    optimum: float,
+    *,
+    start_psi: float | None = None,
+    joint_margin: float = 0.0,
+    high: float = 0.9,
+) -> PsiPath | None:
+    """The grid path (grid_s, grid_psi unwrapped) if it passes the exact check with margin >=
+    high x optimum (smoothed under that threshold), else None.
+
+    Args:
+        robot, collision, path, gc: as in `MarginOracle`.
+        settings: the search's resolutions and dΨ/ds bound, and whether to smooth.
+        objective: the margin scales.
+        grid_s, grid_psi: the candidate polyline (`Bottleneck.s`, `Bottleneck.psi`).
+        optimum: its grid value (> 0, else no candidate).
+        start_psi: Ψ at s = 0 [rad] (the polyline is moved onto it) or None.
+        joint_margin: as in `MarginOracle`.
+        high: the fraction of the optimum the path must keep.
+    """
+    from planner.planning.corridor_search import seeded_path
+
+    if not (math.isfinite(optimum) and optimum > 0.0) or grid_psi.size < 2:
+        return None
+    oracle = MarginOracle(robot, collision, path, gc, objective, high * optimum, joint_margin)
+    got = seeded_path(oracle, settings, grid_s, grid_psi, start_psi, "grid candidate")
+    if got is None:
+        log.info("grid candidate of gc %s fails the exact check; mapping", tuple(gc))
+    return got
+
+
+@dataclass(frozen=True, eq=False)
+class CandidateOutcome:
+    """What `grid_candidate` did.
+
+    Attributes:
+        found: (gc, Ψ(s), s (N,), q (N, 7)) of the candidate that passed, or None.
+        dps: {gc: Bottleneck} the map-free grid optimum of every configuration evaluated
+            (incomplete ones: an upper bound, and the margins evaluated so far).
+        tried: {gc: outcome} for the configurations considered (when found).
+        dp_time: seconds in the grid programmes; check_time: seconds checking the candidate.
+    """
+
+    found: tuple[GC, PsiPath, FloatArray, FloatArray] | None
+    dps: dict[GC, Any]
+    tried: dict[GC, str]
+    dp_time: float
+    check_time: float
+
+
+def grid_candidate(
+    map_robot: Robot,
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    settings: SearchSettings,
+    objective: Objective,
+    order: list[GC],
+    estimates: dict[GC, float],
+    *,
+    start_psi: float | None = None,
+    joint_margin: float = 0.0,
+    budget: int | None = None,
+) -> CandidateOutcome:
+    """The map-free grid optimum of the configurations in `order` (those with an estimate,
+    stopping at the first whose coarse estimate does not beat the best optimum found), and the
+    best one's grid path checked exactly (`check_candidate`) and turned into a joint path.
+
+    Args:
+        map_robot: the arm with the hard limits (URDF limits less joint_margin).
+        robot: the arm (URDF limits), for the joint path.
+        collision: the collision model.
+        path: the tool path.
+        settings: the search settings.
+        objective: the margin scales.
+        order: configurations, best estimate first.
+        estimates: {gc: coarse estimate} (`bottleneck.estimate_bottleneck`).
+        start_psi: Ψ at s = 0 [rad] or None.
+        joint_margin: as in `MarginOracle`.
+        budget: clearance queries allowed per configuration (default CANDIDATE_BUDGET). A
+            configuration that needs more is left incomplete with an upper bound of its
+            optimum; if that bound beats the best complete optimum, there is no candidate
+            (the maps decide) and the values found so far are returned for reuse.
+    """
+    from planner.planning.bottleneck import grid_bottleneck
+    from planner.planning.joint_path import joint_path
+
+    budget = CANDIDATE_BUDGET if budget is None else budget
+    t0 = time.perf_counter()
+    dps: dict[GC, Any] = {}
+    best = -math.inf
+    for g in order:
+        if g in estimates and (not dps or estimates[g] > best):
+            dps[g] = grid_bottleneck(
+                map_robot, collision, path, g, objective, settings.max_dpsi_ds,
+                start_psi=start_psi, joint_margin=joint_margin, max_evaluations=budget,
+                probe=PROBE, min_feasible=MIN_FEASIBLE,
+            )  # fmt: skip
+            if dps[g].complete:
+                best = max(best, dps[g].value)
+    dp_time = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    done = [h for h in dps if dps[h].complete]
+    if not done or any(not d.complete and d.value > best for d in dps.values()):
+        # a configuration that might do better needs more than the budget: map instead
+        return CandidateOutcome(None, dps, {}, dp_time, 0.0)
+    g = max(done, key=lambda h: dps[h].value)
+    d = dps[g]
+    found = None
+    psi_path = check_candidate(
+        map_robot, collision, path, g, settings, objective, d.s, d.psi, d.value,
+        start_psi=start_psi, joint_margin=joint_margin,
+    )  # fmt: skip
+    if psi_path is not None:
+        try:
+            s_dense, q_dense = joint_path(robot, path, g, psi_path)
+            found = (g, psi_path, s_dense, q_dense)
+        except NoPlanError as exc:
+            log.info("grid candidate of gc %s: joint path failed: %s", tuple(g), exc)
+    tried: dict[GC, str] = {}
+    if found is not None:
+        for h in order:
+            if h == g:
+                tried[h] = "planned (grid candidate, no feasibility map needed)"
+            elif h in dps:
+                tried[h] = f"not mapped: the grid candidate of gc {tuple(g)} passed"
+            else:
+                est = estimates.get(h, -math.inf)
+                tried[h] = (
+                    f"not mapped: its coarse margin estimate {est:.3f} does not exceed the "
+                    f"optimum {d.value:.3f} found"
+                )
+    return CandidateOutcome(found, dps, tried, dp_time, time.perf_counter() - t0)
