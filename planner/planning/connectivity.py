@@ -247,12 +247,33 @@ def _last_alive(sets: list[IntervalSet]) -> int:
     return alive[-1] if alive else -1
 
 
-def _first_jump(sets: list[IntervalSet], s: FloatArray, max_dpsi_ds: float, backward: bool) -> int:
+def _first_jump(
+    sets: list[IntervalSet],
+    s: FloatArray,
+    max_dpsi_ds: float,
+    backward: bool,
+    clean: float | None = None,
+) -> int:
     """First step k -> k+1 (in sweep order) where the swept set gains an arc more than JUMP_TOL
     away from the previous set while the step's growth exceeds JUMP_TOL: the growth may have
-    jumped a gap, so refine there (gaps narrower than JUMP_TOL may still be jumped)."""
+    jumped a gap, so refine there (gaps narrower than JUMP_TOL may still be jumped). Returns
+    the lower index of the step, or -1.
+
+    Args:
+        clean: the steps already found jump-free and unchanged since: those with both ends at
+            s <= clean (forward) or s >= clean (backward) are skipped.
+    """
     m = len(sets)
-    steps = range(m - 1, 0, -1) if backward else range(m - 1)
+    if backward:
+        top = m - 1
+        if clean is not None and math.isfinite(clean):
+            top = min(m - 1, int(np.searchsorted(s, clean, side="left")))
+        steps: range = range(top, 0, -1)
+    else:
+        first = 0
+        if clean is not None and math.isfinite(clean):
+            first = max(0, int(np.searchsorted(s, clean, side="right")) - 1)
+        steps = range(first, m - 1)
     for k in steps:
         k2 = k - 1 if backward else k + 1
         a, b = sets[k], sets[k2]
@@ -264,6 +285,47 @@ def _first_jump(sets: list[IntervalSet], s: FloatArray, max_dpsi_ds: float, back
             ) > JUMP_TOL:
                 return min(k, k2)
     return -1
+
+
+def _resweep(
+    feasible: tuple[IntervalSet, ...],
+    s: FloatArray,
+    max_dpsi_ds: float,
+    tol: float,
+    old: list[IntervalSet],
+    p: int,
+    *,
+    backward: bool,
+) -> list[IntervalSet]:
+    """`sweep` after slice p was inserted, from the sweep without it (`old`): the sets on the
+    side before p are unchanged, and past p the recurrence is redone only until it meets the
+    old set again (from there on it is the same)."""
+    m = len(feasible)
+    if backward:
+        new = [IntervalSet.empty()] * m
+        new[p + 1 :] = old[p:]
+        cur = new[p + 1]
+        for k in range(p, -1, -1):
+            if cur.is_empty:
+                break
+            cur = cur.grow(max_dpsi_ds * float(s[k + 1] - s[k]) + tol) & feasible[k]
+            new[k] = cur
+            if k < p and cur == old[k]:
+                new[:k] = old[:k]
+                break
+        return new
+    new = [IntervalSet.empty()] * m
+    new[:p] = old[:p]
+    cur = new[p - 1]
+    for k in range(p, m):
+        if cur.is_empty:
+            break
+        cur = cur.grow(max_dpsi_ds * float(s[k] - s[k - 1]) + tol) & feasible[k]
+        new[k] = cur
+        if k > p and cur == old[k - 1]:
+            new[k + 1 :] = old[k:]
+            break
+    return new
 
 
 def _first_alive(sets: list[IntervalSet]) -> int:
@@ -292,34 +354,60 @@ def analyse_connectivity(
         (the analysis, the map with the refinement slices added).
     """
     added = 0
+    fwd: list[IntervalSet] = []
+    bwd: list[IntervalSet] | None = None
+    ins: int | None = None  # index of the slice added last (None: sweep from scratch)
+    clean_f, clean_b = -math.inf, math.inf  # jump-free parts of the sweeps (s <= / s >= this)
+
+    def refine(at: float) -> None:
+        nonlocal fmap, added, ins, clean_f, clean_b
+        new = fmap.with_slices([at])
+        added += 1
+        if new is fmap:  # pragma: no cover - a gap below float resolution
+            ins = None
+            return
+        fmap = new
+        ins = int(np.searchsorted(fmap.s, at))
+        clean_f = min(clean_f, float(fmap.s[ins - 1]))
+        clean_b = max(clean_b, float(fmap.s[ins + 1]))
+
     while True:
         s = fmap.s
-        f0 = fmap.feasible[0]
-        if start_psi is None:
-            init = f0
+        if ins is None or not fwd:
+            f0 = fmap.feasible[0]
+            init = (
+                f0 if start_psi is None else f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
+            )
+            fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
+            bwd = None
         else:
-            init = f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
-        fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
+            fwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, fwd, ins, backward=False)
+            if bwd is not None:
+                bwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, bwd, ins, backward=True)
+        ins = None
         k = _last_alive(fwd)
         if 0 <= k < s.size - 1 and s[k + 1] - s[k] > s_tol and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[k] + s[k + 1])])
-            added += 1
+            refine(0.5 * (s[k] + s[k + 1]))
             continue
-        j = _first_jump(fwd, s, max_dpsi_ds, backward=False)
-        if j >= 0 and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
-            added += 1
+        j = _first_jump(fwd, s, max_dpsi_ds, backward=False, clean=clean_f)
+        if j < 0:
+            clean_f = float(s[-1])
+        elif added < _MAX_REFINE:
+            clean_f = float(s[j])
+            refine(0.5 * (s[j] + s[j + 1]))
             continue
-        bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
+        if bwd is None:
+            bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
         k0 = _first_alive(bwd)
         if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])])
-            added += 1
+            refine(0.5 * (s[k0 - 1] + s[k0]))
             continue
-        j = _first_jump(bwd, s, max_dpsi_ds, backward=True)
-        if j >= 0 and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
-            added += 1
+        j = _first_jump(bwd, s, max_dpsi_ds, backward=True, clean=clean_b)
+        if j < 0:
+            clean_b = float(s[0])
+        elif added < _MAX_REFINE:
+            clean_b = float(s[j + 1])
+            refine(0.5 * (s[j] + s[j + 1]))
             continue
         break
     joined = not fwd[-1].is_empty
