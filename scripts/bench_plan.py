@@ -6,8 +6,10 @@ Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--
 For every scene with a path task, the robot and collision model are built once (not timed), then
 the plan is run once per seed; the table reports medians (and p95 of the total) of the stage times
 that make up `planning_time_s` (feasibility map + search + toppra; imports, the final step-by-step
-check, plotting and file output excluded), the success count, and the margin objective: the
-plan's value and the exact grid optimum (median over seeds). With ``--start``, a second table
+check, plotting and file output excluded), the success count, the margin objective: the
+plan's value and the exact grid optimum (median over seeds), and the load-independent cost: the
+joint vectors whose clearance was asked and the certified Ψ scans (map slices), with what
+produced Ψ(s) (``grid candidate``: no map was built). With ``--start``, a second table
 plans the same scenes from a start configuration (a free motion to the path first) and the
 scenes whose task has a start of its own (segments).
 
@@ -36,8 +38,33 @@ from planner.sets.collision import CollisionModel
 DRAKE = Path(__file__).resolve().parents[1] / "tests" / "data" / "drake_iiwa14.urdf"
 
 
+#: Expensive queries of the current plan (`_counting`): joint vectors whose clearance was
+#: asked, and certified Ψ scans (one per feasibility-map slice).
+COUNTS = {"clearance": 0, "scans": 0}
+
+
+def _counting() -> None:
+    """Count the collision model's expensive queries (load-independent cost, next to times)."""
+    if getattr(CollisionModel, "_bench_counting", False):
+        return
+    clearance_q, collision_free = CollisionModel.clearance_q, CollisionModel.collision_free
+
+    def cq(self: CollisionModel, q: object) -> object:
+        COUNTS["clearance"] += int(np.asarray(q).reshape(-1, 7).shape[0])
+        return clearance_q(self, q)  # type: ignore[arg-type]
+
+    def cf(self: CollisionModel, *a: object, **k: object) -> object:
+        COUNTS["scans"] += 1
+        return collision_free(self, *a, **k)  # type: ignore[arg-type]
+
+    CollisionModel.clearance_q = cq  # type: ignore[method-assign,assignment]
+    CollisionModel.collision_free = cf  # type: ignore[method-assign,assignment]
+    CollisionModel._bench_counting = True  # type: ignore[attr-defined]
+
+
 def bench_scene(name: str, seeds: int) -> dict[str, object]:
-    """Plan one scene with seeds 0..seeds-1 and collect stage times."""
+    """Plan one scene with seeds 0..seeds-1 and collect stage times and query counts."""
+    _counting()
     scene = load_scene(packaged_scene_path(name))
     robot = robot_for_scene(scene)
     collision = CollisionModel.from_scene(scene, robot)
@@ -45,6 +72,7 @@ def bench_scene(name: str, seeds: int) -> dict[str, object]:
     failures: list[str] = []
     for seed in range(seeds):
         t0 = time.perf_counter()
+        COUNTS.update(clearance=0, scans=0)
         try:
             res = plan_scene(scene, robot=robot, collision=collision, seed=seed)
         except PlannerError as exc:
@@ -54,7 +82,9 @@ def bench_scene(name: str, seeds: int) -> dict[str, object]:
         rows.append({**res.stage_times, "total": res.planning_time_s, "wall": wall,
                      "duration": res.trajectory.duration, "gc": list(res.gc),
                      "value": res.objective.get("value"),
-                     "optimum": res.objective.get("optimum")})  # fmt: skip
+                     "optimum": res.objective.get("optimum"),
+                     "clearance": COUNTS["clearance"], "scans": COUNTS["scans"],
+                     "psi_planner": res.psi_path.planner_name if res.psi_path else ""})  # fmt: skip
     out: dict[str, object] = {"scene": name, "seeds": seeds, "success": len(rows),
                               "failures": failures}  # fmt: skip
     for key in (
@@ -67,12 +97,15 @@ def bench_scene(name: str, seeds: int) -> dict[str, object]:
         "duration",
         "value",
         "optimum",
+        "clearance",
+        "scans",
     ):
         vals = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
         out[key] = float(np.median(vals)) if vals.size else float("nan")
         if key == "total":
             out["total_p95"] = float(np.percentile(vals, 95)) if vals.size else float("nan")
     out["gcs"] = sorted({tuple(r["gc"]) for r in rows})  # type: ignore[arg-type]
+    out["psi_planners"] = sorted({str(r["psi_planner"]) for r in rows})
     return out
 
 
@@ -241,14 +274,16 @@ def main() -> None:
     print_machine(machine_info())
     results = []
     print("\n| scene | success | map [s] | search [s] | toppra [s] | total [s] (median) | "
-          "total p95 [s] | trajectory [s] | GC used | objective value | optimum |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "total p95 [s] | trajectory [s] | GC used | objective value | optimum | "
+          "clearance queries | Ψ scans | Ψ(s) from |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
         r = bench_scene(name, args.seeds)
         results.append(r)
         print(f"| {name} | {r['success']}/{r['seeds']} | {r['map']:.3f} | {r['search']:.3f} | "
               f"{r['timing']:.3f} | {r['total']:.3f} | {r['total_p95']:.3f} | "
-              f"{r['duration']:.2f} | {r['gcs']} | {r['value']:.3f} | {r['optimum']:.3f} |",
+              f"{r['duration']:.2f} | {r['gcs']} | {r['value']:.3f} | {r['optimum']:.3f} | "
+              f"{r['clearance']:.0f} | {r['scans']:.0f} | {', '.join(r['psi_planners'])} |",
               flush=True)  # fmt: skip
         for f in r["failures"]:  # type: ignore[attr-defined]
             print(f"  - {name}: {f}")

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from planner.errors import InternalError
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
-from planner.planning.lazy_dp import LazyResult, dp_solve, lazy_bottleneck
+from planner.planning.lazy_dp import LazyProgramme, LazyResult, dp_solve
 from planner.planning.objective import Objective, joint_margins, state_margins
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
@@ -35,6 +35,7 @@ log = logging.getLogger(__name__)
 
 __all__ = [
     "Bottleneck",
+    "GridProgramme",
     "bottleneck_dp",
     "estimate_bottleneck",
     "grid_bottleneck",
@@ -94,6 +95,50 @@ def _grid(ds: float, dpsi: float, max_dpsi_ds: float) -> tuple[FloatArray, Float
     return s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
 
 
+def _programme(
+    robot: Robot,
+    collision: object,
+    path: CartesianPath,
+    gc: GC,
+    objective: Objective,
+    s: FloatArray,
+    grid: FloatArray,
+    w: int,
+    eligible: NDArray[np.bool_],
+    start_psi: float | None,
+    joint_margin: float,
+    prior: FloatArray | None = None,
+) -> LazyProgramme:
+    """The lazy programme over the eligible states of an (s, Ψ) grid (planner.planning.lazy_dp):
+    one batch IK of the eligible states, their joint term as the upper bound, the clearance
+    asked only where the programme needs it; `prior` (K, N): margins known already (nan where
+    not), reused at eligible states."""
+    k_n, n = eligible.shape
+    rows, cells = np.nonzero(eligible)
+    q = np.full((k_n * n, 7), np.nan)
+    flat = rows * n + cells
+    if flat.size:
+        poses = path.pose(s)
+        q[flat] = robot.ik_batch(poses[rows], grid[cells], gc, on_unreachable="nan")
+    upper = np.full(k_n * n, -np.inf)
+    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
+    upper = upper.reshape(k_n, n)
+    start = -1
+    if start_psi is not None:
+        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+    if collision is None:  # the joint term is the margin: every value is known
+        return LazyProgramme(upper, _never, w, start=start, known=np.ones((k_n, n), dtype=bool))
+    known = None
+    if prior is not None:
+        known = eligible & ~np.isnan(prior)
+        upper[known] = prior[known]
+
+    def exact(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:
+        return state_margins(robot, collision, q[r * n + c], objective, joint_margin=joint_margin)
+
+    return LazyProgramme(upper, exact, w, start=start, known=known)
+
+
 def _lazy_grid(
     robot: Robot,
     collision: object,
@@ -111,43 +156,55 @@ def _lazy_grid(
     probe: int = 0,
     min_feasible: float = 0.0,
 ) -> tuple[LazyResult, NDArray[np.float64]]:
-    """The lazy programme over the eligible states of an (s, Ψ) grid (planner.planning.lazy_dp):
-    one batch IK of the eligible states, their joint term as the upper bound, the clearance
-    asked only where the programme needs it; `prior` (K, N): margins known already (nan where
-    not), reused at eligible states. Returns (result, values (K, N) for the plot: margins
-    where evaluated, -inf where infeasible or not eligible, nan where not evaluated)."""
-    k_n, n = eligible.shape
-    rows, cells = np.nonzero(eligible)
-    q = np.full((k_n * n, 7), np.nan)
-    flat = rows * n + cells
-    if flat.size:
-        poses = path.pose(s)
-        q[flat] = robot.ik_batch(poses[rows], grid[cells], gc, on_unreachable="nan")
-    upper = np.full(k_n * n, -np.inf)
-    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
-    upper = upper.reshape(k_n, n)
-    start = -1
-    if start_psi is not None:
-        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
-    if collision is None:  # the joint term is the margin: every value is known
-        known = np.ones((k_n, n), dtype=bool)
-        res = lazy_bottleneck(upper, _never, w, start=start, known=known)
-    else:
-        known = None
-        if prior is not None:
-            known = eligible & ~np.isnan(prior)
-            upper[known] = prior[known]
-
-        def exact(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:
-            return state_margins(
-                robot, collision, q[r * n + c], objective, joint_margin=joint_margin
-            )
-
-        res = lazy_bottleneck(
-            upper, exact, w, start=start, known=known, max_evaluations=max_evaluations,
-            probe=probe, min_feasible=min_feasible,
-        )  # fmt: skip
+    """`_programme` run to the end (or to the budget). Returns (result, values (K, N) for the
+    plot: margins where evaluated, -inf where infeasible or not eligible, nan where not
+    evaluated)."""
+    prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
+                      joint_margin, prior)  # fmt: skip
+    while not prog.complete:
+        if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
+            break
+        if prog.give_up(probe, min_feasible):
+            break
+        prog.step()
+    res = prog.result()
     return res, res.values
+
+
+class GridProgramme:
+    """The map-free lazy programme of one configuration, advanced a round at a time (so that
+    several configurations can be advanced best first, `planner.planning.candidate`).
+
+    Attributes:
+        gc: the configuration.
+        prog: the lazy programme (`prog.value`: an upper bound of the optimum, exact once
+            `prog.complete`).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        collision: object,
+        path: CartesianPath,
+        gc: GC,
+        objective: Objective,
+        max_dpsi_ds: float,
+        *,
+        ds: float = 0.01,
+        dpsi: float = math.radians(1.0),
+        start_psi: float | None = None,
+        joint_margin: float = 0.0,
+    ) -> None:
+        self.gc = gc
+        self.s, self.grid, self.cell, w = _grid(ds, dpsi, max_dpsi_ds)
+        eligible = np.ones((self.s.size, self.grid.size), dtype=bool)
+        self.prog = _programme(robot, collision, path, gc, objective, self.s, self.grid, w,
+                               eligible, start_psi, joint_margin)  # fmt: skip
+
+    def bottleneck(self) -> Bottleneck:
+        """The result so far (`Bottleneck.complete` False while the programme is not)."""
+        res = self.prog.result()
+        return _result(self.gc, res, self.s, self.grid, self.cell, res.values)
 
 
 def _never(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:  # pragma: no cover

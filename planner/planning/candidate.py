@@ -40,9 +40,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: Clearance queries the map-free programme of one configuration may make before the
-#: candidate is given up for the maps (whose corridor programme reuses the margins found)...
-CANDIDATE_BUDGET = 10_000
+#: Clearance queries the map-free programmes may make in all before the candidate is given up
+#: for the maps (whose corridor programmes reuse the margins found)...
+CANDIDATE_BUDGET = 20_000
 #: ... and after PROBE queries, when fewer than MIN_FEASIBLE of them were collision-free (a
 #: thin feasible region: paper_fig27 has none free among its first 2,000, the shelf 21 %, the
 #: other shipped scenes 34-87 %), the map, which rules out whole arcs at once, is cheaper.
@@ -183,9 +183,16 @@ def grid_candidate(
     joint_margin: float = 0.0,
     budget: int | None = None,
 ) -> CandidateOutcome:
-    """The map-free grid optimum of the configurations in `order` (those with an estimate,
-    stopping at the first whose coarse estimate does not beat the best optimum found), and the
-    best one's grid path checked exactly (`check_candidate`) and turned into a joint path.
+    """The best configuration's map-free grid optimum and its grid path, checked exactly.
+
+    The configurations are taken in `order` (best coarse estimate first) as the map flow
+    takes them: each one's lazy programme (`bottleneck.GridProgramme`) runs until it is
+    complete or its bound drops to the best optimum found (it cannot win: no more clearance
+    is asked for it), and a configuration whose estimate does not beat that optimum is not
+    run. The winner's grid path is checked exactly (`check_candidate`) and turned into a
+    joint path. The programmes stop early (no candidate; the maps decide) when the states
+    asked exceed `budget`, or when a programme has had PROBE states asked and fewer than
+    MIN_FEASIBLE of them were collision-free.
 
     Args:
         map_robot: the arm with the hard limits (URDF limits less joint_margin).
@@ -198,34 +205,52 @@ def grid_candidate(
         estimates: {gc: coarse estimate} (`bottleneck.estimate_bottleneck`).
         start_psi: Ψ at s = 0 [rad] or None.
         joint_margin: as in `MarginOracle`.
-        budget: clearance queries allowed per configuration (default CANDIDATE_BUDGET). A
-            configuration that needs more is left incomplete with an upper bound of its
-            optimum; if that bound beats the best complete optimum, there is no candidate
-            (the maps decide) and the values found so far are returned for reuse.
+        budget: clearance queries allowed in all (default CANDIDATE_BUDGET).
+
+    Returns:
+        The outcome; its `dps` hold the Bottleneck of every configuration run (an upper bound
+        of its optimum, exact where complete, and the margins asked so far, for reuse by the
+        maps).
     """
-    from planner.planning.bottleneck import grid_bottleneck
+    from planner.planning.bottleneck import GridProgramme
     from planner.planning.joint_path import joint_path
 
     budget = CANDIDATE_BUDGET if budget is None else budget
     t0 = time.perf_counter()
-    dps: dict[GC, Any] = {}
+    progs: dict[GC, Any] = {}
+    winner: GC | None = None
     best = -math.inf
+    spent = 0
+    stopped = False
     for g in order:
-        if g in estimates and (not dps or estimates[g] > best):
-            dps[g] = grid_bottleneck(
-                map_robot, collision, path, g, objective, settings.max_dpsi_ds,
-                start_psi=start_psi, joint_margin=joint_margin, max_evaluations=budget,
-                probe=PROBE, min_feasible=MIN_FEASIBLE,
-            )  # fmt: skip
-            if dps[g].complete:
-                best = max(best, dps[g].value)
+        if g not in estimates or (winner is not None and estimates[g] <= best):
+            continue
+        gp = GridProgramme(map_robot, collision, path, g, objective, settings.max_dpsi_ds,
+                           start_psi=start_psi, joint_margin=joint_margin)  # fmt: skip
+        progs[g] = p = gp.prog
+        while not p.complete and p.value > best:
+            if p.give_up(PROBE, MIN_FEASIBLE) or spent + p.pending() > budget:
+                log.info(
+                    "grid candidate: left to the maps after %d clearance queries (gc %s: %d "
+                    "asked, %d feasible, bound %.3f)", spent, tuple(g), p.n_evaluated,
+                    p.n_feasible, p.value,
+                )  # fmt: skip
+                stopped = True
+                break
+            before = p.n_evaluated
+            p.step()
+            spent += p.n_evaluated - before
+        progs[g] = gp
+        if stopped:
+            break
+        if p.complete and p.value > best:
+            winner, best = g, p.value
+    dps = {h: gp.bottleneck() for h, gp in progs.items()}
     dp_time = time.perf_counter() - t0
     t0 = time.perf_counter()
-    done = [h for h in dps if dps[h].complete]
-    if not done or any(not d.complete and d.value > best for d in dps.values()):
-        # a configuration that might do better needs more than the budget: map instead
+    if winner is None or stopped:
         return CandidateOutcome(None, dps, {}, dp_time, 0.0)
-    g = max(done, key=lambda h: dps[h].value)
+    g = winner
     d = dps[g]
     found = None
     psi_path = check_candidate(
@@ -244,11 +269,13 @@ def grid_candidate(
             if h == g:
                 tried[h] = "planned (grid candidate, no feasibility map needed)"
             elif h in dps:
-                tried[h] = f"not mapped: the grid candidate of gc {tuple(g)} passed"
-            else:
-                est = estimates.get(h, -math.inf)
                 tried[h] = (
-                    f"not mapped: its coarse margin estimate {est:.3f} does not exceed the "
-                    f"optimum {d.value:.3f} found"
+                    f"not mapped: its grid bound {dps[h].value:.3f} does not exceed the "
+                    f"optimum {d.value:.3f} of gc {tuple(g)}"
+                )
+            else:
+                tried[h] = (
+                    f"not mapped: its coarse margin estimate {estimates.get(h, -math.inf):.3f} "
+                    f"does not exceed the optimum {d.value:.3f} found"
                 )
     return CandidateOutcome(found, dps, tried, dp_time, time.perf_counter() - t0)

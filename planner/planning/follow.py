@@ -48,8 +48,9 @@ class PathFollow:
     Attributes:
         gc: the configuration that worked.
         psi_path: Ψ(s) found by the search (planner.planning.search_types.PsiPath).
-        fmap: the feasibility map of that configuration.
-        maps: maps built for every configuration tried.
+        fmap: the feasibility map of that configuration; for a plan from the grid candidate
+            (no map needed) its joint-limit map (collision None), the plot's background.
+        maps: maps built for every configuration tried (empty for the grid candidate).
         tried: {gc: outcome} for each configuration considered.
         s: (N,) path parameters of the joint path, 0 to 1.
         q: (N, 7) joint path [rad] from the exact IK along Ψ(s).
@@ -142,7 +143,11 @@ def follow_path(
 ) -> PathFollow:
     """Find a configuration and Ψ(s) that follow the path, and the joint path q(s).
 
-    Configurations are screened on the joint limits alone, then each one's feasibility map is
+    Configurations are screened on the joint limits alone. With the margin objective and a
+    collision model the cheap candidate comes first (planner.planning.candidate): each
+    configuration's exact grid optimum over the whole (s, Ψ) grid, margins evaluated lazily, no
+    map; the best one's grid path, checked exactly along every motion, is the plan when it
+    passes. Otherwise (and for the length objective) each one's feasibility map is
     built and swept (planner.planning.connectivity): if no configuration's feasible region joins
     s = 0 to s = 1 under the dΨ/ds bound, the path is refused at once (BlockedPathError, which
     says where the band closes, what closes it and where the next band opens). OMPL runs only in
@@ -198,35 +203,27 @@ def follow_path(
     dps: dict[GC, Bottleneck] = {}
     dp_time = 0.0
     bounds: dict[GC, float] = {}
-    if margin and collision is not None:
-        # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
-        # map), then map them in that order and stop at the first whose estimate does not beat
-        # the best exact optimum found: the exact grid optimum decides among those mapped.
-        t_dp = time.perf_counter()
-        for g in order:
-            if not np.isfinite(screen[g][0]):
-                bounds[g] = estimate_bottleneck(
-                    map_robot,
-                    collision,
-                    path,
-                    g,
-                    objective,
-                    settings.max_dpsi_ds,
-                    start_psi=start_psi,
-                    joint_margin=joint_margin,
-                )
-        dp_time += time.perf_counter() - t_dp
-        todo = sorted(bounds, key=lambda g: -bounds[g])
-        todo += [g for g in order if g not in bounds]
-    else:
-        todo = list(order)
+    todo = list(order)
     deadline = time.perf_counter() + float(settings.time_limit)
     search_time = 0.0
     cand = None
     if margin and collision is not None:
-        # The cheap candidate first (planner.planning.candidate): no map unless it fails.
+        # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
+        # map), then try the cheap candidate first (planner.planning.candidate): the map-free
+        # lazy programmes in that order, and the winner's grid path checked exactly. Maps only
+        # when that fails: in the bounds' order, skipping those whose bound cannot win.
+        t_dp = time.perf_counter()
+        full = [g for g in order if not np.isfinite(screen[g][0])]
+        est: dict[GC, float] = {g: math.inf for g in full}  # one configuration: no ranking
+        for g in full if len(full) > 1 else ():
+            est[g] = estimate_bottleneck(
+                map_robot, collision, path, g, objective, settings.max_dpsi_ds,
+                start_psi=start_psi, joint_margin=joint_margin,
+            )  # fmt: skip
+        dp_time += time.perf_counter() - t_dp
+        ranked = sorted(est, key=lambda g: -est[g])
         cand = grid_candidate(
-            map_robot, robot, collision, path, settings, objective, todo, bounds,
+            map_robot, robot, collision, path, settings, objective, ranked, est,
             start_psi=start_psi, joint_margin=joint_margin,
         )  # fmt: skip
         dp_time += cand.dp_time
@@ -244,9 +241,12 @@ def follow_path(
                              "limits_map": time.perf_counter() - t_lim},
                 objective=objective,
                 objective_value=_value(map_robot, collision, q_dense, objective, joint_margin),
-                objective_optimum=max(x.value for x in cand.dps.values()),
+                objective_optimum=d.value,
                 margin_grid=(d.s, d.grid_psi, d.values),
             )  # fmt: skip
+        # the programmes' bounds where they ran (exact upper bounds), else the estimates
+        bounds = {g: cand.dps[g].value if g in cand.dps else est[g] for g in est}
+        todo = sorted(bounds, key=lambda g: -bounds[g]) + [g for g in order if g not in bounds]
 
     def attempt(g: GC) -> tuple[PsiPath, FloatArray, FloatArray] | None:
         """Search configuration g's corridor; (Ψ(s), s, q(s)) or None (reason in `tried`)."""
@@ -289,7 +289,7 @@ def follow_path(
     for g in todo:
         if g in bounds and bounds[g] <= best:
             tried[g] = (
-                f"not mapped: its coarse margin estimate {bounds[g]:.3f} does not exceed the "
+                f"not mapped: its bound {bounds[g]:.3f} does not exceed the "
                 f"optimum {best:.3f} found"
             )
             continue

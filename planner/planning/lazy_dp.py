@@ -31,7 +31,7 @@ from planner.errors import InternalError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["LazyResult", "dp_solve", "lazy_bottleneck"]
+__all__ = ["LazyProgramme", "LazyResult", "dp_solve", "lazy_bottleneck"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -143,6 +143,104 @@ class LazyResult:
     complete: bool = True
 
 
+class LazyProgramme:
+    """The lazy programme of one grid, one round at a time (module docstring).
+
+    After construction and after each `step`, `value` is the optimum of the programme with
+    every unknown state at its upper bound: an upper bound of the exact optimum, equal to it
+    once `complete`. Several programmes (one per configuration) can so be advanced best
+    first: the one with the highest bound, until the highest is complete.
+
+    Args:
+        upper: (K, N) upper bounds of the state values (-inf: known infeasible; where `known`
+            is set, the exact value itself).
+        exact: exact values of the states (rows (M,), cells (M,)); must not exceed `upper`.
+        w: cells one row step may move.
+        start: the only allowed start cell in row 0, or -1.
+        known: (K, N) states whose `upper` is already exact (default: those at -inf).
+    """
+
+    def __init__(
+        self,
+        upper: FloatArray,
+        exact: Callable[[IntArray, IntArray], FloatArray],
+        w: int,
+        *,
+        start: int = -1,
+        known: BoolArray | None = None,
+    ) -> None:
+        self.vals = np.array(upper, dtype=np.float64)
+        self.done = np.isneginf(self.vals)
+        if known is not None:
+            self.done |= np.asarray(known, dtype=bool)
+        self.exact, self.w, self.start = exact, int(w), int(start)
+        self.n_evaluated = self.n_feasible = 0
+        self.rounds = 0
+        self._wide = -1  # the row where the last path was cut (a newly met low state)
+        self._solve()
+
+    def _solve(self) -> None:
+        self.rounds += 1
+        self.value, self.cells = dp_solve(self.vals, self.w, self.start)
+        rows = np.arange(self.vals.shape[0])
+        self.complete = self.cells.size == 0 or bool(self.done[rows, self.cells].all())
+
+    def pending(self) -> int:
+        """States the next `step` would evaluate."""
+        return int(self._pick().sum()) if not self.complete else 0
+
+    def _pick(self) -> BoolArray:
+        # the path's unknown states, and the unknown row neighbours (within w) of the state
+        # that cut the previous round's path: obstacles are contiguous, so a wall found at
+        # one state is evaluated along its row in one batch, not one path per state
+        k_n, n = self.vals.shape
+        rows = np.arange(k_n)
+        pick = np.zeros((k_n, n), dtype=bool)
+        pick[rows, self.cells] = True
+        if self._wide >= 0:
+            k = self._wide
+            pick[k, (self.cells[k] + np.arange(-self.w, self.w + 1)) % n] = True
+        return pick & ~self.done
+
+    def step(self) -> None:
+        """Evaluate the states the current path needs and solve again.
+
+        Raises:
+            InternalError: `exact` returned values above the bound (the bound is wrong).
+        """
+        if self.complete:
+            return
+        pick = self._pick()
+        r, c = np.nonzero(pick)
+        got = np.asarray(self.exact(r, c), dtype=np.float64)
+        if np.any(got > self.vals[r, c] + 1e-12):
+            raise InternalError("lazy_bottleneck: an exact value exceeds its upper bound")
+        self.vals[r, c] = got
+        self.done[r, c] = True
+        self.n_evaluated += r.size
+        self.n_feasible += int(np.count_nonzero(got > -math.inf))
+        rows = np.arange(self.vals.shape[0])
+        on_path = self.vals[rows, self.cells]
+        low = int(np.argmin(on_path))
+        cut = bool(pick[low, self.cells[low]]) and on_path[low] < self.value
+        self._wide = low if cut else -1
+        self._solve()
+
+    def give_up(self, probe: int, min_feasible: float) -> bool:
+        """Whether `probe` (> 0) states were evaluated and fewer than the fraction
+        `min_feasible` of them were feasible."""
+        n = self.n_evaluated
+        return probe > 0 and n >= probe and self.n_feasible < min_feasible * n
+
+    def result(self) -> LazyResult:
+        """The outcome so far (incomplete: the bound, no path)."""
+        values = _report(self.vals, self.done)
+        if not self.complete:
+            empty = np.zeros(0, dtype=np.int64)
+            return LazyResult(self.value, empty, values, self.n_evaluated, self.rounds, False)
+        return LazyResult(self.value, self.cells, values, self.n_evaluated, self.rounds)
+
+
 def lazy_bottleneck(
     upper: FloatArray,
     exact: Callable[[IntArray, IntArray], FloatArray],
@@ -157,12 +255,7 @@ def lazy_bottleneck(
     """The exact grid optimum with as few exact evaluations as the bound allows (module doc).
 
     Args:
-        upper: (K, N) upper bounds of the state values (-inf: known infeasible; where `known`
-            is set, the exact value itself).
-        exact: exact values of the states (rows (M,), cells (M,)); must not exceed `upper`.
-        w: cells one row step may move.
-        start: the only allowed start cell in row 0, or -1.
-        known: (K, N) states whose `upper` is already exact (default: those at -inf).
+        upper, exact, w, start, known: as in `LazyProgramme`.
         max_evaluations: stop (incomplete, with an upper bound) once more states than this
             would have been evaluated; None: no budget.
         probe, min_feasible: stop (incomplete) too once `probe` states were evaluated if fewer
@@ -172,50 +265,17 @@ def lazy_bottleneck(
     Raises:
         InternalError: `exact` returned values above the bound (the bound is wrong).
     """
-    vals = np.array(upper, dtype=np.float64)
-    k_n, n = vals.shape
-    done = (
-        np.isneginf(vals) if known is None else (np.asarray(known, dtype=bool) | np.isneginf(vals))
-    )
-    n_eval = n_feasible = 0
-    rows = np.arange(k_n)
-    wide = np.zeros(k_n, dtype=bool)  # the row where the last path was cut (a newly met low state)
-    for rnd in range(1, _MAX_ROUNDS + 1):
-        value, cells = dp_solve(vals, w, start)
-        if cells.size == 0:
-            return LazyResult(-math.inf, cells, _report(vals, done), n_eval, rnd)
-        todo = ~done[rows, cells]
-        if not todo.any():
-            log.debug("lazy bottleneck: %d rounds, %d states evaluated", rnd, n_eval)
-            return LazyResult(value, cells, _report(vals, done), n_eval, rnd)
-        # the path's unknown states, and the unknown row neighbours (within w) of the state
-        # that cut the previous round's path: obstacles are contiguous, so a wall found at
-        # one state is evaluated along its row in one batch, not one path per state
-        pick = np.zeros((k_n, n), dtype=bool)
-        pick[rows[todo], cells[todo]] = True
-        for k in np.flatnonzero(wide):
-            c = (cells[k] + np.arange(-w, w + 1)) % n
-            pick[k, c] = True
-        pick &= ~done
-        r, c = np.nonzero(pick)
-        over = max_evaluations is not None and n_eval + r.size > max_evaluations
-        if over or (probe > 0 and n_eval >= probe and n_feasible < min_feasible * n_eval):
-            log.debug("lazy bottleneck: stopped after %d evaluations", n_eval)
-            empty = np.zeros(0, dtype=np.int64)
-            return LazyResult(value, empty, _report(vals, done), n_eval, rnd, complete=False)
-        got = np.asarray(exact(r, c), dtype=np.float64)
-        if np.any(got > vals[r, c] + 1e-12):
-            raise InternalError("lazy_bottleneck: an exact value exceeds its upper bound")
-        vals[r, c] = got
-        done[r, c] = True
-        n_eval += r.size
-        n_feasible += int(np.count_nonzero(got > -math.inf))
-        wide[:] = False
-        on_path = vals[rows, cells]
-        low = int(np.argmin(on_path))
-        if pick[low, cells[low]] and on_path[low] < value:
-            wide[low] = True  # the row that cut this path: evaluate its neighbours next
-    raise InternalError("lazy_bottleneck: no convergence")  # pragma: no cover
+    prog = LazyProgramme(upper, exact, w, start=start, known=known)
+    while not prog.complete:
+        if prog.rounds > _MAX_ROUNDS:  # pragma: no cover - each round evaluates a new state
+            raise InternalError("lazy_bottleneck: no convergence")
+        if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
+            break
+        if prog.give_up(probe, min_feasible):
+            break
+        prog.step()
+    log.debug("lazy bottleneck: %d rounds, %d states evaluated", prog.rounds, prog.n_evaluated)
+    return prog.result()
 
 
 def _report(vals: FloatArray, done: BoolArray) -> FloatArray:
