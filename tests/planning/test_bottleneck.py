@@ -130,3 +130,69 @@ def test_scene_objective_parsed():
     assert Objective(*scene.planner.objective).type == "length"
     assert scene.limits.joint_margin == 0.1
     assert Objective(*parse_scene({"task": data["task"]}, SCENES).planner.objective) == Objective()
+
+
+def _fig27():
+    scene = load_scene(SCENES / "paper_fig27.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    return scene, robot, col, scene.task.path.build(), GC(1, 1, -1)
+
+
+def test_map_free_lazy_programme_equals_brute_force():
+    """The lazy programme over the whole grid (no map) has the brute force's value exactly,
+    asking fewer clearances than the grid has states; stopped by a budget it is incomplete with
+    a value that bounds the optimum from above."""
+    from planner.planning.bottleneck import grid_bottleneck
+
+    scene, robot, col, path, g = _fig27()
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    opt = brute_force(robot, col, path, (g,), obj, L)
+    lazy = grid_bottleneck(robot, col, path, g, obj, L)
+    assert lazy.complete and lazy.value == pytest.approx(opt, abs=1e-12)
+    assert lazy.n_states < 101 * 360
+    part = grid_bottleneck(robot, col, path, g, obj, L, max_evaluations=2000)
+    assert not part.complete and part.n_states <= 2000 and part.value >= opt
+    # the margins it did evaluate are exact
+    known = np.isfinite(part.values)
+    s, psi = np.meshgrid(part.s, part.grid_psi, indexing="ij")
+    q = robot.ik_batch(path.pose(s[known]), psi[known], g, on_unreachable="nan")
+    from planner.planning.objective import state_margins
+
+    assert np.allclose(state_margins(robot, col, q, obj), part.values[known], atol=1e-12)
+
+
+def test_corridor_programme_reuses_prior_margins():
+    from planner.planning.bottleneck import bottleneck_dp, grid_bottleneck
+    from planner.planning.connectivity import analyse_connectivity
+    from planner.planning.feasibility import build_feasibility_map
+
+    scene, robot, col, path, g = _fig27()
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    con, fmap = analyse_connectivity(build_feasibility_map(robot, path, g, col), L)
+    plain = bottleneck_dp(fmap, con, obj)
+    part = grid_bottleneck(robot, col, path, g, obj, L, max_evaluations=2000)
+    reused = bottleneck_dp(fmap, con, obj, prior=part.values)
+    assert reused.value == plain.value and reused.n_states <= plain.n_states
+    # given what the corridor programme asked, it asks nothing again
+    again = bottleneck_dp(fmap, con, obj, prior=plain.values)
+    assert again.value == plain.value and again.n_states == 0
+
+
+def test_grid_candidate_plan_is_valid_at_every_joint_path_sample():
+    """tabletop: planned from the grid candidate with no map; every joint-path sample is within
+    the limits and collision-free (coal, independently of the check), with the objective kept."""
+    scene = load_scene(SCENES / "tabletop.yaml")
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    settings = SearchSettings(max_dpsi_ds=scene.planner.max_dpsi_ds)
+    fol = follow_path(robot, col, path, settings, objective=Objective())
+    assert fol.psi_path.planner_name == "grid candidate" and fol.maps == {}
+    assert np.all(fol.q >= robot.lower) and np.all(fol.q <= robot.upper)
+    assert np.all(col.clearance_q(fol.q).free)
+    for i in range(0, fol.s.size, 25):  # the tool on the path (Pinocchio FK)
+        assert np.allclose(robot.fk(fol.q[i]), path.pose(float(fol.s[i])), atol=1e-9)
+    assert fol.objective_value >= 0.8 * fol.objective_optimum > 0
