@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from planner.errors import InternalError
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
-from planner.planning.lazy_dp import LazyProgramme, LazyResult, dp_solve
+from planner.planning.lazy_dp import LazyProgramme, LazyResult
 from planner.planning.objective import Objective, joint_margins, state_margins
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
@@ -37,7 +37,6 @@ __all__ = [
     "Bottleneck",
     "GridProgramme",
     "bottleneck_dp",
-    "estimate_bottleneck",
     "grid_bottleneck",
     "window_max",
 ]
@@ -311,48 +310,3 @@ def grid_bottleneck(
         max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible,
     )  # fmt: skip
     return _result(gc, res, s, grid, cell, values)
-
-
-def estimate_bottleneck(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
-    gc: GC,
-    objective: Objective,
-    max_dpsi_ds: float,
-    *,
-    ds: float = 0.05,
-    dpsi: float = math.radians(5.0),
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
-) -> float:
-    """A cheap estimate of a configuration's optimum: the same programme on a coarse grid.
-
-    No feasibility map and no certified sets: the margin is evaluated at the grid states only
-    (one batch: on a grid this coarse that beats the lazy rounds), so a narrow gap between
-    grid states can be missed and the estimate is neither a lower nor an upper bound of
-    `bottleneck_dp`'s value; it only ranks configurations (`planner.planning.follow`).
-
-    Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
-        collision: the collision model, or None.
-        path: the tool path.
-        gc: the configuration.
-        objective: the margin scales.
-        max_dpsi_ds: the |dΨ/ds| bound [rad per unit s].
-        ds: grid step in s; dpsi: Ψ cell width [rad].
-        start_psi: fix the start (the cell nearest it), or None.
-        joint_margin: as in `margin_values`.
-
-    Returns:
-        The best worst-margin over coarse grid paths (-inf if none).
-    """
-    s, grid, _, w = _grid(ds, dpsi, max_dpsi_ds)
-    n = grid.size
-    poses = path.pose(np.repeat(s, n))
-    q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
-    m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
-    start = -1
-    if start_psi is not None:
-        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
-    return dp_solve(m.reshape(s.size, n), w, start)[0]

@@ -33,12 +33,22 @@ from planner.core.intervals import IntervalSet
 from planner.planning.blocking import blocker_phrase, explain_blocked
 from planner.planning.corridor_arrays import CorridorArrays
 from planner.planning.feasibility import FeasibilityMap
+from planner.planning.sweep import (
+    JUMP_TOL,
+    PSI_TOL,
+    _first_alive,
+    _first_jump,
+    _last_alive,
+    _resweep,
+    sweep,
+)
 from planner.robot.ik import GC
 from planner.sets.feasible import Blocker, BlockerKind
 
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "JUMP_TOL",
     "Connectivity",
     "PSI_TOL",
     "S_TOL",
@@ -46,54 +56,12 @@ __all__ = [
     "sweep",
 ]
 
-#: Slack [rad] added to every growth step: twice the certified scan's boundary tolerance.
-PSI_TOL = 2e-4
 #: Resolution in s [unit s] to which the closing point of a band is located.
 S_TOL = 1e-3
-#: Gap [rad] the sweep may jump without refining (see `_first_jump`).
-JUMP_TOL = 0.05
 _MAX_REFINE = 200  # extra slices one analysis may add
 _EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
 
 FloatArray = NDArray[np.float64]
-
-
-def sweep(
-    feasible: tuple[IntervalSet, ...] | list[IntervalSet],
-    s: FloatArray,
-    max_dpsi_ds: float,
-    initial: IntervalSet,
-    *,
-    backward: bool = False,
-    tol: float = PSI_TOL,
-) -> list[IntervalSet]:
-    """Propagate a set of arm angles slice to slice (the recurrence of the module docstring).
-
-    Args:
-        feasible: F(s_k) per slice.
-        s: (M,) increasing slice parameters.
-        max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
-        initial: the set at the first slice of the sweep (already intersected with F there).
-        backward: sweep from the last slice to the first.
-        tol: extra growth per step [rad].
-
-    Returns:
-        The reachable set per slice (in grid order); empty from where the band dies.
-    """
-    m = len(feasible)
-    order = range(m - 1, -1, -1) if backward else range(m)
-    out = [IntervalSet.empty()] * m
-    cur = initial
-    prev: int | None = None
-    for k in order:
-        if prev is not None:
-            if cur.is_empty:
-                break
-            grown = cur.grow(max_dpsi_ds * abs(float(s[k] - s[prev])) + tol)
-            cur = grown & feasible[k]
-        out[k] = cur
-        prev = k
-    return out
 
 
 def _fmt_set(x: IntervalSet) -> str:
@@ -240,97 +208,6 @@ class Connectivity:
             out["band_psi"] = self.band_psi.to_list()
             out["reason"] = self.reason()
         return out
-
-
-def _last_alive(sets: list[IntervalSet]) -> int:
-    alive = [k for k, x in enumerate(sets) if not x.is_empty]
-    return alive[-1] if alive else -1
-
-
-def _first_jump(
-    sets: list[IntervalSet],
-    s: FloatArray,
-    max_dpsi_ds: float,
-    backward: bool,
-    clean: float | None = None,
-) -> int:
-    """First step k -> k+1 (in sweep order) where the swept set gains an arc more than JUMP_TOL
-    away from the previous set while the step's growth exceeds JUMP_TOL: the growth may have
-    jumped a gap, so refine there (gaps narrower than JUMP_TOL may still be jumped). Returns
-    the lower index of the step, or -1.
-
-    Args:
-        clean: the steps already found jump-free and unchanged since: those with both ends at
-            s <= clean (forward) or s >= clean (backward) are skipped.
-    """
-    m = len(sets)
-    if backward:
-        top = m - 1
-        if clean is not None and math.isfinite(clean):
-            top = min(m - 1, int(np.searchsorted(s, clean, side="left")))
-        steps: range = range(top, 0, -1)
-    else:
-        first = 0
-        if clean is not None and math.isfinite(clean):
-            first = max(0, int(np.searchsorted(s, clean, side="right")) - 1)
-        steps = range(first, m - 1)
-    for k in steps:
-        k2 = k - 1 if backward else k + 1
-        a, b = sets[k], sets[k2]
-        if a.is_empty or b.is_empty or max_dpsi_ds * abs(float(s[k2] - s[k])) <= JUMP_TOL:
-            continue
-        for lo, hi in b.arcs():
-            if (IntervalSet([(lo, hi)]) & a).is_empty and min(
-                a.distance(lo), a.distance(hi)
-            ) > JUMP_TOL:
-                return min(k, k2)
-    return -1
-
-
-def _resweep(
-    feasible: tuple[IntervalSet, ...],
-    s: FloatArray,
-    max_dpsi_ds: float,
-    tol: float,
-    old: list[IntervalSet],
-    p: int,
-    *,
-    backward: bool,
-) -> list[IntervalSet]:
-    """`sweep` after slice p was inserted, from the sweep without it (`old`): the sets on the
-    side before p are unchanged, and past p the recurrence is redone only until it meets the
-    old set again (from there on it is the same)."""
-    m = len(feasible)
-    if backward:
-        new = [IntervalSet.empty()] * m
-        new[p + 1 :] = old[p:]
-        cur = new[p + 1]
-        for k in range(p, -1, -1):
-            if cur.is_empty:
-                break
-            cur = cur.grow(max_dpsi_ds * float(s[k + 1] - s[k]) + tol) & feasible[k]
-            new[k] = cur
-            if k < p and cur == old[k]:
-                new[:k] = old[:k]
-                break
-        return new
-    new = [IntervalSet.empty()] * m
-    new[:p] = old[:p]
-    cur = new[p - 1]
-    for k in range(p, m):
-        if cur.is_empty:
-            break
-        cur = cur.grow(max_dpsi_ds * float(s[k] - s[k - 1]) + tol) & feasible[k]
-        new[k] = cur
-        if k > p and cur == old[k - 1]:
-            new[k + 1 :] = old[k:]
-            break
-    return new
-
-
-def _first_alive(sets: list[IntervalSet]) -> int:
-    alive = [k for k, x in enumerate(sets) if not x.is_empty]
-    return alive[0] if alive else len(sets)
 
 
 def analyse_connectivity(

@@ -172,9 +172,10 @@ def follow_path(
         NoPlanError: the searches found nothing in the time limit.
         InputError: a joint_margin that is negative or closes a joint's range.
     """
-    from planner.planning.bottleneck import Bottleneck, bottleneck_dp, estimate_bottleneck
+    from planner.planning.bottleneck import Bottleneck, bottleneck_dp
     from planner.planning.candidate import grid_candidate
     from planner.planning.corridor_search import search_corridor
+    from planner.planning.estimate import estimate_bottleneck
 
     objective = objective or Objective()
     map_robot = with_joint_margin(robot, joint_margin)

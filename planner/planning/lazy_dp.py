@@ -211,7 +211,15 @@ class LazyProgramme:
         if self.complete:
             return
         pick = self._pick()
-        r, c = np.nonzero(pick)
+        self._ask(*np.nonzero(pick))
+        rows = np.arange(self.vals.shape[0])
+        on_path = self.vals[rows, self.cells]
+        low = int(np.argmin(on_path))
+        cut = bool(pick[low, self.cells[low]]) and on_path[low] < self.value
+        self._wide = low if cut else -1
+        self._solve()
+
+    def _ask(self, r: IntArray, c: IntArray) -> None:
         got = np.asarray(self.exact(r, c), dtype=np.float64)
         if np.any(got > self.vals[r, c] + 1e-12):
             raise InternalError("lazy_bottleneck: an exact value exceeds its upper bound")
@@ -219,12 +227,6 @@ class LazyProgramme:
         self.done[r, c] = True
         self.n_evaluated += r.size
         self.n_feasible += int(np.count_nonzero(got > -math.inf))
-        rows = np.arange(self.vals.shape[0])
-        on_path = self.vals[rows, self.cells]
-        low = int(np.argmin(on_path))
-        cut = bool(pick[low, self.cells[low]]) and on_path[low] < self.value
-        self._wide = low if cut else -1
-        self._solve()
 
     def give_up(self, probe: int, min_feasible: float) -> bool:
         """Whether `probe` (> 0) states were evaluated and fewer than the fraction
