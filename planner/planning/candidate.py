@@ -1,7 +1,7 @@
 """The cheap candidate first: Ψ(s) of the margin objective with no feasibility map.
 
 `planner.planning.follow` tries this before it builds any map: the exact grid optimum of the
-margin over the whole (s, Ψ) grid of a configuration (`bottleneck.grid_bottleneck`, margins
+margin over the whole (s, Ψ) grid of a configuration (`bottleneck.GridProgramme`, margins
 evaluated lazily), its grid path checked exactly state by state along every motion (the
 IK, the joint limits and coal, as the corridor search checks) with the margin at least
 HIGH x the optimum, then smoothed under the same threshold. No map means no certified sets
@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from planner.core.intervals import IntervalSet
 from planner.errors import NoPlanError, UnreachableError
+from planner.planning.corridor_search import HIGH
 from planner.planning.objective import Objective, state_margins
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
@@ -124,7 +125,7 @@ def check_candidate(
     *,
     start_psi: float | None = None,
     joint_margin: float = 0.0,
-    high: float = 0.9,
+    high: float = HIGH,
 ) -> PsiPath | None:
     """The grid path (grid_s, grid_psi unwrapped) if it passes the exact check with margin >=
     high x optimum (smoothed under that threshold), else None.
