@@ -234,6 +234,10 @@ def follow_path(
             t_lim = time.perf_counter()
             fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
             tried.update(cand.tried)
+            for h in order:  # the configurations the joint limits ruled out
+                if h not in tried:
+                    why = screen[h][1]
+                    tried[h] = f"not mapped: {why} at s = {screen[h][0]:.3f} (limits screen)"
             d = cand.dps[g]
             return PathFollow(
                 gc=g, psi_path=psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
