@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -30,13 +31,24 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
 from planner.planning.blocking import blocker_phrase, explain_blocked
+from planner.planning.corridor_arrays import CorridorArrays
 from planner.planning.feasibility import FeasibilityMap
+from planner.planning.sweep import (
+    JUMP_TOL,
+    PSI_TOL,
+    _first_alive,
+    _first_jump,
+    _last_alive,
+    _resweep,
+    sweep,
+)
 from planner.robot.ik import GC
 from planner.sets.feasible import Blocker, BlockerKind
 
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "JUMP_TOL",
     "Connectivity",
     "PSI_TOL",
     "S_TOL",
@@ -44,54 +56,12 @@ __all__ = [
     "sweep",
 ]
 
-#: Slack [rad] added to every growth step: twice the certified scan's boundary tolerance.
-PSI_TOL = 2e-4
 #: Resolution in s [unit s] to which the closing point of a band is located.
 S_TOL = 1e-3
-#: Gap [rad] the sweep may jump without refining (see `_first_jump`).
-JUMP_TOL = 0.05
 _MAX_REFINE = 200  # extra slices one analysis may add
 _EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
 
 FloatArray = NDArray[np.float64]
-
-
-def sweep(
-    feasible: tuple[IntervalSet, ...] | list[IntervalSet],
-    s: FloatArray,
-    max_dpsi_ds: float,
-    initial: IntervalSet,
-    *,
-    backward: bool = False,
-    tol: float = PSI_TOL,
-) -> list[IntervalSet]:
-    """Propagate a set of arm angles slice to slice (the recurrence of the module docstring).
-
-    Args:
-        feasible: F(s_k) per slice.
-        s: (M,) increasing slice parameters.
-        max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
-        initial: the set at the first slice of the sweep (already intersected with F there).
-        backward: sweep from the last slice to the first.
-        tol: extra growth per step [rad].
-
-    Returns:
-        The reachable set per slice (in grid order); empty from where the band dies.
-    """
-    m = len(feasible)
-    order = range(m - 1, -1, -1) if backward else range(m)
-    out = [IntervalSet.empty()] * m
-    cur = initial
-    prev: int | None = None
-    for k in order:
-        if prev is not None:
-            if cur.is_empty:
-                break
-            grown = cur.grow(max_dpsi_ds * abs(float(s[k] - s[prev])) + tol)
-            cur = grown & feasible[k]
-        out[k] = cur
-        prev = k
-    return out
 
 
 def _fmt_set(x: IntervalSet) -> str:
@@ -139,10 +109,15 @@ class Connectivity:
     band_psi: IntervalSet
 
     # ----------------------------------------------------------------- corridor
-    @property
+    @cached_property
     def corridor(self) -> tuple[IntervalSet, ...]:
-        """Per slice, forward ∩ backward: the arm angles on some joining motion."""
+        """Per slice, forward ∩ backward: the arm angles on some joining motion (computed
+        once)."""
         return tuple(f & b for f, b in zip(self.forward, self.backward, strict=True))
+
+    @cached_property
+    def _arrays(self) -> CorridorArrays:
+        return CorridorArrays.build(self.s, self.corridor, self.max_dpsi_ds)
 
     def start_set(self) -> list[tuple[float, float]]:
         """Corridor pieces at s = 0."""
@@ -157,27 +132,14 @@ class Connectivity:
 
         Between slices k and k+1 a joining motion stays within the dΨ/ds cones of the corridor
         sets at both ends, so a state is inside when it is within ``max_dpsi_ds * (s - s_k) +
-        tol`` of corridor_k and within ``max_dpsi_ds * (s_{k+1} - s) + tol`` of corridor_{k+1}.
+        tol`` of corridor_k and within ``max_dpsi_ds * (s_{k+1} - s) + tol`` of corridor_{k+1}
+        (one compiled pass, planner.planning.corridor_arrays).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         psi = np.atleast_1d(np.asarray(psi, dtype=float))
-        out = np.zeros(s.size, dtype=bool)
         if not self.joined:
-            return out
-        cor = self.corridor
-        grid = self.s
-        k = np.clip(np.searchsorted(grid, s, side="right") - 1, 0, grid.size - 2)
-        for kk in np.unique(k):
-            idx = np.flatnonzero(k == kk)
-            a, b = cor[kk], cor[kk + 1]
-            if a.is_empty or b.is_empty:
-                continue
-            da = a.distance(psi[idx])
-            db = b.distance(psi[idx])
-            ra = self.max_dpsi_ds * np.maximum(s[idx] - grid[kk], 0.0) + tol
-            rb = self.max_dpsi_ds * np.maximum(grid[kk + 1] - s[idx], 0.0) + tol
-            out[idx] = (da <= ra) & (db <= rb)
-        return out
+            return np.zeros(s.size, dtype=bool)
+        return self._arrays.contains(s, psi, tol)
 
     def path(self) -> tuple[FloatArray, FloatArray] | None:
         """A polyline (s, Ψ unwrapped) through the corridor slices, or None.
@@ -248,35 +210,6 @@ class Connectivity:
         return out
 
 
-def _last_alive(sets: list[IntervalSet]) -> int:
-    alive = [k for k, x in enumerate(sets) if not x.is_empty]
-    return alive[-1] if alive else -1
-
-
-def _first_jump(sets: list[IntervalSet], s: FloatArray, max_dpsi_ds: float, backward: bool) -> int:
-    """First step k -> k+1 (in sweep order) where the swept set gains an arc more than JUMP_TOL
-    away from the previous set while the step's growth exceeds JUMP_TOL: the growth may have
-    jumped a gap, so refine there (gaps narrower than JUMP_TOL may still be jumped)."""
-    m = len(sets)
-    steps = range(m - 1, 0, -1) if backward else range(m - 1)
-    for k in steps:
-        k2 = k - 1 if backward else k + 1
-        a, b = sets[k], sets[k2]
-        if a.is_empty or b.is_empty or max_dpsi_ds * abs(float(s[k2] - s[k])) <= JUMP_TOL:
-            continue
-        for lo, hi in b.arcs():
-            if (IntervalSet([(lo, hi)]) & a).is_empty and min(
-                a.distance(lo), a.distance(hi)
-            ) > JUMP_TOL:
-                return min(k, k2)
-    return -1
-
-
-def _first_alive(sets: list[IntervalSet]) -> int:
-    alive = [k for k, x in enumerate(sets) if not x.is_empty]
-    return alive[0] if alive else len(sets)
-
-
 def analyse_connectivity(
     fmap: FeasibilityMap,
     max_dpsi_ds: float,
@@ -298,34 +231,60 @@ def analyse_connectivity(
         (the analysis, the map with the refinement slices added).
     """
     added = 0
+    fwd: list[IntervalSet] = []
+    bwd: list[IntervalSet] | None = None
+    ins: int | None = None  # index of the slice added last (None: sweep from scratch)
+    clean_f, clean_b = -math.inf, math.inf  # jump-free parts of the sweeps (s <= / s >= this)
+
+    def refine(at: float) -> None:
+        nonlocal fmap, added, ins, clean_f, clean_b
+        new = fmap.with_slices([at])
+        added += 1
+        if new is fmap:  # pragma: no cover - a gap below float resolution
+            ins = None
+            return
+        fmap = new
+        ins = int(np.searchsorted(fmap.s, at))
+        clean_f = min(clean_f, float(fmap.s[ins - 1]))
+        clean_b = max(clean_b, float(fmap.s[ins + 1]))
+
     while True:
         s = fmap.s
-        f0 = fmap.feasible[0]
-        if start_psi is None:
-            init = f0
+        if ins is None or not fwd:
+            f0 = fmap.feasible[0]
+            init = (
+                f0 if start_psi is None else f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
+            )
+            fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
+            bwd = None
         else:
-            init = f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
-        fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
+            fwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, fwd, ins, backward=False)
+            if bwd is not None:
+                bwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, bwd, ins, backward=True)
+        ins = None
         k = _last_alive(fwd)
         if 0 <= k < s.size - 1 and s[k + 1] - s[k] > s_tol and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[k] + s[k + 1])])
-            added += 1
+            refine(0.5 * (s[k] + s[k + 1]))
             continue
-        j = _first_jump(fwd, s, max_dpsi_ds, backward=False)
-        if j >= 0 and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
-            added += 1
+        j = _first_jump(fwd, s, max_dpsi_ds, backward=False, clean=clean_f)
+        if j < 0:
+            clean_f = float(s[-1])
+        elif added < _MAX_REFINE:
+            clean_f = float(s[j])
+            refine(0.5 * (s[j] + s[j + 1]))
             continue
-        bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
+        if bwd is None:
+            bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
         k0 = _first_alive(bwd)
         if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])])
-            added += 1
+            refine(0.5 * (s[k0 - 1] + s[k0]))
             continue
-        j = _first_jump(bwd, s, max_dpsi_ds, backward=True)
-        if j >= 0 and added < _MAX_REFINE:
-            fmap = fmap.with_slices([0.5 * (s[j] + s[j + 1])])
-            added += 1
+        j = _first_jump(bwd, s, max_dpsi_ds, backward=True, clean=clean_b)
+        if j < 0:
+            clean_b = float(s[0])
+        elif added < _MAX_REFINE:
+            clean_b = float(s[j + 1])
+            refine(0.5 * (s[j] + s[j + 1]))
             continue
         break
     joined = not fwd[-1].is_empty

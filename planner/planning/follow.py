@@ -21,7 +21,8 @@ from planner.planning.feasibility import (
     build_feasibility_map,
     limits_only_screen,
 )
-from planner.planning.objective import Objective, margin_values, with_joint_margin
+from planner.planning.joint_path import JOINT_PATH_DS, MAX_JOINT_STEP, fail_message, joint_path
+from planner.planning.objective import Objective, state_margins, with_joint_margin
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC, FloatArray
@@ -39,11 +40,6 @@ __all__ = [
     "objective_json",
 ]
 
-#: Joint-path sampling step in s before timing (the spline through these points is timed).
-JOINT_PATH_DS = 0.002
-#: Largest joint step [rad] allowed between consecutive joint-path samples (IK branch flips).
-MAX_JOINT_STEP = 0.15
-
 
 @dataclass(frozen=True, eq=False)
 class PathFollow:
@@ -52,8 +48,9 @@ class PathFollow:
     Attributes:
         gc: the configuration that worked.
         psi_path: Ψ(s) found by the search (planner.planning.search_types.PsiPath).
-        fmap: the feasibility map of that configuration.
-        maps: maps built for every configuration tried.
+        fmap: the feasibility map of that configuration; for a plan from the grid candidate
+            (no map needed) its joint-limit map (collision None), the plot's background.
+        maps: maps built for every configuration tried (empty for the grid candidate).
         tried: {gc: outcome} for each configuration considered.
         s: (N,) path parameters of the joint path, 0 to 1.
         q: (N, 7) joint path [rad] from the exact IK along Ψ(s).
@@ -105,15 +102,6 @@ def objective_json(follow: PathFollow) -> dict[str, Any]:
     }
 
 
-def fail_message(s: float, T: NDArray[np.float64], reason: str) -> str:
-    """The one-line "cannot be followed at s" message, with the tool position at s."""
-    p = T[:3, 3]
-    return (
-        f"no plan: the path cannot be followed at s = {s:.3f} (tool at x={p[0]:.3f} "
-        f"y={p[1]:.3f} z={p[2]:.3f} m): {reason}"
-    )
-
-
 def _blocked(
     components: dict[GC, Connectivity], maps: dict[GC, FeasibilityMap], path: CartesianPath
 ) -> BlockedPathError:
@@ -134,34 +122,11 @@ def _blocked(
     )
 
 
-def _joint_path(
-    robot: Robot, path: CartesianPath, g: GC, psi_path: PsiPath
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(s, q) from the exact IK along Ψ(s), every JOINT_PATH_DS in s; where a joint steps by more
-    than MAX_JOINT_STEP (fast near a wrist singularity, or an IK branch flip) it is sampled 4
-    times finer, and only a step that persists (a flip) is an error.
-
-    Raises:
-        NoPlanError: an unreachable sample, or a joint jump at the fine sampling.
-    """
-    from planner.planning.timing import check_continuity
-
-    for ds in (JOINT_PATH_DS, 0.25 * JOINT_PATH_DS):
-        n = max(int(np.ceil(1.0 / ds)) + 1, 51)
-        s_dense = np.linspace(0.0, 1.0, n)
-        psi_dense = psi_path.psi_at(s_dense)
-        q_dense = robot.ik_batch(path.pose(s_dense), psi_dense, g, on_unreachable="nan")
-        if not np.all(np.isfinite(q_dense)):
-            bad = float(s_dense[np.flatnonzero(~np.isfinite(q_dense).all(axis=1))[0]])
-            raise NoPlanError(fail_message(bad, path.pose(bad), "unreachable"), s=bad)
-        try:
-            check_continuity(s_dense, q_dense, MAX_JOINT_STEP)
-        except NoPlanError:
-            if ds < JOINT_PATH_DS:
-                raise
-            continue
-        return s_dense, q_dense
-    raise AssertionError("unreachable")  # pragma: no cover
+def _value(
+    robot: Robot, collision: Any, q: FloatArray, objective: Objective, joint_margin: float
+) -> float:
+    """The margin of a joint path: the worst over its samples (robot: the hard limits)."""
+    return float(np.min(state_margins(robot, collision, q, objective, joint_margin=joint_margin)))
 
 
 def follow_path(
@@ -178,7 +143,11 @@ def follow_path(
 ) -> PathFollow:
     """Find a configuration and Ψ(s) that follow the path, and the joint path q(s).
 
-    Configurations are screened on the joint limits alone, then each one's feasibility map is
+    Configurations are screened on the joint limits alone. With the margin objective and a
+    collision model the cheap candidate comes first (planner.planning.candidate): each
+    configuration's exact grid optimum over the whole (s, Ψ) grid, margins evaluated lazily, no
+    map; the best one's grid path, checked exactly along every motion, is the plan when it
+    passes. Otherwise (and for the length objective) each one's feasibility map is
     built and swept (planner.planning.connectivity): if no configuration's feasible region joins
     s = 0 to s = 1 under the dΨ/ds bound, the path is refused at once (BlockedPathError, which
     says where the band closes, what closes it and where the next band opens). OMPL runs only in
@@ -203,8 +172,10 @@ def follow_path(
         NoPlanError: the searches found nothing in the time limit.
         InputError: a joint_margin that is negative or closes a joint's range.
     """
-    from planner.planning.bottleneck import Bottleneck, bottleneck_dp, estimate_bottleneck
+    from planner.planning.bottleneck import Bottleneck, bottleneck_dp
+    from planner.planning.candidate import grid_candidate
     from planner.planning.corridor_search import search_corridor
+    from planner.planning.estimate import estimate_bottleneck
 
     objective = objective or Objective()
     map_robot = with_joint_margin(robot, joint_margin)
@@ -233,30 +204,54 @@ def follow_path(
     dps: dict[GC, Bottleneck] = {}
     dp_time = 0.0
     bounds: dict[GC, float] = {}
-    if margin and collision is not None:
-        # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
-        # map), then map them in that order and stop at the first whose estimate does not beat
-        # the best exact optimum found: the exact grid optimum decides among those mapped.
-        t_dp = time.perf_counter()
-        for g in order:
-            if not np.isfinite(screen[g][0]):
-                bounds[g] = estimate_bottleneck(
-                    map_robot,
-                    collision,
-                    path,
-                    g,
-                    objective,
-                    settings.max_dpsi_ds,
-                    start_psi=start_psi,
-                    joint_margin=joint_margin,
-                )
-        dp_time += time.perf_counter() - t_dp
-        todo = sorted(bounds, key=lambda g: -bounds[g])
-        todo += [g for g in order if g not in bounds]
-    else:
-        todo = list(order)
+    todo = list(order)
     deadline = time.perf_counter() + float(settings.time_limit)
     search_time = 0.0
+    cand = None
+    if margin and collision is not None:
+        # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
+        # map), then try the cheap candidate first (planner.planning.candidate): the map-free
+        # lazy programmes in that order, and the winner's grid path checked exactly. Maps only
+        # when that fails: in the bounds' order, skipping those whose bound cannot win.
+        t_dp = time.perf_counter()
+        full = [g for g in order if not np.isfinite(screen[g][0])]
+        est: dict[GC, float] = {g: math.inf for g in full}  # one configuration: no ranking
+        for g in full if len(full) > 1 else ():
+            est[g] = estimate_bottleneck(
+                map_robot, collision, path, g, objective, settings.max_dpsi_ds,
+                start_psi=start_psi, joint_margin=joint_margin,
+            )  # fmt: skip
+        dp_time += time.perf_counter() - t_dp
+        ranked = sorted(est, key=lambda g: -est[g])
+        cand = grid_candidate(
+            map_robot, robot, collision, path, settings, objective, ranked, est,
+            start_psi=start_psi, joint_margin=joint_margin,
+        )  # fmt: skip
+        dp_time += cand.dp_time
+        search_time += cand.check_time
+        if cand.found is not None:
+            g, psi_path, s_dense, q_dense = cand.found
+            t_lim = time.perf_counter()
+            fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
+            tried.update(cand.tried)
+            for h in order:  # the configurations the joint limits ruled out
+                if h not in tried:
+                    why = screen[h][1]
+                    tried[h] = f"not mapped: {why} at s = {screen[h][0]:.3f} (limits screen)"
+            d = cand.dps[g]
+            return PathFollow(
+                gc=g, psi_path=psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
+                stage_times={"map": time.perf_counter() - t_map - dp_time - search_time,
+                             "search": dp_time + search_time, "bottleneck": dp_time,
+                             "limits_map": time.perf_counter() - t_lim},
+                objective=objective,
+                objective_value=_value(map_robot, collision, q_dense, objective, joint_margin),
+                objective_optimum=d.value,
+                margin_grid=(d.s, d.grid_psi, d.values),
+            )  # fmt: skip
+        # the programmes' bounds where they ran (exact upper bounds), else the estimates
+        bounds = {g: cand.dps[g].value if g in cand.dps else est[g] for g in est}
+        todo = sorted(bounds, key=lambda g: -bounds[g]) + [g for g in order if g not in bounds]
 
     def attempt(g: GC) -> tuple[PsiPath, FloatArray, FloatArray] | None:
         """Search configuration g's corridor; (Ψ(s), s, q(s)) or None (reason in `tried`)."""
@@ -284,7 +279,7 @@ def follow_path(
             if progress is not None:
                 progress(f"search gc {tuple(g)}", 1.0)
             try:
-                s_dense, q_dense = _joint_path(robot, path, g, psi_path)
+                s_dense, q_dense = joint_path(robot, path, g, psi_path)
             except NoPlanError as exc:
                 tried[g] = f"joint path failed: {exc}"
                 return None
@@ -299,7 +294,7 @@ def follow_path(
     for g in todo:
         if g in bounds and bounds[g] <= best:
             tried[g] = (
-                f"not mapped: its coarse margin estimate {bounds[g]:.3f} does not exceed the "
+                f"not mapped: its bound {bounds[g]:.3f} does not exceed the "
                 f"optimum {best:.3f} found"
             )
             continue
@@ -308,9 +303,11 @@ def follow_path(
         joined.append(g)
         if margin:
             t_dp = time.perf_counter()
+            prior = cand.dps[g].values if cand is not None and g in cand.dps else None
             dps[g] = bottleneck_dp(
-                maps[g], components[g], objective, start_psi=start_psi, joint_margin=joint_margin
-            )
+                maps[g], components[g], objective, start_psi=start_psi,
+                joint_margin=joint_margin, prior=prior,
+            )  # fmt: skip
             dp_time += time.perf_counter() - t_dp
             best = max(best, dps[g].value)
             continue
@@ -347,11 +344,8 @@ def follow_path(
         )
     g, psi_path, s_dense, q_dense = chosen
     fmap = maps[g]
-    psi_dense = psi_path.psi_at(s_dense)
 
-    value = float(
-        np.min(margin_values(fmap, s_dense, psi_dense, objective, joint_margin=joint_margin))
-    )
+    value = _value(map_robot, collision, q_dense, objective, joint_margin)
     return PathFollow(
         gc=g,
         psi_path=psi_path,
