@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from planner.core.intervals import IntervalSet
 from planner.errors import NoPlanError, UnreachableError
 from planner.planning.corridor_search import HIGH
-from planner.planning.objective import Objective, state_margins
+from planner.planning.objective import Objective, margin_at_least, state_margins
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC
@@ -79,19 +79,25 @@ class MarginOracle:
         self.threshold = float(threshold)
         self.joint_margin = float(joint_margin)
 
-    def margins(self, s: FloatArray, psi: FloatArray) -> FloatArray:
-        """Margins of states (s_i, Ψ_i) [rad]; -inf where infeasible."""
+    def _joints(self, s: FloatArray, psi: FloatArray) -> FloatArray:
         s = np.atleast_1d(np.asarray(s, dtype=float))
         psi = np.atleast_1d(np.asarray(psi, dtype=float))
-        q = self.robot.ik_batch(self.path.pose(np.clip(s, 0.0, 1.0)), psi, self.gc,
-                                on_unreachable="nan")  # fmt: skip
+        q: FloatArray = self.robot.ik_batch(self.path.pose(np.clip(s, 0.0, 1.0)), psi, self.gc,
+                                            on_unreachable="nan")  # fmt: skip
+        return q
+
+    def margins(self, s: FloatArray, psi: FloatArray) -> FloatArray:
+        """Margins of states (s_i, Ψ_i) [rad]; -inf where infeasible."""
+        q = self._joints(s, psi)
         return state_margins(
             self.robot, self.collision, q, self.objective, joint_margin=self.joint_margin
         )
 
     def is_valid_batch(self, s: FloatArray, psi: FloatArray) -> NDArray[np.bool_]:
-        """Exact test of (N,) states: margin >= threshold."""
-        return np.asarray(self.margins(s, psi) >= self.threshold, dtype=bool)
+        """Exact test of (N,) states: margin >= threshold (`margin_at_least`, no distances)."""
+        q = self._joints(s, psi)
+        return margin_at_least(self.robot, self.collision, q, self.objective, self.threshold,
+                               joint_margin=self.joint_margin)  # fmt: skip
 
     def is_valid(self, s: float, psi: float) -> bool:
         """Exact test of one state."""

@@ -25,6 +25,7 @@ __all__ = [
     "CorridorOracle",
     "Objective",
     "joint_margins",
+    "margin_at_least",
     "margin_values",
     "state_margins",
     "with_joint_margin",
@@ -150,6 +151,32 @@ def state_margins(
     return out
 
 
+def margin_at_least(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    threshold: float,
+    *,
+    joint_margin: float = 0.0,
+) -> NDArray[np.bool_]:
+    """Whether the margin of joint vectors q (N, 7) is at least ``threshold`` (NaN rows: no).
+
+    The yes/no form of `state_margins` >= threshold, without distances: the joint term in numpy,
+    then one C++ collision check with the obstacle clearance raised to margin + threshold x
+    clearance_scale (`CollisionModel.free_q`; self pairs at the self margin). ``free_q`` is
+    conservative by ~1e-5 m, so a state within that band of the threshold may be refused, never
+    accepted wrongly.
+    """
+    ok = joint_margins(robot, q, objective, joint_margin=joint_margin) >= threshold
+    if collision is None or not ok.any():
+        return ok
+    idx = np.flatnonzero(ok)
+    need = collision.margin + max(0.0, float(threshold)) * objective.clearance_scale
+    ok[idx] = collision.free_q(q[idx], margin=need)
+    return ok
+
+
 class CorridorOracle:
     """A feasibility oracle for the search: the map, restricted to a joining corridor and,
     optionally, to states whose margin is at least a threshold.
@@ -187,10 +214,11 @@ class CorridorOracle:
             if self.threshold is None:
                 ok[idx] = self.fmap.is_valid_batch(s[idx], psi[idx])
             else:
-                v = margin_values(
-                    self.fmap, s[idx], psi[idx], self.objective, joint_margin=self.joint_margin
-                )
-                ok[idx] = v >= self.threshold
+                fm = self.fmap
+                q = fm.joints(s[idx], psi[idx])
+                t, jm = self.threshold, self.joint_margin
+                ok[idx] = margin_at_least(fm.robot, fm.collision, q, self.objective, t,
+                                          joint_margin=jm)  # fmt: skip
         return ok
 
     def is_valid(self, s: float, psi: float) -> bool:
