@@ -1,4 +1,4 @@
-"""Robot collision geometry: how each geometry's set moves with Ψ, bounding radii, speed bounds.
+"""Robot collision geometry: how each geometry's set moves with Ψ (carriers), bounding radii.
 
 What moves with Ψ (for a fixed tip pose)
 ----------------------------------------
@@ -24,9 +24,8 @@ joint 5, link 6's sphere is centred at W), so placements at any Ψ are one rotat
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import coal
 import numpy as np
@@ -37,9 +36,6 @@ from planner.errors import PlannerError
 from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
 from planner.sets.collision.memo import memo
-
-if TYPE_CHECKING:
-    from planner.sets.collision.pairs import Pair
 
 #: Tolerance [m] of the numerical tests of set invariance (carrier detection).
 INVARIANCE_TOL = 1e-9
@@ -56,8 +52,6 @@ _MOTION = {
     5: "link5",
     6: "link6",
 }
-#: Rate bound used by each general carrier: (which singular angle, constant term, 1/sin term).
-RATE = {1: (0, 1.0), 2: (0, 0.0), 5: (1, 1.0), 6: (1, 0.0)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,8 +67,6 @@ class GeometryInfo:
         motion: "fixed", "swing", "link1", "link2", "link5" or "link6".
         placement: (4, 4) set-equivalent placement in the carrier's joint frame.
         radius: bounding radius of the shape about its local origin [m].
-        speed_const: A of the speed bound A + B·rate [m/rad] (carriers 2, 5; 0 otherwise).
-        speed_rate: B of the speed bound [m] (carriers 1, 2, 5, 6; 0 otherwise).
     """
 
     index: int
@@ -85,8 +77,6 @@ class GeometryInfo:
     motion: str
     placement: FloatArray
     radius: float
-    speed_const: float
-    speed_rate: float
 
 
 def _symmetry(shape: Any) -> str:
@@ -115,12 +105,6 @@ def _bounding_radius(shape: Any) -> float:
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
     return float(np.max(np.linalg.norm(corners, axis=1)))
-
-
-def line_distance(p: FloatArray, o: FloatArray, a: FloatArray) -> float:
-    """Distance of point p from the line through o along unit a."""
-    v = p - o
-    return float(np.linalg.norm(v - (v @ a) * a))
 
 
 def _invariant(Y: FloatArray, sym: str) -> bool:
@@ -215,14 +199,6 @@ def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]
     Q = random_configs(robot, n_configs, seed)
     L = robot.link_placements(Q)  # (K, 8, 4, 4)
     Linv = invert_pose(L)
-    Fw = world_frames(robot, Q[0])
-    S, W = Fw[0, :3, 3], Fw[4, :3, 3]
-    axis = {
-        1: (Fw[0, :3, 3], Fw[0, :3, 2]),
-        2: (S, Fw[2, :3, 2]),
-        5: (W, Fw[4, :3, 2]),
-        6: (W, Fw[6, :3, 2]),
-    }
     link_names = joint_link_names(robot)
     frames = robot.model.frames
     out = []
@@ -239,106 +215,9 @@ def _classify(robot: Any, n_configs: int, seed: int) -> tuple[GeometryInfo, ...]
                 break
         Pc = Linv[0, carrier] @ X[0]
         rho = _bounding_radius(go.geometry)
-        c = X[0, :3, 3]
-        a_const = b_rate = 0.0
-        if carrier in RATE:
-            o, d = axis[carrier]
-            b_rate = line_distance(c, o, d) + rho
-            if carrier == 2:
-                a_const = float(np.linalg.norm(c - S)) + rho
-            elif carrier == 5:
-                a_const = float(np.linalg.norm(c - W)) + rho
         try:
             link = str(frames[int(go.parentFrame)].name)
         except (IndexError, AttributeError):  # pragma: no cover - Pinocchio always sets it
             link = link_names.get(j, f"link{j}")
-        out.append(
-            GeometryInfo(
-                k, str(go.name), link, j, carrier, _MOTION[carrier], Pc, rho, a_const, b_rate
-            )
-        )
+        out.append(GeometryInfo(k, str(go.name), link, j, carrier, _MOTION[carrier], Pc, rho))
     return tuple(out)
-
-
-def _sin_window(theta: float, h: float) -> float:
-    """min of sin over [theta - h, theta + h] for theta in [0, pi]; 0 if it reaches 0 or pi."""
-    lo, hi = theta - h, theta + h
-    if lo <= 0.0 or hi >= math.pi:
-        return 0.0
-    return min(math.sin(lo), math.sin(hi))
-
-
-def pair_speed_bound(
-    geometries: Sequence[GeometryInfo],
-    pairs: Sequence[Pair],
-    speed: Sequence[float],
-    th_s: float,
-    th_w: float,
-) -> Callable[[int, float], float]:
-    """Speed bound [m/rad] of pair i over a window of half-width h [rad], as ``f(i, h)``.
-
-    Args:
-        geometries: every robot geometry; objects past them (obstacle pieces) do not move.
-        pairs: the checked pairs.
-        speed: per robot geometry, its constant speed (swing) or its term A (general carrier).
-        th_s, th_w: |q2| and |q6| [rad] at the window's centre (the singular angles).
-    """
-    G = len(geometries)
-
-    def member(k: int, h: float) -> float:
-        if k >= G:
-            return 0.0
-        gi = geometries[k]
-        if gi.carrier not in RATE:
-            return speed[k]
-        which, const = RATE[gi.carrier]
-        s = _sin_window(th_s if which == 0 else th_w, h)
-        return math.inf if s <= 0.0 else speed[k] + gi.speed_rate * (const + 1.0 / s)
-
-    def bound(i: int, h: float) -> float:
-        p = pairs[i]
-        return member(p.a, h) + member(p.b, h)
-
-    return bound
-
-
-#: Window fractions at which a query's certified radius is tried: half, half/4, half/16, half/64.
-RADIUS_FRACTIONS = (1.0, 0.25, 0.0625, 0.015625)
-
-
-def member_speed_table(
-    geometries: Sequence[GeometryInfo],
-    speed: Sequence[float],
-    th_s: FloatArray,
-    th_w: FloatArray,
-    h: FloatArray,
-) -> FloatArray:
-    """Per-geometry terms of `pair_speed_bound` for many windows at once: (M, G + 1, H) [m/rad].
-
-    The bound of pair i over window (m, j) is ``table[m, a, j] + table[m, b, j]`` with a, b the
-    pair's members, an obstacle piece (index >= G) read as column G (it does not move: 0).
-
-    Args:
-        geometries, speed: as for `pair_speed_bound`.
-        th_s, th_w: (M,) |q2| and |q6| [rad] at the windows' centres.
-        h: (M, H) window half-widths [rad] per centre.
-    """
-    G = len(geometries)
-    h = np.asarray(h, dtype=float)
-    member = np.zeros((h.shape[0], G + 1, h.shape[1]))
-    sines = []
-    for th in (np.asarray(th_s, dtype=float), np.asarray(th_w, dtype=float)):
-        lo, hi = th[:, None] - h, th[:, None] + h
-        s = np.minimum(np.sin(lo), np.sin(hi))
-        sines.append(np.where((lo <= 0.0) | (hi >= math.pi), 0.0, s))
-    for k, gi in enumerate(geometries):
-        if gi.carrier not in RATE:
-            member[:, k, :] = speed[k]
-            continue
-        which, const = RATE[gi.carrier]
-        s = sines[which]
-        ok = s > 0.0
-        member[:, k, :] = np.where(
-            ok, speed[k] + gi.speed_rate * (const + 1.0 / np.where(ok, s, 1.0)), np.inf
-        )
-    return member

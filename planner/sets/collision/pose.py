@@ -1,13 +1,16 @@
 """What one tip pose and configuration fix for the scan, and placements at any Ψ from them.
 
 For the swing geometries a placement at Ψ is one rotation of the Ψ = 0 placement about the
-shoulder-wrist line (eqs. 10-11); geometries on a general carrier go through the IK.
+shoulder-wrist line (eqs. 10-11); geometries on a general carrier go through the IK. The pose
+also fixes the weights of the per-pair speed bounds (`planner.sets.collision.motion`).
 """
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -15,10 +18,55 @@ from numpy.typing import ArrayLike
 from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
 from planner.sets.collision.checker import distances_at
-from planner.sets.collision.geometry import line_distance, world_frames
+from planner.sets.collision.geometry import world_frames
+from planner.sets.collision.motion import (
+    GROUP,
+    PairForms,
+    RateAngles,
+    ShapeInfo,
+    form_weights,
+    pair_forms,
+    radius_table,
+    rate_angles,
+    shape_info,
+)
 
 if TYPE_CHECKING:
     from planner.sets.collision.model import CollisionModel
+
+
+class ScanForms(NamedTuple):
+    """What the speed bounds need of a model, fixed once per model.
+
+    Attributes:
+        shapes: `ShapeInfo` per robot geometry; groups: motion group per object.
+        forms: `PairForms` of ``model.tables.scan_pairs`` (columns in that order).
+    """
+
+    shapes: tuple[ShapeInfo, ...]
+    groups: tuple[str, ...]
+    forms: PairForms
+
+
+_FORMS: weakref.WeakKeyDictionary[Any, ScanForms] = weakref.WeakKeyDictionary()
+_FORMS_LOCK = threading.Lock()
+
+
+def scan_forms(model: CollisionModel) -> ScanForms:
+    """The model's `ScanForms` (computed on first use, kept while the model lives)."""
+    with _FORMS_LOCK:
+        got = _FORMS.get(model)
+    if got is not None:
+        return got
+    gobj = model.robot.collision_model.geometryObjects
+    G = len(model.geometries)
+    shapes = tuple(shape_info(gobj[g.index].geometry) for g in model.geometries)
+    groups = tuple(GROUP[g.carrier] for g in model.geometries) + ("F",) * len(model.parts)
+    members = [(model.pairs[i].a, model.pairs[i].b) for i in model.tables.scan_pairs]
+    got = ScanForms(shapes, groups, pair_forms(groups, members, G))
+    with _FORMS_LOCK:
+        _FORMS[model] = got
+    return got
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,9 +79,11 @@ class PoseContext:
             geometry has a general carrier, else None.
         S: (3,) shoulder centre [m], world frame; u: (3,) unit S->W direction.
         X0: (G, 4, 4) set-equivalent world placements of the robot geometries at Ψ = 0.
-        speed: per robot geometry, its speed bound [m/rad] (swing) or term A (general).
         const_dist: pair index -> distance [m], for the pairs that do not vary with Ψ.
-        pair_speed: per pair, its speed bound [m/rad] when that does not depend on Ψ.
+        forms: the model's `PairForms`; weights: (F, 7) their weights at this pose [m]
+            (`motion.form_weights`); angles: the pose's `RateAngles`.
+        pair_speed: per pair, its speed bound [m/rad] when no geometry has a general carrier
+            (then it does not depend on Ψ), else None.
         n_queries: coal queries made to build the context (the constant distances).
     """
 
@@ -43,9 +93,11 @@ class PoseContext:
     S: FloatArray
     u: FloatArray
     X0: FloatArray
-    speed: list[float]
     const_dist: dict[int, float]
-    pair_speed: list[float]
+    forms: PairForms
+    weights: FloatArray
+    angles: RateAngles
+    pair_speed: list[float] | None
     n_queries: int
 
 
@@ -66,19 +118,27 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     S, W = Fw[0, :3, 3], Fw[4, :3, 3]
     u = (W - S) / np.linalg.norm(W - S)
     X0 = np.array([L0[gi.carrier] @ gi.placement for gi in geoms]).reshape(-1, 4, 4)
-    speed = [0.0] * len(geoms)
-    for k in tables.swing:
-        speed[k] = line_distance(X0[k, :3, 3], S, u) + geoms[k].radius
-    for k in tables.general:
-        speed[k] = geoms[k].speed_const
+    sf = scan_forms(model)
+    z = {m: Fw[m - 1, :3, 1 if m in (2, 4, 6) else 2] for m in (1, 2, 3, 5, 6, 7)}
+    lines = {f"L{m}": (S if m < 4 else W, z[m]) for m in z} | {"SW": (S, u)}
+    radii = radius_table(sf.shapes, sf.groups[: len(geoms)], X0, S, W, lines)
+    weights = form_weights(sf.forms, radii)
+    angles = rate_angles(u, z[1], z[3], z[5], z[7])
     terms = None
+    pair_speed: list[float] | None = None
     if tables.general:
         terms, _ = _ik.arm_angle_terms(robot.to_canonical_pose(T), robot.geometry, g.elbow)
-    G = len(speed)
-    pair_speed = [speed[p.a] + (speed[p.b] if p.b < G else 0.0) for p in model.pairs]
+    else:  # only the swing rate (1) moves anything: the bounds do not depend on Ψ
+        pair_speed = [0.0] * len(model.pairs)
+        if weights.shape[0]:
+            u_w = np.minimum.reduceat(weights[:, 0], sf.forms.starts).tolist()
+            for c, i in enumerate(tables.scan_pairs):
+                pair_speed[i] = u_w[c]
     const = [i for i, c in enumerate(tables.constant) if c]
     const_dist = dict(zip(const, distances_at(model, const, X0), strict=True)) if const else {}
-    return PoseContext(T, g, terms, S, u, X0, speed, const_dist, pair_speed, len(const))
+    return PoseContext(
+        T, g, terms, S, u, X0, const_dist, sf.forms, weights, angles, pair_speed, len(const)
+    )
 
 
 def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:

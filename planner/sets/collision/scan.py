@@ -54,7 +54,7 @@ from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 from planner.robot.ik import GC
 from planner.sets.collision.checker import Clearance, bounds, minima, summarise
-from planner.sets.collision.geometry import RADIUS_FRACTIONS, member_speed_table
+from planner.sets.collision.motion import RADIUS_FRACTIONS, pair_speeds, rate_table
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.pose import PoseContext, placements, pose_context
 from planner.sets.collision.world import query
@@ -339,27 +339,25 @@ def _evaluate(
     pspeed = pose.pair_speed
     n_queries = 0
     table = None
-    G = len(model.geometries)
-    pa = [min(p.a, G) for p in model.pairs]
-    pb = [min(p.b, G) for p in model.pairs]
-    if th_s is not None and th_w is not None:
-        # Ψ-dependent speed bounds of every geometry at the window and its fractions, in one go.
+    if pspeed is None and th_s is not None and th_w is not None:
+        # Ψ-dependent speed bounds of every scanned pair at the window and its fractions.
         hs = np.asarray(halves)[:, None] * np.asarray(RADIUS_FRACTIONS)[None, :]
-        table = member_speed_table(model.geometries, pose.speed, th_s, th_w, hs).tolist()
+        rates = rate_table(pose.angles, th_s, th_w, hs)
+        table = pair_speeds(pose.forms, pose.weights, rates).transpose(0, 2, 1).tolist()
     for m in range(len(psis)):
         half = halves[m]
         lb = LB[m]
         Rm, tm = R[m], t[m]
-        sp = table[m] if table is not None else None
+        sp = table[m] if table is not None else None  # per scanned pair, per fraction
         done: set[int] = set()
         coll_r, free_r, worst = -1.0, math.inf, -1
         covered: set[int] = set()
         for i in needs[m]:
             if sp is None:
-                s = pspeed[i]
+                s = pspeed[i]  # type: ignore[index]
             else:
-                ma, mb = sp[pa[i]], sp[pb[i]]
-                s = ma[0] + mb[0]
+                spd = sp[col[i]]
+                s = spd[0]
             rq = req_clear[i]
             e_lb = lb[col[i]] - rq
             if e_lb > 0.0 and e_lb >= half * s:
@@ -381,7 +379,7 @@ def _evaluate(
             else:
                 r = 0.0
                 for j, f in enumerate(RADIUS_FRACTIONS):
-                    h, sh = half * f, ma[j] + mb[j]
+                    h, sh = half * f, spd[j]
                     r = max(r, min(h, abs(e) / sh if sh > 0.0 else math.inf))
             if e < 0.0:
                 if r > coll_r:

@@ -1,0 +1,339 @@
+"""Per-pair Lipschitz bounds of pair distances in Ψ: relative twists, shape radii, joint rates.
+
+Why these bounds hold
+---------------------
+For a fixed tip pose, every link moves with Ψ as a rotation about the shoulder centre S or the
+wrist centre W (all seven joint axes pass through S, E or W, and q4 is fixed). Writing the
+joint axes at the current Ψ as lines L1, L2, L3 (through S), L5, L6, L7 (through W) and SW
+(through S along the unit S->W direction u), the twists of the links per unit Ψ are
+
+* fixed group (links 0, 7, obstacles): 0;  swing group (links 3, 4): u·SW;
+* link 1: q1'·L1;  link 2: q1'·L1 + q2'·L2 = u·SW - q3'·L3;
+* link 5: u·SW + q5'·L5 = -q6'·L6 - q7'·L7;  link 6: -q7'·L7 = u·SW + q5'·L5 + q6'·L6
+
+(from u = q1' z1 + q2' y2 + q3' z3 at the shoulder and -u = q5' z5 + q6' y6 + q7' z7 at the
+wrist). A pair's distance only depends on the relative placement of its members, so its rate
+is at most the speed of the points of either member under the *relative* twist (the difference
+of the two twists, written in any of the forms above; equal terms cancel, e.g. link 2 against
+the swing group moves by q3'·L3 only). A term c·L moves a point p at speed |c|·dist(p, L), so a
+form's bound is Σ |c| ρ(L) with ρ(L) the largest distance of the member's points from L: exact
+shape radii when L is fixed relative to the member (`shape_line_radius`), else the largest
+distance from S or W (fixed relative to the member), which bounds the distance from any line
+through that point. The bound of the pair is the least over the forms and the two members.
+
+Joint rates: with A, B, C the axes of an Euler triple (B ⊥ A, B ⊥ C, A·C = cos q2),
+ω = a' A + b' B + c' C gives a' = ω·(B×C)/sin θ, c' = ω·(A×B)/sin θ, b' = ω·B, θ = |q2|. At the
+shoulder ω = u with fixed angles to A = z1 (base axis) and to C = z3 (the upper arm); at the
+wrist ω = -u with fixed angles to A = z5 (the forearm) and C = z7 (the flange axis). Hence
+|b'| <= min(sin α_A, sin α_C), |a'| <= min(sin α_C / sin θ, |cos α_A| + sin α_A |cot θ|) and
+|c'| <= min(sin α_A / sin θ, |cos α_C| + sin α_C |cot θ|). Over a window |ΔΨ| <= h, θ moves by
+at most |b'|·h, so the least sin θ over the window gives bounds valid on the whole window (an
+unbounded rate, when the window reaches θ = 0 or π, is represented by `HUGE`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import coal
+import numpy as np
+
+from planner.errors import PlannerError
+from planner.robot.ik import FloatArray
+
+#: Rate symbols of the weight vectors: the swing rate (1) and the joint rates q1', ..., q7'.
+SYMBOLS = ("u", "q1", "q2", "q3", "q5", "q6", "q7")
+#: Lines of the twists: joint axes 1, 2, 3 (through S), 5, 6, 7 (through W) and the S-W line.
+LINES = ("L1", "L2", "L3", "L5", "L6", "L7", "SW")
+#: Window fractions at which a query's certified radius is tried: half, half/4, half/16, half/64.
+RADIUS_FRACTIONS = (1.0, 0.25, 0.0625, 0.015625)
+#: Stand-in for an unbounded joint rate (a window reaching the singularity): certified radii
+#: become e / (HUGE * w), i.e. nothing beyond the sample itself.
+HUGE = 1e30
+
+_THROUGH_S = {"L1", "L2", "L3", "SW"}
+_THROUGH_W = {"L5", "L6", "L7", "SW"}
+#: Motion group of each carrier link.
+GROUP = {0: "F", 7: "F", 3: "S", 4: "S", 1: "1", 2: "2", 5: "5", 6: "6"}
+#: Lines fixed relative to each group (the fixed group sees every world-fixed line).
+FIXED_LINES = {
+    "F": {"L1", "L7", "SW"},
+    "1": {"L1", "L2"},
+    "2": {"L2", "L3"},
+    "S": {"L3", "L5", "SW"},
+    "5": {"L5", "L6"},
+    "6": {"L6", "L7"},
+}
+_HAS_S = {"F", "1", "2", "S"}
+_HAS_W = {"F", "S", "5", "6"}
+Term = tuple[str, str]
+#: The equivalent forms of each group's twist: {(symbol, line): sign}.
+TWISTS: dict[str, tuple[dict[Term, int], ...]] = {
+    "F": ({},),
+    "1": ({("q1", "L1"): 1},),
+    "2": ({("q1", "L1"): 1, ("q2", "L2"): 1}, {("u", "SW"): 1, ("q3", "L3"): -1}),
+    "S": ({("u", "SW"): 1},),
+    "5": ({("u", "SW"): 1, ("q5", "L5"): 1}, {("q6", "L6"): -1, ("q7", "L7"): -1}),
+    "6": ({("q7", "L7"): -1}, {("u", "SW"): 1, ("q5", "L5"): 1, ("q6", "L6"): 1}),
+}
+
+
+class PairForms(NamedTuple):
+    """Bound forms of the scanned pairs, fixed per model.
+
+    Attributes:
+        body: (F,) robot geometry whose points a form bounds.
+        coef: (F, 7 symbols, 7 lines) |coefficient| of each (rate, line) term.
+        starts: (n_pairs,) index of each scanned pair's first form (its forms are contiguous,
+            at least one per pair).
+        n_pairs: number of scanned pairs.
+    """
+
+    body: np.ndarray
+    coef: FloatArray
+    starts: np.ndarray
+    n_pairs: int
+
+
+def relative_terms(ga: str, gb: str) -> list[dict[Term, int]]:
+    """Every form of the twist of group gb relative to group ga (zero terms dropped)."""
+    out: list[dict[Term, int]] = []
+    for ta in TWISTS[ga]:
+        for tb in TWISTS[gb]:
+            d = dict(tb)
+            for k, v in ta.items():
+                d[k] = d.get(k, 0) - v
+            d = {k: v for k, v in d.items() if v != 0}
+            if d not in out:
+                out.append(d)
+    return out
+
+
+def pair_forms(
+    groups: Sequence[str], members: Sequence[tuple[int, int]], n_robot: int
+) -> PairForms:
+    """The bound forms of pairs (a, b) of objects with the given motion groups.
+
+    Args:
+        groups: motion group of every object (robot geometries, then obstacle pieces "F").
+        members: (a, b) object indices per scanned pair.
+        n_robot: number of robot geometries (objects >= n_robot are obstacle pieces, whose
+            points are never used: they may be large).
+    """
+    body: list[int] = []
+    coef: list[FloatArray] = []
+    starts: list[int] = []
+    for a, b in members:
+        starts.append(len(body))
+        for terms in relative_terms(groups[a], groups[b]):
+            for k in (a, b):
+                if k >= n_robot:
+                    continue
+                c = np.zeros((len(SYMBOLS), len(LINES)))
+                for (sym, line), v in terms.items():
+                    c[SYMBOLS.index(sym), LINES.index(line)] += abs(v)
+                body.append(k)
+                coef.append(c)
+        if len(body) == starts[-1]:
+            raise PlannerError(f"pair {(a, b)} has no robot member to bound")
+    return PairForms(
+        np.array(body, dtype=np.int64),
+        np.array(coef).reshape(-1, len(SYMBOLS), len(LINES)),
+        np.array(starts, dtype=np.int64),
+        len(members),
+    )
+
+
+# ------------------------------------------------------------------------------ shape radii
+
+
+class ShapeInfo(NamedTuple):
+    """What the radius bounds need of a coal shape (local frame).
+
+    Attributes:
+        kind: "sphere", "cylinder" (also cones: a cone lies in its cylinder), "capsule" or
+            "points" (the shape lies in the convex hull of `points`).
+        radius, half_length: of sphere / cylinder / capsule [m].
+        points: (K, 3) hull points of kind "points" [m].
+    """
+
+    kind: str
+    radius: float
+    half_length: float
+    points: FloatArray
+
+
+def shape_info(shape: Any) -> ShapeInfo:
+    """The `ShapeInfo` of a coal shape."""
+    none = np.zeros((0, 3))
+    if isinstance(shape, coal.Sphere):
+        return ShapeInfo("sphere", float(shape.radius), 0.0, none)
+    if isinstance(shape, (coal.Cylinder, coal.Cone)):
+        return ShapeInfo("cylinder", float(shape.radius), float(shape.halfLength), none)
+    if isinstance(shape, coal.Capsule):
+        return ShapeInfo("capsule", float(shape.radius), float(shape.halfLength), none)
+    if isinstance(shape, coal.Box):
+        lo = -np.asarray(shape.halfSide, dtype=float)
+        hi = -lo
+    else:
+        shape.computeLocalAABB()
+        lo = np.asarray(shape.aabb_local.min_, dtype=float)
+        hi = np.asarray(shape.aabb_local.max_, dtype=float)
+    pts = np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+    return ShapeInfo("points", 0.0, 0.0, pts)
+
+
+def shape_point_radius(info: ShapeInfo, X: FloatArray, p: FloatArray) -> float:
+    """Largest distance [m] from point p of the shape placed at X (4, 4) (exact but for "points",
+    where it is exact for the hull)."""
+    c, z = X[:3, 3], X[:3, 2]
+    v = c - p
+    if info.kind == "points":
+        w = info.points @ X[:3, :3].T + c
+        return float(np.max(np.linalg.norm(w - p, axis=1)))
+    if info.kind == "sphere":
+        return float(np.linalg.norm(v)) + info.radius
+    t = abs(float(v @ z)) + info.half_length
+    perp = float(np.linalg.norm(v - (v @ z) * z))
+    if info.kind == "cylinder":
+        return math.hypot(t, perp + info.radius)
+    return math.hypot(t, perp) + info.radius  # capsule
+
+
+def shape_line_radius(info: ShapeInfo, X: FloatArray, o: FloatArray, a: FloatArray) -> float:
+    """Upper bound [m] on the distance from the line (o, unit a) of the shape placed at X."""
+    c = X[:3, 3]
+
+    def perp(v: FloatArray) -> FloatArray:
+        return v - np.outer(v @ a, a) if v.ndim == 2 else v - (v @ a) * a
+
+    if info.kind == "points":
+        w = info.points @ X[:3, :3].T + c - o
+        return float(np.max(np.linalg.norm(perp(w), axis=1)))
+    pc = perp(c - o)
+    if info.kind == "sphere":
+        return float(np.linalg.norm(pc)) + info.radius
+    pz = perp(X[:3, 2]) * info.half_length
+    return max(float(np.linalg.norm(pc + pz)), float(np.linalg.norm(pc - pz))) + info.radius
+
+
+def radius_table(
+    infos: Sequence[ShapeInfo],
+    groups: Sequence[str],
+    X0: FloatArray,
+    S: FloatArray,
+    W: FloatArray,
+    lines: dict[str, tuple[FloatArray, FloatArray]],
+) -> FloatArray:
+    """Per robot geometry and line, a bound [m] on its points' distance from the line, valid at
+    every Ψ (for lines not fixed relative to the geometry: the distance from S or W).
+
+    Args:
+        infos, groups: per robot geometry, its `ShapeInfo` and motion group.
+        X0: (G, 4, 4) world placements at Ψ = 0; S, W: shoulder and wrist centres [m].
+        lines: line name -> (point, unit direction) at Ψ = 0.
+
+    Returns:
+        (G, 7) in the order of `LINES`.
+    """
+    sw = float(np.linalg.norm(W - S))
+    out = np.empty((len(infos), len(LINES)))
+    for k, (info, g) in enumerate(zip(infos, groups, strict=True)):
+        rs = shape_point_radius(info, X0[k], S)
+        rw = shape_point_radius(info, X0[k], W)
+        # the distance from a point not fixed relative to the member, through the other one
+        rs_any = rs if g in _HAS_S else sw + rw
+        rw_any = rw if g in _HAS_W else sw + rs
+        for j, name in enumerate(LINES):
+            cands = []
+            if name in FIXED_LINES[g]:
+                cands.append(shape_line_radius(info, X0[k], *lines[name]))
+            if name in _THROUGH_S:
+                cands.append(rs_any)
+            if name in _THROUGH_W:
+                cands.append(rw_any)
+            out[k, j] = min(cands)
+    return out
+
+
+def form_weights(forms: PairForms, radii: FloatArray) -> FloatArray:
+    """Per form, its weight on each rate symbol [m]: (F, 7); form bound = weights · rates."""
+    if forms.body.size == 0:
+        return np.zeros((0, len(SYMBOLS)))
+    return np.einsum("fsl,fl->fs", forms.coef, radii[forms.body])
+
+
+# ------------------------------------------------------------------------------ joint rates
+
+
+class RateAngles(NamedTuple):
+    """|cos| and sin of the fixed angles between u and the Euler axes of one pose.
+
+    Attributes:
+        shoulder: (cos, sin) to z1, (cos, sin) to z3; wrist: (cos, sin) to z5, (cos, sin) to z7.
+    """
+
+    shoulder: tuple[tuple[float, float], tuple[float, float]]
+    wrist: tuple[tuple[float, float], tuple[float, float]]
+
+
+def rate_angles(
+    u: FloatArray, z1: FloatArray, z3: FloatArray, z5: FloatArray, z7: FloatArray
+) -> RateAngles:
+    """The `RateAngles` of unit S->W direction u and unit joint axes (world frame)."""
+
+    def cs(a: FloatArray) -> tuple[float, float]:
+        c = min(1.0, abs(float(u @ a)))
+        return c, math.sqrt(max(0.0, 1.0 - c * c))
+
+    return RateAngles((cs(z1), cs(z3)), (cs(z5), cs(z7)))
+
+
+def _triple(
+    ang: tuple[tuple[float, float], tuple[float, float]], theta: FloatArray, h: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Window bounds (|a'|, |b'|, |c'|) of one Euler triple at θ (M,) over half-widths h (M, H)."""
+    (ca, sa), (cc, sc) = ang
+    rb = min(sa, sc)
+    lo = theta[:, None] - rb * h
+    hi = theta[:, None] + rb * h
+    s = np.minimum(np.sin(np.clip(lo, 0.0, math.pi)), np.sin(np.clip(hi, 0.0, math.pi)))
+    s = np.where((lo <= 0.0) | (hi >= math.pi), 0.0, s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(s > 0.0, 1.0 / s, HUGE)
+        cot = np.where(s > 0.0, np.sqrt(np.maximum(0.0, 1.0 - s * s)) / s, HUGE)
+    ra = np.minimum(sc * inv, ca + sa * cot)
+    rc = np.minimum(sa * inv, cc + sc * cot)
+    ra = np.minimum(ra, HUGE)
+    rc = np.minimum(rc, HUGE)
+    return ra, np.full_like(ra, rb), rc
+
+
+def rate_table(angles: RateAngles, th_s: FloatArray, th_w: FloatArray, h: FloatArray) -> FloatArray:
+    """Bounds of the rates of `SYMBOLS` over windows (M, H, 7) [rad/rad].
+
+    Args:
+        angles: the pose's `RateAngles`.
+        th_s, th_w: (M,) |q2| and |q6| [rad] at the window centres.
+        h: (M, H) window half-widths [rad].
+    """
+    h = np.asarray(h, dtype=float)
+    r1, r2, r3 = _triple(angles.shoulder, np.asarray(th_s, dtype=float), h)
+    r5, r6, r7 = _triple(angles.wrist, np.asarray(th_w, dtype=float), h)
+    return np.stack([np.ones_like(r1), r1, r2, r3, r5, r6, r7], axis=-1)
+
+
+def pair_speeds(forms: PairForms, weights: FloatArray, rates: FloatArray) -> FloatArray:
+    """Speed bounds [m/rad] of every scanned pair per window: (M, H, n_pairs).
+
+    Args:
+        forms: the model's `PairForms`; weights: `form_weights` of the pose (F, 7).
+        rates: `rate_table` (M, H, 7).
+    """
+    M, H = rates.shape[:2]
+    per_form = rates.reshape(M * H, -1) @ weights.T  # (M H, F)
+    return np.minimum.reduceat(per_form, forms.starts, axis=1).reshape(M, H, forms.n_pairs)

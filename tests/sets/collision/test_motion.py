@@ -1,0 +1,211 @@
+"""Tests for sets.collision.motion: the per-pair Ψ speed bounds are sound (finite differences)."""
+
+from __future__ import annotations
+
+import math
+
+import coal
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.core.poses import pose_from_xyz_rpy
+from planner.robot.model import Robot
+from planner.sets.collision import CollisionModel
+from planner.sets.collision.motion import (
+    HUGE,
+    pair_speeds,
+    rate_table,
+    relative_terms,
+    shape_info,
+    shape_line_radius,
+    shape_point_radius,
+)
+from planner.sets.collision.pose import PoseContext, placements, pose_context
+from planner.sets.obstacles import Obstacle
+
+from .helpers import BruteForce
+
+
+def _configs(robot: Robot, n: int, seed: int) -> np.ndarray:
+    """n random in-limit configurations, a quarter with q2 near 0 and a quarter with q6 near 0."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(robot.lower, robot.upper, size=(n, 7)) * 0.9
+    k = n // 4
+    q[:k, 1] = rng.uniform(0.03, 0.12, k) * rng.choice([-1, 1], k)
+    q[k : 2 * k, 5] = rng.uniform(0.03, 0.12, k) * rng.choice([-1, 1], k)
+    return q
+
+
+def _bound(m: CollisionModel, pose: PoseContext, psi: float, h: float) -> np.ndarray:
+    """Speed bound [m/rad] of every scanned pair over [psi - h, psi + h]."""
+    if pose.pair_speed is not None:
+        return np.array([pose.pair_speed[i] for i in m.tables.scan_pairs])
+    _, th_s, th_w = placements(m, pose, np.array([psi]))
+    assert th_s is not None and th_w is not None
+    rates = rate_table(pose.angles, th_s, th_w, np.array([[h]]))
+    return pair_speeds(pose.forms, pose.weights, rates)[0, 0]
+
+
+def _obstacles_near(robot: Robot, q: np.ndarray, rng: np.random.Generator) -> list[Obstacle]:
+    """Small obstacles 2-8 cm outside the bounding balls of random robot geometries at q."""
+    bf = BruteForce(robot, [], 0.0)
+    X = bf.placements(q[None])[0]
+    out = []
+    for n, k in enumerate(rng.choice(X.shape[0], size=5, replace=False)):
+        d = rng.normal(size=3)
+        c = X[k, :3, 3] + d / np.linalg.norm(d) * (bf.grad[k] + rng.uniform(0.02, 0.08))
+        pose = pose_from_xyz_rpy(c, rng.uniform(-math.pi, math.pi, 3))
+        if n % 3 == 0:
+            out.append(Obstacle(f"b{n}", "box", pose=pose, size=(0.04, 0.1, 0.03)))
+        elif n % 3 == 1:
+            out.append(Obstacle(f"c{n}", "cylinder", pose=pose, radius=0.02, length=0.15))
+        else:
+            out.append(Obstacle(f"s{n}", "sphere", pose=pose, radius=0.03))
+    return out
+
+
+def _check_distance_rates(robot: Robot, n_poses: int, seed: int) -> None:
+    """|Δd/ΔΨ| of every scanned pair (independent Pinocchio placements, coal distances) stays
+    below the pair's bound over windows of half-width 0.02 rad."""
+    rng = np.random.default_rng(seed)
+    h, n = 0.02, 101
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    req.gjk_tolerance = 1e-9
+    worst, tested = 0.0, 0
+    for q in _configs(robot, n_poses, seed):
+        obstacles = _obstacles_near(robot, q, rng)
+        m = CollisionModel(robot, obstacles)
+        bf = BruteForce(robot, obstacles, 0.0)
+        G = len(m.geometries)
+        shapes = [g.geometry for g in robot.collision_model.geometryObjects]
+        shapes += [o.geometry() for o in obstacles]
+        T = robot.fk(q)
+        psi0, gc = robot.arm_angle(q)
+        pose = pose_context(m, T, gc)
+        for c in (psi0, psi0 + rng.uniform(-2.5, 2.5)):
+            grid = c + np.linspace(-h, h, n)
+            X = bf.placements(robot.ik(T, grid, gc))
+            bound = _bound(m, pose, c, h)
+            for col, i in enumerate(m.tables.scan_pairs):
+                p = m.pairs[i]
+                d = np.empty(n)
+                for j in range(n):
+                    ta = coal.Transform3s(X[j, p.a, :3, :3].copy(), X[j, p.a, :3, 3].copy())
+                    if p.b < G:
+                        tb = coal.Transform3s(X[j, p.b, :3, :3].copy(), X[j, p.b, :3, 3].copy())
+                    else:
+                        tb = obstacles[p.b - G].coal_transform()
+                    res.clear()
+                    d[j] = coal.distance(shapes[p.a], ta, shapes[p.b], tb, req, res)
+                ok = (d[1:] > 1e-6) & (d[:-1] > 1e-6)  # GJK distances (EPA depths are 1e-6)
+                if not ok.any() or d.min() > 0.3:
+                    continue
+                rate = np.abs(np.diff(d))[ok] / (grid[1] - grid[0])
+                tested += 1
+                assert rate.max() <= bound[col] * (1 + 1e-6) + 1e-5, (p.geometry_names, q)
+                if bound[col] < HUGE:
+                    worst = max(worst, float(rate.max() / bound[col]))
+    assert tested > 20 * n_poses
+    assert worst > 0.3  # the bounds are not vacuous
+
+
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_pair_distance_rates_within_bound(which: str, iiwa: Robot, drake_robot: Robot) -> None:
+    _check_distance_rates(iiwa if which == "iiwa" else drake_robot, 4, seed=5)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_pair_distance_rates_within_bound_many(
+    which: str, iiwa: Robot, drake_robot: Robot
+) -> None:
+    _check_distance_rates(iiwa if which == "iiwa" else drake_robot, 24, seed=41)
+
+
+def _surface(info_shape: coal.CollisionGeometry, n: int = 400) -> np.ndarray:
+    """Points on the surface (and rims) of a coal primitive, local frame."""
+    rng = np.random.default_rng(0)
+    if isinstance(info_shape, coal.Sphere):
+        v = rng.normal(size=(n, 3))
+        return info_shape.radius * v / np.linalg.norm(v, axis=1, keepdims=True)
+    if isinstance(info_shape, coal.Box):
+        hs = np.asarray(info_shape.halfSide)
+        return rng.choice([-1.0, 1.0], size=(n, 3)) * hs
+    r, hl = info_shape.radius, info_shape.halfLength
+    a = rng.uniform(0, 2 * math.pi, n)
+    t = rng.choice([-hl, hl], n)
+    pts = np.stack([r * np.cos(a), r * np.sin(a), t], axis=1)
+    if isinstance(info_shape, coal.Capsule):
+        v = rng.normal(size=(n, 3))
+        v = r * v / np.linalg.norm(v, axis=1, keepdims=True)
+        v[:, 2] += np.where(v[:, 2] > 0, hl, -hl)
+        pts = np.concatenate([pts, v])
+    return pts
+
+
+@settings(deadline=None, max_examples=60)
+@given(
+    kind=st.sampled_from(["sphere", "cylinder", "capsule", "box"]),
+    dims=st.tuples(st.floats(0.01, 0.3), st.floats(0.01, 0.3), st.floats(0.01, 0.3)),
+    xyz=st.tuples(*[st.floats(-0.5, 0.5)] * 3),
+    rpy=st.tuples(*[st.floats(-math.pi, math.pi)] * 3),
+    axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: sum(x * x for x in v) > 0.01),
+)
+def test_shape_radii_bound_the_surface(kind, dims, xyz, rpy, axis) -> None:  # type: ignore[no-untyped-def]
+    """Point radii are the exact largest distance (up to the surface sampling), line radii an
+    upper bound on it."""
+    shape = {
+        "sphere": lambda: coal.Sphere(dims[0]),
+        "cylinder": lambda: coal.Cylinder(dims[0], 2 * dims[1]),
+        "capsule": lambda: coal.Capsule(dims[0], 2 * dims[1]),
+        "box": lambda: coal.Box(*(2 * np.asarray(dims))),
+    }[kind]()
+    info = shape_info(shape)
+    X = pose_from_xyz_rpy(list(xyz), list(rpy))
+    pts = _surface(shape) @ X[:3, :3].T + X[:3, 3]
+    p = np.array([0.1, -0.2, 0.3])
+    true = float(np.max(np.linalg.norm(pts - p, axis=1)))
+    got = shape_point_radius(info, X, p)
+    assert true <= got + 1e-12
+    assert got <= true + 0.02 * max(dims)  # exact: only the sampling of the surface differs
+    a = np.asarray(axis) / np.linalg.norm(axis)
+    v = pts - p
+    true_l = float(np.max(np.linalg.norm(v - np.outer(v @ a, a), axis=1)))
+    assert true_l <= shape_line_radius(info, X, p, a) + 1e-12
+
+
+def test_relative_terms_cancel_common_motion() -> None:
+    """Link 2 against the swing group moves by joint 3 alone, the swing group against link 5
+    by joint 5 alone, link 5 against link 6 by joint 6 alone (one form each way)."""
+    assert {("q3", "L3"): -1} in relative_terms("S", "2")
+    assert {("q5", "L5"): 1} in relative_terms("S", "5")
+    assert {("q6", "L6"): 1} in relative_terms("5", "6")
+    assert relative_terms("F", "S") == [{("u", "SW"): 1}]
+
+
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_rate_bounds_hold(which: str, iiwa: Robot, drake_robot: Robot) -> None:
+    """Finite-difference canonical joint rates over a window stay below `rate_table`'s bounds,
+    including poses near the shoulder (q2 = 0) and wrist (q6 = 0) singularities."""
+    robot = iiwa if which == "iiwa" else drake_robot
+    m = CollisionModel(robot, self_collision=False)
+    rng = np.random.default_rng(8)
+    worst = np.zeros(6)
+    for q in _configs(robot, 24, seed=3):
+        T = robot.fk(q)
+        psi0, gc = robot.arm_angle(q)
+        pose = pose_context(m, T, gc)
+        for c, h in ((psi0, 0.01), (psi0 + rng.uniform(-3, 3), 0.05), (psi0, 0.2)):
+            grid = c + np.linspace(-h, h, 401)
+            qc = np.unwrap(robot.srs.to_canonical(robot.ik(T, grid, gc)), axis=0)
+            th = np.abs(robot.srs.to_canonical(robot.ik(T, np.array([c]), gc)))
+            R = rate_table(pose.angles, th[:, 1], th[:, 5], np.array([[h]]))[0, 0]
+            rates = np.abs(np.diff(qc, axis=0)).max(axis=0) / (grid[1] - grid[0])
+            for col, j in enumerate((0, 1, 2, 4, 5, 6)):  # q1 q2 q3 q5 q6 q7
+                bound = R[col + 1]
+                assert rates[j] <= bound * (1 + 1e-3) + 1e-6, (j + 1, q, c, h)
+                if bound < HUGE:
+                    worst[col] = max(worst[col], rates[j] / bound)
+    assert np.all(worst > 0.5), worst  # every bound is approached somewhere
