@@ -188,15 +188,16 @@ def shape_info(shape: Any) -> ShapeInfo:
 
 
 def shape_point_radius(info: ShapeInfo, X: FloatArray, p: FloatArray) -> float:
-    """Largest distance [m] from point p of the shape placed at X (4, 4) (exact but for "points",
-    where it is exact for the hull)."""
+    """Largest distance [m] from point p of the shape placed at X (4, 4): exact but for
+    "points" (exact for their hull). A sphere counts as its centre: any rotation about an axis
+    through p moves its set as fast as its centre."""
     c, z = X[:3, 3], X[:3, 2]
     v = c - p
     if info.kind == "points":
         w = info.points @ X[:3, :3].T + c
         return float(np.max(np.linalg.norm(w - p, axis=1)))
     if info.kind == "sphere":
-        return float(np.linalg.norm(v)) + info.radius
+        return float(np.linalg.norm(v))
     t = abs(float(v @ z)) + info.half_length
     perp = float(np.linalg.norm(v - (v @ z) * z))
     if info.kind == "cylinder":
@@ -205,7 +206,15 @@ def shape_point_radius(info: ShapeInfo, X: FloatArray, p: FloatArray) -> float:
 
 
 def shape_line_radius(info: ShapeInfo, X: FloatArray, o: FloatArray, a: FloatArray) -> float:
-    """Upper bound [m] on the distance from the line (o, unit a) of the shape placed at X."""
+    """Speed bound [m/rad] of the set of the shape placed at X under a unit-rate rotation about
+    the line (o, unit a).
+
+    For "points" it is the largest distance of the hull from the line. A sphere moves with its
+    centre: the centre's distance. A solid of revolution about its axis z (cylinder, capsule,
+    cone) also allows subtracting the rotation (a·z) z about its own axis, which leaves its set
+    in place: the rest moves its points at most |a × (c - o)| + |a × z| ρ (ρ its bounding radius
+    about c); the bound is the smaller of that and the largest distance from the line.
+    """
     c = X[:3, 3]
 
     def perp(v: FloatArray) -> FloatArray:
@@ -215,10 +224,18 @@ def shape_line_radius(info: ShapeInfo, X: FloatArray, o: FloatArray, a: FloatArr
         w = info.points @ X[:3, :3].T + c - o
         return float(np.max(np.linalg.norm(perp(w), axis=1)))
     pc = perp(c - o)
+    dc = float(np.linalg.norm(pc))
     if info.kind == "sphere":
-        return float(np.linalg.norm(pc)) + info.radius
-    pz = perp(X[:3, 2]) * info.half_length
-    return max(float(np.linalg.norm(pc + pz)), float(np.linalg.norm(pc - pz))) + info.radius
+        return dc
+    z = X[:3, 2]
+    pz = perp(z) * info.half_length
+    far = max(float(np.linalg.norm(pc + pz)), float(np.linalg.norm(pc - pz))) + info.radius
+    rho = (
+        math.hypot(info.radius, info.half_length)
+        if info.kind == "cylinder"
+        else info.radius + info.half_length
+    )
+    return min(far, dc + float(np.linalg.norm(np.cross(a, z))) * rho)
 
 
 def radius_table(
@@ -229,8 +246,9 @@ def radius_table(
     W: FloatArray,
     lines: dict[str, tuple[FloatArray, FloatArray]],
 ) -> FloatArray:
-    """Per robot geometry and line, a bound [m] on its points' distance from the line, valid at
-    every Ψ (for lines not fixed relative to the geometry: the distance from S or W).
+    """Per robot geometry and line, its set's speed bound [m/rad] under a unit-rate rotation
+    about the line, valid at every Ψ: `shape_line_radius` for lines fixed relative to the
+    geometry, else its largest distance from S or W (fixed relative to it and on the line).
 
     Args:
         infos, groups: per robot geometry, its `ShapeInfo` and motion group.

@@ -41,11 +41,15 @@ class ScanForms(NamedTuple):
     Attributes:
         shapes: `ShapeInfo` per robot geometry; groups: motion group per object.
         forms: `PairForms` of ``model.tables.scan_pairs`` (columns in that order).
+        kernel: constant arguments of `kernels.general_placements` (d_bs, d_se, d_ew; root;
+            carriers; local placements), None when no geometry has a general carrier or the
+            arm is only near-SRS (its links do not follow the ideal chain exactly).
     """
 
     shapes: tuple[ShapeInfo, ...]
     groups: tuple[str, ...]
     forms: PairForms
+    kernel: tuple[FloatArray, FloatArray, np.ndarray, FloatArray] | None
 
 
 _FORMS: weakref.WeakKeyDictionary[Any, ScanForms] = weakref.WeakKeyDictionary()
@@ -63,7 +67,18 @@ def scan_forms(model: CollisionModel) -> ScanForms:
     shapes = tuple(shape_info(gobj[g.index].geometry) for g in model.geometries)
     groups = tuple(GROUP[g.carrier] for g in model.geometries) + ("F",) * len(model.parts)
     members = [(model.pairs[i].a, model.pairs[i].b) for i in model.tables.scan_pairs]
-    got = ScanForms(shapes, groups, pair_forms(groups, members, G))
+    kernel = None
+    robot = model.robot
+    if model.tables.general and robot.chain is None:
+        geo = robot.geometry
+        gen = [model.geometries[k] for k in model.tables.general]
+        kernel = (
+            np.array([geo.d_bs, geo.d_se, geo.d_ew], dtype=float),
+            np.ascontiguousarray(robot.base @ robot.srs.T_root_base, dtype=float),
+            np.array([g.carrier for g in gen], dtype=np.int64),
+            np.ascontiguousarray([robot.srs.link_in_frame[g.carrier] @ g.placement for g in gen]),
+        )
+    got = ScanForms(shapes, groups, pair_forms(groups, members, G), kernel)
     with _FORMS_LOCK:
         _FORMS[model] = got
     return got
@@ -76,7 +91,8 @@ class PoseContext:
     Attributes:
         T: (4, 4) tip pose in the world frame [m]; gc: the configuration.
         terms: arm-angle terms of the IK (`planner.robot.ik.arm_angle_terms`) when some
-            geometry has a general carrier, else None.
+            geometry has a general carrier, else None; kernel_terms: the same as one
+            (6, 3, 3) array (As, Bs, Cs, Aw, Bw, Cw), else None.
         S: (3,) shoulder centre [m], world frame; u: (3,) unit S->W direction.
         X0: (G, 4, 4) set-equivalent world placements of the robot geometries at Ψ = 0.
         const_dist: pair index -> distance [m], for the pairs that do not vary with Ψ.
@@ -90,6 +106,7 @@ class PoseContext:
     T: FloatArray
     gc: GC
     terms: Any
+    kernel_terms: FloatArray | None
     S: FloatArray
     u: FloatArray
     X0: FloatArray
@@ -124,10 +141,13 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     radii = radius_table(sf.shapes, sf.groups[: len(geoms)], X0, S, W, lines)
     weights = form_weights(sf.forms, radii)
     angles = rate_angles(u, z[1], z[3], z[5], z[7])
-    terms = None
+    terms = kernel_terms = None
     pair_speed: list[float] | None = None
     if tables.general:
         terms, _ = _ik.arm_angle_terms(robot.to_canonical_pose(T), robot.geometry, g.elbow)
+        kernel_terms = np.ascontiguousarray(
+            [terms.As, terms.Bs, terms.Cs, terms.Aw, terms.Bw, terms.Cw], dtype=float
+        )
     else:  # only the swing rate (1) moves anything: the bounds do not depend on Ψ
         pair_speed = [0.0] * len(model.pairs)
         if weights.shape[0]:
@@ -137,7 +157,19 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     const = [i for i, c in enumerate(tables.constant) if c]
     const_dist = dict(zip(const, distances_at(model, const, X0), strict=True)) if const else {}
     return PoseContext(
-        T, g, terms, S, u, X0, const_dist, sf.forms, weights, angles, pair_speed, len(const)
+        T,
+        g,
+        terms,
+        kernel_terms,
+        S,
+        u,
+        X0,
+        const_dist,
+        sf.forms,
+        weights,
+        angles,
+        pair_speed,
+        len(const),
     )
 
 
@@ -149,9 +181,13 @@ def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:
 
 
 def placements(
-    model: CollisionModel, pose: PoseContext, psi: FloatArray
+    model: CollisionModel, pose: PoseContext, psi: FloatArray, *, compiled: bool = True
 ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     """Set-equivalent world placements and singular angles at arm angles psi (M,) [rad].
+
+    General carriers go through `kernels.general_placements` (compiled) unless ``compiled`` is
+    False or the arm is only near-SRS; the numpy path (IK, then `Robot.link_placements`) is
+    the reference it is tested against.
 
     Returns:
         X (M, n_moving, 4, 4), columns in the order of ``model.tables.moving``; θ_s = |q2| and
@@ -170,7 +206,16 @@ def placements(
         if not tables.all_swing:
             X[:, [tables.slot[k] for k in tables.swing]] = Xs
     th_s = th_w = None
-    if tables.general:
+    kern = scan_forms(model).kernel if compiled else None
+    if tables.general and kern is not None and pose.kernel_terms is not None:
+        from planner.sets.collision.kernels import general_placements
+
+        Xg, th_s, th_w = general_placements(
+            pose.kernel_terms, float(pose.terms.q4), pose.gc.arm, pose.gc.wrist, kern[0],
+            np.ascontiguousarray(psi, dtype=float), *kern[1:],
+        )  # fmt: skip
+        X[:, [tables.slot[k] for k in tables.general]] = Xg
+    elif tables.general:
         robot = model.robot
         qc = _ik.joints_from_terms(pose.terms, psi, pose.gc.arm, pose.gc.wrist)
         L = robot.link_placements(robot.srs.from_canonical(qc))

@@ -54,7 +54,7 @@ from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 from planner.robot.ik import GC
 from planner.sets.collision.checker import Clearance, bounds, minima, summarise
-from planner.sets.collision.motion import RADIUS_FRACTIONS, pair_speeds, rate_table
+from planner.sets.collision.motion import RADIUS_FRACTIONS
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.pose import PoseContext, placements, pose_context
 from planner.sets.collision.world import query
@@ -70,6 +70,7 @@ INITIAL_STEP = 0.5
 SPLIT = 1
 
 _FREE, _COLL = 1, 0
+_FRACTIONS = np.asarray(RADIUS_FRACTIONS)
 
 
 class ScanStats(NamedTuple):
@@ -341,9 +342,11 @@ def _evaluate(
     table = None
     if pspeed is None and th_s is not None and th_w is not None:
         # Ψ-dependent speed bounds of every scanned pair at the window and its fractions.
-        hs = np.asarray(halves)[:, None] * np.asarray(RADIUS_FRACTIONS)[None, :]
-        rates = rate_table(pose.angles, th_s, th_w, hs)
-        table = pair_speeds(pose.forms, pose.weights, rates).transpose(0, 2, 1).tolist()
+        from planner.sets.collision.kernels import speed_table
+
+        hs = np.asarray(halves)[:, None] * _FRACTIONS[None, :]
+        ang = np.asarray(pose.angles, dtype=float).ravel()
+        table = speed_table(ang, th_s, th_w, hs, pose.weights, pose.forms.starts).tolist()
     for m in range(len(psis)):
         half = halves[m]
         lb = LB[m]

@@ -105,7 +105,7 @@ def _check_distance_rates(robot: Robot, n_poses: int, seed: int) -> None:
                 rate = np.abs(np.diff(d))[ok] / (grid[1] - grid[0])
                 tested += 1
                 assert rate.max() <= bound[col] * (1 + 1e-6) + 1e-5, (p.geometry_names, q)
-                if bound[col] < HUGE:
+                if 0.0 < bound[col] < HUGE:
                     worst = max(worst, float(rate.max() / bound[col]))
     assert tested > 20 * n_poses
     assert worst > 0.3  # the bounds are not vacuous
@@ -118,9 +118,7 @@ def test_pair_distance_rates_within_bound(which: str, iiwa: Robot, drake_robot: 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("which", ["iiwa", "drake"])
-def test_pair_distance_rates_within_bound_many(
-    which: str, iiwa: Robot, drake_robot: Robot
-) -> None:
+def test_pair_distance_rates_within_bound_many(which: str, iiwa: Robot, drake_robot: Robot) -> None:
     _check_distance_rates(iiwa if which == "iiwa" else drake_robot, 24, seed=41)
 
 
@@ -154,8 +152,9 @@ def _surface(info_shape: coal.CollisionGeometry, n: int = 400) -> np.ndarray:
     axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: sum(x * x for x in v) > 0.01),
 )
 def test_shape_radii_bound_the_surface(kind, dims, xyz, rpy, axis) -> None:  # type: ignore[no-untyped-def]
-    """Point radii are the exact largest distance (up to the surface sampling), line radii an
-    upper bound on it."""
+    """Point radii are the exact largest distance (up to the surface sampling; a sphere's is its
+    centre's), line radii bound the set's speed under a unit rotation about the line (measured
+    as the Hausdorff displacement of surface points under a small rotation)."""
     shape = {
         "sphere": lambda: coal.Sphere(dims[0]),
         "cylinder": lambda: coal.Cylinder(dims[0], 2 * dims[1]),
@@ -166,14 +165,35 @@ def test_shape_radii_bound_the_surface(kind, dims, xyz, rpy, axis) -> None:  # t
     X = pose_from_xyz_rpy(list(xyz), list(rpy))
     pts = _surface(shape) @ X[:3, :3].T + X[:3, 3]
     p = np.array([0.1, -0.2, 0.3])
-    true = float(np.max(np.linalg.norm(pts - p, axis=1)))
     got = shape_point_radius(info, X, p)
-    assert true <= got + 1e-12
-    assert got <= true + 0.02 * max(dims)  # exact: only the sampling of the surface differs
+    if kind == "sphere":
+        assert got == pytest.approx(float(np.linalg.norm(X[:3, 3] - p)), abs=1e-12)
+    else:
+        true = float(np.max(np.linalg.norm(pts - p, axis=1)))
+        assert true <= got + 1e-12
+        assert got <= true + 0.02 * max(dims)  # exact: only the sampling of the surface differs
     a = np.asarray(axis) / np.linalg.norm(axis)
-    v = pts - p
-    true_l = float(np.max(np.linalg.norm(v - np.outer(v @ a, a), axis=1)))
-    assert true_l <= shape_line_radius(info, X, p, a) + 1e-12
+    # distances to probe points change at most at the set's speed: turn the shape by eps
+    eps = 1e-4
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    Rot = np.eye(3) + math.sin(eps) * K + (1 - math.cos(eps)) * K @ K
+    Y = np.eye(4)
+    Y[:3, :3] = Rot @ X[:3, :3]
+    Y[:3, 3] = Rot @ (X[:3, 3] - p) + p
+    bound = shape_line_radius(info, X, p, a)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    req.gjk_tolerance = 1e-10
+    probe = coal.Sphere(1e-3)
+    rng = np.random.default_rng(int(1e6 * abs(xyz[0])))
+    for c in X[:3, 3] + rng.normal(scale=0.4, size=(12, 3)):
+        tp = coal.Transform3s(np.eye(3), c)
+        d = []
+        for Z in (X, Y):
+            res.clear()
+            tz = coal.Transform3s(Z[:3, :3].copy(), Z[:3, 3].copy())
+            d.append(coal.distance(shape, tz, probe, tp, req, res))
+        if min(d) > 1e-6:
+            assert abs(d[1] - d[0]) / eps <= bound * (1 + 1e-3) + 1e-4
 
 
 def test_relative_terms_cancel_common_motion() -> None:
@@ -209,3 +229,59 @@ def test_rate_bounds_hold(which: str, iiwa: Robot, drake_robot: Robot) -> None:
                 if bound < HUGE:
                     worst[col] = max(worst[col], rates[j] / bound)
     assert np.all(worst > 0.5), worst  # every bound is approached somewhere
+
+
+def test_compiled_speed_table_equals_reference(drake_robot: Robot) -> None:
+    """`kernels.speed_table` equals `rate_table` + `pair_speeds` (numpy) to 1e-12 relative,
+    including windows reaching the singularities (HUGE rates)."""
+    from planner.sets.collision.kernels import speed_table
+
+    robot = drake_robot
+    obstacles = _obstacles_near(robot, np.zeros(7), np.random.default_rng(2))
+    m = CollisionModel(robot, obstacles)
+    rng = np.random.default_rng(9)
+    n_huge = 0
+    for q in _configs(robot, 8, seed=13):
+        pose = pose_context(m, robot.fk(q), robot.arm_angle(q)[1])
+        th_s = np.concatenate([rng.uniform(0, math.pi, 20), [1e-4, math.pi - 1e-4, 0.3]])
+        th_w = np.concatenate([rng.uniform(0, math.pi, 20), [0.2, 1e-4, math.pi - 1e-3]])
+        h = rng.uniform(1e-5, 0.3, size=(th_s.size, 4))
+        ref = pair_speeds(pose.forms, pose.weights, rate_table(pose.angles, th_s, th_w, h))
+        ang = np.asarray(pose.angles, dtype=float).ravel()
+        got = speed_table(ang, th_s, th_w, h, pose.weights, pose.forms.starts)
+        np.testing.assert_allclose(got, ref.transpose(0, 2, 1), rtol=1e-12, atol=0)
+        n_huge += int((ref >= 1e-3 * HUGE).sum())
+    assert n_huge > 0  # the singular windows were exercised
+
+
+@pytest.mark.parametrize("kind", ["cylinder", "capsule", "sphere"])
+def test_nearly_coaxial_shape_moves_slowly(kind: str) -> None:
+    """A solid of revolution 1 cm off a line (axis parallel to it) moves as a set at 1 cm/rad
+    when turned about the line, though its points move up to ~9 cm/rad: the bound is 1 cm/rad
+    and coal distances to probes confirm both the bound and that it is attained."""
+    shape = {"cylinder": coal.Cylinder(0.08, 0.3), "capsule": coal.Capsule(0.08, 0.3)}.get(
+        kind, coal.Sphere(0.08)
+    )
+    X = np.eye(4)
+    X[:3, 3] = [0.01, 0.0, 0.0]
+    o, a = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    bound = shape_line_radius(shape_info(shape), X, o, a)
+    assert bound == pytest.approx(0.01, abs=1e-12)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    req.gjk_tolerance = 1e-10
+    eps, worst = 1e-4, 0.0
+    Y = np.eye(4)
+    Y[:3, :3] = [[math.cos(eps), -math.sin(eps), 0], [math.sin(eps), math.cos(eps), 0], [0, 0, 1]]
+    Y[:3, 3] = Y[:3, :3] @ X[:3, 3]
+    for ang in np.linspace(0, 2 * math.pi, 24, endpoint=False):
+        c = np.array([0.3 * math.cos(ang), 0.3 * math.sin(ang), 0.05])
+        d = []
+        for Z in (X, Y):
+            res.clear()
+            tz = coal.Transform3s(Z[:3, :3].copy(), Z[:3, 3].copy())
+            tp = coal.Transform3s(np.eye(3), c)
+            d.append(coal.distance(shape, tz, coal.Sphere(1e-3), tp, req, res))
+        rate = abs(d[1] - d[0]) / eps
+        assert rate <= bound * (1 + 1e-3) + 1e-5
+        worst = max(worst, rate / bound)
+    assert worst > 0.9

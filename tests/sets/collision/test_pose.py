@@ -27,3 +27,26 @@ def test_fast_placements_match_ik(which: str, iiwa: Robot, drake_robot: Robot) -
             g = m.geometries[k]
             ref = L[:, g.carrier] @ g.placement
             np.testing.assert_allclose(X[:, m.tables.slot[k]], ref, atol=1e-9)
+
+
+def test_compiled_placements_equal_reference(drake_robot: Robot) -> None:
+    """The compiled general-carrier placements equal the numpy IK path to 1e-12, also next to
+    the shoulder and wrist singularities."""
+    robot = drake_robot
+    m = CollisionModel(robot)
+    assert m.tables.general
+    rng = np.random.default_rng(12)
+    q = rng.uniform(robot.lower, robot.upper, size=(10, 7))
+    q[:3, 1] = [1e-7, -0.02, 0.05]
+    q[3:6, 5] = [-1e-7, 0.02, -0.05]
+    for qk in q:
+        T = robot.fk(qk)
+        psi0, gc = robot.arm_angle(qk)
+        pose = pose_context(m, T, gc)
+        psi = np.concatenate([[psi0], rng.uniform(-np.pi, np.pi, 30)])
+        X, ths, thw = placements(m, pose, psi)
+        Xr, thsr, thwr = placements(m, pose, psi, compiled=False)
+        np.testing.assert_allclose(X, Xr, rtol=0, atol=1e-12)
+        assert ths is not None and thsr is not None and thw is not None and thwr is not None
+        np.testing.assert_allclose(ths, thsr, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(thw, thwr, rtol=0, atol=1e-12)

@@ -1,0 +1,180 @@
+"""Compiled kernels of the scan for general carriers: placements from the IK terms, pair speeds.
+
+Imported only when a model has geometry on a general carrier (links 1, 2, 5, 6 not symmetric
+about their joint axis), so packaged-model runs never load numba. Each kernel equals a numpy
+reference: `general_placements` the IK (`planner.robot.ik.joints_from_terms`) followed by
+`Robot.link_placements`, `speed_table` `motion.rate_table` followed by `motion.pair_speeds`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from planner.robot.ik import ALIGN_TOL, FloatArray
+from planner.sets.collision.motion import HUGE
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap(x: float) -> float:
+    return (x + math.pi) % _TWO_PI - math.pi
+
+
+@numba.njit(cache=True)
+def _euler(R: FloatArray, sign: int) -> tuple[float, float, float]:
+    """`planner.robot.ik._euler_zyz` of one rotation."""
+    r02, r12, r22 = R[0, 2], R[1, 2], R[2, 2]
+    sb = math.hypot(r02, r12)
+    b = sign * math.atan2(sb, r22)
+    a = math.atan2(sign * r12, sign * r02)
+    r00, r01, r10, r11 = R[0, 0], R[0, 1], R[1, 0], R[1, 1]
+    summ = math.atan2(r10 - r01, r00 + r11)
+    diff = math.atan2(-(r10 + r01), r11 - r00)
+    if sb < ALIGN_TOL:
+        a = (summ if r22 > 0 else diff) / 2.0
+    c = _wrap(summ - a if r22 >= 0 else a - diff)
+    return a, b, c
+
+
+@numba.njit(cache=True, inline="always")
+def _rz(q: float) -> FloatArray:
+    c, s = math.cos(q), math.sin(q)
+    out = np.zeros((3, 3))
+    out[0, 0], out[0, 1], out[1, 0], out[1, 1], out[2, 2] = c, -s, s, c, 1.0
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _ry(q: float) -> FloatArray:
+    c, s = math.cos(q), math.sin(q)
+    out = np.zeros((3, 3))
+    out[0, 0], out[0, 2], out[2, 0], out[2, 2], out[1, 1] = c, s, -s, c, 1.0
+    return out
+
+
+@numba.njit(cache=True)
+def general_placements(
+    terms: FloatArray,
+    q4: float,
+    arm: int,
+    wrist: int,
+    lengths: FloatArray,
+    psi: FloatArray,
+    root: FloatArray,
+    carrier: np.ndarray,
+    local: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """World placements of the general-carrier geometries and |q2|, |q6| at arm angles psi.
+
+    Args:
+        terms: (6, 3, 3) As, Bs, Cs, Aw, Bw, Cw of `planner.robot.ik.ArmAngleTerms`.
+        q4: the elbow angle [rad]; arm, wrist: ±1.
+        lengths: (3,) d_bs, d_se, d_ew [m].
+        psi: (M,) arm angles [rad].
+        root: (4, 4) world placement of the canonical base frame.
+        carrier: (K,) carrier link (1, 2, 5 or 6) per geometry.
+        local: (K, 4, 4) placement of each geometry in its carrier's canonical frame.
+
+    Returns:
+        (X (M, K, 4, 4), θ_s (M,), θ_w (M,)).
+    """
+    M, K = psi.shape[0], carrier.shape[0]
+    X = np.zeros((M, K, 4, 4))
+    th_s, th_w = np.empty(M), np.empty(M)
+    r4 = _ry(q4)
+    F = np.zeros((4, 4))
+    F[3, 3] = 1.0
+    for m in range(M):
+        s, c = math.sin(psi[m]), math.cos(psi[m])
+        Rs = terms[0] * s + terms[1] * c + terms[2]
+        Rw = terms[3] * s + terms[4] * c + terms[5]
+        q1, q2, q3 = _euler(Rs, arm)
+        q5, q6, _ = _euler(Rw, wrist)
+        th_s[m], th_w[m] = abs(q2), abs(q6)
+        R1 = _rz(q1)
+        R2 = R1 @ _ry(q2)
+        R3 = R2 @ _rz(q3)
+        R4 = R3 @ r4
+        R5 = R4 @ _rz(q5)
+        R6 = R5 @ _ry(q6)
+        W = np.array([0.0, 0.0, lengths[0]]) + lengths[1] * R3[:, 2] + lengths[2] * R4[:, 2]
+        for k in range(K):
+            ck = carrier[k]
+            if ck == 1:
+                R = R1
+            elif ck == 2:
+                R = R2
+            elif ck == 5:
+                R = R5
+            else:
+                R = R6
+            F[:3, :3] = R
+            if ck <= 2:
+                F[0, 3], F[1, 3], F[2, 3] = 0.0, 0.0, lengths[0]
+            else:
+                F[0, 3], F[1, 3], F[2, 3] = W[0], W[1], W[2]
+            X[m, k] = root @ F @ local[k]
+    return X, th_s, th_w
+
+
+@numba.njit(cache=True, inline="always")
+def _triple_rates(
+    ca: float, sa: float, cc: float, sc: float, theta: float, h: float
+) -> tuple[float, float, float]:
+    """`motion._triple` at one window."""
+    rb = min(sa, sc)
+    lo, hi = theta - rb * h, theta + rb * h
+    if lo <= 0.0 or hi >= math.pi:
+        s = 0.0
+    else:
+        s = min(math.sin(lo), math.sin(hi))
+    if s > 0.0:
+        inv = 1.0 / s
+        cot = math.sqrt(max(0.0, 1.0 - s * s)) / s
+    else:
+        inv = cot = HUGE
+    ra = min(min(sc * inv, ca + sa * cot), HUGE)
+    rc = min(min(sa * inv, cc + sc * cot), HUGE)
+    return ra, rb, rc
+
+
+@numba.njit(cache=True)
+def speed_table(
+    angles: FloatArray,
+    th_s: FloatArray,
+    th_w: FloatArray,
+    h: FloatArray,
+    weights: FloatArray,
+    starts: np.ndarray,
+) -> FloatArray:
+    """Speed bounds [m/rad] of every scanned pair per window: (M, n_pairs, H).
+
+    Args:
+        angles: (8,) the pose's `motion.RateAngles`, flattened (shoulder then wrist).
+        th_s, th_w: (M,) |q2|, |q6| [rad] at the window centres; h: (M, H) half-widths [rad].
+        weights: (F, 7) `motion.form_weights`; starts: (P,) first form of every pair.
+    """
+    M, H = h.shape
+    F, P = weights.shape[0], starts.shape[0]
+    out = np.empty((M, P, H))
+    rate = np.empty(7)
+    rate[0] = 1.0
+    for m in range(M):
+        for j in range(H):
+            r1, r2, r3 = _triple_rates(angles[0], angles[1], angles[2], angles[3], th_s[m], h[m, j])
+            r5, r6, r7 = _triple_rates(angles[4], angles[5], angles[6], angles[7], th_w[m], h[m, j])
+            rate[1], rate[2], rate[3], rate[4], rate[5], rate[6] = r1, r2, r3, r5, r6, r7
+            for p in range(P):
+                end = starts[p + 1] if p + 1 < P else F
+                best = math.inf
+                for f in range(starts[p], end):
+                    v = 0.0
+                    for k in range(7):
+                        v += weights[f, k] * rate[k]
+                    best = min(best, v)
+                out[m, p, j] = best
+    return out
