@@ -35,9 +35,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
-import coal
 import numpy as np
 
 from planner.errors import PlannerError
@@ -53,8 +52,8 @@ RADIUS_FRACTIONS = (1.0, 0.25, 0.0625, 0.015625)
 #: become e / (HUGE * w), i.e. nothing beyond the sample itself.
 HUGE = 1e30
 
-_THROUGH_S = {"L1", "L2", "L3", "SW"}
-_THROUGH_W = {"L5", "L6", "L7", "SW"}
+THROUGH_S = {"L1", "L2", "L3", "SW"}
+THROUGH_W = {"L5", "L6", "L7", "SW"}
 #: Motion group of each carrier link.
 GROUP = {0: "F", 7: "F", 3: "S", 4: "S", 1: "1", 2: "2", 5: "5", 6: "6"}
 #: Lines fixed relative to each group (the fixed group sees every world-fixed line).
@@ -66,8 +65,8 @@ FIXED_LINES = {
     "5": {"L5", "L6"},
     "6": {"L6", "L7"},
 }
-_HAS_S = {"F", "1", "2", "S"}
-_HAS_W = {"F", "S", "5", "6"}
+HAS_S = {"F", "1", "2", "S"}
+HAS_W = {"F", "S", "5", "6"}
 Term = tuple[str, str]
 #: The equivalent forms of each group's twist: {(symbol, line): sign}.
 TWISTS: dict[str, tuple[dict[Term, int], ...]] = {
@@ -144,138 +143,6 @@ def pair_forms(
         np.array(starts, dtype=np.int64),
         len(members),
     )
-
-
-# ------------------------------------------------------------------------------ shape radii
-
-
-class ShapeInfo(NamedTuple):
-    """What the radius bounds need of a coal shape (local frame).
-
-    Attributes:
-        kind: "sphere", "cylinder" (also cones: a cone lies in its cylinder), "capsule" or
-            "points" (the shape lies in the convex hull of `points`).
-        radius, half_length: of sphere / cylinder / capsule [m].
-        points: (K, 3) hull points of kind "points" [m].
-    """
-
-    kind: str
-    radius: float
-    half_length: float
-    points: FloatArray
-
-
-def shape_info(shape: Any) -> ShapeInfo:
-    """The `ShapeInfo` of a coal shape."""
-    none = np.zeros((0, 3))
-    if isinstance(shape, coal.Sphere):
-        return ShapeInfo("sphere", float(shape.radius), 0.0, none)
-    if isinstance(shape, (coal.Cylinder, coal.Cone)):
-        return ShapeInfo("cylinder", float(shape.radius), float(shape.halfLength), none)
-    if isinstance(shape, coal.Capsule):
-        return ShapeInfo("capsule", float(shape.radius), float(shape.halfLength), none)
-    if isinstance(shape, coal.Box):
-        lo = -np.asarray(shape.halfSide, dtype=float)
-        hi = -lo
-    else:
-        shape.computeLocalAABB()
-        lo = np.asarray(shape.aabb_local.min_, dtype=float)
-        hi = np.asarray(shape.aabb_local.max_, dtype=float)
-    pts = np.array(
-        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    )
-    return ShapeInfo("points", 0.0, 0.0, pts)
-
-
-def shape_point_radius(info: ShapeInfo, X: FloatArray, p: FloatArray) -> float:
-    """Largest distance [m] from point p of the shape placed at X (4, 4): exact but for
-    "points" (exact for their hull). A sphere counts as its centre: any rotation about an axis
-    through p moves its set as fast as its centre."""
-    c, z = X[:3, 3], X[:3, 2]
-    v = c - p
-    if info.kind == "points":
-        w = info.points @ X[:3, :3].T + c
-        return float(np.max(np.linalg.norm(w - p, axis=1)))
-    if info.kind == "sphere":
-        return float(np.linalg.norm(v))
-    t = abs(float(v @ z)) + info.half_length
-    perp = float(np.linalg.norm(v - (v @ z) * z))
-    if info.kind == "cylinder":
-        return math.hypot(t, perp + info.radius)
-    return math.hypot(t, perp) + info.radius  # capsule
-
-
-def shape_line_radius(info: ShapeInfo, X: FloatArray, o: FloatArray, a: FloatArray) -> float:
-    """Speed bound [m/rad] of the set of the shape placed at X under a unit-rate rotation about
-    the line (o, unit a).
-
-    For "points" it is the largest distance of the hull from the line. A sphere moves with its
-    centre: the centre's distance. A solid of revolution about its axis z (cylinder, capsule,
-    cone) also allows subtracting the rotation (a·z) z about its own axis, which leaves its set
-    in place: the rest moves its points at most |a × (c - o)| + |a × z| ρ (ρ its bounding radius
-    about c); the bound is the smaller of that and the largest distance from the line.
-    """
-    c = X[:3, 3]
-
-    def perp(v: FloatArray) -> FloatArray:
-        return v - np.outer(v @ a, a) if v.ndim == 2 else v - (v @ a) * a
-
-    if info.kind == "points":
-        w = info.points @ X[:3, :3].T + c - o
-        return float(np.max(np.linalg.norm(perp(w), axis=1)))
-    pc = perp(c - o)
-    dc = float(np.linalg.norm(pc))
-    if info.kind == "sphere":
-        return dc
-    z = X[:3, 2]
-    pz = perp(z) * info.half_length
-    far = max(float(np.linalg.norm(pc + pz)), float(np.linalg.norm(pc - pz))) + info.radius
-    rho = (
-        math.hypot(info.radius, info.half_length)
-        if info.kind == "cylinder"
-        else info.radius + info.half_length
-    )
-    return min(far, dc + float(np.linalg.norm(np.cross(a, z))) * rho)
-
-
-def radius_table(
-    infos: Sequence[ShapeInfo],
-    groups: Sequence[str],
-    X0: FloatArray,
-    S: FloatArray,
-    W: FloatArray,
-    lines: dict[str, tuple[FloatArray, FloatArray]],
-) -> FloatArray:
-    """Per robot geometry and line, its set's speed bound [m/rad] under a unit-rate rotation
-    about the line, valid at every Ψ: `shape_line_radius` for lines fixed relative to the
-    geometry, else its largest distance from S or W (fixed relative to it and on the line).
-
-    Args:
-        infos, groups: per robot geometry, its `ShapeInfo` and motion group.
-        X0: (G, 4, 4) world placements at Ψ = 0; S, W: shoulder and wrist centres [m].
-        lines: line name -> (point, unit direction) at Ψ = 0.
-
-    Returns:
-        (G, 7) in the order of `LINES`.
-    """
-    sw = float(np.linalg.norm(W - S))
-    out = np.empty((len(infos), len(LINES)))
-    for k, (info, g) in enumerate(zip(infos, groups, strict=True)):
-        rs = shape_point_radius(info, X0[k], S)
-        rw = shape_point_radius(info, X0[k], W)
-        # the distance from a point not fixed relative to the member, through the other one
-        rs_any = rs if g in _HAS_S else sw + rw
-        rw_any = rw if g in _HAS_W else sw + rs
-        for j, name in enumerate(LINES):
-            cands = []
-            if name in FIXED_LINES[g]:
-                cands.append(shape_line_radius(info, X0[k], *lines[name]))
-            if name in _THROUGH_S:
-                cands.append(rs_any)
-            if name in _THROUGH_W:
-                cands.append(rw_any)
-            out[k, j] = min(cands)
-    return out
 
 
 def form_weights(forms: PairForms, radii: FloatArray) -> FloatArray:

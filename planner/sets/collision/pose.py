@@ -21,13 +21,18 @@ from planner.sets.collision.checker import distances_at
 from planner.sets.collision.geometry import world_frames
 from planner.sets.collision.motion import (
     GROUP,
+    LINES,
     PairForms,
     RateAngles,
-    ShapeInfo,
     form_weights,
     pair_forms,
-    radius_table,
     rate_angles,
+)
+from planner.sets.collision.radii import (
+    ShapeArrays,
+    ShapeInfo,
+    radius_table,
+    shape_arrays,
     shape_info,
 )
 
@@ -39,7 +44,8 @@ class ScanForms(NamedTuple):
     """What the speed bounds need of a model, fixed once per model.
 
     Attributes:
-        shapes: `ShapeInfo` per robot geometry; groups: motion group per object.
+        shapes: `ShapeInfo` per robot geometry; groups: motion group per object; arrays:
+            the shapes and groups of the robot geometries as `radii.ShapeArrays`.
         forms: `PairForms` of ``model.tables.scan_pairs`` (columns in that order).
         kernel: constant arguments of `kernels.general_placements` (d_bs, d_se, d_ew; root;
             carriers; local placements), None when no geometry has a general carrier or the
@@ -48,6 +54,7 @@ class ScanForms(NamedTuple):
 
     shapes: tuple[ShapeInfo, ...]
     groups: tuple[str, ...]
+    arrays: ShapeArrays
     forms: PairForms
     kernel: tuple[FloatArray, FloatArray, np.ndarray, FloatArray] | None
 
@@ -78,7 +85,8 @@ def scan_forms(model: CollisionModel) -> ScanForms:
             np.array([g.carrier for g in gen], dtype=np.int64),
             np.ascontiguousarray([robot.srs.link_in_frame[g.carrier] @ g.placement for g in gen]),
         )
-    got = ScanForms(shapes, groups, pair_forms(groups, members, G), kernel)
+    arrays = shape_arrays(shapes, groups[:G])
+    got = ScanForms(shapes, groups, arrays, pair_forms(groups, members, G), kernel)
     with _FORMS_LOCK:
         _FORMS[model] = got
     return got
@@ -138,8 +146,9 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     sf = scan_forms(model)
     z = {m: Fw[m - 1, :3, 1 if m in (2, 4, 6) else 2] for m in (1, 2, 3, 5, 6, 7)}
     lines = {f"L{m}": (S if m < 4 else W, z[m]) for m in z} | {"SW": (S, u)}
-    radii = radius_table(sf.shapes, sf.groups[: len(geoms)], X0, S, W, lines)
-    weights = form_weights(sf.forms, radii)
+    origins = np.array([lines[n][0] for n in LINES])
+    dirs = np.array([lines[n][1] for n in LINES])
+    weights = form_weights(sf.forms, radius_table(sf.arrays, X0, S, W, origins, dirs))
     angles = rate_angles(u, z[1], z[3], z[5], z[7])
     terms = kernel_terms = None
     pair_speed: list[float] | None = None

@@ -13,16 +13,15 @@ from hypothesis import strategies as st
 from planner.core.poses import pose_from_xyz_rpy
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
-from planner.sets.collision.motion import (
-    HUGE,
-    pair_speeds,
-    rate_table,
-    relative_terms,
+from planner.sets.collision.motion import HUGE, LINES, pair_speeds, rate_table, relative_terms
+from planner.sets.collision.pose import PoseContext, placements, pose_context, scan_forms
+from planner.sets.collision.radii import (
+    radius_table,
+    radius_table_reference,
     shape_info,
     shape_line_radius,
     shape_point_radius,
 )
-from planner.sets.collision.pose import PoseContext, placements, pose_context
 from planner.sets.obstacles import Obstacle
 
 from .helpers import BruteForce
@@ -285,3 +284,49 @@ def test_nearly_coaxial_shape_moves_slowly(kind: str) -> None:
         assert rate <= bound * (1 + 1e-3) + 1e-5
         worst = max(worst, rate / bound)
     assert worst > 0.9
+
+
+@pytest.mark.parametrize("which", ["iiwa", "drake"])
+def test_radius_table_equals_reference(which: str, iiwa: Robot, drake_robot: Robot) -> None:
+    """The vectorised radius table equals the per-shape loop (every kind: the Drake cylinders,
+    the packaged spheres and cylinders, a box and a mesh-like hull via obstacles' robots)."""
+    robot = iiwa if which == "iiwa" else drake_robot
+    m = CollisionModel(robot)
+    sf = scan_forms(m)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        X0 = np.array([pose_from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3))
+                       for _ in m.geometries])  # fmt: skip
+        S, W = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+        dirs = rng.normal(size=(len(LINES), 3))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        origins = np.array([S if n in ("L1", "L2", "L3", "SW") else W for n in LINES])
+        lines = {n: (origins[j], dirs[j]) for j, n in enumerate(LINES)}
+        G = len(m.geometries)
+        ref = radius_table_reference(sf.shapes, sf.groups[:G], X0, S, W, lines)
+        got = radius_table(sf.arrays, X0, S, W, origins, dirs)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)
+
+
+def test_radius_table_box_and_hull_kinds() -> None:
+    """Box ("points") shapes go through the same vectorised path as the reference."""
+    from planner.sets.collision.radii import shape_arrays
+
+    shapes = [
+        coal.Box(0.1, 0.2, 0.3),
+        coal.Sphere(0.1),
+        coal.Cylinder(0.05, 0.4),
+        coal.Capsule(0.05, 0.2),
+    ]
+    infos = [shape_info(s) for s in shapes]
+    groups = ["F", "1", "5", "S"]
+    rng = np.random.default_rng(6)
+    X0 = np.array([pose_from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3)) for _ in shapes])
+    S, W = np.zeros(3), np.array([0.2, 0.1, 0.5])
+    dirs = rng.normal(size=(len(LINES), 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    origins = np.array([S if n in ("L1", "L2", "L3", "SW") else W for n in LINES])
+    lines = {n: (origins[j], dirs[j]) for j, n in enumerate(LINES)}
+    ref = radius_table_reference(infos, groups, X0, S, W, lines)
+    got = radius_table(shape_arrays(infos, groups), X0, S, W, origins, dirs)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)
