@@ -88,12 +88,14 @@ class PairForms(NamedTuple):
         starts: (n_pairs,) index of each scanned pair's first form (its forms are contiguous,
             at least one per pair).
         n_pairs: number of scanned pairs.
+        lines: indices (into `LINES`) of the lines some form uses.
     """
 
     body: np.ndarray
     coef: FloatArray
     starts: np.ndarray
     n_pairs: int
+    lines: np.ndarray
 
 
 def relative_terms(ga: str, gb: str) -> list[dict[Term, int]]:
@@ -137,11 +139,13 @@ def pair_forms(
                 coef.append(c)
         if len(body) == starts[-1]:
             raise PlannerError(f"pair {(a, b)} has no robot member to bound")
+    coefs = np.array(coef).reshape(-1, len(SYMBOLS), len(LINES))
     return PairForms(
         np.array(body, dtype=np.int64),
-        np.array(coef).reshape(-1, len(SYMBOLS), len(LINES)),
+        coefs,
         np.array(starts, dtype=np.int64),
         len(members),
+        np.flatnonzero(coefs.sum(axis=(0, 1)) > 0),
     )
 
 

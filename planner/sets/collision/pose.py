@@ -17,11 +17,11 @@ from numpy.typing import ArrayLike
 
 from planner.robot import ik as _ik
 from planner.robot.ik import GC, FloatArray
+from planner.robot.ik_scalar import terms_scalar
 from planner.sets.collision.checker import distances_at
 from planner.sets.collision.geometry import world_frames
 from planner.sets.collision.motion import (
     GROUP,
-    LINES,
     PairForms,
     RateAngles,
     form_weights,
@@ -45,7 +45,8 @@ class ScanForms(NamedTuple):
 
     Attributes:
         shapes: `ShapeInfo` per robot geometry; groups: motion group per object; arrays:
-            the shapes and groups of the robot geometries as `radii.ShapeArrays`.
+            the shapes and groups of the robot geometries as `radii.ShapeArrays`; carriers,
+            placements: (G,) carrier links and (G, 4, 4) set-equivalent placements in them.
         forms: `PairForms` of ``model.tables.scan_pairs`` (columns in that order).
         kernel: constant arguments of `kernels.general_placements` (d_bs, d_se, d_ew; root;
             carriers; local placements), None when no geometry has a general carrier or the
@@ -56,6 +57,8 @@ class ScanForms(NamedTuple):
     groups: tuple[str, ...]
     arrays: ShapeArrays
     forms: PairForms
+    carriers: np.ndarray
+    placements: FloatArray
     kernel: tuple[FloatArray, FloatArray, np.ndarray, FloatArray] | None
 
 
@@ -86,7 +89,10 @@ def scan_forms(model: CollisionModel) -> ScanForms:
             np.ascontiguousarray([robot.srs.link_in_frame[g.carrier] @ g.placement for g in gen]),
         )
     arrays = shape_arrays(shapes, groups[:G])
-    got = ScanForms(shapes, groups, arrays, pair_forms(groups, members, G), kernel)
+    forms = pair_forms(groups, members, G)
+    carriers = np.array([g.carrier for g in model.geometries], dtype=np.int64)
+    placements = np.array([g.placement for g in model.geometries]).reshape(-1, 4, 4)
+    got = ScanForms(shapes, groups, arrays, forms, carriers, placements, kernel)
     with _FORMS_LOCK:
         _FORMS[model] = got
     return got
@@ -99,8 +105,10 @@ class PoseContext:
     Attributes:
         T: (4, 4) tip pose in the world frame [m]; gc: the configuration.
         terms: arm-angle terms of the IK (`planner.robot.ik.arm_angle_terms`) when some
-            geometry has a general carrier, else None; kernel_terms: the same as one
-            (6, 3, 3) array (As, Bs, Cs, Aw, Bw, Cw), else None.
+            geometry has a general carrier and the compiled kernel does not apply, else None
+            (`placements` computes them when asked for the numpy path); kernel_terms: the
+            kernel's (6, 3, 3) As, Bs, Cs, Aw, Bw, Cw (`ik_scalar.terms_scalar`), else None;
+            q4: the elbow angle [rad] (0 without general carriers).
         S: (3,) shoulder centre [m], world frame; u: (3,) unit S->W direction.
         X0: (G, 4, 4) set-equivalent world placements of the robot geometries at Ψ = 0.
         const_dist: pair index -> distance [m], for the pairs that do not vary with Ψ.
@@ -115,6 +123,7 @@ class PoseContext:
     gc: GC
     terms: Any
     kernel_terms: FloatArray | None
+    q4: float
     S: FloatArray
     u: FloatArray
     X0: FloatArray
@@ -138,25 +147,36 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     g = GC.coerce(gc)
     T = _ik.check_pose(T)
     q0 = robot.ik(T, 0.0, g)  # raises UnreachableError
-    L0 = robot.link_placements(q0)
-    Fw = world_frames(robot, q0)
+    sf = scan_forms(model)
+    if robot.chain is None:  # one pass over the canonical frames for links and joint axes
+        root = robot.base @ robot.srs.T_root_base
+        Fw = root @ _ik.canonical_frames(robot.srs.to_canonical(q0), robot.geometry)
+        L0 = np.concatenate([robot.base[None], Fw[:7] @ robot.srs.link_in_frame[1:]])
+    else:
+        L0 = robot.link_placements(q0)
+        Fw = world_frames(robot, q0)
     S, W = Fw[0, :3, 3], Fw[4, :3, 3]
     u = (W - S) / np.linalg.norm(W - S)
-    X0 = np.array([L0[gi.carrier] @ gi.placement for gi in geoms]).reshape(-1, 4, 4)
-    sf = scan_forms(model)
-    z = {m: Fw[m - 1, :3, 1 if m in (2, 4, 6) else 2] for m in (1, 2, 3, 5, 6, 7)}
-    lines = {f"L{m}": (S if m < 4 else W, z[m]) for m in z} | {"SW": (S, u)}
-    origins = np.array([lines[n][0] for n in LINES])
-    dirs = np.array([lines[n][1] for n in LINES])
-    weights = form_weights(sf.forms, radius_table(sf.arrays, X0, S, W, origins, dirs))
-    angles = rate_angles(u, z[1], z[3], z[5], z[7])
+    X0 = L0[sf.carriers] @ sf.placements if geoms else np.zeros((0, 4, 4))
+    # joint axes at Ψ = 0: z of F1, F3, F5, F7 and y of F2, F6 (lines of `motion.LINES`)
+    dirs = np.stack([Fw[0, :3, 2], Fw[1, :3, 1], Fw[2, :3, 2], Fw[4, :3, 2], Fw[5, :3, 1],
+                     Fw[6, :3, 2], u])  # fmt: skip
+    origins = np.stack([S, S, S, W, W, W, S])
+    radii = radius_table(sf.arrays, X0, S, W, origins, dirs, sf.forms.lines)
+    weights = form_weights(sf.forms, radii)
+    angles = rate_angles(u, dirs[0], dirs[2], dirs[3], dirs[5])
     terms = kernel_terms = None
+    q4 = 0.0
     pair_speed: list[float] | None = None
     if tables.general:
-        terms, _ = _ik.arm_angle_terms(robot.to_canonical_pose(T), robot.geometry, g.elbow)
-        kernel_terms = np.ascontiguousarray(
-            [terms.As, terms.Bs, terms.Cs, terms.Aw, terms.Bw, terms.Cw], dtype=float
-        )
+        Tf = robot.to_canonical_pose(T)
+        if sf.kernel is not None:  # the scalar terms (cheap for one pose) feed the kernel
+            st = terms_scalar(Tf.tolist(), robot.geometry, g.elbow)
+            q4 = st.q4
+            kernel_terms = np.ascontiguousarray(st.matrices(), dtype=float)
+        else:
+            terms, _ = _ik.arm_angle_terms(Tf, robot.geometry, g.elbow)
+            q4 = float(terms.q4)
     else:  # only the swing rate (1) moves anything: the bounds do not depend on Ψ
         pair_speed = [0.0] * len(model.pairs)
         if weights.shape[0]:
@@ -170,6 +190,7 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
         g,
         terms,
         kernel_terms,
+        q4,
         S,
         u,
         X0,
@@ -220,13 +241,17 @@ def placements(
         from planner.sets.collision.kernels import general_placements
 
         Xg, th_s, th_w = general_placements(
-            pose.kernel_terms, float(pose.terms.q4), pose.gc.arm, pose.gc.wrist, kern[0],
+            pose.kernel_terms, pose.q4, pose.gc.arm, pose.gc.wrist, kern[0],
             np.ascontiguousarray(psi, dtype=float), *kern[1:],
         )  # fmt: skip
         X[:, [tables.slot[k] for k in tables.general]] = Xg
     elif tables.general:
         robot = model.robot
-        qc = _ik.joints_from_terms(pose.terms, psi, pose.gc.arm, pose.gc.wrist)
+        terms = pose.terms
+        if terms is None:
+            Tf = robot.to_canonical_pose(pose.T)
+            terms, _ = _ik.arm_angle_terms(Tf, robot.geometry, pose.gc.elbow)
+        qc = _ik.joints_from_terms(terms, psi, pose.gc.arm, pose.gc.wrist)
         L = robot.link_placements(robot.srs.from_canonical(qc))
         for k in tables.general:
             gi = model.geometries[k]

@@ -208,16 +208,24 @@ def radius_table(
     W: FloatArray,
     origins: FloatArray,
     dirs: FloatArray,
+    needed: np.ndarray | None = None,
 ) -> FloatArray:
     """`radius_table_reference` in one vectorised pass: (G, 7) [m].
 
     Args:
         sa: the geometries' `ShapeArrays`; X0: (G, 4, 4) world placements at Ψ = 0.
         S, W: shoulder and wrist centres [m]; origins, dirs: (7, 3) the lines of `LINES`.
+        needed: indices of the lines to compute (None: all); the other columns are 0.
     """
+    cols = np.arange(len(LINES)) if needed is None else np.asarray(needed, dtype=np.int64)
+    out = np.zeros((X0.shape[0], len(LINES)))
+    if cols.size == 0 or X0.shape[0] == 0:
+        return out
+    origins, dirs = origins[cols], dirs[cols]
     c, z, R = X0[:, :3, 3], X0[:, :3, 2], X0[:, :3, :3]
-    pts = np.einsum("gij,gkj->gki", R, sa.points) + c[:, None]  # (G, 8, 3) world
     sph, cyl, pnt = sa.kind == 0, sa.kind == 1, sa.kind == 3
+    any_pnt = bool(pnt.any())
+    pts = np.einsum("gij,gkj->gki", R, sa.points) + c[:, None] if any_pnt else None
 
     def point_radius(p: FloatArray) -> FloatArray:
         v = c - p
@@ -226,14 +234,14 @@ def radius_table(
         perp = _norm(v - vz[:, None] * z)
         out = np.where(cyl, np.hypot(t, perp + sa.radius), np.hypot(t, perp) + sa.radius)
         out = np.where(sph, _norm(v), out)
-        return np.where(pnt, _norm(pts - p).max(axis=1), out)
+        return np.where(pnt, _norm(pts - p).max(axis=1), out) if pts is not None else out
 
     rs, rw = point_radius(S), point_radius(W)
     sw = float(_norm(W - S))
     rs_any = np.where(sa.has_s, rs, sw + rw)
     rw_any = np.where(sa.has_w, rw, sw + rs)
     # fixed lines: shape radii about (origins, dirs)
-    v = c[:, None] - origins[None]  # (G, 7, 3)
+    v = c[:, None] - origins[None]  # (G, L, 3)
     pc = v - np.einsum("gli,li->gl", v, dirs)[..., None] * dirs[None]
     dc = _norm(pc)
     za = np.einsum("gi,li->gl", z, dirs)
@@ -241,10 +249,11 @@ def radius_table(
     far = np.maximum(_norm(pc + pz), _norm(pc - pz)) + sa.radius[:, None]
     sym = dc + np.sqrt(np.maximum(0.0, 1.0 - za * za)) * sa.rho[:, None]
     line = np.where(sph[:, None], dc, np.minimum(far, sym))
-    w = pts[:, :, None] - origins[None, None]  # (G, 8, 7, 3)
-    wp = w - np.einsum("gkli,li->gkl", w, dirs)[..., None] * dirs[None, None]
-    line = np.where(pnt[:, None], _norm(wp).max(axis=1), line)
-    out = np.full(line.shape, np.inf)
-    out = np.where(sa.fixed, line, out)
-    out = np.where(_S_LINE[None], np.minimum(out, rs_any[:, None]), out)
-    return np.where(_W_LINE[None], np.minimum(out, rw_any[:, None]), out)
+    if pts is not None:
+        w = pts[:, :, None] - origins[None, None]  # (G, 8, L, 3)
+        wp = w - np.einsum("gkli,li->gkl", w, dirs)[..., None] * dirs[None, None]
+        line = np.where(pnt[:, None], _norm(wp).max(axis=1), line)
+    sub = np.where(sa.fixed[:, cols], line, np.inf)
+    sub = np.where(_S_LINE[cols][None], np.minimum(sub, rs_any[:, None]), sub)
+    out[:, cols] = np.where(_W_LINE[cols][None], np.minimum(sub, rw_any[:, None]), sub)
+    return out

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+from planner.robot.ik import ArmAngleTerms
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
 from planner.sets.collision.pose import placements, pose_context
@@ -43,9 +46,13 @@ def test_compiled_placements_equal_reference(drake_robot: Robot) -> None:
         T = robot.fk(qk)
         psi0, gc = robot.arm_angle(qk)
         pose = pose_context(m, T, gc)
+        assert pose.kernel_terms is not None
+        # the same IK terms for both (near q2 = 0 the Euler split amplifies 1e-16 differences)
+        kt = pose.kernel_terms
+        ref = replace(pose, terms=ArmAngleTerms(np.float64(pose.q4), *kt))
         psi = np.concatenate([[psi0], rng.uniform(-np.pi, np.pi, 30)])
         X, ths, thw = placements(m, pose, psi)
-        Xr, thsr, thwr = placements(m, pose, psi, compiled=False)
+        Xr, thsr, thwr = placements(m, ref, psi, compiled=False)
         np.testing.assert_allclose(X, Xr, rtol=0, atol=1e-12)
         assert ths is not None and thsr is not None and thw is not None and thwr is not None
         np.testing.assert_allclose(ths, thsr, rtol=0, atol=1e-12)
