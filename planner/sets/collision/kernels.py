@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from planner.robot.ik import ALIGN_TOL, FloatArray
-from planner.sets.collision.motion import HUGE
+from planner.sets.collision.motion import COS2_MARGIN, HUGE
 
 _TWO_PI = 2.0 * math.pi
 
@@ -122,16 +122,33 @@ def general_placements(
 
 
 @numba.njit(cache=True, inline="always")
+def _contains(x0: float, x1: float, offset: float, period: float) -> bool:
+    return math.floor((x1 - offset) / period) * period + offset >= x0
+
+
+@numba.njit(cache=True, inline="always")
 def _triple_rates(
-    ca: float, sa: float, cc: float, sc: float, theta: float, h: float
+    ang: FloatArray, k: int, abc: FloatArray, j: int, theta: float, psi: float, h: float
 ) -> tuple[float, float, float]:
-    """`motion._triple` at one window."""
+    """`motion._triple` at one window (angles ang[k:k + 4], sinusoid abc[j:j + 3])."""
+    ca, sa, cc, sc = ang[k], ang[k + 1], ang[k + 2], ang[k + 3]
     rb = min(sa, sc)
     lo, hi = theta - rb * h, theta + rb * h
     if lo <= 0.0 or hi >= math.pi:
         s = 0.0
     else:
         s = min(math.sin(lo), math.sin(hi))
+    a, b, c = abc[j], abc[j + 1], abc[j + 2]
+    rho, phi = math.hypot(b, c), math.atan2(c, b)
+    x0, x1 = psi - h - phi, psi + h - phi
+    cmax = 1.0 if _contains(x0, x1, 0.0, _TWO_PI) else max(math.cos(x0), math.cos(x1))
+    cmin = -1.0 if _contains(x0, x1, math.pi, _TWO_PI) else min(math.cos(x0), math.cos(x1))
+    m2 = max((a + rho * cmin) ** 2, (a + rho * cmax) ** 2) + COS2_MARGIN
+    if _contains(x0, x1, 0.5 * math.pi, math.pi):
+        smax = 1.0
+    else:
+        smax = max(abs(math.sin(x0)), abs(math.sin(x1)))
+    s = max(s, math.sqrt(max(0.0, 1.0 - m2)))
     if s > 0.0:
         inv = 1.0 / s
         cot = math.sqrt(max(0.0, 1.0 - s * s)) / s
@@ -139,7 +156,7 @@ def _triple_rates(
         inv = cot = HUGE
     ra = min(min(sc * inv, ca + sa * cot), HUGE)
     rc = min(min(sa * inv, cc + sc * cot), HUGE)
-    return ra, rb, rc
+    return ra, min(rb, rho * smax * inv), rc
 
 
 @numba.njit(cache=True)
@@ -147,6 +164,7 @@ def speed_table(
     angles: FloatArray,
     th_s: FloatArray,
     th_w: FloatArray,
+    psi: FloatArray,
     h: FloatArray,
     weights: FloatArray,
     starts: np.ndarray,
@@ -154,8 +172,9 @@ def speed_table(
     """Speed bounds [m/rad] of every scanned pair per window: (M, n_pairs, H).
 
     Args:
-        angles: (8,) the pose's `motion.RateAngles`, flattened (shoulder then wrist).
-        th_s, th_w: (M,) |q2|, |q6| [rad] at the window centres; h: (M, H) half-widths [rad].
+        angles: (14,) the pose's `motion.RateAngles.flat`.
+        th_s, th_w: (M,) |q2|, |q6| [rad] at the window centres psi (M,) [rad].
+        h: (M, H) half-widths [rad].
         weights: (F, 7) `motion.form_weights`; starts: (P,) first form of every pair.
     """
     M, H = h.shape
@@ -165,8 +184,8 @@ def speed_table(
     rate[0] = 1.0
     for m in range(M):
         for j in range(H):
-            r1, r2, r3 = _triple_rates(angles[0], angles[1], angles[2], angles[3], th_s[m], h[m, j])
-            r5, r6, r7 = _triple_rates(angles[4], angles[5], angles[6], angles[7], th_w[m], h[m, j])
+            r1, r2, r3 = _triple_rates(angles, 0, angles, 8, th_s[m], psi[m], h[m, j])
+            r5, r6, r7 = _triple_rates(angles, 4, angles, 11, th_w[m], psi[m], h[m, j])
             rate[1], rate[2], rate[3], rate[4], rate[5], rate[6] = r1, r2, r3, r5, r6, r7
             for p in range(P):
                 end = starts[p + 1] if p + 1 < P else F

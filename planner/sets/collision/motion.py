@@ -160,59 +160,114 @@ def form_weights(forms: PairForms, radii: FloatArray) -> FloatArray:
 
 
 class RateAngles(NamedTuple):
-    """|cos| and sin of the fixed angles between u and the Euler axes of one pose.
+    """The fixed angles between u and the Euler axes of one pose, and θ(Ψ) of each triple.
 
     Attributes:
-        shoulder: (cos, sin) to z1, (cos, sin) to z3; wrist: (cos, sin) to z5, (cos, sin) to z7.
+        shoulder: (|cos|, sin) of the angle of u to z1 and to z3; wrist: to z5 and to z7.
+        shoulder_cos, wrist_cos: (a, b, c) with cos q2 = a + b cos Ψ + c sin Ψ (resp. cos q6):
+            z3 and z5 turn about u with Ψ while z1 and z7 stay fixed.
     """
 
     shoulder: tuple[tuple[float, float], tuple[float, float]]
     wrist: tuple[tuple[float, float], tuple[float, float]]
+    shoulder_cos: tuple[float, float, float]
+    wrist_cos: tuple[float, float, float]
+
+    def flat(self) -> FloatArray:
+        """The 14 numbers of the compiled kernel, in field order."""
+        (a, b), (c, d) = self.shoulder
+        (e, f), (g, h) = self.wrist
+        return np.array([a, b, c, d, e, f, g, h, *self.shoulder_cos, *self.wrist_cos])
 
 
 def rate_angles(
     u: FloatArray, z1: FloatArray, z3: FloatArray, z5: FloatArray, z7: FloatArray
 ) -> RateAngles:
-    """The `RateAngles` of unit S->W direction u and unit joint axes (world frame)."""
+    """The `RateAngles` of unit S->W direction u and unit joint axes at Ψ = 0 (world frame).
+
+    Rot(u, Ψ) v · w = (u·v)(u·w) + cos Ψ (v·w - (u·v)(u·w)) + sin Ψ (u × v)·w gives θ(Ψ).
+    """
 
     def cs(a: FloatArray) -> tuple[float, float]:
         c = min(1.0, abs(float(u @ a)))
         return c, math.sqrt(max(0.0, 1.0 - c * c))
 
-    return RateAngles((cs(z1), cs(z3)), (cs(z5), cs(z7)))
+    def cosine(v: FloatArray, w: FloatArray) -> tuple[float, float, float]:
+        a = float(u @ v) * float(u @ w)
+        return a, float(v @ w) - a, float(np.cross(u, v) @ w)
+
+    return RateAngles((cs(z1), cs(z3)), (cs(z5), cs(z7)), cosine(z3, z1), cosine(z5, z7))
+
+
+#: Margin on cos² θ of the sinusoid window bound (rounding of the IK against the formula).
+COS2_MARGIN = 1e-12
+
+
+def _sin_window(
+    abc: tuple[float, float, float], psi: FloatArray, h: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Over Ψ in [psi - h, psi + h]: a lower bound on sin θ and the largest |d cos θ / dΨ|,
+    from cos θ = a + ρ cos(Ψ - φ) (M, H each)."""
+    a, b, c = abc
+    rho, phi = math.hypot(b, c), math.atan2(c, b)
+    x0 = psi[:, None] - h - phi
+    x1 = psi[:, None] + h - phi
+    two_pi = 2.0 * math.pi
+
+    def contains(offset: float, period: float) -> np.ndarray:
+        # whether [x0, x1] contains offset + k * period for some integer k
+        return np.floor((x1 - offset) / period) * period + offset >= x0
+
+    cmax = np.where(contains(0.0, two_pi), 1.0, np.maximum(np.cos(x0), np.cos(x1)))
+    cmin = np.where(contains(math.pi, two_pi), -1.0, np.minimum(np.cos(x0), np.cos(x1)))
+    m2 = np.maximum((a + rho * cmin) ** 2, (a + rho * cmax) ** 2) + COS2_MARGIN
+    smax = np.where(
+        contains(0.5 * math.pi, math.pi), 1.0, np.maximum(np.abs(np.sin(x0)), np.abs(np.sin(x1)))
+    )
+    return np.sqrt(np.maximum(0.0, 1.0 - m2)), rho * smax
 
 
 def _triple(
-    ang: tuple[tuple[float, float], tuple[float, float]], theta: FloatArray, h: FloatArray
+    ang: tuple[tuple[float, float], tuple[float, float]],
+    abc: tuple[float, float, float],
+    theta: FloatArray,
+    psi: FloatArray,
+    h: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Window bounds (|a'|, |b'|, |c'|) of one Euler triple at θ (M,) over half-widths h (M, H)."""
+    """Window bounds (|a'|, |b'|, |c'|) of one Euler triple at θ (M,), Ψ (M,) over half-widths
+    h (M, H): sin θ is bounded below both through |θ'| <= |b'| and through θ(Ψ), and
+    |b'| = |θ'| = |d cos θ / dΨ| / sin θ."""
     (ca, sa), (cc, sc) = ang
     rb = min(sa, sc)
     lo = theta[:, None] - rb * h
     hi = theta[:, None] + rb * h
     s = np.minimum(np.sin(np.clip(lo, 0.0, math.pi)), np.sin(np.clip(hi, 0.0, math.pi)))
     s = np.where((lo <= 0.0) | (hi >= math.pi), 0.0, s)
+    s_cos, dcos = _sin_window(abc, psi, h)
+    s = np.maximum(s, s_cos)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(s > 0.0, 1.0 / s, HUGE)
         cot = np.where(s > 0.0, np.sqrt(np.maximum(0.0, 1.0 - s * s)) / s, HUGE)
-    ra = np.minimum(sc * inv, ca + sa * cot)
-    rc = np.minimum(sa * inv, cc + sc * cot)
-    ra = np.minimum(ra, HUGE)
-    rc = np.minimum(rc, HUGE)
-    return ra, np.full_like(ra, rb), rc
+    ra = np.minimum(np.minimum(sc * inv, ca + sa * cot), HUGE)
+    rc = np.minimum(np.minimum(sa * inv, cc + sc * cot), HUGE)
+    rbw = np.minimum(rb, dcos * inv)
+    return ra, rbw, rc
 
 
-def rate_table(angles: RateAngles, th_s: FloatArray, th_w: FloatArray, h: FloatArray) -> FloatArray:
+def rate_table(
+    angles: RateAngles, th_s: FloatArray, th_w: FloatArray, psi: FloatArray, h: FloatArray
+) -> FloatArray:
     """Bounds of the rates of `SYMBOLS` over windows (M, H, 7) [rad/rad].
 
     Args:
         angles: the pose's `RateAngles`.
-        th_s, th_w: (M,) |q2| and |q6| [rad] at the window centres.
+        th_s, th_w: (M,) |q2| and |q6| [rad] at the window centres psi (M,) [rad].
         h: (M, H) window half-widths [rad].
     """
     h = np.asarray(h, dtype=float)
-    r1, r2, r3 = _triple(angles.shoulder, np.asarray(th_s, dtype=float), h)
-    r5, r6, r7 = _triple(angles.wrist, np.asarray(th_w, dtype=float), h)
+    psi = np.asarray(psi, dtype=float)
+    r1, r2, r3 = _triple(angles.shoulder, angles.shoulder_cos, np.asarray(th_s, float), psi, h)
+    r5, r6, r7 = _triple(angles.wrist, angles.wrist_cos, np.asarray(th_w, float), psi, h)
     return np.stack([np.ones_like(r1), r1, r2, r3, r5, r6, r7], axis=-1)
 
 

@@ -71,6 +71,7 @@ SPLIT = 1
 
 _FREE, _COLL = 1, 0
 _FRACTIONS = np.asarray(RADIUS_FRACTIONS)
+_F1, _NF = RADIUS_FRACTIONS[1], len(RADIUS_FRACTIONS)
 
 
 class ScanStats(NamedTuple):
@@ -345,8 +346,10 @@ def _evaluate(
         from planner.sets.collision.kernels import speed_table
 
         hs = np.asarray(halves)[:, None] * _FRACTIONS[None, :]
-        ang = np.asarray(pose.angles, dtype=float).ravel()
-        table = speed_table(ang, th_s, th_w, hs, pose.weights, pose.forms.starts).tolist()
+        ang = pose.angles.flat()
+        psi_a = np.asarray(psis, dtype=float)
+        table = speed_table(ang, th_s, th_w, psi_a, hs, pose.weights, pose.forms.starts)
+        table = table.tolist()
     for m in range(len(psis)):
         half = halves[m]
         lb = LB[m]
@@ -366,7 +369,8 @@ def _evaluate(
             if e_lb > 0.0 and e_lb >= half * s:
                 covered.add(i)
                 if e_lb < free_r * s:
-                    free_r = e_lb / s
+                    # a window's bound certifies that window only
+                    free_r = e_lb / s if sp is None else half
                 continue
             for k, sl in movers[i]:
                 if k not in done:
@@ -377,13 +381,19 @@ def _evaluate(
             d = query(qargs[i], req, res, surface[i])
             n_queries += 1
             e = d - rq
-            if sp is None:
-                r = abs(e) / s if s > 0.0 else math.inf
-            else:
-                r = 0.0
-                for j, f in enumerate(RADIUS_FRACTIONS):
-                    h, sh = half * f, spd[j]
-                    r = max(r, min(h, abs(e) / sh if sh > 0.0 else math.inf))
+            ae = abs(e)
+            r = ae / s if s > 0.0 else math.inf
+            if sp is not None:  # the bound holds on the window only
+                r = min(r, half)
+            if sp is not None and r < half * _F1:
+                # a smaller window has a smaller speed bound: r = max_j min(h_j, |e| / s_j),
+                # where window j only matters while r < h_j
+                for j in range(1, _NF):
+                    h = half * RADIUS_FRACTIONS[j]
+                    if r >= h:
+                        break
+                    sh = spd[j]
+                    r = max(r, h if sh <= 0.0 or ae >= h * sh else ae / sh)
             if e < 0.0:
                 if r > coll_r:
                     coll_r, worst = r, i

@@ -43,7 +43,7 @@ def _bound(m: CollisionModel, pose: PoseContext, psi: float, h: float) -> np.nda
         return np.array([pose.pair_speed[i] for i in m.tables.scan_pairs])
     _, th_s, th_w = placements(m, pose, np.array([psi]))
     assert th_s is not None and th_w is not None
-    rates = rate_table(pose.angles, th_s, th_w, np.array([[h]]))
+    rates = rate_table(pose.angles, th_s, th_w, np.array([psi]), np.array([[h]]))
     return pair_speeds(pose.forms, pose.weights, rates)[0, 0]
 
 
@@ -220,7 +220,7 @@ def test_rate_bounds_hold(which: str, iiwa: Robot, drake_robot: Robot) -> None:
             grid = c + np.linspace(-h, h, 401)
             qc = np.unwrap(robot.srs.to_canonical(robot.ik(T, grid, gc)), axis=0)
             th = np.abs(robot.srs.to_canonical(robot.ik(T, np.array([c]), gc)))
-            R = rate_table(pose.angles, th[:, 1], th[:, 5], np.array([[h]]))[0, 0]
+            R = rate_table(pose.angles, th[:, 1], th[:, 5], np.array([c]), np.array([[h]]))[0, 0]
             rates = np.abs(np.diff(qc, axis=0)).max(axis=0) / (grid[1] - grid[0])
             for col, j in enumerate((0, 1, 2, 4, 5, 6)):  # q1 q2 q3 q5 q6 q7
                 bound = R[col + 1]
@@ -232,25 +232,29 @@ def test_rate_bounds_hold(which: str, iiwa: Robot, drake_robot: Robot) -> None:
 
 def test_compiled_speed_table_equals_reference(drake_robot: Robot) -> None:
     """`kernels.speed_table` equals `rate_table` + `pair_speeds` (numpy) to 1e-12 relative,
-    including windows reaching the singularities (HUGE rates)."""
+    including windows next to the singularities (fast joint rates)."""
     from planner.sets.collision.kernels import speed_table
 
     robot = drake_robot
     obstacles = _obstacles_near(robot, np.zeros(7), np.random.default_rng(2))
     m = CollisionModel(robot, obstacles)
     rng = np.random.default_rng(9)
-    n_huge = 0
+    n_fast = 0
     for q in _configs(robot, 8, seed=13):
-        pose = pose_context(m, robot.fk(q), robot.arm_angle(q)[1])
-        th_s = np.concatenate([rng.uniform(0, math.pi, 20), [1e-4, math.pi - 1e-4, 0.3]])
-        th_w = np.concatenate([rng.uniform(0, math.pi, 20), [0.2, 1e-4, math.pi - 1e-3]])
+        psi0, gc = robot.arm_angle(q)
+        pose = pose_context(m, robot.fk(q), gc)
+        qc = np.abs(robot.srs.to_canonical(q))
+        # random windows, and windows about the configuration itself (q2 or q6 near 0)
+        th_s = np.concatenate([rng.uniform(0, math.pi, 20), [1e-4, qc[1], qc[1]]])
+        th_w = np.concatenate([rng.uniform(0, math.pi, 20), [0.2, qc[5], qc[5]]])
         h = rng.uniform(1e-5, 0.3, size=(th_s.size, 4))
-        ref = pair_speeds(pose.forms, pose.weights, rate_table(pose.angles, th_s, th_w, h))
-        ang = np.asarray(pose.angles, dtype=float).ravel()
-        got = speed_table(ang, th_s, th_w, h, pose.weights, pose.forms.starts)
+        psi = np.concatenate([rng.uniform(-math.pi, math.pi, 21), [psi0, psi0]])
+        rates = rate_table(pose.angles, th_s, th_w, psi, h)
+        ref = pair_speeds(pose.forms, pose.weights, rates)
+        got = speed_table(pose.angles.flat(), th_s, th_w, psi, h, pose.weights, pose.forms.starts)
         np.testing.assert_allclose(got, ref.transpose(0, 2, 1), rtol=1e-12, atol=0)
-        n_huge += int((ref >= 1e-3 * HUGE).sum())
-    assert n_huge > 0  # the singular windows were exercised
+        n_fast += int((rates[:, :, 1:].max(axis=-1) > 5.0).sum())
+    assert n_fast > 0  # near-singular windows (fast joint rates) were exercised
 
 
 @pytest.mark.parametrize("kind", ["cylinder", "capsule", "sphere"])
