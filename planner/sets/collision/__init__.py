@@ -2,9 +2,12 @@
 
 Modules, each importing only those before it: `memo` (the per-robot cache), `world` (obstacles
 as coal pieces, coal query helpers, per-thread scratch objects), `geometry` (how each robot
-geometry moves with Ψ, speed bounds), `srdf` (disabled pairs from an SRDF), `pairs` (which pairs
-are checked), `checker` (distances over joint vectors), `pose` (per-pose context, placements at
-any Ψ), `scan` (the certified Ψ scan), `model` (`CollisionModel`, the static data of a scene).
+geometry moves with Ψ: carriers), `srdf` (disabled pairs from an SRDF), `pairs` (which pairs
+are checked), `checker` (distances over joint vectors), `motion` (per-pair Ψ speed bounds:
+relative twists, joint-rate windows), `radii` (set speeds of shapes about lines), `pose`
+(per-pose context, placements at any Ψ), `kernels` (compiled placements and speed tables for
+general carriers, loaded only for them), `evaluate` (one level of samples of the scan), `scan`
+(the certified Ψ scan), `model` (`CollisionModel`, the static data of a scene).
 """
 
 from __future__ import annotations

@@ -2,20 +2,13 @@
 
 Lipschitz bound and what `collision_free_intervals` guarantees
 --------------------------------------------------------------
-For each moving geometry k a speed bound s_k [m/rad] bounds how far any point of its set moves
-per radian of Ψ (a Hausdorff-distance rate), so every pair distance d_p(Ψ) is Lipschitz with
-constant s_a + s_b. With c the centre and ρ the bounding radius of the shape about c:
-
-* swing (carrier 3, 4):  s = dist(c, S-W line) + ρ                         (exact rigid rotation)
-* carrier 1:              s = |q1'| (dist(c, axis 1) + ρ)
-* carrier 2:              s = |c - S| + ρ + |q3'| (dist(c, axis 3) + ρ)
-* carrier 5:              s = |c - W| + ρ + |q5'| (dist(c, axis 5) + ρ)
-* carrier 6:              s = |q7'| (dist(c, axis 7) + ρ)
-
-The joint rates follow from the ZYZ Euler angles of R_S (spatial angular velocity u, |u| = 1) and
-of R_W = R_4^T R_07 (angular velocity -R_4^T u): |q3'|, |q7'| <= 1 / sin θ and |q1'|, |q5'| <=
-1 + 1 / sin θ with θ = |q2| (resp. |q6|). θ itself changes at most at unit rate, so over a window
-of half-width h, sin θ >= min(sin(θ0 - h), sin(θ0 + h)) (0 if the window reaches 0 or pi).
+Every pair distance d_p(Ψ) is Lipschitz in Ψ with a per-pair constant s_p [m/rad]: the speed
+of either member's set under the members' relative motion (`planner.sets.collision.motion`:
+relative twists about S and W, shape radii from `radii`, joint-rate bounds from the fixed angles
+of the pose). For geometry that only swings about the S-W line (all of the packaged iiwa's
+moving geometry) s_p holds on the whole circle; with general carriers (links 1, 2, 5, 6 off
+their joint axes, as in Drake's iiwa URDF) it holds on the window it was computed for, and
+certificates are capped at that window (`evaluate.evaluate`).
 
 The scan evaluates pair distances at sample points. A sample where every pair is clear by an
 excess e_p certifies the window |ΔΨ| <= min_p e_p / s_p as collision-free; a sample where a pair
@@ -53,11 +46,10 @@ from numpy.typing import ArrayLike
 from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 from planner.robot.ik import GC
-from planner.sets.collision.checker import Clearance, bounds, minima, summarise
-from planner.sets.collision.motion import RADIUS_FRACTIONS
+from planner.sets.collision.checker import Clearance, minima, summarise
+from planner.sets.collision.evaluate import FREE, evaluate_samples
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.pose import PoseContext, placements, pose_context
-from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
     from planner.sets.collision.model import CollisionModel
@@ -68,10 +60,6 @@ DEFAULT_TOL = 1e-4
 INITIAL_STEP = 0.5
 #: Samples placed evenly inside every uncertified gap per refinement level.
 SPLIT = 1
-
-_FREE, _COLL = 1, 0
-_FRACTIONS = np.asarray(RADIUS_FRACTIONS)
-_F1, _NF = RADIUS_FRACTIONS[1], len(RADIUS_FRACTIONS)
 
 
 class ScanStats(NamedTuple):
@@ -237,7 +225,7 @@ def _scan(
     ) -> list[tuple[int, float, set[int]]]:
         nonlocal n_samples, n_queries
         n_samples += len(psis)
-        out, n = _evaluate(model, pose, psis, needs, halves, req_clear, blockers)
+        out, n = evaluate_samples(model, pose, psis, needs, halves, req_clear, blockers)
         n_queries += n
         return out
 
@@ -302,111 +290,7 @@ def _scan(
             if b > prev_end:
                 gaps.append((prev_end, b, [i for i in need if i not in prev_cov], prev_st, rs))
             at += k
-    pieces = [(a, b) for a, b, st in segments if st == _FREE and b >= a]
-    pieces += [(a, b) for a, b, ls, rs in windows if ls == _FREE and rs == _FREE]
+    pieces = [(a, b) for a, b, st in segments if st == FREE and b >= a]
+    pieces += [(a, b) for a, b, ls, rs in windows if ls == FREE and rs == FREE]
     blocker = max(blockers, key=lambda i: blockers[i]) if blockers else None
     return pieces, n_queries, n_samples, n_levels, len(windows), blocker
-
-
-def _evaluate(
-    model: CollisionModel,
-    pose: PoseContext,
-    psis: list[float],
-    needs: list[list[int]],
-    halves: list[float],
-    req_clear: Sequence[float],
-    blockers: dict[int, int],
-) -> tuple[list[tuple[int, float, set[int]]], int]:
-    """Status, certified radius [rad] and the pairs certified free over ±half, per sample.
-
-    Only the pairs in needs[m] are examined at sample m; a pair whose bounding-volume
-    bound already certifies it over ±half needs no coal query. A colliding sample stops
-    as soon as one pair certifies the whole ±half window as colliding.
-
-    Returns:
-        (per sample (status, radius, covered pairs), coal queries made).
-    """
-    tables = model.tables
-    X, th_s, th_w = placements(model, pose, np.asarray(psis))
-    C = np.empty((X.shape[0], len(model.geometries), 3))
-    C[:] = pose.X0[:, :3, 3]
-    if tables.moving:
-        C[:, tables.moving] = X[:, :, :3, 3]
-    LB = bounds(C, tables.bounds_scan, len(tables.scan_pairs)).tolist()
-    R, t = X[..., :3, :3], X[..., :3, 3]
-    out: list[tuple[int, float, set[int]]] = []
-    sc = model.scratch()
-    tfs, qargs, req, res = sc.tfs, sc.qargs, sc.req, sc.res
-    col, movers, surface = tables.column, tables.movers, tables.surface
-    pspeed = pose.pair_speed
-    n_queries = 0
-    table = None
-    if pspeed is None and th_s is not None and th_w is not None:
-        # Ψ-dependent speed bounds of every scanned pair at the window and its fractions.
-        from planner.sets.collision.kernels import speed_table
-
-        hs = np.asarray(halves)[:, None] * _FRACTIONS[None, :]
-        ang = pose.angles.flat()
-        psi_a = np.asarray(psis, dtype=float)
-        table = speed_table(ang, th_s, th_w, psi_a, hs, pose.weights, pose.forms.starts)
-        table = table.tolist()
-    for m in range(len(psis)):
-        half = halves[m]
-        lb = LB[m]
-        Rm, tm = R[m], t[m]
-        sp = table[m] if table is not None else None  # per scanned pair, per fraction
-        done: set[int] = set()
-        coll_r, free_r, worst = -1.0, math.inf, -1
-        covered: set[int] = set()
-        for i in needs[m]:
-            if sp is None:
-                s = pspeed[i]  # type: ignore[index]
-            else:
-                spd = sp[col[i]]
-                s = spd[0]
-            rq = req_clear[i]
-            e_lb = lb[col[i]] - rq
-            if e_lb > 0.0 and e_lb >= half * s:
-                covered.add(i)
-                if e_lb < free_r * s:
-                    # a window's bound certifies that window only
-                    free_r = e_lb / s if sp is None else half
-                continue
-            for k, sl in movers[i]:
-                if k not in done:
-                    tf = tfs[k]
-                    tf.setRotation(Rm[sl])
-                    tf.setTranslation(tm[sl])
-                    done.add(k)
-            d = query(qargs[i], req, res, surface[i])
-            n_queries += 1
-            e = d - rq
-            ae = abs(e)
-            r = ae / s if s > 0.0 else math.inf
-            if sp is not None:  # the bound holds on the window only
-                r = min(r, half)
-            if sp is not None and r < half * _F1:
-                # a smaller window has a smaller speed bound: r = max_j min(h_j, |e| / s_j),
-                # where window j only matters while r < h_j
-                for j in range(1, _NF):
-                    h = half * RADIUS_FRACTIONS[j]
-                    if r >= h:
-                        break
-                    sh = spd[j]
-                    r = max(r, h if sh <= 0.0 or ae >= h * sh else ae / sh)
-            if e < 0.0:
-                if r > coll_r:
-                    coll_r, worst = r, i
-                if coll_r >= half:
-                    break
-            else:
-                if r < free_r:
-                    free_r = r
-                if r >= half:
-                    covered.add(i)
-        if coll_r >= 0.0:
-            blockers[worst] = blockers.get(worst, 0) + 1
-            out.append((_COLL, coll_r, covered))
-        else:
-            out.append((_FREE, free_r, covered))
-    return out, n_queries
