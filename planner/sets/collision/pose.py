@@ -62,6 +62,10 @@ class ScanForms(NamedTuple):
     kernel: tuple[FloatArray, FloatArray, np.ndarray, FloatArray] | None
 
 
+_AXIS_FRAME = np.array([0, 1, 2, 4, 5, 6])[:, None]
+_AXIS_COLUMN = np.array([2, 1, 2, 2, 1, 2])[:, None]
+_XYZ = np.arange(3)[None, :]
+
 _FORMS: weakref.WeakKeyDictionary[Any, ScanForms] = weakref.WeakKeyDictionary()
 _FORMS_LOCK = threading.Lock()
 
@@ -159,9 +163,12 @@ def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> Pos
     u = (W - S) / np.linalg.norm(W - S)
     X0 = L0[sf.carriers] @ sf.placements if geoms else np.zeros((0, 4, 4))
     # joint axes at Ψ = 0: z of F1, F3, F5, F7 and y of F2, F6 (lines of `motion.LINES`)
-    dirs = np.stack([Fw[0, :3, 2], Fw[1, :3, 1], Fw[2, :3, 2], Fw[4, :3, 2], Fw[5, :3, 1],
-                     Fw[6, :3, 2], u])  # fmt: skip
-    origins = np.stack([S, S, S, W, W, W, S])
+    dirs = np.empty((7, 3))
+    dirs[:6] = Fw[_AXIS_FRAME, _XYZ, _AXIS_COLUMN]
+    dirs[6] = u
+    origins = np.empty((7, 3))
+    origins[[0, 1, 2, 6]] = S
+    origins[3:6] = W
     radii = radius_table(sf.arrays, X0, S, W, origins, dirs, sf.forms.lines)
     weights = form_weights(sf.forms, radii)
     angles = rate_angles(u, dirs[0], dirs[2], dirs[3], dirs[5])

@@ -216,6 +216,9 @@ def radius_table(
         sa: the geometries' `ShapeArrays`; X0: (G, 4, 4) world placements at Ψ = 0.
         S, W: shoulder and wrist centres [m]; origins, dirs: (7, 3) the lines of `LINES`.
         needed: indices of the lines to compute (None: all); the other columns are 0.
+            When every needed line is fixed relative to every geometry, the shape radii about
+            the lines are used alone (valid, and at most a little looser than the reference,
+            which also tries the distances from S and W).
     """
     cols = np.arange(len(LINES)) if needed is None else np.asarray(needed, dtype=np.int64)
     out = np.zeros((X0.shape[0], len(LINES)))
@@ -236,10 +239,6 @@ def radius_table(
         out = np.where(sph, _norm(v), out)
         return np.where(pnt, _norm(pts - p).max(axis=1), out) if pts is not None else out
 
-    rs, rw = point_radius(S), point_radius(W)
-    sw = float(_norm(W - S))
-    rs_any = np.where(sa.has_s, rs, sw + rw)
-    rw_any = np.where(sa.has_w, rw, sw + rs)
     # fixed lines: shape radii about (origins, dirs)
     v = c[:, None] - origins[None]  # (G, L, 3)
     pc = v - np.einsum("gli,li->gl", v, dirs)[..., None] * dirs[None]
@@ -253,7 +252,15 @@ def radius_table(
         w = pts[:, :, None] - origins[None, None]  # (G, 8, L, 3)
         wp = w - np.einsum("gkli,li->gkl", w, dirs)[..., None] * dirs[None, None]
         line = np.where(pnt[:, None], _norm(wp).max(axis=1), line)
-    sub = np.where(sa.fixed[:, cols], line, np.inf)
+    fixed = sa.fixed[:, cols]
+    if fixed.all():  # every line is fixed relative to every geometry (e.g. only swing motion)
+        out[:, cols] = line
+        return out
+    rs, rw = point_radius(S), point_radius(W)
+    sw = float(_norm(W - S))
+    rs_any = np.where(sa.has_s, rs, sw + rw)
+    rw_any = np.where(sa.has_w, rw, sw + rs)
+    sub = np.where(fixed, line, np.inf)
     sub = np.where(_S_LINE[cols][None], np.minimum(sub, rs_any[:, None]), sub)
     out[:, cols] = np.where(_W_LINE[cols][None], np.minimum(sub, rw_any[:, None]), sub)
     return out

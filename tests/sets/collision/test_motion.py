@@ -334,3 +334,23 @@ def test_radius_table_box_and_hull_kinds() -> None:
     ref = radius_table_reference(infos, groups, X0, S, W, lines)
     got = radius_table(shape_arrays(infos, groups), X0, S, W, origins, dirs)
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)
+
+
+def test_radius_table_fixed_lines_path(iiwa: Robot) -> None:
+    """When only lines fixed relative to every geometry are needed (the packaged iiwa: the S-W
+    line only), the table is each shape's own radius about the line (`shape_line_radius`)."""
+    m = CollisionModel(iiwa)
+    sf = scan_forms(m)
+    assert sf.forms.lines.tolist() == [LINES.index("SW")]
+    rng = np.random.default_rng(5)
+    X0 = np.array([pose_from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3))
+                   for _ in m.geometries])  # fmt: skip
+    S, W = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    u = (W - S) / np.linalg.norm(W - S)
+    dirs = np.tile(u, (len(LINES), 1))
+    origins = np.tile(S, (len(LINES), 1))
+    got = radius_table(sf.arrays, X0, S, W, origins, dirs, sf.forms.lines)
+    j = LINES.index("SW")
+    want = [shape_line_radius(sf.shapes[k], X0[k], S, u) for k in range(len(m.geometries))]
+    np.testing.assert_allclose(got[:, j], want, rtol=1e-12, atol=1e-14)
+    assert np.all(np.delete(got, j, axis=1) == 0.0)
