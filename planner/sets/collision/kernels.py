@@ -19,7 +19,7 @@ from planner.sets.collision.motion import COS2_MARGIN, HUGE
 _TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _wrap(x: float) -> float:
     return (x + math.pi) % _TWO_PI - math.pi
 
@@ -40,7 +40,7 @@ def _euler(R: FloatArray, sign: int) -> tuple[float, float, float]:
     return a, b, c
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rz(q: float) -> FloatArray:
     c, s = math.cos(q), math.sin(q)
     out = np.zeros((3, 3))
@@ -48,11 +48,24 @@ def _rz(q: float) -> FloatArray:
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _ry(q: float) -> FloatArray:
     c, s = math.cos(q), math.sin(q)
     out = np.zeros((3, 3))
     out[0, 0], out[0, 2], out[2, 0], out[2, 2], out[1, 1] = c, s, -s, c, 1.0
+    return out
+
+
+@numba.njit(cache=True)
+def _mul(A: FloatArray, B: FloatArray) -> FloatArray:
+    """A @ B of square matrices (plain loops: no BLAS, quick to compile)."""
+    n = A.shape[0]
+    out = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            a = A[i, k]
+            for j in range(n):
+                out[i, j] += a * B[k, j]
     return out
 
 
@@ -88,20 +101,25 @@ def general_placements(
     r4 = _ry(q4)
     F = np.zeros((4, 4))
     F[3, 3] = 1.0
+    Rs, Rw = np.empty((3, 3)), np.empty((3, 3))
     for m in range(M):
         s, c = math.sin(psi[m]), math.cos(psi[m])
-        Rs = terms[0] * s + terms[1] * c + terms[2]
-        Rw = terms[3] * s + terms[4] * c + terms[5]
+        for i in range(3):
+            for j in range(3):
+                Rs[i, j] = terms[0, i, j] * s + terms[1, i, j] * c + terms[2, i, j]
+                Rw[i, j] = terms[3, i, j] * s + terms[4, i, j] * c + terms[5, i, j]
         q1, q2, q3 = _euler(Rs, arm)
         q5, q6, _ = _euler(Rw, wrist)
         th_s[m], th_w[m] = abs(q2), abs(q6)
         R1 = _rz(q1)
-        R2 = R1 @ _ry(q2)
-        R3 = R2 @ _rz(q3)
-        R4 = R3 @ r4
-        R5 = R4 @ _rz(q5)
-        R6 = R5 @ _ry(q6)
-        W = np.array([0.0, 0.0, lengths[0]]) + lengths[1] * R3[:, 2] + lengths[2] * R4[:, 2]
+        R2 = _mul(R1, _ry(q2))
+        R3 = _mul(R2, _rz(q3))
+        R4 = _mul(R3, r4)
+        R5 = _mul(R4, _rz(q5))
+        R6 = _mul(R5, _ry(q6))
+        w0 = lengths[1] * R3[0, 2] + lengths[2] * R4[0, 2]
+        w1 = lengths[1] * R3[1, 2] + lengths[2] * R4[1, 2]
+        w2 = lengths[0] + lengths[1] * R3[2, 2] + lengths[2] * R4[2, 2]
         for k in range(K):
             ck = carrier[k]
             if ck == 1:
@@ -112,21 +130,23 @@ def general_placements(
                 R = R5
             else:
                 R = R6
-            F[:3, :3] = R
+            for i in range(3):
+                for j in range(3):
+                    F[i, j] = R[i, j]
             if ck <= 2:
                 F[0, 3], F[1, 3], F[2, 3] = 0.0, 0.0, lengths[0]
             else:
-                F[0, 3], F[1, 3], F[2, 3] = W[0], W[1], W[2]
-            X[m, k] = root @ F @ local[k]
+                F[0, 3], F[1, 3], F[2, 3] = w0, w1, w2
+            X[m, k] = _mul(_mul(root, F), local[k])
     return X, th_s, th_w
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _contains(x0: float, x1: float, offset: float, period: float) -> bool:
     return math.floor((x1 - offset) / period) * period + offset >= x0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _triple_rates(
     ang: FloatArray, k: int, abc: FloatArray, j: int, theta: float, psi: float, h: float
 ) -> tuple[float, float, float]:
