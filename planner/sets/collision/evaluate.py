@@ -68,7 +68,14 @@ def evaluate_samples(
         hs = np.asarray(halves)[:, None] * _FRACTIONS[None, :]
         ang = pose.angles.flat()
         psi_a = np.asarray(psis, dtype=float)
-        table = speed_table(ang, th_s, th_w, psi_a, hs, pose.weights, pose.forms.starts)
+        # only the pairs some sample needs (few, past the first level); slot[c] is the place
+        # of scanned pair c in the table
+        cols = sorted({col[i] for need in needs for i in need})
+        slot = [0] * len(tables.scan_pairs)
+        for k, c in enumerate(cols):
+            slot[c] = k
+        wanted = np.array(cols, dtype=np.int64)
+        table = speed_table(ang, th_s, th_w, psi_a, hs, pose.weights, pose.forms.starts, wanted)
         table = table.tolist()
     for m in range(len(psis)):
         half = halves[m]
@@ -82,7 +89,7 @@ def evaluate_samples(
             if sp is None:
                 s = pspeed[i]  # type: ignore[index]
             else:
-                spd = sp[col[i]]
+                spd = sp[slot[col[i]]]
                 s = spd[0]
             rq = req_clear[i]
             e_lb = lb[col[i]] - rq

@@ -188,18 +188,20 @@ def speed_table(
     h: FloatArray,
     weights: FloatArray,
     starts: np.ndarray,
+    cols: np.ndarray,
 ) -> FloatArray:
-    """Speed bounds [m/rad] of every scanned pair per window: (M, n_pairs, H).
+    """Speed bounds [m/rad] of the scanned pairs cols (K,) per window: (M, K, H).
 
     Args:
         angles: (14,) the pose's `motion.RateAngles.flat`.
         th_s, th_w: (M,) |q2|, |q6| [rad] at the window centres psi (M,) [rad].
         h: (M, H) half-widths [rad].
         weights: (F, 7) `motion.form_weights`; starts: (P,) first form of every pair.
+        cols: (K,) the scanned pairs (indices < P) to bound.
     """
     M, H = h.shape
-    F, P = weights.shape[0], starts.shape[0]
-    out = np.empty((M, P, H))
+    F, P, K = weights.shape[0], starts.shape[0], cols.shape[0]
+    out = np.empty((M, K, H))
     rate = np.empty(7)
     rate[0] = 1.0
     for m in range(M):
@@ -207,7 +209,8 @@ def speed_table(
             r1, r2, r3 = _triple_rates(angles, 0, angles, 8, th_s[m], psi[m], h[m, j])
             r5, r6, r7 = _triple_rates(angles, 4, angles, 11, th_w[m], psi[m], h[m, j])
             rate[1], rate[2], rate[3], rate[4], rate[5], rate[6] = r1, r2, r3, r5, r6, r7
-            for p in range(P):
+            for kk in range(K):
+                p = cols[kk]
                 end = starts[p + 1] if p + 1 < P else F
                 best = math.inf
                 for f in range(starts[p], end):
@@ -215,5 +218,5 @@ def speed_table(
                     for k in range(7):
                         v += weights[f, k] * rate[k]
                     best = min(best, v)
-                out[m, p, j] = best
+                out[m, kk, j] = best
     return out

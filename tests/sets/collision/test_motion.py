@@ -251,8 +251,13 @@ def test_compiled_speed_table_equals_reference(drake_robot: Robot) -> None:
         psi = np.concatenate([rng.uniform(-math.pi, math.pi, 21), [psi0, psi0]])
         rates = rate_table(pose.angles, th_s, th_w, psi, h)
         ref = pair_speeds(pose.forms, pose.weights, rates)
-        got = speed_table(pose.angles.flat(), th_s, th_w, psi, h, pose.weights, pose.forms.starts)
+        every = np.arange(pose.forms.n_pairs)
+        ang, w, st = pose.angles.flat(), pose.weights, pose.forms.starts
+        got = speed_table(ang, th_s, th_w, psi, h, w, st, every)
         np.testing.assert_allclose(got, ref.transpose(0, 2, 1), rtol=1e-12, atol=0)
+        some = every[::3][::-1].copy()  # a subset, in any order
+        part = speed_table(ang, th_s, th_w, psi, h, w, st, some)
+        np.testing.assert_array_equal(part, got[:, some])
         n_fast += int((rates[:, :, 1:].max(axis=-1) > 5.0).sum())
     assert n_fast > 0  # near-singular windows (fast joint rates) were exercised
 
