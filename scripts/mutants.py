@@ -41,6 +41,8 @@ _LIM = "planner/robot/limits.py"
 _SIN = "planner/core/sinusoid.py"
 _INT = "planner/core/intervals.py"
 _SCAN = "planner/sets/collision/scan.py"
+_EVAL = "planner/sets/collision/evaluate.py"
+_MOTION = "planner/sets/collision/motion.py"
 _VER = "planner/planning/verify.py"
 _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
@@ -49,6 +51,7 @@ T_IK = (
     "tests/robot/test_ik.py",
     "tests/robot/test_ik_mutants.py",
     "tests/robot/test_singular_paths.py",
+    "tests/robot/test_kernels.py",  # the product runs the kernels; ik.py is their reference
 )
 T_IK_ALL = (*T_IK, "tests/robot/test_limits.py", "tests/robot/test_model.py")
 T_LIM = (
@@ -56,6 +59,7 @@ T_LIM = (
     "tests/robot/test_exact_limits.py",
     "tests/robot/test_asymmetric_limits.py",
     "tests/robot/test_singular_paths.py",
+    "tests/robot/test_kernels.py",
 )
 T_INT = ("tests/core/test_intervals.py", "tests/core/test_sinusoid_mutants.py")
 T_SCAN = (
@@ -361,15 +365,15 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "scan-window-free",
         _SCAN,
-        "if ls == _FREE and rs == _FREE]",
-        "if ls == _FREE or rs == _FREE]",
+        "if ls == FREE and rs == FREE]",
+        "if ls == FREE or rs == FREE]",
         T_SCAN,
         "windows next to one free side reported free",
         S_SCAN,
     ),
     _m(
         "scan-bound-no-margin",
-        _SCAN,
+        _EVAL,
         "e_lb = lb[col[i]] - rq",
         "e_lb = lb[col[i]]",
         T_SCAN,
@@ -378,7 +382,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     _m(
         "scan-penetration-not-margin",
-        _SCAN,
+        _EVAL,
         "            e = d - rq\n",
         "            e = d\n",
         T_SCAN,
@@ -386,12 +390,12 @@ MUTANTS: tuple[Mutant, ...] = (
         S_SCAN,
     ),
     _m(
-        "scan-speed-max",
-        _SCAN,
-        "                s = ma[0] + mb[0]",
-        "                s = max(ma[0], mb[0])",
-        T_SCAN,
-        "pair speed bound = max of the two members, not their sum (too low)",
+        "scan-speed-half",
+        _MOTION,
+        "per_form = rates.reshape(M * H, -1) @ weights.T",
+        "per_form = rates.reshape(M * H, -1) @ (0.5 * weights).T",
+        (*T_SCAN, "tests/sets/collision/test_motion.py"),
+        "pair speed bounds half the true rate (too low: the certified steps overshoot)",
         S_SCAN,
     ),
     _m(

@@ -82,7 +82,7 @@ IK_PATHS: dict[str, IKPath] = {
     "ik_batch_grid": _batch_grid,
     "ik_all": _ik_all,
     "ik_scalar_module": _plain_floats,
-    # "self_motion": lambda robot, T, psis, gc: robot.self_motion(T).ik(psis, gc),  (after merge)
+    "self_motion": lambda robot, T, psis, gc: robot.self_motion(T).ik(psis, gc),
 }
 
 # Canonical joint vectors (the paper's chain, before the URDF's signs and offsets).
