@@ -58,9 +58,9 @@ class CountingCollision:
         self.coal_queries += int(res.n_queries)
         return res
 
-    def free_q(self, q: ArrayLike) -> Any:
+    def free_q(self, q: ArrayLike, *, margin: float | None = None) -> Any:
         """`CollisionModel.free_q`, counting its rows."""
-        res = self.wrapped.free_q(q)
+        res = self.wrapped.free_q(q, margin=margin)
         self.configs_checked += len(res)
         return res
 

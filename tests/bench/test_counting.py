@@ -30,6 +30,10 @@ def test_counts_rows_and_queries_of_clearance() -> None:
     assert proxy.configs_checked == 6 and proxy.coal_queries == n + c.n_queries
     np.testing.assert_array_equal(proxy.free_q(q), cm.free_q(q))
     assert proxy.configs_checked == 11
+    wide = cm.margin + 0.3  # the margin objective asks with a raised clearance
+    np.testing.assert_array_equal(proxy.free_q(q, margin=wide), cm.free_q(q, margin=wide))
+    assert not np.array_equal(cm.free_q(q, margin=wide), cm.free_q(q))  # the margin reached it
+    proxy.configs_checked = 11
     folded = np.array([0.0, 2.0, 0.0, 2.09, 0.0, 2.0, 0.0])  # the hand in the base
     qc = np.vstack([q[cm.free_q(q)][:2], folded, q])
     assert proxy.first_collision_q(qc) == 2 == cm.first_collision_q(qc)
