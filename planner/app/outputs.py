@@ -86,18 +86,17 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
             )
         result.files["trajectory"] = str(out / "trajectory.csv")
         if plots:
+            from planner.app.map_display import feasible_grid
             from planner.app.plots import plot_feasibility_map, plot_joints
 
             paths = [p for p in result.task.pieces if p.kind == "path"]
             for i, piece in enumerate(paths):
                 # the first path's map keeps the DESIGN.md name; later paths' carry the segment
                 name = "feasibility_map.png" if i == 0 else f"feasibility_map_{piece.segment}.png"
-                plot_feasibility_map(
-                    piece.follow.fmap,
-                    files.path(name),
-                    psi_path=piece.follow.psi_path,
-                    margin=piece.follow.margin_grid,
-                )
+                follow = piece.follow
+                grid = feasible_grid(follow.fmap, result.scene, result.robot, follow.margin_grid)
+                plot_feasibility_map(follow.fmap, files.path(name), psi_path=follow.psi_path,
+                                     margin=follow.margin_grid, free_grid=grid)  # fmt: skip
                 result.files[name.removesuffix(".png")] = str(out / name)
             bounds = result.segment_bounds() if len(result.segment_names) > 1 else None
             plot_joints(result.trajectory, result.robot, files.path("joints.png"),

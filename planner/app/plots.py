@@ -39,6 +39,7 @@ def plot_feasibility_map(
     title: str = "",
     margin: Any = None,
     blocked: tuple[float, float | None, str] | None = None,
+    free_grid: Any = None,
 ) -> Path:
     """Draw F(s) with Ψ(s) on top; write PNG.
 
@@ -52,6 +53,9 @@ def plot_feasibility_map(
             feasible set is plain green.
         blocked: optional ``(s, psi or None, label)``: the point where the plan is blocked,
             marked with a red cross (a red line at s when psi is None).
+        free_grid: optional ``(s (K,), psi (N,), free (K, N))``: collision-free cells of a map
+            without collision sets (`planner.app.map_display.feasible_grid`), drawn light green
+            under the margin shading.
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
@@ -60,6 +64,12 @@ def plot_feasibility_map(
     ax.add_collection(_slabs(edges, fmap.limits, "0.82", 1.0))
     if margin is None:
         ax.add_collection(_slabs(edges, fmap.feasible, "tab:green", 0.55))
+    if free_grid is not None:
+        from matplotlib.colors import ListedColormap
+
+        gs, gp, gfree = free_grid
+        cells = np.ma.masked_where(~np.asarray(gfree, dtype=bool), np.ones(np.shape(gfree))).T
+        ax.pcolormesh(gs, gp, cells, cmap=ListedColormap(["#b8e0b0"]), shading="nearest")
     if margin is not None:
         ms, mp, mv = margin
         vals = np.ma.masked_invalid(np.where(np.isfinite(mv), mv, np.nan)).T
@@ -83,7 +93,8 @@ def plot_feasibility_map(
     ax.set_ylim(-np.pi, np.pi)
     ax.set_xlabel("path parameter s")
     ax.set_ylabel("arm angle Ψ [rad]")
-    ax.set_title(title or f"feasible arm angles, gc {tuple(fmap.gc)} (grey: limits only)")
+    note = "; light green: free on a 1° grid" if free_grid is not None else ""
+    ax.set_title(title or f"feasible arm angles, gc {tuple(fmap.gc)} (grey: limits only{note})")
     # a fixed layout: tight_layout measures every text twice (~0.3 s per figure)
     fig.subplots_adjust(left=0.08, right=0.99 if margin is None else 1.0, bottom=0.11, top=0.93)
     fig.savefig(out)
