@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from planner.planning.trajectory import Trajectory
     from planner.robot.ik import GC
     from planner.robot.model import Robot, load_robot
+    from planner.robot.self_motion import SelfMotion
     from planner.sets.collision import CollisionModel
 
 #: Public name -> module that defines it.
@@ -50,6 +51,7 @@ _LAZY: dict[str, str] = {
     "Robot": "planner.robot.model",
     "Scene": "planner.app.scene",
     "SearchSettings": "planner.planning.search_types",
+    "SelfMotion": "planner.robot.self_motion",
     "TaskSpec": "planner.planning.task_spec",
     "Trajectory": "planner.planning.trajectory",
     "WaypointsPath": "planner.planning.path_curves",
@@ -81,6 +83,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "SearchSettings",
+    "SelfMotion",
     "TaskSpec",
     "Trajectory",
     "UnreachableError",
