@@ -25,6 +25,8 @@ import pytest
 from conftest import random_in_limits
 from test_singular_paths import check_limit_set, pin_pose_errors
 
+from planner.core.intervals import IntervalSet
+from planner.errors import UnreachableError
 from planner.robot.ik import GC
 from planner.robot.model import Robot, load_robot, packaged_urdf
 
@@ -214,3 +216,42 @@ def check_q4_all_or_nothing(robot: Robot) -> None:
             assert s4.is_full == ok and s4.is_empty == (not ok), (which, q4, gc, qq[3])
             seen[ok] += 1
     assert seen[True] > 20 and seen[False] > 20
+
+
+def _reference_sets(robot: Robot, T: np.ndarray, gc: GC) -> dict[int, IntervalSet]:
+    """The plain-Python limit sets (robot/limits.py), the reference of the compiled kernels."""
+    from planner.robot import ik_scalar, limits
+
+    terms = ik_scalar.terms_scalar(robot.canonical_pose_rows(T), robot.geometry, gc.elbow)
+    out: dict[int, IntervalSet] = limits.joint_limit_intervals(
+        robot._joint_limits, terms, gc, per_joint=True
+    )
+    return out
+
+
+@pytest.mark.parametrize("which", ["q4", "reversed"])
+def test_kernel_sets_equal_the_reference_with_asymmetric_limits(
+    which: str, q4_robot: Robot, reversed_robot: Robot
+) -> None:
+    """The product's compiled limit sets equal robot/limits.py on these robots (asymmetric q4,
+    reversed axes): the reference is checked where Drake's symmetric q4 cannot check it."""
+    robot = q4_robot if which == "q4" else reversed_robot
+    rng = np.random.default_rng(11)
+    lo, hi = robot.lower, robot.upper
+    checked = 0
+    for q in rng.uniform(lo, hi, size=(25, 7)):
+        T = robot.fk(q)
+        for gc in GC.all():
+            try:
+                want = _reference_sets(robot, T, gc)
+            except UnreachableError:
+                continue
+            got = robot.joint_limit_intervals(T, gc, per_joint=True)
+            for j in range(1, 8):
+                assert len(got[j]) == len(want[j]), (j, got[j], want[j])
+                if len(want[j]):
+                    np.testing.assert_allclose(
+                        np.array(got[j].intervals), np.array(want[j].intervals), atol=1e-12
+                    )
+            checked += 1
+    assert checked >= 100
