@@ -33,11 +33,11 @@ def test_counts_rows_and_queries_of_clearance() -> None:
     wide = cm.margin + 0.3  # the margin objective asks with a raised clearance
     np.testing.assert_array_equal(proxy.free_q(q, margin=wide), cm.free_q(q, margin=wide))
     assert not np.array_equal(cm.free_q(q, margin=wide), cm.free_q(q))  # the margin reached it
-    proxy.configs_checked = 11
+    assert proxy.configs_checked == 16
     folded = np.array([0.0, 2.0, 0.0, 2.09, 0.0, 2.0, 0.0])  # the hand in the base
     qc = np.vstack([q[cm.free_q(q)][:2], folded, q])
     assert proxy.first_collision_q(qc) == 2 == cm.first_collision_q(qc)
-    assert proxy.configs_checked == 11 + 3  # checked up to the collision, not beyond
+    assert proxy.configs_checked == 16 + 3  # checked up to the collision, not beyond
     n = proxy.configs_checked
     assert proxy.all_free_q(qc[:2]) and proxy.configs_checked == n + 2
     # delegation: everything else is the model's
