@@ -94,6 +94,13 @@ def _grid(ds: float, dpsi: float, max_dpsi_ds: float) -> tuple[FloatArray, Float
     return s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
 
 
+def start_cell(grid: FloatArray, start_psi: float | None) -> int:
+    """Index of the Ψ cell nearest ``start_psi`` [rad] on the circle, or -1 for a free start."""
+    if start_psi is None:
+        return -1
+    return int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+
+
 def _programme(
     robot: Robot,
     collision: object,
@@ -122,9 +129,7 @@ def _programme(
     upper = np.full(k_n * n, -np.inf)
     upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
     upper = upper.reshape(k_n, n)
-    start = -1
-    if start_psi is not None:
-        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+    start = start_cell(grid, start_psi)
     if collision is None:  # the joint term is the margin: every value is known
         return LazyProgramme(upper, _never, w, start=start, known=np.ones((k_n, n), dtype=bool))
     known = None

@@ -12,14 +12,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.planning.bottleneck import _grid
+from planner.planning.bottleneck import _grid, start_cell
 from planner.planning.lazy_dp import dp_solve
 from planner.planning.objective import Objective, state_margins
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
-__all__ = ["coarse_estimate", "estimate_bottleneck"]
+__all__ = ["estimate_bottleneck"]
 
 FloatArray = NDArray[np.float64]
 
@@ -58,37 +58,11 @@ def estimate_bottleneck(
     Returns:
         The best worst-margin over coarse grid paths (-inf if none).
     """
-    return coarse_estimate(
-        robot, collision, path, gc, objective, max_dpsi_ds, ds=ds, dpsi=dpsi,
-        start_psi=start_psi, joint_margin=joint_margin,
-    )[0]  # fmt: skip
-
-
-def coarse_estimate(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
-    gc: GC,
-    objective: Objective,
-    max_dpsi_ds: float,
-    *,
-    ds: float = 0.05,
-    dpsi: float = math.radians(5.0),
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
-) -> tuple[float, FloatArray, FloatArray]:
-    """`estimate_bottleneck` with its coarse optimal path: (value, s (K,), Ψ (K,) unwrapped
-    [rad]; both empty when the value is -inf)."""
-    s, grid, cell, w = _grid(ds, dpsi, max_dpsi_ds)
+    s, grid, _, w = _grid(ds, dpsi, max_dpsi_ds)
     n = grid.size
     poses = path.pose(np.repeat(s, n))
     q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
     m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
-    start = -1
-    if start_psi is not None:
-        start = int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
-    value, cells = dp_solve(m.reshape(s.size, n), w, start)
-    if cells.size == 0:
-        return value, np.zeros(0), np.zeros(0)
-    steps = (np.diff(cells) + n // 2) % n - n // 2
-    return value, s, grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
+    start = start_cell(grid, start_psi)
+    value, _ = dp_solve(m.reshape(s.size, n), w, start)
+    return float(value)
