@@ -238,16 +238,21 @@ def limits_only_screen(
     s = np.linspace(0.0, 1.0, n)
     poses = path.pose(s)
     out: dict[GC, tuple[float, str]] = {}
-    for gc in gcs:
-        first, why = float("inf"), ""
-        for sk, T in zip(s, poses, strict=True):
-            try:
-                empty = robot.joint_limit_intervals(T, gc).is_empty
-                reason = BlockerKind.JOINT_LIMITS.value
-            except UnreachableError:
-                empty, reason = True, BlockerKind.UNREACHABLE.value
-            if empty:
-                first, why = float(sk), reason
-                break
-        out[gc] = (first, why)
-    return out
+    alive = list(gcs)
+    for sk, T in zip(s, poses, strict=True):  # each pose prepared once for every gc
+        if not alive:
+            break
+        try:
+            sm = robot.self_motion(T)
+        except UnreachableError:
+            for gc in alive:
+                out[gc] = (float(sk), BlockerKind.UNREACHABLE.value)
+            alive = []
+            break
+        for gc in list(alive):
+            if sm.joint_limit_intervals(gc).is_empty:
+                out[gc] = (float(sk), BlockerKind.JOINT_LIMITS.value)
+                alive.remove(gc)
+    for gc in alive:
+        out[gc] = (float("inf"), "")
+    return {gc: out[gc] for gc in gcs}
