@@ -77,14 +77,21 @@ def verify_trajectory(
     )
     if np.any(low):
         i = int(np.flatnonzero(low)[0])
-        pair = (str(c.pair[i][0]), str(c.pair[i][1]))
+        obstacle = bool(c.obstacle_distance[i] < collision.margin - 1e-6)
+        kind = "obstacle" if obstacle else "self"
+        value = float(c.obstacle_distance[i] if obstacle else c.self_distance[i])
+        bound = float(collision.margin if obstacle else collision.self_margin)
+        # the attaining pair is the overall nearest one: name it when it is of this kind
+        named = (c.obstacle_distance[i] <= c.self_distance[i]) == obstacle
+        pair = (str(c.pair[i][0]), str(c.pair[i][1])) if named else ("", "")
+        where = f" ({pair[0]} / {pair[1]})" if named else ""
         raise VerificationError(
-            f"trajectory check: clearance {c.distance[i]:.4f} m below the margin at t = "
-            f"{t[i]:.3f} s ({pair[0]} / {pair[1]})",
+            f"trajectory check: {kind} clearance {value:.4f} m below the margin {bound:g} m at "
+            f"t = {t[i]:.3f} s{where}",
             TrajectoryCheck.CLEARANCE,
             t=float(t[i]),
-            value=float(c.distance[i]),
-            bound=float(collision.margin),
+            value=value,
+            bound=bound,
             pair=pair,
         )
     return min_clear, path_err

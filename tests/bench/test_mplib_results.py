@@ -102,8 +102,8 @@ def _colliding(ctx: TaskContext, lo: float, hi: float) -> np.ndarray:
         ("limits", "outside the joint limits"),
         ("still", "does not move"),
         ("goal", "does not end at the goal pose"),
-        ("obstacle", "trajectory check: clearance"),
-        ("margin", "trajectory check: clearance"),
+        ("obstacle", "trajectory check: obstacle clearance"),
+        ("margin", "trajectory check: obstacle clearance"),
     ],
 )
 def test_bad_reach_answers_are_rejected(fault: str, reason: str) -> None:

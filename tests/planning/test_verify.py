@@ -95,7 +95,8 @@ def test_rejects_clearance_below_the_margin(iiwa: Robot) -> None:
     tight = _NoObstacles()
     tight.margin = 2.0
     with pytest.raises(
-        VerificationError, match=r"clearance 1\.0000 m below the margin at t = 0\.000 s"
+        VerificationError,
+        match=r"obstacle clearance 1\.0000 m below the margin 2 m at t = 0\.000 s \(a / b\)",
     ) as info:
         verify_trajectory(iiwa, tight, path, traj, vel, acc)
     err = info.value

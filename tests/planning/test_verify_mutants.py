@@ -117,12 +117,24 @@ def test_tool_off_the_path_by_twice_the_tolerance(iiwa: Robot) -> None:
             assert pe == pytest.approx(factor * PATH_TOL_M, rel=1e-6)
 
 
+def test_obstacle_clearance_is_reported_when_a_self_pair_is_nearer(iiwa: Robot) -> None:
+    # the obstacles fail their margin while the nearest pair overall is a (clear) self pair:
+    # the error gives the obstacle clearance and bound, and names no pair it does not know
+    low_obs = _Clear(obstacle=0.015, self_=0.004, margin=0.02, self_margin=0.0)
+    with pytest.raises(VerificationError, match=r"obstacle clearance 0\.0150 m below") as info:
+        _run(iiwa, _still(iiwa), coll=low_obs)
+    assert info.value.value == 0.015 and info.value.bound == 0.02
+    assert info.value.pair == ("", "")
+
+
 def test_self_clearance_below_the_self_margin(iiwa: Robot) -> None:
     low_self = _Clear(obstacle=1.0, self_=0.004, margin=0.02, self_margin=0.005)
     with pytest.raises(VerificationError, match="below the margin") as info:
         _run(iiwa, _still(iiwa), coll=low_self)
     assert info.value.check is TrajectoryCheck.CLEARANCE
     assert info.value.pair == ("iiwa_link_2", "iiwa_link_6")
+    assert info.value.value == 0.004 and info.value.bound == 0.005
+    assert "self clearance 0.0040 m below the margin 0.005 m" in str(info.value)
     ok_self = _Clear(obstacle=1.0, self_=0.006, margin=0.02, self_margin=0.005)
     clear, _ = _run(iiwa, _still(iiwa), coll=ok_self)
     assert clear == 1.0  # the reported clearance is to obstacles
