@@ -78,7 +78,7 @@ from planner.core.schema import (
 )
 from planner.errors import SceneError
 from planner.planning.paths import parse_path_spec
-from planner.planning.search_types import SUPPORTED_ALGORITHMS
+from planner.planning.search_types import OBJECTIVE_TYPES, SUPPORTED_ALGORITHMS
 from planner.planning.task_spec import TaskSpec
 from planner.sets.obstacles import Obstacle
 
@@ -168,8 +168,8 @@ class PlannerSettings:
         seed: random seed (>= 0).
         max_dpsi_ds: largest allowed |dΨ/ds| [rad per unit s].
         s_resolution: step in ``s`` for feasibility maps and motion checks.
-        objective: ``(type, joint_scale [rad], clearance_scale [m])``; type ``margin`` or
-            ``length`` (planner.planning.objective.Objective).
+        objective: ``(type, joint_scale [rad], clearance_scale [m])``; type ``margin``,
+            ``length`` or ``feasible`` (planner.planning.objective.Objective).
     """
 
     time_limit: float = 5.0
@@ -339,8 +339,8 @@ def _parse_objective(value: Any) -> tuple[str, float, float]:
     data = as_mapping(value, f)
     check_keys(data, f, ("type", "joint_scale", "clearance_scale"))
     kind = "margin" if data.get("type") is None else as_string(data["type"], f"{f}.type")
-    if kind not in ("margin", "length"):
-        fail(f"{f}.type", f"expected 'margin' or 'length', got {kind!r}")
+    if kind not in OBJECTIVE_TYPES:
+        fail(f"{f}.type", f"expected one of {', '.join(OBJECTIVE_TYPES)}, got {kind!r}")
     js = data.get("joint_scale")
     cs = data.get("clearance_scale")
     return (

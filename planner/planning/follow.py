@@ -58,7 +58,8 @@ class PathFollow:
         components: {gc: Connectivity} for every configuration analysed.
         objective: the objective the plan was chosen by.
         objective_value: the margin of the returned Ψ(s) (worst over the joint-path samples;
-            reported for the length objective too).
+            reported for the length objective too; nan for a plan of the feasible objective by
+            continuation, which spends no distance query on it).
         objective_optimum: the exact grid optimum of the margin over all configurations (the
             bottleneck search; nan for the length objective).
         margin_grid: (s (K,), Ψ (N,), margin (K, N)) of the chosen configuration, for the map
@@ -129,6 +130,66 @@ def _value(
     return float(np.min(state_margins(robot, collision, q, objective, joint_margin=joint_margin)))
 
 
+def _by_continuation(
+    map_robot: Robot,
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    settings: SearchSettings,
+    objective: Objective,
+    order: list[GC],
+    screen: dict[GC, tuple[float, str]],
+    start_psi: float | None,
+    joint_margin: float,
+    t_map: float,
+) -> tuple[PathFollow | None, dict[GC, str]]:
+    """The feasible objective's plan by continuation (planner.planning.continuation): the
+    configurations the limits screen keeps, in its order, the first whose stepping reaches
+    s = 1 and whose joint path is continuous; None if none does (the maps decide then), and
+    {gc: what happened} for the configurations tried."""
+    from planner.planning.continuation import BUFFER, continue_path
+
+    t0 = time.perf_counter()
+    tried: dict[GC, str] = {}
+    todo = [g for g in order if not np.isfinite(screen[g][0])]
+    for g in order:
+        if g not in todo:
+            tried[g] = f"not tried: {screen[g][1]} at s = {screen[g][0]:.3f} (limits screen)"
+    # with a clearance buffer first; then, for passages narrower than it, without
+    for g, buffer in [(g, BUFFER) for g in todo] + [(g, 0.0) for g in todo]:
+        c = continue_path(map_robot, collision, path, g, settings, objective,
+                          start_psi=start_psi, joint_margin=joint_margin,
+                          buffer=buffer)  # fmt: skip
+        note = "" if buffer > 0.0 else " (without the clearance buffer)"
+        if c.psi_path is None:
+            tried[g] = f"continuation stopped at s = {c.furthest_s:.3f}: {c.reason}{note}"
+            continue
+        try:
+            s_dense, q_dense = joint_path(robot, path, g, c.psi_path)
+        except NoPlanError as exc:
+            tried[g] = f"continuation: joint path failed{note}: {exc}"
+            continue
+        if collision is not None:
+            hit = collision.first_collision_q(q_dense)
+            if hit >= 0:  # between the checked states (the stepping keeps a buffer)
+                tried[g] = f"continuation: the joint path collides at s = {s_dense[hit]:.3f}{note}"
+                continue
+        tried[g] = "planned (continuation, no feasibility map needed)"
+        search = time.perf_counter() - t0
+        t_lim = time.perf_counter()
+        fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
+        for h in order:
+            tried.setdefault(h, "not tried: an earlier configuration planned")
+        return PathFollow(
+            gc=g, psi_path=c.psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
+            stage_times={"map": t0 - t_map, "search": search,
+                         "limits_map": time.perf_counter() - t_lim},
+            objective=objective,  # no margin value: the feasible objective measures none
+        ), tried  # fmt: skip
+    log.info("continuation failed in every configuration; the maps decide")
+    return None, tried
+
+
 def follow_path(
     robot: Robot,
     collision: Any,
@@ -154,7 +215,10 @@ def follow_path(
     configurations that join, inside their corridor. With the margin objective every joining
     configuration competes on the exact grid optimum of its worst margin (the bottleneck
     search) and the best is planned first; with the length objective they are tried in order of
-    how far their limits allow.
+    how far their limits allow. The feasible objective steps along the path first
+    (planner.planning.continuation: no map, no optimisation), configuration by configuration,
+    and falls back to the length objective's maps and searches only when every configuration
+    runs into a dead end.
 
     Args:
         robot: the arm.
@@ -200,6 +264,13 @@ def follow_path(
             maps[g] = fmap
         tried[g] = "joins s = 0 to s = 1" if con.joined else con.reason()
         return con.joined and g in maps
+
+    stepped: dict[GC, str] = {}  # the continuation's outcomes (feasible objective)
+    if objective.type == "feasible":
+        got, stepped = _by_continuation(map_robot, robot, collision, path, settings, objective,
+                                        order, screen, start_psi, joint_margin, t_map)  # fmt: skip
+        if got is not None:
+            return got
 
     dps: dict[GC, Bottleneck] = {}
     dp_time = 0.0
@@ -344,6 +415,9 @@ def follow_path(
         )
     g, psi_path, s_dense, q_dense = chosen
     fmap = maps[g]
+    for h, why in stepped.items():
+        if h in tried and why.startswith("continuation"):
+            tried[h] = f"{why}; then {tried[h]}"
 
     value = _value(map_robot, collision, q_dense, objective, joint_margin)
     return PathFollow(

@@ -19,10 +19,12 @@ from numpy.typing import ArrayLike, NDArray
 from planner.errors import InputError
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
+from planner.planning.search_types import OBJECTIVE_TYPES
 from planner.robot.model import Robot
 
 __all__ = [
     "CorridorOracle",
+    "OBJECTIVE_TYPES",
     "Objective",
     "joint_margins",
     "margin_at_least",
@@ -39,8 +41,10 @@ class Objective:
     """What the Ψ(s) search optimises.
 
     Attributes:
-        type: ``margin`` (maximise the worst margin along the path) or ``length`` (the
-            shortest Ψ(s), the search's own behaviour).
+        type: ``margin`` (maximise the worst margin along the path), ``length`` (the
+            shortest Ψ(s), the search's own behaviour) or ``feasible`` (the first feasible
+            Ψ(s), found by continuation from s = 0, planner.planning.continuation; the maps
+            only where that runs into a dead end).
         joint_scale: joint distance [rad] worth one unit of margin.
         clearance_scale: clearance [m] worth one unit of margin.
     """
@@ -50,8 +54,10 @@ class Objective:
     clearance_scale: float = 0.02
 
     def __post_init__(self) -> None:
-        if self.type not in ("margin", "length"):
-            raise InputError(f"objective.type: expected 'margin' or 'length', got {self.type!r}")
+        if self.type not in OBJECTIVE_TYPES:
+            raise InputError(
+                f"objective.type: expected one of {', '.join(OBJECTIVE_TYPES)}, got {self.type!r}"
+            )
         for name in ("joint_scale", "clearance_scale"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (0 < v < math.inf):

@@ -13,6 +13,7 @@ from planner.errors import InputError
 from planner.planning.arcs import subdivide, wrap
 
 __all__ = [
+    "OBJECTIVE_TYPES",
     "SUPPORTED_ALGORITHMS",
     "FeasibilityOracle",
     "PsiPath",
@@ -32,6 +33,10 @@ SUPPORTED_ALGORITHMS: tuple[str, ...] = (
     "KPIECE1",
     "BITstar",
 )
+
+#: What Ψ(s) can be planned by (`planner.planning.objective.Objective.type`): the worst margin
+#: maximised, the shortest Ψ(s), or the first feasible Ψ(s) found by continuation.
+OBJECTIVE_TYPES: tuple[str, ...] = ("margin", "length", "feasible")
 
 FloatArray = NDArray[np.float64]
 

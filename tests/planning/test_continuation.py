@@ -1,0 +1,165 @@
+"""The feasible objective's continuation: plans checked against dense coal distances, Pinocchio
+FK and the dΨ/ds bound; the fallback to the maps; the start arcs on the circle."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from planner.app.pipeline import robot_for_scene
+from planner.app.scene import load_scene, packaged_scene_path
+from planner.errors import InputError
+from planner.planning import continuation
+from planner.planning.blocking import BlockedPathError
+from planner.planning.continuation import _start_cells, continue_path
+from planner.planning.follow import follow_path
+from planner.planning.objective import Objective
+from planner.planning.search_types import SearchSettings
+from planner.robot.ik import GC
+from planner.sets.collision import CollisionModel
+
+FEASIBLE = Objective(type="feasible")
+SETTINGS = SearchSettings(s_resolution=0.01)  # the scenes' resolution
+
+
+def _setup(name: str):  # type: ignore[no-untyped-def]
+    scene = load_scene(packaged_scene_path(name))
+    robot = robot_for_scene(scene)
+    return scene, robot, CollisionModel.from_scene(scene, robot), scene.task.path.build()
+
+
+def _check_plan(robot, col, path, gc, psi_path, n=2001):  # type: ignore[no-untyped-def]
+    """Independent checks of a Ψ(s): dense exact IK, coal distances pair by pair, FK."""
+    s = np.linspace(0.0, 1.0, n)
+    q = robot.ik_batch(path.pose(s), psi_path.psi_at(s), gc)
+    assert np.all(q >= robot.lower - 1e-12) and np.all(q <= robot.upper + 1e-12)
+    cl = col.clearance_q(q)  # coal distances (Python, per pair), not the C++ yes/no check
+    assert cl.obstacle_distance.min() >= col.margin - 1e-6, cl.obstacle_distance.min()
+    assert cl.self_distance.min() >= col.self_margin - 1e-6
+    T = robot.fk_batch(q)  # Pinocchio
+    assert np.abs(T - path.pose(s)).max() < 1e-9
+    ds, dpsi = np.diff(psi_path.s), np.diff(psi_path.psi)
+    assert np.all(ds > 0.0)
+    assert np.all(np.abs(dpsi) <= SETTINGS.max_dpsi_ds * ds * (1 + 1e-9) + 1e-12)
+
+
+@pytest.mark.parametrize("name", ["default", "tabletop", "shelf", "paper_fig27", "mesh_bin"])
+def test_feasible_objective_plans_every_shipped_path_by_continuation(name: str) -> None:
+    _, robot, col, path = _setup(name)
+    fol = follow_path(robot, col, path, SETTINGS, objective=FEASIBLE)
+    assert fol.psi_path.planner_name == "continuation"
+    assert fol.maps == {}  # no feasibility map with collisions was needed
+    assert math.isnan(fol.objective_value)  # no distance query spent on a margin value
+    _check_plan(robot, col, path, fol.gc, fol.psi_path)
+    # the joint path handed to timing is the exact IK along Ψ(s)
+    q = robot.ik_batch(path.pose(fol.s), fol.psi_path.psi_at(fol.s), fol.gc)
+    assert np.abs(q - fol.q).max() < 1e-12
+
+
+def test_continuation_keeps_the_start_and_its_buffer() -> None:
+    _, robot, col, path = _setup("default")
+    gc = GC(1, 1, 1)
+    free = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    assert free.psi_path is not None
+    start = float(free.psi_path.psi[0]) + 0.05
+    got = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE, start_psi=start)
+    assert got.psi_path is not None and got.psi_path.psi[0] == start
+    _check_plan(robot, col, path, gc, got.psi_path)
+    # every state the stepping took keeps the buffer beyond the margin (coal distances)
+    p = got.psi_path
+    q = robot.ik_batch(path.pose(p.s), p.psi, gc)
+    cl = col.clearance_q(q)
+    assert cl.obstacle_distance.min() >= col.margin + continuation.BUFFER - 1e-5
+
+
+def test_a_dead_end_falls_back_to_the_maps(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the fig. 27 line ends in a passage narrower than the buffer: without the second pass
+    # the stepping stops and the maps plan it (the length objective's search)
+    _, robot, col, path = _setup("paper_fig27")
+    gc = GC(1, 1, -1)
+    with_buffer = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    assert with_buffer.psi_path is None and with_buffer.furthest_s > 0.9
+    assert "collides" in with_buffer.reason
+    orig = continuation.continue_path
+
+    def buffered_only(*a, **k):  # type: ignore[no-untyped-def]
+        k["buffer"] = continuation.BUFFER
+        return orig(*a, **k)
+
+    monkeypatch.setattr(continuation, "continue_path", buffered_only)
+    fol = follow_path(robot, col, path, SETTINGS, gcs=(gc,), objective=FEASIBLE)
+    assert fol.psi_path.planner_name != "continuation" and fol.maps  # the maps planned
+    assert fol.tried[gc].startswith("continuation stopped at s = ")
+    _check_plan(robot, col, path, gc, fol.psi_path)
+
+
+def test_a_blocked_path_is_refused_as_by_the_other_objectives(tmp_path: Path) -> None:
+    scene_text = {
+        "robot": {"urdf": "iiwa14", "tip": "iiwa_link_ee", "margin": 0.01},
+        "obstacles": [{"name": "ball", "type": "sphere", "radius": 0.06,
+                       "pose": {"xyz": [0.5, 0.0, 0.4]}}],
+        "task": {"path": {"type": "line",
+                          "from": {"xyz": [0.5, -0.25, 0.4], "rpy": [math.pi, 0, 0]},
+                          "to": {"xyz": [0.5, 0.25, 0.4], "rpy": [math.pi, 0, 0]}},
+                 "gc": [1, 1, 1]},
+    }  # fmt: skip
+    f = tmp_path / "ball.yaml"
+    f.write_text(yaml.safe_dump(scene_text))
+    scene = load_scene(f)
+    robot = robot_for_scene(scene)
+    col = CollisionModel.from_scene(scene, robot)
+    path = scene.task.path.build()
+    with pytest.raises(BlockedPathError, match="no plan") as exc:
+        follow_path(robot, col, path, SETTINGS, gcs=(GC(1, 1, 1),), objective=FEASIBLE)
+    with pytest.raises(BlockedPathError) as ref:
+        follow_path(robot, col, path, SETTINGS, gcs=(GC(1, 1, 1),),
+                    objective=Objective(type="length"))  # fmt: skip
+    assert str(exc.value) == str(ref.value)
+
+
+def test_start_cells_are_the_middles_of_the_longest_best_runs_on_the_circle() -> None:
+    score = np.ones(12)
+    free = np.zeros(12, dtype=bool)
+    free[[10, 11, 0, 1, 2]] = True  # a run of 5 across the seam
+    free[[5, 6]] = True  # a run of 2
+    assert _start_cells(score, free, 3) == [0, 5]
+    score[0] = 0.5  # a worse score splits the long run: [10, 11] and [1, 2] remain best
+    assert _start_cells(score, free, 1) in ([10], [1], [5])
+    assert len(_start_cells(score, free, 3)) == 3
+    assert _start_cells(score, np.zeros(12, dtype=bool), 3) == []
+    assert _start_cells(np.arange(12.0), np.ones(12, dtype=bool), 3) == [11]  # all free
+
+
+def test_objective_types_and_scene_field() -> None:
+    assert Objective(type="feasible").type == "feasible"
+    with pytest.raises(InputError, match="margin, length, feasible"):
+        Objective(type="fast")
+
+
+def test_scene_with_the_feasible_objective_plans_from_the_command_line(tmp_path: Path) -> None:
+    import io
+    import json
+
+    from planner.app.cli import main
+
+    text = packaged_scene_path("tabletop").read_text()
+    assert "planner:\n" in text
+    f = tmp_path / "feasible.yaml"
+    f.write_text(text.replace("planner:\n", "planner:\n  objective: {type: feasible}\n", 1))
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["plan", str(f), "--out", str(tmp_path / "o"), "--json"], out=out, err=err)
+    assert code == 0, err.getvalue()
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["planner"] == "continuation"
+    assert summary["objective"] == {"type": "feasible", "value": None, "optimum": None}
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("planner:\n", "planner:\n  objective: {type: fast}\n", 1))
+    err = io.StringIO()
+    assert main(["plan", str(bad)], out=io.StringIO(), err=err) == 2
+    line = err.getvalue().strip()
+    assert "planner.objective.type" in line and "margin, length, feasible" in line
+    assert len(line.splitlines()) == 1
