@@ -25,7 +25,7 @@ baselines:
   greedy: {jump_threshold: 0.3, start_attempts: 5, step_m: 0.01, step_rad: 0.05}
 
 methods:
-  path: [armangle, ladder, greedy, tracik, mplib-screw]
+  path: [armangle, armangle-feasible, ladder, greedy, tracik, mplib-screw]
   reach: [armangle+RRTConnect, numik+RRTConnect, numik+BKPIECE1, numik-random+RRTConnect, mplib]
 
 tasks:

@@ -202,12 +202,12 @@ def write_markdown(
         "",
         "- *adjustments*: solve-and-judge operations, the count of the paper's section VI: "
         "numerical-IK attempts + exact feasible-set computations (one pose and configuration "
-        "each; for `armangle` on paths: the feasibility-map slices) + configurations "
-        "collision-checked, i.e. passed to the collision model (counted by wrapping it: "
-        "`bench.counting.CountingCollision`; configurations outside the joint limits are "
-        "rejected first and not counted; for `armangle` on paths: every configuration "
-        "`plan_scene` collision-checked, the in-limit (s, Ψ) states of its search and its final "
-        "check of the control steps). "
+        "each; for `armangle` and `armangle-feasible` on paths: the feasibility-map slices) + "
+        "configurations collision-checked, i.e. passed to the collision model (counted by "
+        "wrapping it: `bench.counting.CountingCollision`; configurations outside the joint "
+        "limits are rejected first and not counted; for the `armangle` methods on paths: every "
+        "configuration `plan_scene` collision-checked, the in-limit (s, Ψ) states of its search "
+        "and its final check of the control steps). "
         "*goal adjustments*: the same, for choosing the goal configuration only. "
         "*coal queries*: coal distance queries behind all of it.",
         f"- *joint path*: Euclidean joint-space length; *max joint step*: largest change of one "

@@ -192,15 +192,30 @@ def _checker(ctx: TaskContext, suite: Suite) -> Any:
 
 def run_armangle_path(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     """The toolkit's planner: `plan_scene` (maps, OMPL over (s, Ψ), toppra)."""
+    return _armangle_path(ctx, seed, None)
+
+
+def run_armangle_feasible(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
+    """The toolkit's planner with the feasible objective (continuation first, maps if stuck)."""
+    return _armangle_path(ctx, seed, "feasible")
+
+
+def _armangle_path(ctx: TaskContext, seed: int, objective: str | None) -> Outcome:
+    """`plan_scene` on the task's scene, with its objective type replaced if given."""
+    import dataclasses
+
     from planner.app.pipeline import plan_scene
     from planner.errors import NoPlanError
 
+    scene = ctx.scene
+    if objective is not None:
+        pl = scene.planner
+        kind = (objective, *pl.objective[1:])
+        scene = dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
     n0 = ctx.collision.configs_checked  # ctx.collision is the job's CountingCollision
     t0 = time.perf_counter()
     try:
-        res = plan_scene(
-            ctx.scene, robot=ctx.robot, collision=ctx.collision, seed=seed, plots=False
-        )
+        res = plan_scene(scene, robot=ctx.robot, collision=ctx.collision, seed=seed, plots=False)
     except NoPlanError as exc:
         return Outcome(False, reason=str(exc), time_s=time.perf_counter() - t0)
     slices = sum(len(m.s) for m in res.maps.values())
@@ -362,6 +377,7 @@ def _peer_runner(method: str) -> Callable[[TaskContext, Suite, int], Outcome]:
 
 RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
     "armangle": run_armangle_path,
+    "armangle-feasible": run_armangle_feasible,
     "ladder": run_ladder,
     "greedy": run_greedy,
     "tracik": run_tracik,

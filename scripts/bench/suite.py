@@ -12,7 +12,7 @@ import yaml
 
 from planner.errors import SceneError
 
-PATH_METHODS = ("armangle", "ladder", "greedy", "tracik", "mplib-screw")
+PATH_METHODS = ("armangle", "armangle-feasible", "ladder", "greedy", "tracik", "mplib-screw")
 
 REACH_METHODS = (
     "armangle+RRTConnect",
