@@ -6,11 +6,9 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.errors import NoPlanError
 from planner.planning.blocking import BlockedPathError
@@ -21,6 +19,7 @@ from planner.planning.feasibility import (
     build_feasibility_map,
     limits_only_screen,
 )
+from planner.planning.follow_types import PathFollow, furthest_json, objective_json
 from planner.planning.joint_path import JOINT_PATH_DS, MAX_JOINT_STEP, fail_message, joint_path
 from planner.planning.objective import Objective, state_margins, with_joint_margin
 from planner.planning.paths import CartesianPath
@@ -39,68 +38,6 @@ __all__ = [
     "furthest_json",
     "objective_json",
 ]
-
-
-@dataclass(frozen=True, eq=False)
-class PathFollow:
-    """How the path is followed: the configuration, Ψ(s) and the joint path q(s).
-
-    Attributes:
-        gc: the configuration that worked.
-        psi_path: Ψ(s) found by the search (planner.planning.search_types.PsiPath).
-        fmap: the feasibility map of that configuration; for a plan from the grid candidate
-            (no map needed) its joint-limit map (collision None), the plot's background.
-        maps: maps built for every configuration tried (empty for the grid candidate).
-        tried: {gc: outcome} for each configuration considered.
-        s: (N,) path parameters of the joint path, 0 to 1.
-        q: (N, 7) joint path [rad] from the exact IK along Ψ(s).
-        stage_times: seconds spent building maps ("map") and searching ("search").
-        components: {gc: Connectivity} for every configuration analysed.
-        objective: the objective the plan was chosen by.
-        objective_value: the margin of the returned Ψ(s) (worst over the joint-path samples;
-            reported for the length objective too; nan for a plan of the feasible objective by
-            continuation, which spends no distance query on it).
-        objective_optimum: the exact grid optimum of the margin over all configurations (the
-            bottleneck search; nan for the length objective).
-        margin_grid: (s (K,), Ψ (N,), margin (K, N)) of the chosen configuration, for the map
-            plot (None for the length objective).
-    """
-
-    gc: GC
-    psi_path: Any
-    fmap: FeasibilityMap
-    maps: dict[GC, FeasibilityMap]
-    tried: dict[GC, str]
-    s: NDArray[np.float64]
-    q: NDArray[np.float64]
-    stage_times: dict[str, float]
-    components: dict[GC, Connectivity] = field(default_factory=dict)
-    objective: Objective = field(default_factory=Objective)
-    objective_value: float = float("nan")
-    objective_optimum: float = float("nan")
-    margin_grid: tuple[Any, Any, Any] | None = None
-
-    def furthest_json(self) -> dict[str, Any]:
-        """{"a,e,w": connectivity entry} for summary.json."""
-        return furthest_json(self.components)
-
-
-def furthest_json(components: dict[GC, Connectivity]) -> dict[str, Any]:
-    """{"a,e,w": {"joined", "furthest_s", ...}} of every configuration analysed."""
-    return {",".join(str(v) for v in g): c.to_json() for g, c in components.items()}
-
-
-def objective_json(follow: PathFollow) -> dict[str, Any]:
-    """The "objective" entry of summary.json: type, the plan's value and the grid optimum."""
-
-    def num(x: float) -> float | None:
-        return round(float(x), 6) if np.isfinite(x) else None
-
-    return {
-        "type": follow.objective.type,
-        "value": num(follow.objective_value),
-        "optimum": num(follow.objective_optimum),
-    }
 
 
 def _blocked(
@@ -128,66 +65,6 @@ def _value(
 ) -> float:
     """The margin of a joint path: the worst over its samples (robot: the hard limits)."""
     return float(np.min(state_margins(robot, collision, q, objective, joint_margin=joint_margin)))
-
-
-def _by_continuation(
-    map_robot: Robot,
-    robot: Robot,
-    collision: Any,
-    path: CartesianPath,
-    settings: SearchSettings,
-    objective: Objective,
-    order: list[GC],
-    screen: dict[GC, tuple[float, str]],
-    start_psi: float | None,
-    joint_margin: float,
-    t_map: float,
-) -> tuple[PathFollow | None, dict[GC, str]]:
-    """The feasible objective's plan by continuation (planner.planning.continuation): the
-    configurations the limits screen keeps, in its order, the first whose stepping reaches
-    s = 1 and whose joint path is continuous; None if none does (the maps decide then), and
-    {gc: what happened} for the configurations tried."""
-    from planner.planning.continuation import BUFFER, continue_path
-
-    t0 = time.perf_counter()
-    tried: dict[GC, str] = {}
-    todo = [g for g in order if not np.isfinite(screen[g][0])]
-    for g in order:
-        if g not in todo:
-            tried[g] = f"not tried: {screen[g][1]} at s = {screen[g][0]:.3f} (limits screen)"
-    # with a clearance buffer first; then, for passages narrower than it, without
-    for g, buffer in [(g, BUFFER) for g in todo] + [(g, 0.0) for g in todo]:
-        c = continue_path(map_robot, collision, path, g, settings, objective,
-                          start_psi=start_psi, joint_margin=joint_margin,
-                          buffer=buffer)  # fmt: skip
-        note = "" if buffer > 0.0 else " (without the clearance buffer)"
-        if c.psi_path is None:
-            tried[g] = f"continuation stopped at s = {c.furthest_s:.3f}: {c.reason}{note}"
-            continue
-        try:
-            s_dense, q_dense = joint_path(robot, path, g, c.psi_path)
-        except NoPlanError as exc:
-            tried[g] = f"continuation: joint path failed{note}: {exc}"
-            continue
-        if collision is not None:
-            hit = collision.first_collision_q(q_dense)
-            if hit >= 0:  # between the checked states (the stepping keeps a buffer)
-                tried[g] = f"continuation: the joint path collides at s = {s_dense[hit]:.3f}{note}"
-                continue
-        tried[g] = "planned (continuation, no feasibility map needed)"
-        search = time.perf_counter() - t0
-        t_lim = time.perf_counter()
-        fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
-        for h in order:
-            tried.setdefault(h, "not tried: an earlier configuration planned")
-        return PathFollow(
-            gc=g, psi_path=c.psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
-            stage_times={"map": t0 - t_map, "search": search,
-                         "limits_map": time.perf_counter() - t_lim},
-            objective=objective,  # no margin value: the feasible objective measures none
-        ), tried  # fmt: skip
-    log.info("continuation failed in every configuration; the maps decide")
-    return None, tried
 
 
 def follow_path(
@@ -240,6 +117,7 @@ def follow_path(
     from planner.planning.candidate import grid_candidate
     from planner.planning.corridor_search import search_corridor
     from planner.planning.estimate import estimate_bottleneck
+    from planner.planning.follow_continuation import by_continuation
 
     objective = objective or Objective()
     map_robot = with_joint_margin(robot, joint_margin)
@@ -267,7 +145,7 @@ def follow_path(
 
     stepped: dict[GC, str] = {}  # the continuation's outcomes (feasible objective)
     if objective.type == "feasible":
-        got, stepped = _by_continuation(map_robot, robot, collision, path, settings, objective,
+        got, stepped = by_continuation(map_robot, robot, collision, path, settings, objective,
                                         order, screen, start_psi, joint_margin, t_map)  # fmt: skip
         if got is not None:
             return got
