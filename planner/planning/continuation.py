@@ -1,17 +1,17 @@
 """Ψ(s) by continuation: the fast follower of the `feasible` objective (no map, no optimum).
 
 From a start arm angle at s = 0, the path is followed one step of s at a time (the search's
-s_resolution), Ψ moving by at most the dΨ/ds bound per step, in steps of the search's
-psi_resolution: at each step the arm angles within reach are solved in one batch on the
-pose's self-motion manifold (`Robot.self_motion`), ranked by their distance to the joint
-limits (capped at the objective's joint_scale: once that far from every limit, the smallest
-move wins, so Ψ stays put where it can), and the best one whose motion from the previous state
-is collision-free is taken. This is what a seeded IK follower (MoveIt's computeCartesianPath,
-TRAC-IK stepping) does, with the exact IK and the exact joint-limit test; like such a follower
-it can run into a dead end, and then the caller falls back to the maps, which decide. The
-polyline it returns has passed the same exact motion check as every planned Ψ(s)
-(`MotionChecker`, margin >= 0 under `MarginOracle`), after an optional moving-average smoothing
-that is kept only if it passes too.
+s_resolution / SPLIT), Ψ moving by at most the dΨ/ds bound per step, in steps of
+psi_resolution / SUB: at each step the arm angles within reach are solved in one batch on the
+pose's self-motion manifold (`Robot.self_motion`), ranked by the joint acceleration they ask
+(the joints keep their rates as well as they can) and, while a joint is near its limit, by the
+distance they gain from it first, and the best one whose motion from the previous state is
+collision-free (with a small clearance buffer) is taken. This is what a seeded IK follower
+(MoveIt's computeCartesianPath, TRAC-IK stepping) does, with the exact IK and the exact
+joint-limit test; like such a follower it can run into a dead end, and then the caller falls
+back to the maps, which decide. The polyline it returns has passed the same exact motion check
+as every planned Ψ(s) (`MotionChecker` under `MarginOracle`), after an optional moving-average
+smoothing that is kept only if it passes too.
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ FloatArray = NDArray[np.float64]
 
 #: Start arm angles tried per configuration: the middles of the longest comfortable free arcs.
 STARTS = 3
+#: Score (distance to the nearest limit / joint_scale) from which Ψ no longer moves for more.
+CALM_SCORE = 0.5
 #: Resolution of the ranking of arm angles by their capped joint-limit score (in units of it).
 SCORE_TIER = 0.05
 #: Steps of the stepping per s_resolution: moves of psi_resolution per step need no inner states,
@@ -49,7 +51,7 @@ SCORE_TIER = 0.05
 #: psi_resolution / s_resolution).
 SPLIT = 2
 #: Clearance [m] the checked states keep beyond the scene's margin by default (see _Follower).
-BUFFER = 0.001
+BUFFER = 0.0002
 #: Candidate arm angles per psi_resolution (moves up to psi_resolution need no inner states).
 SUB = 4
 #: Candidates whose motions are checked together in one batch (moves of more than one Ψ step).
@@ -120,9 +122,9 @@ class _Follower:
         self.cheap = self.offs[np.abs(self.offs) <= SUB]
         # every checked state keeps `buffer` [m] of clearance beyond the scene's margin and
         # buffer / clearance_scale x joint_scale [rad] to the limits: the motion between two
-        # checked states may dip a little below what they have (33 um measured on the default
-        # scene 0.01 apart in s), and the dense joint path is checked with the true margins
-        # afterwards
+        # checked states may dip a little below what they have (at most 26 um measured, in
+        # every configuration of the shipped path scenes), and the dense joint path is
+        # checked with the true margins afterwards
         self.threshold = float(buffer) / objective.clearance_scale
         self.oracle = MarginOracle(robot, collision, path, gc, objective, self.threshold,
                                    joint_margin)  # fmt: skip
@@ -186,9 +188,9 @@ class _Follower:
             try:
                 # the moves that need no inner states first; the whole window when each of
                 # them loses distance to the limits or collides
-                got = self._step(k, psi[k - 1], q_prev, q_pred, prev_tier, self.cheap)
+                got = self._step(k, psi[k - 1], q_pred, prev_tier, self.cheap)
                 if got is None:
-                    got = self._step(k, psi[k - 1], q_prev, q_pred, prev_tier, self.offs)
+                    got = self._step(k, psi[k - 1], q_pred, prev_tier, self.offs)
             except UnreachableError:
                 return psi[:k], k - 1, "the pose is out of reach"
             if got is None or isinstance(got, str):  # (None only for the cheap moves)
@@ -202,7 +204,6 @@ class _Follower:
         self,
         k: int,
         p0: float,
-        q_prev: FloatArray,
         q_pred: FloatArray,
         prev_tier: float,
         offs: NDArray[np.int64],
@@ -212,10 +213,10 @@ class _Follower:
         string if the whole window fails.
 
         The joints keep their rates as well as they can (the largest deviation from the
-        previous step's joint motion, in units of each joint's velocity limit: the least joint
-        acceleration), except to gain distance to the limits: the capped score in tiers of
-        SCORE_TIER, the candidates one tier better than the previous state's (or the best tier,
-        if lower) first.
+        previous step's joint motion q_pred, in units of each joint's velocity limit: the least
+        joint acceleration); while a joint is within CALM_SCORE x joint_scale of its limit, the
+        moves that gain distance to it come first: the capped score in tiers of SCORE_TIER,
+        those one tier better than the previous state's (or the best tier, if lower) first.
         """
         whole = offs is self.offs
         cand = np.asarray(p0 + self.h * offs, dtype=np.float64)
@@ -228,7 +229,9 @@ class _Follower:
         best = float(tier[ok].max())
         if not whole and best < prev_tier:
             return None
-        target = min(best, prev_tier + 1.0)
+        # far enough from the limits (CALM_SCORE), only the joint motion counts
+        calm = prev_tier * SCORE_TIER >= CALM_SCORE - 1e-9
+        target = -np.inf if calm else min(best, prev_tier + 1.0)
         order = np.flatnonzero(ok)
         step = np.max(np.abs(q[order] - q_pred) * self.inv_vel, axis=1)
         order = order[np.lexsort((step, tier[order] < target))]

@@ -77,17 +77,19 @@ def test_continuation_keeps_the_start_and_its_buffer() -> None:
 
 
 def test_a_dead_end_falls_back_to_the_maps(monkeypatch: pytest.MonkeyPatch) -> None:
-    # the fig. 27 line ends in a passage narrower than the buffer: without the second pass
-    # the stepping stops and the maps plan it (the length objective's search)
+    # the fig. 27 line ends in a passage of 0.6 mm clearance: with a 1 mm buffer in both
+    # passes the stepping stops there and the maps plan it (the length objective's search)
     _, robot, col, path = _setup("paper_fig27")
     gc = GC(1, 1, -1)
-    with_buffer = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    wide = 1e-3
+    with_buffer = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE, buffer=wide)
     assert with_buffer.psi_path is None and with_buffer.furthest_s > 0.9
     assert "collides" in with_buffer.reason
+    assert continue_path(robot, col, path, gc, SETTINGS, FEASIBLE).psi_path is not None
     orig = continuation.continue_path
 
     def buffered_only(*a, **k):  # type: ignore[no-untyped-def]
-        k["buffer"] = continuation.BUFFER
+        k["buffer"] = wide
         return orig(*a, **k)
 
     monkeypatch.setattr(continuation, "continue_path", buffered_only)
