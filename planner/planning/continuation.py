@@ -9,9 +9,9 @@ distance they gain from it first, and the best one whose motion from the previou
 collision-free (with a small clearance buffer) is taken. This is what a seeded IK follower
 (MoveIt's computeCartesianPath, TRAC-IK stepping) does, with the exact IK and the exact
 joint-limit test; like such a follower it can run into a dead end, and then the caller falls
-back to the maps, which decide. The polyline it returns has passed the same exact motion check
-as every planned Ψ(s) (`MotionChecker` under `MarginOracle`), after an optional moving-average
-smoothing that is kept only if it passes too.
+back to the maps, which decide. Every motion of the polyline it returns has passed the same exact
+motion check as every planned Ψ(s) (`MotionChecker`'s resolution under `MarginOracle`'s test),
+step by step; a moving-average smoothing of it is kept only if it passes that check too.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from planner.errors import UnreachableError
 from planner.planning.candidate import MarginOracle
 from planner.planning.motion_check import MotionChecker
-from planner.planning.objective import Objective, joint_margins
+from planner.planning.objective import Objective
 from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC
@@ -134,6 +134,8 @@ class _Follower:
         self._sms: dict[int, Any] = {}
         self.n_free = 0  # configurations collision-checked while stepping
         self.inv_vel = 1.0 / np.asarray(robot.velocity_limits, dtype=float)
+        self.lower, self.upper = robot.lower, robot.upper
+        self.inv_js = 1.0 / objective.joint_scale
 
     def _joints(self, k: int, psi: FloatArray) -> FloatArray:
         sm = self._sms.get(k)
@@ -145,8 +147,11 @@ class _Follower:
     def _score(self, q: FloatArray) -> FloatArray:
         """Capped joint-limit score: min(distance to the nearest limit / joint_scale, 1); -inf
         where it is below the oracle's threshold (or outside the limits)."""
-        sc = joint_margins(self.robot, q, self.objective, joint_margin=self.joint_margin)
-        return np.where(sc >= self.threshold, np.minimum(sc, 1.0), -np.inf)
+        # `objective.joint_margins` in fewer array operations (a few candidates per call)
+        d = np.minimum(q - self.lower, self.upper - q).min(axis=1)
+        sc = (d + self.joint_margin) * self.inv_js
+        ok = (d >= 0.0) & (sc >= self.threshold)  # NaN rows: False
+        return np.where(ok, np.minimum(sc, 1.0), -np.inf)
 
     def _free(self, q: FloatArray, margin: float | None = None) -> NDArray[np.bool_]:
         """Collision-free with `margin` [m] of obstacle clearance (default: margin + BUFFER)."""
@@ -276,8 +281,10 @@ class _Follower:
                 return int(chunk[int(np.argmax(ok))])
         return None
 
-    def finish(self, psi: FloatArray, start_fixed: bool, smooth: bool) -> PsiPath | None:
-        """The polyline, smoothed if that passes, after the exact motion check; else None."""
+    def finish(self, psi: FloatArray, start_fixed: bool, smooth: bool) -> PsiPath:
+        """The polyline, smoothed if the smoothed one passes the exact motion check, else as
+        stepped (each of its motions passed that check while stepping: same oracle, same
+        resolution)."""
         t0 = time.perf_counter()
         s = self.s
         if smooth and psi.size > 2 * SMOOTH_HALF + 1:
@@ -288,9 +295,7 @@ class _Follower:
                 sm[0] = psi[0]
             if self.checker.path_ok(s, sm):
                 return PsiPath(s, sm, "continuation", time.perf_counter() - t0, self.checker.count)
-        if self.checker.path_ok(s, psi):
-            return PsiPath(s, psi, "continuation", time.perf_counter() - t0, self.checker.count)
-        return None
+        return PsiPath(s, psi, "continuation", time.perf_counter() - t0, self.checker.count)
 
 
 def continue_path(
@@ -329,9 +334,7 @@ def continue_path(
         psi, k, reason = f.run(psi0)
         if not reason:
             got = f.finish(psi, start_psi is not None, settings.simplify)
-            if got is not None:
-                return Continuation(gc, got, 1.0, "", f.checker.count + f.n_free)
-            reason = "the stepped path failed the exact motion check"
+            return Continuation(gc, got, 1.0, "", f.checker.count + f.n_free)
         if f.s[k] >= furthest:
             furthest, why = float(f.s[k]), reason
     log.info("continuation of gc %s stops at s = %.3f: %s", tuple(gc), furthest, why)

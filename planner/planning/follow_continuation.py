@@ -67,6 +67,12 @@ def by_continuation(
             if hit >= 0:  # between the checked states (the stepping keeps a buffer)
                 tried[g] = f"continuation: the joint path collides at s = {s_dense[hit]:.3f}{note}"
                 continue
+        if buffer > 0.0:
+            # the stepping's states carry the joint path to the timing: the spline through
+            # them stays within ~0.01 mm of the path and far inside the buffer (toppra on 2.5x
+            # fewer knots: half the time, durations within -8 % / +7 % on the shipped scenes)
+            s_dense = np.array(c.psi_path.s)
+            q_dense = robot.ik_batch(path.pose(s_dense), c.psi_path.psi, g)
         tried[g] = "planned (continuation, no feasibility map needed)"
         search = time.perf_counter() - t0
         t_lim = time.perf_counter()

@@ -165,3 +165,41 @@ def test_scene_with_the_feasible_objective_plans_from_the_command_line(tmp_path:
     line = err.getvalue().strip()
     assert "planner.objective.type" in line and "margin, length, feasible" in line
     assert len(line.splitlines()) == 1
+
+
+def test_step_score_is_the_objective_joint_term_capped_and_thresholded(iiwa) -> None:  # type: ignore[no-untyped-def]
+    from planner.planning.objective import joint_margins
+
+    _, robot, col, path = _setup("default")
+    obj = Objective(type="feasible", joint_scale=0.2)
+    f = continuation._Follower(robot, col, path, GC(1, 1, 1), SETTINGS, obj, 0.03)
+    rng = np.random.default_rng(7)
+    q = rng.uniform(robot.lower - 0.1, robot.upper + 0.1, size=(500, 7))
+    q[::50] = np.nan  # unreachable rows
+    ref = joint_margins(robot, q, obj, joint_margin=0.03)
+    want = np.where(ref >= f.threshold, np.minimum(ref, 1.0), -np.inf)
+    got = f._score(q)
+    assert np.array_equal(np.isneginf(got), np.isneginf(want))
+    fin = np.isfinite(want)
+    assert fin.sum() > 50 and np.allclose(got[fin], want[fin], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["default", "shelf"])
+def test_the_stepped_polyline_passes_the_motion_check_it_was_built_under(name: str) -> None:
+    # finish() returns the stepped polyline unchecked when its smoothing fails: every motion
+    # of it must pass the search's motion check (same resolution, margin >= the buffer's)
+    from dataclasses import replace
+
+    from planner.planning.candidate import MarginOracle
+    from planner.planning.motion_check import MotionChecker
+
+    _, robot, col, path = _setup(name)
+    raw = replace(SETTINGS, simplify=False)
+    for gc in GC.all():
+        c = continue_path(robot, col, path, gc, raw, FEASIBLE)
+        if c.psi_path is None:
+            continue
+        thr = continuation.BUFFER / FEASIBLE.clearance_scale
+        checker = MotionChecker(MarginOracle(robot, col, path, gc, FEASIBLE, thr), raw)
+        assert checker.path_ok(c.psi_path.s, c.psi_path.psi), gc
+        _check_plan(robot, col, path, gc, c.psi_path)
