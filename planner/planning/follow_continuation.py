@@ -7,20 +7,27 @@ import time
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from planner.core.poses import pose_error
 from planner.errors import NoPlanError
 from planner.planning.feasibility import build_feasibility_map
 from planner.planning.follow_types import PathFollow
 from planner.planning.joint_path import joint_path
 from planner.planning.objective import Objective
 from planner.planning.paths import CartesianPath
-from planner.planning.search_types import SearchSettings
+from planner.planning.search_types import PsiPath, SearchSettings
+from planner.planning.verify import PATH_TOL_M, PATH_TOL_RAD
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["by_continuation"]
+__all__ = ["by_continuation", "timing_knots"]
+
+#: The spline through the stepping's states must keep the tool this close to the path [m, rad]
+#: (a tenth of the final check's tolerance) to be timed instead of the dense samples.
+KNOT_TOL_M, KNOT_TOL_RAD = 0.1 * PATH_TOL_M, 0.1 * PATH_TOL_RAD
 
 
 def by_continuation(
@@ -62,17 +69,12 @@ def by_continuation(
         except NoPlanError as exc:
             tried[g] = f"continuation: joint path failed{note}: {exc}"
             continue
-        if collision is not None:
-            hit = collision.first_collision_q(q_dense)
-            if hit >= 0:  # between the checked states (the stepping keeps a buffer)
-                tried[g] = f"continuation: the joint path collides at s = {s_dense[hit]:.3f}{note}"
-                continue
-        if buffer > 0.0:
-            # the stepping's states carry the joint path to the timing: the spline through
-            # them stays within ~0.01 mm of the path and far inside the buffer (toppra on 2.5x
-            # fewer knots: half the time, durations within -8 % / +7 % on the shipped scenes)
-            s_dense = np.array(c.psi_path.s)
-            q_dense = robot.ik_batch(path.pose(s_dense), c.psi_path.psi, g)
+        knots = timing_knots(map_robot, collision, path, g, c.psi_path, s_dense, q_dense,
+                             rows=buffer > 0.0)  # fmt: skip
+        if knots is None:  # between the checked states (the stepping keeps a buffer)
+            tried[g] = f"continuation: the joint path collides{note}"
+            continue
+        s_dense, q_dense = knots
         tried[g] = "planned (continuation, no feasibility map needed)"
         search = time.perf_counter() - t0
         t_lim = time.perf_counter()
@@ -87,3 +89,45 @@ def by_continuation(
         ), tried  # fmt: skip
     log.info("continuation failed in every configuration; the maps decide")
     return None, tried
+
+
+def timing_knots(
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    gc: GC,
+    psi_path: PsiPath,
+    s_dense: NDArray[np.float64],
+    q_dense: NDArray[np.float64],
+    *,
+    rows: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The knots (s, q) of the joint path the timing gets, after checking what it will follow.
+
+    With ``rows``, the polyline's own states (Ψ(s)'s vertices, ~2.5x fewer than the dense
+    samples: toppra takes half the time) when the spline through them (`timing.joint_spline`),
+    sampled at s_dense, keeps the tool within KNOT_TOL of the path, stays inside the robot's
+    limits and is collision-free (C++ check, the model's margins); else the dense samples
+    (s_dense, q_dense: exact IK) if they are collision-free; None if they collide.
+
+    Args:
+        robot: the arm with the hard limits.
+        collision: the collision model, or None.
+        path, gc, psi_path: the tool path, the configuration and the planned Ψ(s).
+        s_dense, q_dense: the dense joint path (`joint_path.joint_path`).
+        rows: whether to try the polyline's states first.
+    """
+    from planner.planning.timing import joint_spline
+
+    def free(q: NDArray[np.float64]) -> bool:
+        return collision is None or collision.first_collision_q(q) < 0
+
+    if rows and psi_path.s.size >= 4:
+        rs = np.array(psi_path.s, dtype=np.float64)
+        rq = robot.ik_batch(path.pose(rs), psi_path.psi, gc)
+        q_sp = np.asarray(joint_spline(rs, rq)(s_dense), dtype=np.float64)
+        pe, re = pose_error(robot.fk_batch(q_sp), path.pose(s_dense))
+        on_path = float(np.max(pe)) <= KNOT_TOL_M and float(np.max(re)) <= KNOT_TOL_RAD
+        if on_path and bool(np.all(robot.within_limits(q_sp))) and free(q_sp):
+            return rs, rq
+    return (s_dense, q_dense) if free(q_dense) else None

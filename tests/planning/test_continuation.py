@@ -203,3 +203,38 @@ def test_the_stepped_polyline_passes_the_motion_check_it_was_built_under(name: s
         checker = MotionChecker(MarginOracle(robot, col, path, gc, FEASIBLE, thr), raw)
         assert checker.path_ok(c.psi_path.s, c.psi_path.psi), gc
         _check_plan(robot, col, path, gc, c.psi_path)
+
+
+def test_timing_knots_are_the_steps_only_when_their_spline_stays_on_the_path() -> None:
+    from types import SimpleNamespace
+
+    from planner.core.poses import pose_error
+    from planner.planning.follow_continuation import KNOT_TOL_M, timing_knots
+    from planner.planning.joint_path import joint_path
+    from planner.planning.search_types import PsiPath
+    from planner.planning.timing import joint_spline
+
+    _, robot, col, path = _setup("default")
+    gc = GC(1, 1, 1)
+    c = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    s_d, q_d = joint_path(robot, path, gc, c.psi_path)
+    s_k, q_k = timing_knots(robot, col, path, gc, c.psi_path, s_d, q_d)
+    assert np.array_equal(s_k, c.psi_path.s) and s_k.size < s_d.size  # the steps
+    fine = np.linspace(0.0, 1.0, 4001)  # what the timing will follow, checked independently
+    q_f = joint_spline(s_k, q_k)(fine)
+    pe, _ = pose_error(robot.fk_batch(q_f), path.pose(fine))
+    assert pe.max() <= 1.5 * KNOT_TOL_M
+    assert col.clearance_q(q_f).obstacle_distance.min() >= col.margin - 1e-6
+    # five vertices: the spline through them leaves the path, the dense samples are timed
+    # (no obstacles: Ψ straight between them crosses the post)
+    s5 = np.linspace(0.0, 1.0, 5)
+    sparse = PsiPath(s5, c.psi_path.psi_at(s5), "test")
+    s_d5, q_d5 = joint_path(robot, path, gc, sparse)
+    q5 = robot.ik_batch(path.pose(s5), sparse.psi, gc)
+    assert pose_error(robot.fk_batch(joint_spline(s5, q5)(s_d5)), path.pose(s_d5))[0].max() > 1e-3
+    got = timing_knots(robot, None, path, gc, sparse, s_d5, q_d5)
+    assert got is not None and got[0] is s_d5
+    # dense samples that collide: no knots
+    hit = SimpleNamespace(first_collision_q=lambda q: 0)
+    assert timing_knots(robot, hit, path, gc, c.psi_path, s_d, q_d) is None
+    assert timing_knots(robot, col, path, gc, c.psi_path, s_d, q_d, rows=False)[0] is s_d
