@@ -123,6 +123,12 @@ def follow_path(
     map_robot = with_joint_margin(robot, joint_margin)
     gcs = tuple(gcs) if gcs is not None else GC.all()
     t_map = time.perf_counter()
+    stepped: dict[GC, str] = {}  # the continuation's outcomes (feasible objective)
+    if objective.type == "feasible":
+        got, stepped = by_continuation(map_robot, robot, collision, path, settings, objective,
+                                        gcs, start_psi, joint_margin)  # fmt: skip
+        if got is not None:
+            return got
     screen = limits_only_screen(map_robot, path, gcs)
     tried: dict[GC, str] = {}
     order = sorted(gcs, key=lambda g: -screen[g][0])
@@ -142,13 +148,6 @@ def follow_path(
             maps[g] = fmap
         tried[g] = "joins s = 0 to s = 1" if con.joined else con.reason()
         return con.joined and g in maps
-
-    stepped: dict[GC, str] = {}  # the continuation's outcomes (feasible objective)
-    if objective.type == "feasible":
-        got, stepped = by_continuation(map_robot, robot, collision, path, settings, objective,
-                                        order, screen, start_psi, joint_margin, t_map)  # fmt: skip
-        if got is not None:
-            return got
 
     dps: dict[GC, Bottleneck] = {}
     dp_time = 0.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -11,7 +12,7 @@ from numpy.typing import NDArray
 
 from planner.core.poses import pose_error
 from planner.errors import NoPlanError
-from planner.planning.feasibility import build_feasibility_map
+from planner.planning.feasibility import build_feasibility_map, limits_only_screen
 from planner.planning.follow_types import PathFollow
 from planner.planning.joint_path import joint_path
 from planner.planning.objective import Objective
@@ -37,26 +38,42 @@ def by_continuation(
     path: CartesianPath,
     settings: SearchSettings,
     objective: Objective,
-    order: list[GC],
-    screen: dict[GC, tuple[float, str]],
+    gcs: tuple[GC, ...],
     start_psi: float | None,
     joint_margin: float,
-    t_map: float,
 ) -> tuple[PathFollow | None, dict[GC, str]]:
     """The feasible objective's plan by continuation (planner.planning.continuation): the
-    configurations the limits screen keeps, in its order, the first whose stepping reaches
-    s = 1 and whose joint path is continuous; None if none does (the maps decide then), and
+    configurations in gcs' order, each screened on the joint limits alone when its turn comes
+    (`feasibility.limits_only_screen`), the first whose stepping reaches s = 1 and whose joint
+    path is continuous and collision-free; None if none does (the maps decide then), and
     {gc: what happened} for the configurations tried."""
     from planner.planning.continuation import BUFFER, continue_path
 
     t0 = time.perf_counter()
+    screen_time = 0.0
     tried: dict[GC, str] = {}
-    todo = [g for g in order if not np.isfinite(screen[g][0])]
-    for g in order:
-        if g not in todo:
-            tried[g] = f"not tried: {screen[g][1]} at s = {screen[g][0]:.3f} (limits screen)"
-    # with a clearance buffer first; then, for passages narrower than it, without
-    for g, buffer in [(g, BUFFER) for g in todo] + [(g, 0.0) for g in todo]:
+    passed: list[GC] = []
+
+    def screened(g: GC) -> bool:
+        nonlocal screen_time
+        t = time.perf_counter()
+        first, why = limits_only_screen(map_robot, path, (g,))[g]
+        screen_time += time.perf_counter() - t
+        if np.isfinite(first):
+            tried[g] = f"not tried: {why} at s = {first:.3f} (limits screen)"
+            return False
+        passed.append(g)
+        return True
+
+    def attempts() -> Iterator[tuple[GC, float]]:
+        # with a clearance buffer first; then, for passages narrower than it, without
+        for g in gcs:
+            if screened(g):
+                yield g, BUFFER
+        for g in list(passed):
+            yield g, 0.0
+
+    for g, buffer in attempts():
         c = continue_path(map_robot, collision, path, g, settings, objective,
                           start_psi=start_psi, joint_margin=joint_margin,
                           buffer=buffer)  # fmt: skip
@@ -76,14 +93,14 @@ def by_continuation(
             continue
         s_dense, q_dense = knots
         tried[g] = "planned (continuation, no feasibility map needed)"
-        search = time.perf_counter() - t0
+        search = time.perf_counter() - t0 - screen_time
         t_lim = time.perf_counter()
         fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
-        for h in order:
+        for h in gcs:
             tried.setdefault(h, "not tried: an earlier configuration planned")
         return PathFollow(
             gc=g, psi_path=c.psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
-            stage_times={"map": t0 - t_map, "search": search,
+            stage_times={"map": screen_time, "search": search,
                          "limits_map": time.perf_counter() - t_lim},
             objective=objective,  # no margin value: the feasible objective measures none
         ), tried  # fmt: skip
