@@ -40,8 +40,9 @@ __all__ = ["Continuation", "continue_path"]
 
 FloatArray = NDArray[np.float64]
 
-#: Start arm angles tried per configuration: the middles of the longest comfortable free arcs.
-STARTS = 3
+#: Start arm angles tried per configuration: the middles of the STARTS longest comfortable free
+#: arcs at s = 0, found on a grid of START_CELL [rad].
+STARTS, START_CELL = 3, 0.04
 #: Score (distance to the nearest limit / joint_scale) from which Ψ no longer moves for more.
 CALM_SCORE = 0.5
 #: Resolution of the ranking of arm angles by their capped joint-limit score (in units of it).
@@ -129,7 +130,6 @@ class _Follower:
         self.oracle = MarginOracle(robot, collision, path, gc, objective, self.threshold,
                                    joint_margin)  # fmt: skip
         self.need = None if collision is None else collision.margin + float(buffer)
-        self.comfort = None if collision is None else self.need  # + objective.clearance_scale
         self.checker = MotionChecker(self.oracle, settings)
         self._sms: dict[int, Any] = {}
         self.n_free = 0  # configurations collision-checked while stepping
@@ -165,7 +165,7 @@ class _Follower:
         """Start arm angles [rad] at s = 0: start_psi, or the best comfortable free cells."""
         if start_psi is not None:
             return [float(start_psi)]
-        n = round(2 * math.pi / self.dpsi)
+        n = round(2 * math.pi / START_CELL)
         grid = np.asarray(-math.pi + (np.arange(n) + 0.5) * (2 * math.pi / n), dtype=np.float64)
         try:
             q = self._joints(0, grid)
@@ -257,19 +257,16 @@ class _Follower:
         """The first candidate in `order` whose motion from (s_{k-1}, p0) is free, or None.
 
         A move of at most psi_resolution has its two ends as the only checked states (the end
-        alone is new): those moves come first, in one batch, the first with clearance_scale of
-        clearance beyond the margin preferred (so that Ψ drifts away from obstacles it nears);
-        longer moves only if none is free, CHUNK at a time in one batch."""
+        alone is new): those moves come first (the preferred one alone, which away from
+        obstacles is the only check, then the others in one batch); longer moves only if none
+        is free, CHUNK at a time in one batch."""
         short = np.abs(offs[order]) <= SUB
         cheap = order[short]
-        if cheap.size:
-            # the preferred move alone first: away from obstacles that is the only check
-            tries = [(cheap[:1], self.comfort), (cheap[1:], self.comfort), (cheap, self.need)]
-            for idx, margin in tries if self.collision is not None else tries[:1]:
-                if idx.size:
-                    ok = self._free(q[idx], margin)
-                    if ok.any():
-                        return int(idx[int(np.argmax(ok))])
+        for idx in (cheap[:1], cheap[1:]):
+            if idx.size:
+                ok = self._free(q[idx])
+                if ok.any():
+                    return int(idx[int(np.argmax(ok))])
         far = order[~short]
         for pos in range(0, far.size, CHUNK):
             chunk = far[pos : pos + CHUNK]
