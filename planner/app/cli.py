@@ -38,6 +38,11 @@ __all__ = [
 ]
 
 
+#: `planner plan --objective` (planner.planning.search_types.OBJECTIVE_TYPES, not imported here:
+#: the CLI parses its arguments before numpy and the planning modules are loaded).
+OBJECTIVE_CHOICES = ("margin", "length", "feasible")
+
+
 def _one_line(text: str) -> str:
     return " ".join(text.split())
 
@@ -110,6 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--out", help="folder for trajectory.csv, summary.json and plots")
     pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
     pl.add_argument("--seed", type=int, help="planner seed (default: the scene's planner.seed)")
+    pl.add_argument("--objective", choices=OBJECTIVE_CHOICES,
+                    help="what Ψ(s) optimises (default: the scene's planner.objective.type); "
+                    "feasible: the first feasible path, fastest")  # fmt: skip
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")

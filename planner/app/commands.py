@@ -241,6 +241,12 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     if args.scene and not path.is_file():
         raise UsageError(f"scene: file not found: {path}")
     scene = load_scene(path)
+    if getattr(args, "objective", None) is not None:
+        import dataclasses
+
+        pl = scene.planner
+        kind = (args.objective, *pl.objective[1:])
+        scene = dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
     try:

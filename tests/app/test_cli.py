@@ -114,6 +114,25 @@ def test_plan_seed_overrides_the_scene_seed(monkeypatch: pytest.MonkeyPatch) -> 
     assert seen == [7, 0, None]
 
 
+def test_plan_objective_overrides_the_scene_objective() -> None:
+    """`plan --objective feasible` plans by continuation; a bad type is a one-line usage error."""
+    from planner.app.cli import OBJECTIVE_CHOICES
+    from planner.planning.search_types import OBJECTIVE_TYPES
+
+    assert OBJECTIVE_CHOICES == OBJECTIVE_TYPES
+    from planner.app.scene import packaged_scene_path
+
+    path = str(packaged_scene_path("tabletop"))
+    code, out, err = run("plan", path, "--objective", "feasible", "--json", "--quiet")
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["planner"] == "continuation" and got["objective"]["type"] == "feasible"
+    code, out, err = run("plan", path, "--json", "--quiet")
+    assert code == 0 and json.loads(out)["objective"]["type"] == "margin"  # the scene's
+    code, _, err = run("plan", path, "--objective", "fast")
+    assert code == 2 and err.count("\n") == 1 and "--objective" in err and "feasible" in err
+
+
 def test_non_srs_urdf_exits_2(panda_urdf: Path) -> None:
     argv = ["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "0", "--gc", "1", "1", "1"]
     code, _, err = run(*argv, "--urdf", str(panda_urdf))
