@@ -62,7 +62,7 @@ def plot_feasibility_map(
     s = fmap.s
     edges = np.concatenate([[s[0]], 0.5 * (s[1:] + s[:-1]), [s[-1]]])
     ax.add_collection(_slabs(edges, fmap.limits, "0.82", 1.0))
-    if margin is None:
+    if margin is None and free_grid is None:  # a limits-only map's "feasible" is its limits
         ax.add_collection(_slabs(edges, fmap.feasible, "tab:green", 0.55))
     if free_grid is not None:
         from matplotlib.colors import ListedColormap
