@@ -1,6 +1,7 @@
 """Benchmark `planner plan` per shipped path scene: stage times and success rate over seeds.
 
 Run:  python scripts/bench_plan.py [--seeds 20] [--scenes default shelf ...] [--json PATH] [--start]
+                                   [--objective margin|length|feasible]
       python scripts/bench_plan.py --blocked     # refusal times and map time per (pose, GC)
 
 For every scene with a path task, the robot and collision model are built once (not timed), then
@@ -31,7 +32,7 @@ import numpy as np
 from bench.machine import machine_info, print_machine
 
 from planner.app.pipeline import plan_scene, robot_for_scene
-from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
+from planner.app.scene import Scene, load_scene, packaged_scene_path, packaged_scenes
 from planner.errors import PlannerError, SceneError
 from planner.sets.collision import CollisionModel
 
@@ -62,10 +63,21 @@ def _counting() -> None:
     CollisionModel._bench_counting = True  # type: ignore[attr-defined]
 
 
-def bench_scene(name: str, seeds: int) -> dict[str, object]:
+def with_objective(scene: Scene, objective: str | None) -> Scene:
+    """The scene with its planner.objective type replaced (its scales kept), if given."""
+    if objective is None:
+        return scene
+    import dataclasses
+
+    pl = scene.planner
+    kind = (objective, *pl.objective[1:])
+    return dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
+
+
+def bench_scene(name: str, seeds: int, objective: str | None = None) -> dict[str, object]:
     """Plan one scene with seeds 0..seeds-1 and collect stage times and query counts."""
     _counting()
-    scene = load_scene(packaged_scene_path(name))
+    scene = with_objective(load_scene(packaged_scene_path(name)), objective)
     robot = robot_for_scene(scene)
     collision = CollisionModel.from_scene(scene, robot)
     rows = []
@@ -261,6 +273,8 @@ def main() -> None:
         "the ready pose), and scenes whose task starts there (pick_place)",
     )
     ap.add_argument("--blocked", action="store_true", help="refusal and map-time benchmark")
+    ap.add_argument("--objective", choices=("margin", "length", "feasible"),
+                    help="replace every scene's planner.objective type")  # fmt: skip
     args = ap.parse_args()
     if args.blocked:
         bench_blocked()
@@ -278,7 +292,7 @@ def main() -> None:
           "clearance queries | Ψ scans | Ψ(s) from |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
-        r = bench_scene(name, args.seeds)
+        r = bench_scene(name, args.seeds, args.objective)
         results.append(r)
         print(f"| {name} | {r['success']}/{r['seeds']} | {r['map']:.3f} | {r['search']:.3f} | "
               f"{r['timing']:.3f} | {r['total']:.3f} | {r['total_p95']:.3f} | "
