@@ -46,6 +46,9 @@ _MOTION = "planner/sets/collision/motion.py"
 _VER = "planner/planning/verify.py"
 _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
+_CONT = "planner/planning/continuation.py"
+_FCONT = "planner/planning/follow_continuation.py"
+T_CONT = ("tests/planning/test_continuation.py",)
 
 T_IK = (
     "tests/robot/test_ik.py",
@@ -481,6 +484,55 @@ MUTANTS: tuple[Mutant, ...] = (
         "            if False:\n",
         T_SCENE,
         "a link paired with itself accepted",
+    ),
+    # ---- the feasible objective's continuation
+    _m(
+        "cont-start-moved",
+        _CONT,
+        "            if start_fixed:\n                sm[0] = psi[0]\n",
+        "            if False:\n                sm[0] = psi[0]\n",
+        T_CONT,
+        "the smoothing moves a given start arm angle",
+    ),
+    _m(
+        "cont-no-buffer",
+        _CONT,
+        "self.need = None if collision is None else collision.margin + float(buffer)",
+        "self.need = None if collision is None else collision.margin",
+        T_CONT,
+        "the stepping's collision checks drop the clearance buffer",
+    ),
+    _m(
+        "cont-long-move-unchecked",
+        _CONT,
+        "short = np.abs(offs[order]) <= SUB",
+        "short = np.abs(offs[order]) <= 4 * SUB",
+        T_CONT,
+        "moves longer than psi_resolution checked at their end state only",
+    ),
+    _m(
+        "cont-limit-outside",
+        _CONT,
+        "ok = (d >= 0.0) & (sc >= self.threshold)  # NaN rows: False",
+        "ok = (d >= -0.05) & (sc >= self.threshold - 0.5)  # NaN rows: False",
+        T_CONT,
+        "candidates beyond a joint limit accepted",
+    ),
+    _m(
+        "cont-knots-loose",
+        _FCONT,
+        "on_path = float(np.max(pe)) <= KNOT_TOL_M and float(np.max(re)) <= KNOT_TOL_RAD",
+        "on_path = True",
+        T_CONT,
+        "the timing gets the sparse knots even when their spline leaves the path",
+    ),
+    _m(
+        "cont-dense-unchecked",
+        _FCONT,
+        "return (s_dense, q_dense) if free(q_dense) else None",
+        "return (s_dense, q_dense)",
+        T_CONT,
+        "a dense joint path that collides is timed",
     ),
     _m(
         "scene-negative-margin",

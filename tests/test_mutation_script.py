@@ -14,7 +14,7 @@ def test_every_mutant_applies_exactly_once_to_this_tree() -> None:
     """A stale table would report its mutants as stale, not killed: keep it in step."""
     ids = [m.id for m in mutation.MUTANTS]
     assert len(ids) == len(set(ids))
-    assert 30 <= len(ids) <= 50
+    assert 30 <= len(ids) <= 60
     for m in mutation.MUTANTS:
         status, text = mutation.apply_mutant((REPO / m.file).read_text(), m)
         assert status == "ok", (m.id, status)

@@ -238,3 +238,54 @@ def test_timing_knots_are_the_steps_only_when_their_spline_stays_on_the_path() -
     hit = SimpleNamespace(first_collision_q=lambda q: 0)
     assert timing_knots(robot, hit, path, gc, c.psi_path, s_d, q_d) is None
     assert timing_knots(robot, col, path, gc, c.psi_path, s_d, q_d, rows=False)[0] is s_d
+
+
+class _BandWall:
+    """A collision stand-in: configurations whose arm angle lies in (lo, hi) collide."""
+
+    margin = 0.0
+    self_margin = 0.0
+
+    def __init__(self, robot, lo: float, hi: float) -> None:  # type: ignore[no-untyped-def]
+        self.robot, self.lo, self.hi = robot, lo, hi
+
+    def free_q(self, q, margin=None):  # type: ignore[no-untyped-def]
+        psi, _ = self.robot.arm_angle(np.atleast_2d(q))
+        return ~((psi > self.lo) & (psi < self.hi))
+
+
+def test_a_long_move_is_refused_when_a_state_inside_it_collides() -> None:
+    # a move of 3 psi_resolution whose two ends are free but whose inner states lie in a wall
+    _, robot, col, path = _setup("default")
+    gc = GC(1, 1, 1)
+    c = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    k = 20
+    p0 = float(c.psi_path.psi[k - 1])
+    step = 3 * continuation.SUB  # candidates are psi_resolution / SUB apart
+    wall = _BandWall(robot, p0 + 0.005, p0 + 0.025)  # holds the states 0.01 and 0.02 in
+    f = continuation._Follower(robot, wall, path, gc, SETTINGS, FEASIBLE, 0.0, buffer=0.0)
+    cand = p0 + f.h * f.offs
+    q = f._joints(k, cand)
+    across = int(np.flatnonzero(f.offs == step)[0])
+    back = int(np.flatnonzero(f.offs == -step)[0])
+    assert np.isfinite(f._score(q[[across, back]])).all()  # within the limits
+    assert wall.free_q(q[[across]])[0] and wall.free_q(q[[back]])[0]  # both ends free
+    assert f._first_free(k, p0, cand, q, np.array([across]), f.offs) is None
+    assert f._first_free(k, p0, cand, q, np.array([across, back]), f.offs) == back
+
+
+def test_smoothing_keeps_a_given_start_and_the_bound() -> None:
+    _, robot, _, path = _setup("default")
+    gc = GC(1, 1, 1)
+    f = continuation._Follower(robot, None, path, gc, SETTINGS, FEASIBLE, 0.0)
+    c = continue_path(robot, None, path, gc, SETTINGS, FEASIBLE)
+    assert c.psi_path is not None
+    k = np.arange(f.s.size)
+    psi = np.array(c.psi_path.psi) + 0.04 * np.clip(1.0 - k / 12.0, 0.0, None)  # moves at once
+    assert f.checker.path_ok(f.s, psi)
+    fixed = f.finish(psi, True, True)
+    assert fixed.psi[0] == psi[0] and not np.array_equal(fixed.psi, psi)  # smoothed, start kept
+    free = f.finish(psi, False, True)
+    assert free.psi[0] != psi[0]  # without a given start the average moves it
+    raw = f.finish(psi, True, False)
+    assert np.array_equal(raw.psi, psi)
