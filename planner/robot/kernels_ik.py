@@ -155,8 +155,8 @@ def prepare_pose(T: np.ndarray, C: np.ndarray, canonical: bool, P: np.ndarray) -
             P[:, STATUS] = st
             return
     Tf = T if (canonical or C[36] == 1.0) else _to_canonical(T, C)
-    _terms_into(Tf, C, 1.0, P, 0)
-    _terms_into(Tf, C, -1.0, P, 1)
+    for r in range(2):  # elbow +1, -1 (r a loop variable: one compiled _terms_into, not two)
+        _terms_into(Tf, C, 1.0 - 2.0 * r, P, r)
 
 
 @njit(cache=True)
@@ -169,20 +169,22 @@ def prepare_flanges(Tf: np.ndarray, C: np.ndarray, elbow: float) -> np.ndarray:
     return P
 
 
+Vec3 = tuple[float, float, float]
+
+
 @njit(cache=True)
-def _euler_into(
-    r00: float,
-    r01: float,
-    r02: float,
-    r10: float,
-    r11: float,
-    r12: float,
-    r22: float,
-    sign: float,
-    out: np.ndarray,
-    j0: int,
-) -> None:
-    """`ik_scalar._euler_scalar`: R = Rz(a) Ry(b) Rz(c) -> out[j0:j0+3]; c at j0 + 2."""
+def _euler(
+    a0: Vec3, a1: Vec3, a2: Vec3, b0: Vec3, b1: Vec3, b2: Vec3, sign: float
+) -> tuple[float, float, float]:
+    """`ik_scalar._euler_scalar` of R = a0 b0^T + a1 b1^T + a2 b2^T: R = Rz(a) Ry(b) Rz(c) ->
+    (a, b, c wrapped). (Vector arguments, not one closure call per entry: quicker to compile.)"""
+    r00 = a0[0] * b0[0] + a1[0] * b1[0] + a2[0] * b2[0]
+    r01 = a0[0] * b0[1] + a1[0] * b1[1] + a2[0] * b2[1]
+    r02 = a0[0] * b0[2] + a1[0] * b1[2] + a2[0] * b2[2]
+    r10 = a0[1] * b0[0] + a1[1] * b1[0] + a2[1] * b2[0]
+    r11 = a0[1] * b0[1] + a1[1] * b1[1] + a2[1] * b2[1]
+    r12 = a0[1] * b0[2] + a1[1] * b1[2] + a2[1] * b2[2]
+    r22 = a0[2] * b0[2] + a1[2] * b1[2] + a2[2] * b2[2]
     sb = math.hypot(r02, r12)
     b = sign * math.atan2(sb, r22)
     summ = math.atan2(r10 - r01, r00 + r11)
@@ -192,9 +194,7 @@ def _euler_into(
     else:
         a = math.atan2(sign * r12, sign * r02)
     c = summ - a if r22 >= 0 else a - diff
-    out[j0] = a
-    out[j0 + 1] = b
-    out[j0 + 2] = _wrap(c)
+    return a, b, _wrap(c)
 
 
 @njit(cache=True)
@@ -208,7 +208,8 @@ def _joints_into(
             out[j] = math.nan
         return
     s, c = math.sin(psi), math.cos(psi)
-    # e1 = c dy + s dz, e2 = c dz - s dy; f1 = c ry + s rz, f2 = c rz - s ry (tuples: no heap)
+    # R_S = dx ox^T + e1 oy^T + e2 oz^T, e1 = c dy + s dz, e2 = c dz - s dy;
+    # R_W = px rx^T + py f1^T + pz f2^T, f1 = c ry + s rz, f2 = c rz - s ry (tuples: no heap)
     dy = (P[r, 13], P[r, 14], P[r, 15])
     dz = (P[r, 16], P[r, 17], P[r, 18])
     ry = (P[r, 31], P[r, 32], P[r, 33])
@@ -217,15 +218,16 @@ def _joints_into(
     e2 = (c * dz[0] - s * dy[0], c * dz[1] - s * dy[1], c * dz[2] - s * dy[2])
     f1 = (c * ry[0] + s * rz[0], c * ry[1] + s * rz[1], c * ry[2] + s * rz[2])
     f2 = (c * rz[0] - s * ry[0], c * rz[1] - s * ry[1], c * rz[2] - s * ry[2])
-
-    def rs(i: int, j: int) -> float:  # R_S = dx ox^T + e1 oy^T + e2 oz^T
-        return P[r, 10 + i] * P[r, 1 + j] + e1[i] * P[r, 4 + j] + e2[i] * P[r, 7 + j]
-
-    def rw(i: int, j: int) -> float:  # R_W = px rx^T + py f1^T + pz f2^T
-        return P[r, 19 + i] * P[r, 28 + j] + P[r, 22 + i] * f1[j] + P[r, 25 + i] * f2[j]
-
-    _euler_into(rs(0, 0), rs(0, 1), rs(0, 2), rs(1, 0), rs(1, 1), rs(1, 2), rs(2, 2), arm, out, 0)
-    _euler_into(rw(0, 0), rw(0, 1), rw(0, 2), rw(1, 0), rw(1, 1), rw(1, 2), rw(2, 2), wrist, out, 4)
+    dx = (P[r, 10], P[r, 11], P[r, 12])
+    ox = (P[r, 1], P[r, 2], P[r, 3])
+    oy = (P[r, 4], P[r, 5], P[r, 6])
+    oz = (P[r, 7], P[r, 8], P[r, 9])
+    px = (P[r, 19], P[r, 20], P[r, 21])
+    py = (P[r, 22], P[r, 23], P[r, 24])
+    pz = (P[r, 25], P[r, 26], P[r, 27])
+    rx = (P[r, 28], P[r, 29], P[r, 30])
+    out[0], out[1], out[2] = _euler(dx, e1, e2, ox, oy, oz, arm)
+    out[4], out[5], out[6] = _euler(px, py, pz, rx, f1, f2, wrist)
     out[3] = P[r, 0]
     snap = P[r, MAP + 28] != 0.0
     e = LIMIT_SLACK

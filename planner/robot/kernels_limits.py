@@ -27,6 +27,9 @@ OVERFLOW = -1.0
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 _STOL = 1e-12  # sinusoid tolerance, as the defaults of sinusoid_geq / sinusoid_between
+#: (i, k) of the numerator and denominator entries of R_S / R_W per joint form (see
+#: `joint_limit_sets`): cosine type (r33 only), q1 / q5 (r23, r13), q3 / q7 (r32, r31).
+_ENTRIES = np.array(((2, 2, 2, 2), (1, 2, 0, 2), (2, 1, 2, 0)), dtype=np.int64)
 
 
 @njit(cache=True)
@@ -135,25 +138,26 @@ def _sin_pieces(r: float, phi: float, c: float, out: np.ndarray) -> bool:
         out[0] = 0.0
         return True
     buf = np.empty((2, 2))
+    # one _canon call with n a variable (a constant n would compile a second specialisation)
     if c <= -r + tol * r:
         buf[0, 0] = phi
         buf[0, 1] = phi
-        _canon(buf, 1, TOL, out)
-        return True
-    k = -c / r
-    w = math.atan2(math.sqrt((1.0 - k) * (1.0 + k)), k)
-    lo, hi = phi - w, phi + w
-    if lo < -_PI:
-        buf[0, 0], buf[0, 1] = -_PI, hi
-        buf[1, 0], buf[1, 1] = lo + _TWO_PI, _PI
-        n = 2
-    elif hi > _PI:
-        buf[0, 0], buf[0, 1] = -_PI, hi - _TWO_PI
-        buf[1, 0], buf[1, 1] = lo, _PI
-        n = 2
-    else:
-        buf[0, 0], buf[0, 1] = lo, hi
         n = 1
+    else:
+        k = -c / r
+        w = math.atan2(math.sqrt((1.0 - k) * (1.0 + k)), k)
+        lo, hi = phi - w, phi + w
+        if lo < -_PI:
+            buf[0, 0], buf[0, 1] = -_PI, hi
+            buf[1, 0], buf[1, 1] = lo + _TWO_PI, _PI
+            n = 2
+        elif hi > _PI:
+            buf[0, 0], buf[0, 1] = -_PI, hi - _TWO_PI
+            buf[1, 0], buf[1, 1] = lo, _PI
+            n = 2
+        else:
+            buf[0, 0], buf[0, 1] = lo, hi
+            n = 1
     _canon(buf, n, TOL, out)
     return True
 
@@ -220,7 +224,7 @@ def _geq(a: float, b: float, c: float, out: np.ndarray) -> None:
         _set_full(out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # one call site: inlined, no compile of its own
 def _between(a: float, b: float, c: float, lo: float, hi: float, out: np.ndarray) -> None:
     """`sinusoid_between(a, b, c, lo, hi)` for finite lo <= hi -> out."""
     r = math.hypot(a, b)
@@ -235,7 +239,7 @@ def _between(a: float, b: float, c: float, lo: float, hi: float, out: np.ndarray
         _copy(res, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # one call site: inlined, no compile of its own
 def _cosine_joint(
     a: float, b: float, c: float, L: np.ndarray, j: int, sign: float, out: np.ndarray
 ) -> None:
@@ -252,7 +256,7 @@ def _cosine_joint(
         _copy(res, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # one call site: inlined, no compile of its own
 def _tangent_joint(
     an: float,
     bn: float,
@@ -328,19 +332,16 @@ def joint_limit_sets(
         else:
             on_w = j > 3
             sign = wrist if on_w else arm
-            if kind == 2.0:  # cosine type: r33
-                a, b, c = _entry(P, r, on_w, 2, 2)
-                _cosine_joint(a, b, c, L, j, sign, o)
-            elif j == 0 or j == 4:  # q1 = atan2(sign r23, sign r13)
-                an, bn, cn = _entry(P, r, on_w, 1, 2)
-                ad, bd, cd = _entry(P, r, on_w, 0, 2)
-                _tangent_joint(
-                    sign * an, sign * bn, sign * cn, sign * ad, sign * bd, sign * cd, L, j, o
-                )
-            else:  # q3 = atan2(sign r32, -sign r31)
-                an, bn, cn = _entry(P, r, on_w, 2, 1)
-                ad, bd, cd = _entry(P, r, on_w, 2, 0)
-                s2 = -sign
+            # 0: cosine type (r33); 1: q1 = atan2(sign r23, sign r13); 2: q3 = atan2(sign r32,
+            # -sign r31). The entry indices come from a table, not constants: constant arguments
+            # would compile one specialisation of _entry per (i, k).
+            form = 0 if kind == 2.0 else (1 if (j == 0 or j == 4) else 2)
+            an, bn, cn = _entry(P, r, on_w, _ENTRIES[form, 0], _ENTRIES[form, 1])
+            if form == 0:
+                _cosine_joint(an, bn, cn, L, j, sign, o)
+            else:
+                ad, bd, cd = _entry(P, r, on_w, _ENTRIES[form, 2], _ENTRIES[form, 3])
+                s2 = sign if form == 1 else -sign
                 _tangent_joint(sign * an, sign * bn, sign * cn, s2 * ad, s2 * bd, s2 * cd, L, j, o)
         if _bad(o):
             out[7, 0] = OVERFLOW
