@@ -1,0 +1,68 @@
+"""Compile (or load from numba's on-disk cache) the package's kernels for the product's types.
+
+`compile_all` calls every numba kernel that `planner plan` and the IK / limit-set API reach,
+once, with the argument types the product passes (one specialisation each: the tests check
+that a default plan afterwards compiles nothing new). Run it where the first-run compile is
+better paid up front, e.g. a container build step::
+
+    python -m planner.app.kernels
+
+The wheel build does the same (``hatch_build.py``) and ships the cache it writes. Not covered:
+the scan kernels of `planner.sets.collision.kernels`, used only by robot models with geometry
+on a general carrier (never by the packaged iiwa); they compile on first use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+def compile_all() -> dict[str, float]:
+    """Compile or load every kernel group; returns the seconds [s] each group took.
+
+    Groups: ``ik_limits`` (`planner.robot.self_motion.compile_kernels`: the IK and the
+    joint-limit sets), ``programme`` (`planner.planning.lazy_dp.dp_solve`: the bottleneck
+    programme's forward pass and read-back), ``corridor`` (`CorridorArrays.contains`).
+    """
+    from planner.robot.self_motion import compile_kernels
+
+    out = {"ik_limits": compile_kernels()}
+    t0 = time.perf_counter()
+    from planner.planning.lazy_dp import dp_solve
+
+    dp_solve(np.arange(12.0).reshape(3, 4), 1, -1)
+    out["programme"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    from planner.core.intervals import IntervalSet
+    from planner.planning.corridor_arrays import CorridorArrays
+
+    full = IntervalSet([(-np.pi, np.pi)])
+    corridor = CorridorArrays.build(np.array([0.0, 1.0]), [full, full], 1.0)
+    corridor.contains(np.array([0.5]), np.array([0.0]), 1e-9)
+    out["corridor"] = time.perf_counter() - t0
+    for name, seconds in out.items():
+        log.info("kernels %s: %.2f s", name, seconds)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m planner.app.kernels [--quiet]``: compile every kernel, print the seconds."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quiet", action="store_true", help="print nothing")
+    args = ap.parse_args(argv)
+    times = compile_all()
+    if not args.quiet:
+        for name, seconds in times.items():
+            print(f"{name:10s} {seconds:6.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
