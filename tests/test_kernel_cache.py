@@ -1,0 +1,104 @@
+"""The wheel ships numba's kernel cache (hatch_build.py); numba uses it only where it is valid.
+
+Built with pip as `pip install .` builds it, installed into a fresh venv (the development
+environment's packages visible, the wheel without dependencies). The oracle is numba's own
+cache log (``NUMBA_DEBUG_CACHE=1``: a line per entry loaded or saved): the first plan after
+installing loads the kernels and compiles none; on a foreign CPU (``NUMBA_CPU_NAME``) or a
+changed kernel source the shipped entries are not used (everything it needs is compiled, and
+the plan is the same).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+KERNELS = (
+    "planner/robot/__pycache__/kernels_ik.prepare_pose-",
+    "planner/robot/__pycache__/kernels_ik.joints_one-",
+    "planner/robot/__pycache__/kernels_ik.joints_indexed-",
+    "planner/robot/__pycache__/kernels_ik.prepare_flanges-",
+    "planner/robot/__pycache__/kernels_limits.joint_limit_sets-",
+    "planner/planning/__pycache__/lazy_dp._forward-",
+    "planner/planning/__pycache__/lazy_dp._back-",
+)
+
+
+def _env(**extra: str) -> dict[str, str]:
+    drop = ("PYTHONPATH", "PYTHONHOME")
+    env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("NUMBA_")}
+    return {**env, **extra}
+
+
+def _run(cmd: list[str], **kw: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=1800, **kw)  # type: ignore[call-overload, no-any-return]
+
+
+def _plan(venv: Path, cwd: Path, **env: str) -> tuple[str, list[str], list[str]]:
+    """`planner plan` in the venv: (its result lines, cache entries loaded, entries saved)."""
+    proc = _run(
+        [str(venv / "bin" / "planner"), "plan", "--seed", "0"],
+        cwd=cwd,
+        env=_env(NUMBA_DEBUG_CACHE="1", **env),
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.splitlines()
+    plan = [ln for ln in lines if not ln.startswith("[cache]")]
+    loaded = [ln for ln in lines if ln.startswith("[cache] data loaded")]
+    saved = [ln for ln in lines if ln.startswith("[cache] data saved")]
+    return "\n".join(plan[:1] + plan[2:3]), loaded, saved  # plan found ..., trajectory ...
+
+
+@pytest.mark.slow
+def test_wheel_ships_a_cache_that_is_used_only_where_valid(tmp_path: Path) -> None:
+    wheels = tmp_path / "wheels"
+    built = _run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO)],
+        env=_env(),
+    )
+    assert built.returncode == 0, built.stderr
+    (wheel,) = wheels.glob("planner-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    tag = f".py{sys.version_info[0]}{sys.version_info[1]}"
+    for prefix in KERNELS:
+        assert any(n.startswith(prefix) and n.endswith(tag + ".nbi") for n in names), prefix
+        assert any(n.startswith(prefix) and n.endswith(".nbc") for n in names), prefix
+
+    venv = tmp_path / "venv"
+    assert _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)]).returncode == 0
+    inst = _run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--no-deps",
+                 str(wheel)], env=_env())  # fmt: skip
+    assert inst.returncode == 0, inst.stderr
+    work = tmp_path / "elsewhere"  # not the checkout: its planner would be imported
+    work.mkdir()
+    site = _run(
+        [str(venv / "bin" / "python"), "-c", "import planner; print(planner.__file__)"],
+        env=_env(),
+        cwd=work,
+    )
+    assert site.stdout.strip().startswith(str(venv)), site.stdout  # the wheel, not the checkout
+
+    first, loaded, saved = _plan(venv, work)  # the very first run after installing
+    assert "gc (-1, -1, -1)" in first and "trajectory 2.246 s" in first, first
+    assert saved == []  # nothing compiled
+    assert len(loaded) >= len(KERNELS)
+
+    foreign, loaded, saved = _plan(venv, work, NUMBA_CPU_NAME="generic")  # another CPU model
+    assert loaded == []  # no shipped entry used
+    assert len(saved) >= len(KERNELS)  # compiled instead (written next to the shipped ones)
+    assert foreign == first
+
+    source = Path(site.stdout.strip()).parent / "robot" / "kernels_ik.py"
+    source.write_text(source.read_text() + "\n# edited after installing\n")  # a stale cache
+    stale, loaded, saved = _plan(venv, work)
+    assert stale == first
+    assert any("kernels_ik.prepare_pose" in ln for ln in saved)  # recompiled: source changed
+    assert not any("kernels_ik." in ln for ln in loaded)
+    assert any("kernels_limits.joint_limit_sets" in ln for ln in loaded)  # unchanged: loaded
+    assert not any("kernels_limits." in ln for ln in saved)
