@@ -4,15 +4,21 @@ Runs the command as a user does, in fresh processes, and reports the median wall
 planning time the command reports (``planning_time_s``) and the rest (start-up: imports, scene,
 robot and collision model; output: CSV, JSON, plots, 3-D view), plus a breakdown of the start-up
 in one more process. ``--cold`` runs the first repetition with an empty numba cache (a fresh
-NUMBA_CACHE_DIR), as on the very first run after installing: any JIT compile is included.
+NUMBA_CACHE_DIR): every kernel is compiled, as on a first run without a shipped kernel cache.
+``--wheel`` builds the wheel as ``pip install .`` does (pip, build isolation: the build hook
+compiles the kernels and ships numba's cache), installs it into a scratch venv (this
+environment's packages visible, the wheel without dependencies) and times the very first
+`planner plan` there and ``--repeat`` more: the first run after installing, JIT included.
 
-Run:  python scripts/bench_startup.py [--repeat 5] [--cold] [--scene default] [--json PATH]
+Run:  python scripts/bench_startup.py [--repeat 5] [--cold] [--wheel] [--scene default]
+                                      [--json PATH]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -41,15 +47,24 @@ print(json.dumps(marks))
 """
 
 
-def run_plan(scene: str, out: Path | None, env: dict[str, str]) -> dict[str, Any]:
+_REPO = Path(__file__).resolve().parents[1]
+
+
+def run_plan(
+    scene: str,
+    out: Path | None,
+    env: dict[str, str],
+    python: str = sys.executable,
+    cwd: Path | None = None,
+) -> dict[str, Any]:
     """One `planner plan` in a fresh process: wall time [s] and the reported planning time."""
-    cmd = [sys.executable, "-m", "planner", "plan", "--json", "--seed", "0"]
+    cmd = [python, "-m", "planner", "plan", "--json", "--seed", "0"]
     if scene != "default":
         cmd.insert(4, _scene_path(scene))
     if out is not None:
         cmd += ["--out", str(out)]
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd, check=False)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"planner plan failed (exit {proc.returncode}): {proc.stderr.strip()}")
@@ -63,12 +78,37 @@ def _scene_path(name: str) -> str:
     return str(packaged_scene_path(name))
 
 
+def install_wheel(tmp: Path, repo: Path = _REPO) -> tuple[str, dict[str, float]]:
+    """Build the wheel (pip, as `pip install .`) and install it into a scratch venv; returns
+    the venv's python and the seconds [s] each step took."""
+    clean = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    clean = {k: v for k, v in clean.items() if not k.startswith("NUMBA_")}
+    times = {}
+    t0 = time.perf_counter()
+    wheels = tmp / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels),
+                    str(repo)], env=clean, check=True, capture_output=True)  # fmt: skip
+    times["build the wheel"] = time.perf_counter() - t0
+    (wheel,) = wheels.glob("planner-*.whl")
+    t0 = time.perf_counter()
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
+                   check=True)  # fmt: skip
+    python = str(venv / "bin" / "python")
+    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", str(wheel)], env=clean,
+                   check=True, capture_output=True)  # fmt: skip
+    times["install it"] = time.perf_counter() - t0
+    return python, times
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; print the table (and write JSON with --json)."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="runs per variant (median reported)")
     ap.add_argument("--scene", default="default", help="packaged scene name")
     ap.add_argument("--cold", action="store_true", help="first run with an empty numba cache")
+    ap.add_argument("--wheel", action="store_true", help="first runs after installing the wheel")
+    ap.add_argument("--repo", type=Path, default=_REPO, help="checkout whose wheel --wheel builds")
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)
     info = machine_info()
@@ -81,6 +121,21 @@ def main(argv: list[str] | None = None) -> int:
             results["cold"] = run_plan(args.scene, Path(tmp) / "cold", cold_env)
             print(f"first run, empty numba cache: wall {results['cold']['wall']:.2f} s "
                   f"(planning {results['cold']['planning']:.2f} s)")  # fmt: skip
+        if args.wheel:
+            python, steps = install_wheel(Path(tmp), args.repo)
+            venv_env = {k: v for k, v in env.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+            venv_env = {k: v for k, v in venv_env.items() if not k.startswith("NUMBA_")}
+            work = Path(tmp) / "elsewhere"  # not the checkout: the venv's planner is imported
+            work.mkdir()
+            runs = [run_plan(args.scene, None, venv_env, python, work)]
+            runs += [run_plan(args.scene, None, venv_env, python, work) for _ in range(args.repeat)]
+            results["wheel"] = {"steps": steps, "first": runs[0], "again": runs[1:]}
+            for step, seconds in steps.items():
+                print(f"wheel: {step:16s} {seconds:6.1f} s")
+            again = statistics.median(r["wall"] for r in runs[1:]) if args.repeat else math.nan
+            print(f"first run after installing the wheel: wall {runs[0]['wall']:.2f} s "
+                  f"(planning {runs[0]['planning']:.2f} s); then {again:.2f} s "
+                  f"(median of {args.repeat})")  # fmt: skip
         run_plan(args.scene, None, env)  # warm the caches (bytecode, numba, disk)
         for label, out in (("plan", None), ("plan --out DIR", Path(tmp) / "out")):
             runs = [run_plan(args.scene, out, env) for _ in range(args.repeat)]
