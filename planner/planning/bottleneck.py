@@ -23,11 +23,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InternalError
+from planner.planning import witness
 from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
 from planner.planning.lazy_dp import LazyProgramme, LazyResult
-from planner.planning.objective import Objective, joint_margins, state_margins
+from planner.planning.objective import Objective, joint_margins
 from planner.planning.paths import CartesianPath
+from planner.planning.witness import WitnessGrid
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -59,6 +61,9 @@ class Bottleneck:
             corridor or infeasible, nan where the programme did not need it.
         complete: False when the evaluation budget ran out: `value` is then an upper bound
             of the optimum and `psi` is empty.
+        bounds: (K+1, N) upper bounds of the margins at the grid states (exact where `values`
+            is not nan; the joint term lowered by witness bounds elsewhere), or None: a
+            `prior_bounds` for another programme on the same grid.
     """
 
     gc: GC
@@ -69,6 +74,7 @@ class Bottleneck:
     grid_psi: FloatArray
     values: FloatArray
     complete: bool = True
+    bounds: FloatArray | None = None
 
 
 def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
@@ -114,18 +120,19 @@ def _programme(
     start_psi: float | None,
     joint_margin: float,
     prior: FloatArray | None = None,
+    reach: tuple[int, int] | None = None,
+    prior_bounds: FloatArray | None = None,
 ) -> LazyProgramme:
     """The lazy programme over the eligible states of an (s, Ψ) grid (planner.planning.lazy_dp):
-    one batch IK of the eligible states, their joint term as the upper bound, the clearance
-    asked only where the programme needs it; `prior` (K, N): margins known already (nan where
-    not), reused at eligible states."""
+    one batch IK of the eligible states, their joint term as the upper bound, lowered by the
+    witness bounds (planner.planning.witness, `reach`: rows and cells each witness reaches)
+    of the states evaluated (default: `witness.FINE_REACH`), the clearance asked only where
+    the programme needs it; `prior` (K, N): margins known already (nan where not), reused at
+    eligible states; `prior_bounds` (K, N): upper bounds known already (`Bottleneck.bounds`)."""
     k_n, n = eligible.shape
     rows, cells = np.nonzero(eligible)
-    q = np.full((k_n * n, 7), np.nan)
+    q = grid_joints(robot, path, gc, s, grid, eligible)
     flat = rows * n + cells
-    if flat.size:
-        poses = path.pose(s)
-        q[flat] = robot.ik_batch(poses[rows], grid[cells], gc, on_unreachable="nan")
     upper = np.full(k_n * n, -np.inf)
     upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
     upper = upper.reshape(k_n, n)
@@ -133,14 +140,36 @@ def _programme(
     if collision is None:  # the joint term is the margin: every value is known
         return LazyProgramme(upper, _never, w, start=start, known=np.ones((k_n, n), dtype=bool))
     known = None
+    if prior_bounds is not None:
+        upper = np.where(eligible, np.minimum(upper, prior_bounds), upper)
     if prior is not None:
         known = eligible & ~np.isnan(prior)
         upper[known] = prior[known]
+    rr, rc = witness.FINE_REACH if reach is None else reach
+    wg = WitnessGrid(robot, collision, objective, q, (k_n, n), joint_margin=joint_margin,
+                     reach_rows=rr, reach_cells=rc)  # fmt: skip
+    return LazyProgramme(upper, wg.exact, w, start=start, known=known, tighten=wg.tighten)
 
-    def exact(r: NDArray[np.int64], c: NDArray[np.int64]) -> FloatArray:
-        return state_margins(robot, collision, q[r * n + c], objective, joint_margin=joint_margin)
 
-    return LazyProgramme(upper, exact, w, start=start, known=known)
+def grid_joints(
+    robot: Robot,
+    path: CartesianPath,
+    gc: GC,
+    s: FloatArray,
+    grid: FloatArray,
+    eligible: NDArray[np.bool_],
+) -> FloatArray:
+    """Joint angles (K * N, 7) of the grid states (s_k, Ψ_i), row-major; NaN where not
+    eligible or unreachable (one batch IK, each row's pose prepared once)."""
+    k_n, n = eligible.shape
+    q = np.full((k_n, n, 7), np.nan)
+    rows = np.flatnonzero(eligible.any(axis=1))
+    if rows.size:
+        poses = path.pose(s[rows])
+        psi = np.broadcast_to(grid, (rows.size, n))
+        q[rows] = robot.ik_batch(poses, psi, gc, on_unreachable="nan")
+        q[~eligible] = np.nan
+    return q.reshape(k_n * n, 7)
 
 
 def _lazy_grid(
@@ -159,12 +188,13 @@ def _lazy_grid(
     max_evaluations: int | None = None,
     probe: int = 0,
     min_feasible: float = 0.0,
+    prior_bounds: FloatArray | None = None,
 ) -> tuple[LazyResult, NDArray[np.float64]]:
     """`_programme` run to the end (or to the budget). Returns (result, values (K, N) for the
     plot: margins where evaluated, -inf where infeasible or not eligible, nan where not
     evaluated)."""
     prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
-                      joint_margin, prior)  # fmt: skip
+                      joint_margin, prior, prior_bounds=prior_bounds)  # fmt: skip
     while not prog.complete:
         if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
             break
@@ -220,14 +250,16 @@ def _result(
 ) -> Bottleneck:
     n = grid.size
     if not res.complete:
-        return Bottleneck(gc, res.value, s, np.zeros(0), res.n_evaluated, grid, values, False)
+        return Bottleneck(gc, res.value, s, np.zeros(0), res.n_evaluated, grid, values, False,
+                          res.bounds)  # fmt: skip
     if not math.isfinite(res.value):
-        return Bottleneck(gc, -math.inf, s, np.zeros(0), res.n_evaluated, grid, values)
+        return Bottleneck(gc, -math.inf, s, np.zeros(0), res.n_evaluated, grid, values, True,
+                          res.bounds)  # fmt: skip
     cells = res.cells
     steps = (np.diff(cells) + n // 2) % n - n // 2  # shortest step in cells (|step| <= w)
     psi = grid[cells[0]] + cell * np.concatenate([[0], np.cumsum(steps)])
     log.info("bottleneck gc %s: value %.4f (%d states)", tuple(gc), res.value, res.n_evaluated)
-    return Bottleneck(gc, res.value, s, psi, res.n_evaluated, grid, values)
+    return Bottleneck(gc, res.value, s, psi, res.n_evaluated, grid, values, True, res.bounds)
 
 
 def bottleneck_dp(
@@ -240,6 +272,7 @@ def bottleneck_dp(
     start_psi: float | None = None,
     joint_margin: float = 0.0,
     prior: FloatArray | None = None,
+    prior_bounds: FloatArray | None = None,
 ) -> Bottleneck:
     """The exact grid optimum of the margin objective inside the corridor (module docstring).
 
@@ -256,6 +289,8 @@ def bottleneck_dp(
         joint_margin: as in `margin_values`.
         prior: (K+1, N) margins known already on this grid (nan where not), e.g. the
             `values` of an incomplete `grid_bottleneck`: not asked again.
+        prior_bounds: (K+1, N) upper bounds of the margins known already on this grid (e.g.
+            that programme's `bounds`), or None.
     """
     s, grid, cell, w = _grid(ds, dpsi, con.max_dpsi_ds)
     n = grid.size
@@ -266,7 +301,7 @@ def bottleneck_dp(
     inside = con.in_corridor(np.repeat(s, n), np.tile(grid, s.size)).reshape(s.size, n)
     res, values = _lazy_grid(
         fmap.robot, fmap.collision, fmap.path, fmap.gc, objective, s, grid, w, inside,
-        start_psi, joint_margin, prior=prior,
+        start_psi, joint_margin, prior=prior, prior_bounds=prior_bounds,
     )  # fmt: skip
     return _result(fmap.gc, res, s, grid, cell, values)
 

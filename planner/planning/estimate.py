@@ -1,8 +1,10 @@
 """The coarse-grid estimate that ranks configurations before any exact programme runs.
 
 `estimate_bottleneck` is the bottleneck programme (planner.planning.bottleneck) on a coarse grid
-(5 deg x 5 % of s) with every margin evaluated in one batch: it ranks configurations and is no
-bound (a narrow obstacle between coarse states is missed).
+(5 deg x 5 % of s), solved exactly by the lazy programme (planner.planning.lazy_dp: the joint
+term and the witness bounds as upper bounds, the clearance asked only where the optimum needs
+it; the same value as every margin evaluated): it ranks configurations and is no bound of the
+fine grid's optimum (a narrow obstacle between coarse states is missed).
 """
 
 from __future__ import annotations
@@ -12,16 +14,18 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.planning.bottleneck import _grid, start_cell
-from planner.planning.lazy_dp import dp_solve
-from planner.planning.objective import Objective, state_margins
+from planner.planning.bottleneck import _grid, _programme
+from planner.planning.objective import Objective
 from planner.planning.paths import CartesianPath
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
-__all__ = ["estimate_bottleneck"]
+__all__ = ["COARSE_REACH", "estimate_bottleneck"]
 
 FloatArray = NDArray[np.float64]
+
+#: Rows and Ψ cells either side each witness bound reaches on the coarse grid.
+COARSE_REACH = (2, 5)
 
 
 def estimate_bottleneck(
@@ -40,8 +44,8 @@ def estimate_bottleneck(
     """A cheap estimate of a configuration's optimum: the same programme on a coarse grid.
 
     No feasibility map and no certified sets: the margin is evaluated at the grid states only
-    (one batch: on a grid this coarse that beats the lazy rounds), so a narrow gap between
-    grid states can be missed and the estimate is neither a lower nor an upper bound of
+    (lazily, `COARSE_REACH`; the same value as all of them), so a narrow gap between grid
+    states can be missed and the estimate is neither a lower nor an upper bound of
     `bottleneck_dp`'s value; it only ranks configurations (`planner.planning.follow`).
 
     Args:
@@ -59,10 +63,9 @@ def estimate_bottleneck(
         The best worst-margin over coarse grid paths (-inf if none).
     """
     s, grid, _, w = _grid(ds, dpsi, max_dpsi_ds)
-    n = grid.size
-    poses = path.pose(np.repeat(s, n))
-    q = robot.ik_batch(poses, np.tile(grid, s.size), gc, on_unreachable="nan")
-    m = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
-    start = start_cell(grid, start_psi)
-    value, _ = dp_solve(m.reshape(s.size, n), w, start)
-    return float(value)
+    eligible = np.ones((s.size, grid.size), dtype=bool)
+    prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
+                      joint_margin, reach=COARSE_REACH)  # fmt: skip
+    while not prog.complete:
+        prog.step()
+    return float(prog.value)

@@ -303,10 +303,11 @@ def follow_path(
         joined.append(g)
         if margin:
             t_dp = time.perf_counter()
-            prior = cand.dps[g].values if cand is not None and g in cand.dps else None
+            run = cand.dps.get(g) if cand is not None else None
             dps[g] = bottleneck_dp(
                 maps[g], components[g], objective, start_psi=start_psi,
-                joint_margin=joint_margin, prior=prior,
+                joint_margin=joint_margin, prior=run.values if run is not None else None,
+                prior_bounds=run.bounds if run is not None else None,
             )  # fmt: skip
             dp_time += time.perf_counter() - t_dp
             best = max(best, dps[g].value)

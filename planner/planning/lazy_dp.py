@@ -133,6 +133,7 @@ class LazyResult:
         complete: False when the evaluation budget ran out first: then `value` is an upper
             bound of the optimum (the last solve's, with unknown states at their bound) and
             `cells` is empty.
+        bounds: (K, N) the final upper bounds (exact where `values` is not nan), or None.
     """
 
     value: float
@@ -141,6 +142,7 @@ class LazyResult:
     n_evaluated: int
     rounds: int
     complete: bool = True
+    bounds: FloatArray | None = None
 
 
 class LazyProgramme:
@@ -158,6 +160,10 @@ class LazyProgramme:
         w: cells one row step may move.
         start: the only allowed start cell in row 0, or -1.
         known: (K, N) states whose `upper` is already exact (default: those at -inf).
+        tighten: called after each evaluation as tighten(rows, cells, vals, done): may lower
+            the bounds `vals` (K, N) of states not `done` (never below their exact values)
+            and mark states done whose exact value it knows (-inf), in place; e.g. the
+            witness bounds of planner.planning.witness.
     """
 
     def __init__(
@@ -168,12 +174,14 @@ class LazyProgramme:
         *,
         start: int = -1,
         known: BoolArray | None = None,
+        tighten: Callable[[IntArray, IntArray, FloatArray, BoolArray], None] | None = None,
     ) -> None:
         self.vals = np.array(upper, dtype=np.float64)
         self.done = np.isneginf(self.vals)
         if known is not None:
             self.done |= np.asarray(known, dtype=bool)
         self.exact, self.w, self.start = exact, int(w), int(start)
+        self.tighten = tighten
         self.n_evaluated = self.n_feasible = 0
         self.rounds = 0
         self._wide = -1  # the row where the last path was cut (a newly met low state)
@@ -227,6 +235,8 @@ class LazyProgramme:
         self.done[r, c] = True
         self.n_evaluated += r.size
         self.n_feasible += int(np.count_nonzero(got > -math.inf))
+        if self.tighten is not None:
+            self.tighten(r, c, self.vals, self.done)
 
     def give_up(self, probe: int, min_feasible: float) -> bool:
         """Whether `probe` (> 0) states were evaluated and fewer than the fraction
@@ -237,10 +247,13 @@ class LazyProgramme:
     def result(self) -> LazyResult:
         """The outcome so far (incomplete: the bound, no path)."""
         values = _report(self.vals, self.done)
+        bounds = self.vals.copy()
         if not self.complete:
             empty = np.zeros(0, dtype=np.int64)
-            return LazyResult(self.value, empty, values, self.n_evaluated, self.rounds, False)
-        return LazyResult(self.value, self.cells, values, self.n_evaluated, self.rounds)
+            return LazyResult(self.value, empty, values, self.n_evaluated, self.rounds, False,
+                              bounds)  # fmt: skip
+        return LazyResult(self.value, self.cells, values, self.n_evaluated, self.rounds, True,
+                          bounds)  # fmt: skip
 
 
 def lazy_bottleneck(
@@ -253,11 +266,12 @@ def lazy_bottleneck(
     max_evaluations: int | None = None,
     probe: int = 0,
     min_feasible: float = 0.0,
+    tighten: Callable[[IntArray, IntArray, FloatArray, BoolArray], None] | None = None,
 ) -> LazyResult:
     """The exact grid optimum with as few exact evaluations as the bound allows (module doc).
 
     Args:
-        upper, exact, w, start, known: as in `LazyProgramme`.
+        upper, exact, w, start, known, tighten: as in `LazyProgramme`.
         max_evaluations: stop (incomplete, with an upper bound) once more states than this
             would have been evaluated; None: no budget.
         probe, min_feasible: stop (incomplete) too once `probe` states were evaluated if fewer
@@ -267,7 +281,7 @@ def lazy_bottleneck(
     Raises:
         InternalError: `exact` returned values above the bound (the bound is wrong).
     """
-    prog = LazyProgramme(upper, exact, w, start=start, known=known)
+    prog = LazyProgramme(upper, exact, w, start=start, known=known, tighten=tighten)
     while not prog.complete:
         if prog.rounds > _MAX_ROUNDS:  # pragma: no cover - each round evaluates a new state
             raise InternalError("lazy_bottleneck: no convergence")

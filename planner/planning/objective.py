@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,6 +21,9 @@ from planner.planning.connectivity import Connectivity
 from planner.planning.feasibility import FeasibilityMap
 from planner.robot.model import Robot
 
+if TYPE_CHECKING:
+    from planner.sets.collision.checker import Witness
+
 __all__ = [
     "CorridorOracle",
     "Objective",
@@ -28,6 +31,7 @@ __all__ = [
     "margin_at_least",
     "margin_values",
     "state_margins",
+    "state_margins_witness",
     "with_joint_margin",
 ]
 
@@ -138,17 +142,59 @@ def state_margins(
         objective: the scales.
         joint_margin: as in `margin_values`.
     """
+    return _margins(robot, collision, q, objective, joint_margin, witness=False)[0]
+
+
+def state_margins_witness(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    *,
+    joint_margin: float = 0.0,
+) -> tuple[FloatArray, NDArray[np.int64], Witness]:
+    """`state_margins` and the witness points of the clearances it asked.
+
+    Returns:
+        (margins (N,), the rows whose clearance was asked (M,), their
+        `planner.sets.collision.checker.Witness` (M rows)).
+
+    Raises:
+        InputError: collision is None (no clearance, no witness).
+    """
+    if collision is None:
+        raise InputError("state_margins_witness: no collision model")
+    out, idx, wit = _margins(robot, collision, q, objective, joint_margin, witness=True)
+    return out, idx, wit
+
+
+def _margins(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    joint_margin: float,
+    *,
+    witness: bool,
+) -> tuple[FloatArray, NDArray[np.int64], Any]:
     out = joint_margins(robot, q, objective, joint_margin=joint_margin)
     if collision is None:
-        return out
+        return out, np.zeros(0, dtype=np.int64), None
     idx = np.flatnonzero(np.isfinite(out))
     if idx.size == 0:
-        return out
-    cl = collision.clearance_q(q[idx])
+        from planner.sets.collision.checker import Witness
+
+        none = Witness(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+        return out, idx, none if witness else None
+    wit = None
+    if witness:
+        cl, wit = collision.clearance_witness_q(q[idx])
+    else:
+        cl = collision.clearance_q(q[idx])
     excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
     val = np.minimum(out[idx], excess / objective.clearance_scale)
     out[idx] = np.where(np.asarray(cl.free, dtype=bool), val, -np.inf)
-    return out
+    return out, idx, wit
 
 
 def margin_at_least(

@@ -174,10 +174,12 @@ def test_corridor_programme_reuses_prior_margins():
     con, fmap = analyse_connectivity(build_feasibility_map(robot, path, g, col), L)
     plain = bottleneck_dp(fmap, con, obj)
     part = grid_bottleneck(robot, col, path, g, obj, L, max_evaluations=2000)
-    reused = bottleneck_dp(fmap, con, obj, prior=part.values)
+    reused = bottleneck_dp(fmap, con, obj, prior=part.values, prior_bounds=part.bounds)
     assert reused.value == plain.value and reused.n_states <= plain.n_states
-    # given what the corridor programme asked, it asks nothing again
-    again = bottleneck_dp(fmap, con, obj, prior=plain.values)
+    alone = bottleneck_dp(fmap, con, obj, prior=part.values)  # the margins without the bounds
+    assert alone.value == plain.value
+    # given what the corridor programme asked and bounded, it asks nothing again
+    again = bottleneck_dp(fmap, con, obj, prior=plain.values, prior_bounds=plain.bounds)
     assert again.value == plain.value and again.n_states == 0
 
 

@@ -135,3 +135,36 @@ def test_lazy_refuses_a_bound_below_the_value():
     m = np.zeros((3, 4))
     with pytest.raises(InternalError):
         lazy_bottleneck(m - 1.0, lambda r, c: m[r, c], 1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(grids(), st.floats(0.0, 3.0))
+def test_lazy_with_tightening_equals_full_evaluation(case, slack):
+    """A `tighten` step (as the witness bounds) that lowers random open bounds towards the
+    exact values and reveals some infeasible states: still the full-grid optimum, with no
+    state asked twice or after it was revealed."""
+    m, w, start, seed = case
+    rng = np.random.default_rng(seed + 2)
+    upper = m + slack * rng.random(m.shape)
+    asked = np.zeros(m.shape, dtype=bool)
+    calls = []
+
+    def exact(r, c):
+        assert not np.any(asked[r, c]), "a state was evaluated twice"
+        asked[r, c] = True
+        return m[r, c]
+
+    def tighten(r, c, vals, done):
+        calls.append(r.size)
+        pick = ~done & (rng.random(m.shape) < 0.3)
+        reveal = pick & np.isneginf(m)
+        vals[reveal], done[reveal] = -np.inf, True
+        lower = pick & ~reveal
+        vals[lower] = np.minimum(vals[lower], m[lower] + slack * rng.random(m.shape)[lower])
+
+    res = lazy_bottleneck(upper, exact, w, start=start, tighten=tighten)
+    ref = reference(m, w, start)
+    assert res.value == ref
+    assert len(calls) == res.rounds - 1
+    if math.isfinite(ref):
+        assert path_value(m, res.cells, w) == ref

@@ -126,6 +126,7 @@ def minima(
     tables: BoundTables,
     seed_obs: tuple[float, int],
     seed_self: tuple[float, int],
+    witness: FloatArray | None = None,
 ) -> tuple[FloatArray, NDArray[np.int64], FloatArray, NDArray[np.int64], int]:
     """Exact minimum distance and attaining pair of the obstacle and self pairs among ids.
 
@@ -137,6 +138,9 @@ def minima(
         X: (N, G, 4, 4) world placements of every robot geometry.
         ids: pair indices; tables: their lower-bound tables (`bound_tables`).
         seed_obs, seed_self: (distance [m], pair index) known beforehand (inf, -1 if none).
+        witness: (N, 6) output or None: per row, coal's nearest points (robot geometry's
+            point, obstacle's point; world frame [m]) of the obstacle pair attaining the
+            obstacle minimum; left as given (e.g. NaN) where that minimum is a seed or none.
 
     Returns:
         (obstacle minima (N,), their pairs, self minima (N,), their pairs, coal queries made).
@@ -159,10 +163,12 @@ def minima(
     surface = model.tables.surface
     G = len(model.geometries)
     n_queries = 0
+    keep = witness is not None
     for n in range(N):
         bo, bs = float(obs_d[n]), float(slf_d[n])
         io, js = int(obs_i[n]), int(slf_i[n])
         done: set[int] = set()
+        near = None
         Rn, tn = R[n], t[n]
         for c, lb in zip(order_l[n], lbs[n], strict=True):
             if lb >= bo and lb >= bs:
@@ -183,9 +189,13 @@ def minima(
             if ob:
                 if d < bo:
                     bo, io = d, i
+                    if keep:  # the result is cleared by the next query
+                        near = (res.getNearestPoint1(), res.getNearestPoint2())
             elif d < bs:
                 bs, js = d, i
         obs_d[n], obs_i[n], slf_d[n], slf_i[n] = bo, io, bs, js
+        if near is not None and witness is not None:
+            witness[n, :3], witness[n, 3:] = near
     return obs_d, obs_i, slf_d, slf_i, n_queries
 
 
@@ -219,6 +229,56 @@ def check_joints(q: ArrayLike) -> FloatArray:
     if qa.ndim != 2 or qa.shape[1] != 7 or not np.all(np.isfinite(qa)):
         raise InputError(f"q: expected (N, 7) finite joint angles, got shape {qa.shape}")
     return qa
+
+
+class Witness(NamedTuple):
+    """Per configuration, two points attaining the obstacle clearance (coal's nearest points).
+
+    Any point of a robot geometry and any point of an obstacle piece are at least their
+    distance apart, so at every other joint vector q' the obstacle clearance is at most
+    ``|T_joint(q') local - obstacle|`` (T_joint: the world placement of that joint frame).
+
+    Attributes:
+        joint: (N,) the joint frame (0 = root .. 7) the robot point is fixed in; -1 where there
+            is no witness (obstacle clearance not positive, or no obstacle pair).
+        local: (N, 3) the robot point in that joint frame [m] (NaN where joint is -1).
+        obstacle: (N, 3) the obstacle point, world frame [m] (NaN where joint is -1).
+    """
+
+    joint: NDArray[np.int64]
+    local: FloatArray
+    obstacle: FloatArray
+
+
+def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance, Witness]:
+    """`clearance_q` and the witness points of each row's obstacle clearance (`Witness`).
+
+    Raises:
+        InputError: q is not (N, 7) (or (7,)) finite joint angles.
+    """
+    q = check_joints(q)
+    tables = model.tables
+    L = model.robot.link_placements(q)  # (N, 8, 4, 4)
+    X = L[:, tables.joint] @ tables.placement  # (N, G, 4, 4)
+    inf = (math.inf, -1)
+    near = np.full((q.shape[0], 6), np.nan)
+    od, oi, sd, si, n_queries = minima(
+        model, X, tables.all_pairs, tables.bounds_all, inf, inf, witness=near
+    )
+    cl = summarise(model, None, od, oi, sd, si, n_queries)
+    ok = (od > 0.0) & np.isfinite(od) & (oi >= 0) & np.all(np.isfinite(near), axis=1)
+    joint = np.full(q.shape[0], -1, dtype=np.int64)
+    local = np.full((q.shape[0], 3), np.nan)
+    rows = np.flatnonzero(ok)
+    if rows.size:
+        geo = np.array([model.pairs[i].a for i in oi[rows].tolist()], dtype=np.int64)
+        j = np.asarray(tables.joint, dtype=np.int64)[geo]
+        T = L[rows, j]  # the joint frames the robot points are fixed in
+        d = near[rows, :3] - T[:, :3, 3]
+        joint[rows] = j
+        local[rows] = np.einsum("nji,nj->ni", T[:, :3, :3], d)  # R^T (p - t)
+    obstacle = np.where(ok[:, None], near[:, 3:], np.nan)
+    return cl, Witness(joint, local, obstacle)
 
 
 def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:

@@ -20,8 +20,15 @@ from numpy.typing import ArrayLike, NDArray
 from planner.core.intervals import IntervalSet
 from planner.errors import InputError, SceneError
 from planner.robot.ik import GC, FloatArray
-from planner.sets.collision.checker import BoundTables, Clearance, bound_tables, check_joints
+from planner.sets.collision.checker import (
+    BoundTables,
+    Clearance,
+    Witness,
+    bound_tables,
+    check_joints,
+)
 from planner.sets.collision.checker import clearance_q as _clearance_q
+from planner.sets.collision.checker import clearance_witness_q as _clearance_witness_q
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
 from planner.sets.collision.pin_world import PinWorld
@@ -245,6 +252,15 @@ class CollisionModel:
         (`checker.clearance_q`).
         """
         return _clearance_q(self, q)
+
+    def clearance_witness_q(self, q: ArrayLike) -> tuple[Clearance, Witness]:
+        """`clearance_q` and, per row, two points attaining its obstacle clearance
+        (`checker.Witness`: an upper bound of the obstacle clearance at any other q).
+
+        Raises:
+            InputError: q is not (N, 7) (or (7,)) finite joint angles.
+        """
+        return _clearance_witness_q(self, q)
 
     def free_q(self, q: ArrayLike, *, margin: float | None = None) -> NDArray[np.bool_]:
         """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.

@@ -1,0 +1,167 @@
+"""Witness-point upper bounds of the margin on an (s, Ψ) grid, for the lazy bottleneck programme.
+
+When a state's obstacle clearance d > 0 is evaluated, coal's nearest points of the attaining
+pair are two points of the two bodies: p (robot, fixed in its joint frame) and o (obstacle,
+world). The distance of two sets is at most the distance of any two of their points, so at
+any other joint vector x the obstacle clearance is at most |T_joint(x) p - o|, and the margin
+(min of the joint term and (clearance - margin) / clearance_scale, planner.planning.objective)
+at most (|T_joint(x) p - o| - margin) / clearance_scale; below the required clearance the
+state is infeasible. `WitnessGrid` applies that to the unevaluated states around each evaluated
+one (a few rows and cells), which the lazy programme (planner.planning.lazy_dp) then need not
+ask. The joint frames come from a compiled forward kinematics of the reduced Pinocchio model,
+checked against `Robot.link_placements` when it is built.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import InternalError
+from planner.planning.objective import Objective, state_margins_witness
+from planner.robot.model import Robot
+
+log = logging.getLogger(__name__)
+
+__all__ = ["FINE_REACH", "SLACK", "WitnessGrid", "chain_parameters"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+#: Added to every witness distance [m]: covers rounding of the two forward kinematics and the
+#: distance query's own tolerance (GJK 1e-9 m, EPA 1e-6 m are far below it on a positive one).
+SLACK = 1e-6
+#: The neighbourhood of an evaluated state whose bounds its witness lowers on the 1 deg x 1 %
+#: grid of the bottleneck programmes: rows of s and Ψ cells either side.
+FINE_REACH = (8, 25)
+#: Largest difference [m] allowed between the compiled frames and `Robot.link_placements`.
+_FK_TOL = 1e-9
+
+
+def chain_parameters(robot: Robot) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(base (4, 4), joint placements (7, 4, 4), joint axes (7, 3)) of the robot's reduced
+    Pinocchio model, for `witness_kernels.chain_frames`; checked against `link_placements`.
+
+    Raises:
+        InternalError: the model is not a chain of 7 revolute joints, or its compiled frames
+            differ from `Robot.link_placements` by more than 1e-9 m.
+    """
+    from planner.planning.witness_kernels import chain_frames
+
+    model = robot.model
+    if model.njoints != 8 or model.nq != 7 or list(model.parents)[1:] != list(range(7)):
+        raise InternalError("witness bound: the robot model is not a serial 7-joint chain")
+    placements = np.stack([model.jointPlacements[j].homogeneous for j in range(1, 8)])
+    axes = np.empty((7, 3))
+    for j in range(1, 8):
+        jm = model.joints[j]
+        jd = jm.createData()
+        jm.calc(jd, np.zeros(model.nq))
+        S = np.asarray(jd.S, dtype=float).reshape(6, -1)
+        if S.shape[1] != 1 or np.linalg.norm(S[:3, 0]) > 1e-12:
+            raise InternalError(f"witness bound: joint {j} is not revolute")
+        axes[j - 1] = S[3:, 0] / np.linalg.norm(S[3:, 0])
+    base = np.ascontiguousarray(robot.base, dtype=np.float64)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(robot.lower, robot.upper, size=(8, 7))
+    got = chain_frames(base, placements, axes, q)
+    ref = robot.link_placements(q)[..., :3, :]
+    err = float(np.abs(got - ref).max())
+    if err > _FK_TOL:
+        raise InternalError(f"witness bound: compiled frames differ from the model by {err:.2g}")
+    return base, placements, axes
+
+
+class WitnessGrid:
+    """The exact margins of an (s, Ψ) grid's states and the witness bounds they imply.
+
+    `exact` is the lazy programme's evaluation (`objective.state_margins` of the states, which
+    it equals), `tighten` its bound update after each evaluation (planner.planning.lazy_dp).
+
+    Args:
+        robot: the arm with the hard limits (URDF limits less joint_margin).
+        collision: the collision model.
+        objective: the margin scales.
+        q: (K * N, 7) joint angles of the grid states, row-major (NaN: unreachable).
+        shape: (K, N).
+        joint_margin: as in `objective.state_margins`.
+        reach_rows, reach_cells: the neighbourhood each witness is applied to.
+
+    Attributes:
+        n_lowered: bounds lowered so far (counted per witness applied).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        collision: Any,
+        objective: Objective,
+        q: FloatArray,
+        shape: tuple[int, int],
+        *,
+        joint_margin: float = 0.0,
+        reach_rows: int = FINE_REACH[0],
+        reach_cells: int = FINE_REACH[1],
+    ) -> None:
+        self.robot, self.collision, self.objective = robot, collision, objective
+        self.q = np.ascontiguousarray(q, dtype=np.float64)
+        self.shape = (int(shape[0]), int(shape[1]))
+        self.joint_margin = float(joint_margin)
+        self.reach = (int(reach_rows), int(reach_cells))
+        self._chain = _cached_chain(robot)
+        n_states = self.q.shape[0]
+        self._cache = np.empty((n_states, 8, 3, 4))
+        self._cached = np.zeros(n_states, dtype=bool)
+        self._joint = np.full(n_states, -1, dtype=np.int64)
+        self._local = np.full((n_states, 3), np.nan)
+        self._obstacle = np.full((n_states, 3), np.nan)
+        self.n_lowered = 0
+
+    def exact(self, r: IntArray, c: IntArray) -> FloatArray:
+        """Exact margins of states (r, c) (`objective.state_margins`); keeps their witnesses."""
+        flat = r * self.shape[1] + c
+        m, idx, wit = state_margins_witness(
+            self.robot, self.collision, self.q[flat], self.objective, joint_margin=self.joint_margin
+        )
+        at = flat[idx]
+        self._joint[at], self._local[at], self._obstacle[at] = wit.joint, wit.local, wit.obstacle
+        return m
+
+    def tighten(self, r: IntArray, c: IntArray, vals: FloatArray, done: BoolArray) -> None:
+        """Lower the bounds `vals` (K, N) of the states around (r, c) (evaluated by `exact`) not
+        yet `done` by their witnesses; -inf and done where infeasible (in place)."""
+        from planner.planning.witness_kernels import tighten
+
+        flat = r * self.shape[1] + c
+        keep = self._joint[flat] >= 0
+        if not keep.any():
+            return
+        f = flat[keep]
+        base, placements, axes = self._chain
+        col = self.collision
+        self.n_lowered += tighten(
+            self.q, vals, done, r[keep].astype(np.int64), c[keep].astype(np.int64),
+            self._joint[f], self._local[f], self._obstacle[f], self.reach[0], self.reach[1],
+            float(col.margin), float(self.objective.clearance_scale), SLACK, self._cache,
+            self._cached, base, placements, axes,
+        )  # fmt: skip
+
+
+_CHAINS: dict[int, tuple[Any, tuple[FloatArray, FloatArray, FloatArray]]] = {}
+
+
+def _cached_chain(robot: Robot) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """`chain_parameters` of a robot, computed once per Pinocchio model and base (robots that
+    differ only in their limits, `objective.with_joint_margin`, share them)."""
+    hit = _CHAINS.get(id(robot.model))
+    if hit is not None and hit[0] is robot.model and np.array_equal(hit[1][0], robot.base):
+        return hit[1]
+    params = chain_parameters(robot)
+    if len(_CHAINS) > 16:
+        _CHAINS.clear()
+    _CHAINS[id(robot.model)] = (robot.model, params)
+    return params

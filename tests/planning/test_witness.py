@@ -1,0 +1,133 @@
+"""Witness bounds on the (s, Ψ) grid: compiled frames, bounds never below the exact margins,
+and the lazy programmes that use them equal to full evaluation."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planner.app.pipeline import robot_for_scene
+from planner.app.scene import load_scene
+from planner.planning.bottleneck import _grid, grid_bottleneck, grid_joints, start_cell
+from planner.planning.estimate import estimate_bottleneck
+from planner.planning.lazy_dp import dp_solve
+from planner.planning.objective import Objective, joint_margins, state_margins
+from planner.planning.witness import WitnessGrid, chain_parameters
+from planner.planning.witness_kernels import chain_frames
+from planner.robot.ik import GC
+from planner.robot.model import load_robot
+from planner.sets.collision import CollisionModel
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = ROOT / "configs" / "scenes"
+PATH_SCENES = ["default", "mesh_bin", "paper_fig27", "shelf", "tabletop"]
+
+
+@pytest.mark.parametrize("urdf", [None, ROOT / "tests" / "data" / "drake_iiwa14.urdf"])
+def test_compiled_frames_equal_pinocchio(urdf):
+    """The compiled chain's joint frames equal Pinocchio's oMi (and Robot.link_placements),
+    with a base placement, on the packaged and the Drake iiwa."""
+    base = np.eye(4)
+    base[:3, :3] = pin.rpy.rpyToMatrix(0.3, -0.2, 1.1)
+    base[:3, 3] = [0.1, -0.4, 0.25]
+    robot = load_robot(urdf, base=base)
+    params = chain_parameters(robot)
+    q = np.random.default_rng(5).uniform(-3.0, 3.0, size=(40, 7))
+    got = chain_frames(*params, q)
+    data = robot.model.createData()
+    for n in range(q.shape[0]):
+        pin.forwardKinematics(robot.model, data, q[n])
+        for j in range(8):
+            ref = base @ data.oMi[j].homogeneous
+            assert np.allclose(got[n, j], ref[:3], atol=1e-12, rtol=0)
+    assert np.allclose(got, robot.link_placements(q)[..., :3, :], atol=1e-12, rtol=0)
+
+
+def _scene(name):
+    scene = load_scene(SCENES / f"{name}.yaml")
+    robot = robot_for_scene(scene)
+    return scene, robot, CollisionModel.from_scene(scene, robot), scene.task.path.build()
+
+
+@pytest.mark.parametrize("name", PATH_SCENES)
+def test_tightened_bounds_never_below_the_exact_margins(name):
+    """Every shipped path scene, two configurations: after some states are evaluated and their
+    witnesses applied, every bound is >= the exact margin of its state (state_margins), the
+    states called infeasible are infeasible, and the witnesses did lower many bounds below
+    the joint term."""
+    scene, robot, col, path = _scene(name)
+    obj = Objective()
+    s, grid, _, _ = _grid(0.01, math.radians(1.0), scene.planner.max_dpsi_ds)
+    s = s[:16]  # s in [0, 0.15]: 16 x 360 states
+    eligible = np.ones((s.size, grid.size), dtype=bool)
+    rng = np.random.default_rng(11)
+    lowered = 0
+    for gc in (GC(1, 1, 1), GC(-1, 1, -1)):
+        q = grid_joints(robot, path, gc, s, grid, eligible)
+        exact = state_margins(robot, col, q, obj).reshape(s.size, grid.size)
+        upper = joint_margins(robot, q, obj).reshape(s.size, grid.size)
+        vals, done = upper.copy(), np.isneginf(upper)
+        wg = WitnessGrid(robot, col, obj, q, vals.shape, reach_rows=3, reach_cells=20)
+        for _ in range(4):
+            r, c = np.nonzero(~done & (rng.random(vals.shape) < 0.02))
+            vals[r, c] = wg.exact(r, c)
+            assert np.array_equal(vals[r, c], exact[r, c])
+            done[r, c] = True
+            wg.tighten(r, c, vals, done)
+        open_ = ~np.isneginf(upper)
+        assert np.all(vals[open_] >= exact[open_] - 1e-12)
+        assert np.all(np.isneginf(exact[done]) | (vals[done] == exact[done]))
+        lowered += int(np.count_nonzero(vals[open_ & ~done] < upper[open_ & ~done] - 1e-9))
+    assert wg.n_lowered > 0 and lowered > 500
+
+
+@pytest.mark.parametrize("name", PATH_SCENES)
+def test_lazy_coarse_estimate_equals_full_evaluation(name):
+    """The lazily solved coarse estimate has the value of the programme with every coarse
+    margin evaluated (one batch, as the estimate was computed before), for all eight
+    configurations of every shipped path scene."""
+    scene, robot, col, path = _scene(name)
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    s, grid, _, w = _grid(0.05, math.radians(5.0), L)
+    n = grid.size
+    for gc in GC.all():
+        q = robot.ik_batch(path.pose(np.repeat(s, n)), np.tile(grid, s.size), gc,
+                           on_unreachable="nan")  # fmt: skip
+        m = state_margins(robot, col, q, obj).reshape(s.size, n)
+        for start_psi in (None, 0.4):
+            ref, _ = dp_solve(m, w, start_cell(grid, start_psi))
+            got = estimate_bottleneck(robot, col, path, gc, obj, L, start_psi=start_psi)
+            assert got == ref
+
+
+def _brute(robot, col, path, gc, obj, L):
+    s, grid, _, w = _grid(0.01, math.radians(1.0), L)
+    q = grid_joints(robot, path, gc, s, grid, np.ones((s.size, grid.size), dtype=bool))
+    m = state_margins(robot, col, q, obj).reshape(s.size, grid.size)
+    return dp_solve(m, w)[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "gc"),
+    [
+        ("default", GC(-1, -1, -1)),
+        pytest.param("tabletop", GC(1, 1, 1), marks=pytest.mark.slow),
+        pytest.param("mesh_bin", GC(1, 1, 1), marks=pytest.mark.slow),
+        pytest.param("shelf", GC(1, 1, 1), marks=pytest.mark.slow),
+    ],
+)
+def test_map_free_programme_with_witnesses_equals_full_evaluation(name, gc):
+    """The fine lazy programme (witness bounds) has the full grid's optimum exactly, asking
+    far fewer clearances than the grid has states."""
+    scene, robot, col, path = _scene(name)
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    lazy = grid_bottleneck(robot, col, path, gc, obj, L)
+    assert lazy.complete
+    assert lazy.value == _brute(robot, col, path, gc, obj, L)
+    assert lazy.n_states < 101 * 360 // 4
