@@ -9,7 +9,7 @@ at most (|T_joint(x) p - o| - margin) / clearance_scale; below the required clea
 state is infeasible. `WitnessGrid` applies that to the unevaluated states around each evaluated
 one (a few rows and cells), which the lazy programme (planner.planning.lazy_dp) then need not
 ask. The joint frames come from a compiled forward kinematics of the reduced Pinocchio model,
-checked against `Robot.link_placements` when it is built.
+the collision model's (`sets.collision.chain`, the one its clearance queries use).
 """
 
 from __future__ import annotations
@@ -20,13 +20,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import InternalError
 from planner.planning.objective import Objective, state_margins_witness
 from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FINE_REACH", "SLACK", "WitnessGrid", "chain_parameters"]
+__all__ = ["FINE_REACH", "SLACK", "WitnessGrid"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -38,42 +37,6 @@ SLACK = 1e-6
 #: The neighbourhood of an evaluated state whose bounds its witness lowers on the 1 deg x 1 %
 #: grid of the bottleneck programmes: rows of s and Ψ cells either side.
 FINE_REACH = (8, 25)
-#: Largest difference [m] allowed between the compiled frames and `Robot.link_placements`.
-_FK_TOL = 1e-9
-
-
-def chain_parameters(robot: Robot) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """(base (4, 4), joint placements (7, 4, 4), joint axes (7, 3)) of the robot's reduced
-    Pinocchio model, for `witness_kernels.chain_frames`; checked against `link_placements`.
-
-    Raises:
-        InternalError: the model is not a chain of 7 revolute joints, or its compiled frames
-            differ from `Robot.link_placements` by more than 1e-9 m.
-    """
-    from planner.planning.witness_kernels import chain_frames
-
-    model = robot.model
-    if model.njoints != 8 or model.nq != 7 or list(model.parents)[1:] != list(range(7)):
-        raise InternalError("witness bound: the robot model is not a serial 7-joint chain")
-    placements = np.stack([model.jointPlacements[j].homogeneous for j in range(1, 8)])
-    axes = np.empty((7, 3))
-    for j in range(1, 8):
-        jm = model.joints[j]
-        jd = jm.createData()
-        jm.calc(jd, np.zeros(model.nq))
-        S = np.asarray(jd.S, dtype=float).reshape(6, -1)
-        if S.shape[1] != 1 or np.linalg.norm(S[:3, 0]) > 1e-12:
-            raise InternalError(f"witness bound: joint {j} is not revolute")
-        axes[j - 1] = S[3:, 0] / np.linalg.norm(S[3:, 0])
-    base = np.ascontiguousarray(robot.base, dtype=np.float64)
-    rng = np.random.default_rng(0)
-    q = rng.uniform(robot.lower, robot.upper, size=(8, 7))
-    got = chain_frames(base, placements, axes, q)
-    ref = robot.link_placements(q)[..., :3, :]
-    err = float(np.abs(got - ref).max())
-    if err > _FK_TOL:
-        raise InternalError(f"witness bound: compiled frames differ from the model by {err:.2g}")
-    return base, placements, axes
 
 
 class WitnessGrid:
@@ -112,7 +75,7 @@ class WitnessGrid:
         self.shape = (int(shape[0]), int(shape[1]))
         self.joint_margin = float(joint_margin)
         self.reach = (int(reach_rows), int(reach_cells))
-        self._chain = _cached_chain(robot)
+        self._chain = getattr(collision, "chain", None)
         n_states = self.q.shape[0]
         self._cache = np.empty((n_states, 8, 3, 4))
         self._cached = np.zeros(n_states, dtype=bool)
@@ -138,7 +101,7 @@ class WitnessGrid:
 
         flat = r * self.shape[1] + c
         keep = self._joint[flat] >= 0
-        if not keep.any():
+        if self._chain is None or not keep.any():
             return
         f = flat[keep]
         base, placements, axes = self._chain
@@ -149,19 +112,3 @@ class WitnessGrid:
             float(col.margin), float(self.objective.clearance_scale), SLACK, self._cache,
             self._cached, base, placements, axes,
         )  # fmt: skip
-
-
-_CHAINS: dict[int, tuple[Any, tuple[FloatArray, FloatArray, FloatArray]]] = {}
-
-
-def _cached_chain(robot: Robot) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """`chain_parameters` of a robot, computed once per Pinocchio model and base (robots that
-    differ only in their limits, `objective.with_joint_margin`, share them)."""
-    hit = _CHAINS.get(id(robot.model))
-    if hit is not None and hit[0] is robot.model and np.array_equal(hit[1][0], robot.base):
-        return hit[1]
-    params = chain_parameters(robot)
-    if len(_CHAINS) > 16:
-        _CHAINS.clear()
-    _CHAINS[id(robot.model)] = (robot.model, params)
-    return params

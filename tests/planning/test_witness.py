@@ -1,5 +1,5 @@
-"""Witness bounds on the (s, Ψ) grid: compiled frames, bounds never below the exact margins,
-and the lazy programmes that use them equal to full evaluation."""
+"""Witness bounds on the (s, Ψ) grid: never below the exact margins, and the lazy programmes
+that use them equal to full evaluation."""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from planner.app.pipeline import robot_for_scene
@@ -16,35 +15,13 @@ from planner.planning.bottleneck import _grid, grid_bottleneck, grid_joints, sta
 from planner.planning.estimate import estimate_bottleneck
 from planner.planning.lazy_dp import dp_solve
 from planner.planning.objective import Objective, joint_margins, state_margins
-from planner.planning.witness import WitnessGrid, chain_parameters
-from planner.planning.witness_kernels import chain_frames
+from planner.planning.witness import WitnessGrid
 from planner.robot.ik import GC
-from planner.robot.model import load_robot
 from planner.sets.collision import CollisionModel
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ROOT / "configs" / "scenes"
 PATH_SCENES = ["default", "mesh_bin", "paper_fig27", "shelf", "tabletop"]
-
-
-@pytest.mark.parametrize("urdf", [None, ROOT / "tests" / "data" / "drake_iiwa14.urdf"])
-def test_compiled_frames_equal_pinocchio(urdf):
-    """The compiled chain's joint frames equal Pinocchio's oMi (and Robot.link_placements),
-    with a base placement, on the packaged and the Drake iiwa."""
-    base = np.eye(4)
-    base[:3, :3] = pin.rpy.rpyToMatrix(0.3, -0.2, 1.1)
-    base[:3, 3] = [0.1, -0.4, 0.25]
-    robot = load_robot(urdf, base=base)
-    params = chain_parameters(robot)
-    q = np.random.default_rng(5).uniform(-3.0, 3.0, size=(40, 7))
-    got = chain_frames(*params, q)
-    data = robot.model.createData()
-    for n in range(q.shape[0]):
-        pin.forwardKinematics(robot.model, data, q[n])
-        for j in range(8):
-            ref = base @ data.oMi[j].homogeneous
-            assert np.allclose(got[n, j], ref[:3], atol=1e-12, rtol=0)
-    assert np.allclose(got, robot.link_placements(q)[..., :3, :], atol=1e-12, rtol=0)
 
 
 def _scene(name):

@@ -146,45 +146,47 @@ def minima(
         (obstacle minima (N,), their pairs, self minima (N,), their pairs, coal queries made).
     """
     N = X.shape[0]
-    obs_d, obs_i = np.full(N, seed_obs[0]), np.full(N, seed_obs[1], dtype=np.int64)
-    slf_d, slf_i = np.full(N, seed_self[0]), np.full(N, seed_self[1], dtype=np.int64)
     if not ids or N == 0:
-        return obs_d, obs_i, slf_d, slf_i, 0
+        return (np.full(N, seed_obs[0]), np.full(N, seed_obs[1], dtype=np.int64),
+                np.full(N, seed_self[0]), np.full(N, seed_self[1], dtype=np.int64), 0)  # fmt: skip
     LB = bounds(X[..., :3, 3], tables, len(ids))
     LB[LB <= 0.0] = -math.inf  # overlapping bounding volumes: no bound on the penetration
     order = np.argsort(LB, axis=1)
     lbs = np.take_along_axis(LB, order, axis=1).tolist()
     order_l = order.tolist()
-    pairs = model.pairs
-    kinds = [pairs[i].kind == "obstacle" for i in ids]
-    R, t = X[..., :3, :3], X[..., :3, 3]
     sc = model.scratch()
     tfs, qargs, req, res = sc.tfs, sc.qargs, sc.req, sc.res
-    surface = model.tables.surface
     G = len(model.geometries)
+    pairs, surface = model.pairs, model.tables.surface
+    # per column: pair index, obstacle pair?, its robot geometries, coal arguments, surface-only
+    cols = [
+        (i, pairs[i].kind == "obstacle", tuple(k for k in (pairs[i].a, pairs[i].b) if k < G),
+         qargs[i], surface[i])
+        for i in ids
+    ]  # fmt: skip
+    R = np.ascontiguousarray(X[..., :3, :3])
+    t = np.ascontiguousarray(X[..., :3, 3])
+    so, io0 = float(seed_obs[0]), int(seed_obs[1])
+    ss, js0 = float(seed_self[0]), int(seed_self[1])
+    out_o, out_io, out_s, out_js = [so] * N, [io0] * N, [ss] * N, [js0] * N
     n_queries = 0
     keep = witness is not None
     for n in range(N):
-        bo, bs = float(obs_d[n]), float(slf_d[n])
-        io, js = int(obs_i[n]), int(slf_i[n])
-        done: set[int] = set()
+        bo, io, bs, js = so, io0, ss, js0
+        placed = 0  # bit k: geometry k placed for this row
         near = None
         Rn, tn = R[n], t[n]
         for c, lb in zip(order_l[n], lbs[n], strict=True):
             if lb >= bo and lb >= bs:
                 break
-            ob = kinds[c]
+            i, ob, movers, args, surf = cols[c]
             if lb >= (bo if ob else bs):
                 continue
-            i = ids[c]
-            p = pairs[i]
-            for k in (p.a, p.b):
-                if k < G and k not in done:
-                    tf = tfs[k]
-                    tf.setRotation(Rn[k])
-                    tf.setTranslation(tn[k])
-                    done.add(k)
-            d = query(qargs[i], req, res, surface[i])
+            for k in movers:
+                if not (placed >> k) & 1:
+                    tfs[k].setTransform(Rn[k], tn[k])
+                    placed |= 1 << k
+            d = query(args, req, res, surf)
             n_queries += 1
             if ob:
                 if d < bo:
@@ -193,10 +195,11 @@ def minima(
                         near = (res.getNearestPoint1(), res.getNearestPoint2())
             elif d < bs:
                 bs, js = d, i
-        obs_d[n], obs_i[n], slf_d[n], slf_i[n] = bo, io, bs, js
+        out_o[n], out_io[n], out_s[n], out_js[n] = bo, io, bs, js
         if near is not None and witness is not None:
             witness[n, :3], witness[n, 3:] = near
-    return obs_d, obs_i, slf_d, slf_i, n_queries
+    return (np.array(out_o, dtype=float), np.array(out_io, dtype=np.int64),
+            np.array(out_s, dtype=float), np.array(out_js, dtype=np.int64), n_queries)  # fmt: skip
 
 
 def summarise(
@@ -231,6 +234,17 @@ def check_joints(q: ArrayLike) -> FloatArray:
     return qa
 
 
+def placements_q(model: CollisionModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(world frames (N, 8, 3|4, 4) of joints 0..7, world placements (N, G, 4, 4) of every
+    robot geometry) at joint vectors q (N, 7) [rad]: compiled (`model.chain`) when the robot
+    is a plain 7-R chain, else from `Robot.link_placements`."""
+    tables = model.tables
+    if model.chain is not None:
+        return model.chain.placements_of(q, tables.joint_index, tables.placement)
+    L = model.robot.link_placements(q)
+    return L, L[:, tables.joint] @ tables.placement
+
+
 class Witness(NamedTuple):
     """Per configuration, two points attaining the obstacle clearance (coal's nearest points).
 
@@ -258,8 +272,7 @@ def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance,
     """
     q = check_joints(q)
     tables = model.tables
-    L = model.robot.link_placements(q)  # (N, 8, 4, 4)
-    X = L[:, tables.joint] @ tables.placement  # (N, G, 4, 4)
+    L, X = placements_q(model, q)
     inf = (math.inf, -1)
     near = np.full((q.shape[0], 6), np.nan)
     od, oi, sd, si, n_queries = minima(
@@ -273,7 +286,7 @@ def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance,
     if rows.size:
         geo = np.array([model.pairs[i].a for i in oi[rows].tolist()], dtype=np.int64)
         j = np.asarray(tables.joint, dtype=np.int64)[geo]
-        T = L[rows, j]  # the joint frames the robot points are fixed in
+        T = L[rows, j]  # the joint frames the robot points are fixed in (3 or 4 rows)
         d = near[rows, :3] - T[:, :3, 3]
         joint[rows] = j
         local[rows] = np.einsum("nji,nj->ni", T[:, :3, :3], d)  # R^T (p - t)
@@ -291,7 +304,7 @@ def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:
     """
     q = check_joints(q)
     tables = model.tables
-    X = model.robot.link_placements(q)[:, tables.joint] @ tables.placement  # (N, G, 4, 4)
+    X = placements_q(model, q)[1]
     inf = (math.inf, -1)
     od, oi, sd, si, n_queries = minima(model, X, tables.all_pairs, tables.bounds_all, inf, inf)
     return summarise(model, None, od, oi, sd, si, n_queries)

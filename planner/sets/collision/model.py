@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from planner.core.intervals import IntervalSet
 from planner.errors import InputError, SceneError
 from planner.robot.ik import GC, FloatArray
+from planner.sets.collision.chain import Chain, chain_of
 from planner.sets.collision.checker import (
     BoundTables,
     Clearance,
@@ -63,7 +64,8 @@ class PairTables:
         column: pair index -> its column in ``scan_pairs``.
         movers: per pair, (geometry index, slot) of its moving members.
         surface: per pair, whether a member is surface-only (BVH).
-        joint: per robot geometry, its Pinocchio joint; placement: (G, 4, 4) in that joint.
+        joint: per robot geometry, its Pinocchio joint (also as an array, joint_index);
+            placement: (G, 4, 4) in that joint.
         bounds_scan, bounds_all: `checker.bound_tables` of scan_pairs and of all pairs.
     """
 
@@ -80,6 +82,7 @@ class PairTables:
     movers: list[tuple[tuple[int, int], ...]]
     surface: list[bool]
     joint: list[int]
+    joint_index: NDArray[np.int64]
     placement: FloatArray
     bounds_scan: BoundTables
     bounds_all: BoundTables
@@ -122,6 +125,8 @@ class CollisionModel:
         skipped_link_pairs: non-adjacent link pairs not checked (override, SRDF or always
             touching).
         tables: `PairTables` derived from the pairs.
+        chain: the robot's chain for the compiled placements of `clearance_q` (`chain.Chain`;
+            None unless the model is a plain 7-R chain: `Robot.link_placements` then).
     """
 
     def __init__(
@@ -158,6 +163,7 @@ class CollisionModel:
             )
         self.pairs: tuple[Pair, ...] = build_pairs(self.geometries, self.parts, surface, selfp)
         self.tables = self._tables()
+        self.chain: Chain | None = chain_of(robot)
         fixed: list[FloatArray | None] = [None] * G + [p.placement for p in self.parts]
         self._scratch = PerThread(shapes, fixed, [(p.a, p.b) for p in self.pairs])
         self._pin = PinWorld(robot, self.parts, self.pairs, self.margin, self.self_margin)
@@ -200,6 +206,7 @@ class CollisionModel:
             movers=[tuple((k, slot[k]) for k in (p.a, p.b) if k in slot) for p in pairs],
             surface=[p.surface_only for p in pairs],
             joint=[int(g.parentJoint) for g in gobj],
+            joint_index=np.array([int(g.parentJoint) for g in gobj], dtype=np.int64),
             placement=np.array([np.asarray(g.placement.homogeneous) for g in gobj]).reshape(
                 -1, 4, 4
             ),
