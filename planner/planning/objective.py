@@ -188,7 +188,8 @@ def _margins(
         return out, idx, none if witness else None
     wit = None
     if witness:
-        cl, wit = collision.clearance_witness_q(q[idx])
+        cl = collision.obstacle_clearance_q(q[idx])  # self pairs yes/no only
+        wit = cl.witness
     else:
         cl = collision.clearance_q(q[idx])
     excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin

@@ -36,7 +36,7 @@ BoolArray = NDArray[np.bool_]
 SLACK = 1e-6
 #: The neighbourhood of an evaluated state whose bounds its witness lowers on the 1 deg x 1 %
 #: grid of the bottleneck programmes: rows of s and Ψ cells either side.
-FINE_REACH = (8, 25)
+FINE_REACH = (6, 18)
 
 
 class WitnessGrid:

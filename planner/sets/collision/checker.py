@@ -108,6 +108,24 @@ def bounds(C: FloatArray, tables: BoundTables, n: int) -> FloatArray:
     return out
 
 
+#: Pairs per row turned into Python lists up front in `minima` (the rest only when reached).
+_HEAD = 12
+
+
+def sorted_bounds_of(X: FloatArray, tables: BoundTables, n: int) -> tuple[Any, Any]:
+    """(order (M, n), bounds (M, n) sorted) of `bounds` at geometry placements X (M, G, 4, 4),
+    -inf where the bounding volumes overlap (no bound): `bound_kernels.sorted_bounds`."""
+    from planner.sets.collision.bound_kernels import sorted_bounds
+
+    t_obs, t_self = tables
+    z_i, z_f = np.zeros(0, dtype=np.int64), np.zeros(0)
+    z_3 = np.zeros((0, 3))
+    oc, oa, lo, hi, orad = t_obs if t_obs is not None else (z_i, z_i, z_3, z_3, z_f)
+    sc_, sa, sb, srad = t_self if t_self is not None else (z_i, z_i, z_i, z_f)
+    C = np.ascontiguousarray(X[..., :3, 3])
+    return sorted_bounds(C, oc, oa, lo, hi, orad, sc_, sa, sb, srad, int(n))  # type: ignore[no-any-return]
+
+
 def distances_at(model: CollisionModel, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
     """Distances [m] of the pairs pair_ids, every one queried, robot geometry at X (G, 4, 4)."""
     sc = model.scratch()
@@ -127,6 +145,7 @@ def minima(
     seed_obs: tuple[float, int],
     seed_self: tuple[float, int],
     witness: FloatArray | None = None,
+    self_below: float | None = None,
 ) -> tuple[FloatArray, NDArray[np.int64], FloatArray, NDArray[np.int64], int]:
     """Exact minimum distance and attaining pair of the obstacle and self pairs among ids.
 
@@ -141,6 +160,9 @@ def minima(
         witness: (N, 6) output or None: per row, coal's nearest points (robot geometry's
             point, obstacle's point; world frame [m]) of the obstacle pair attaining the
             obstacle minimum; left as given (e.g. NaN) where that minimum is a seed or none.
+        self_below: None for the exact self minimum; else the self pairs only decide whether
+            some self distance is below this [m]: a row's self "minimum" is then the first
+            self distance found below it (the row stops asking self pairs), or the seed.
 
     Returns:
         (obstacle minima (N,), their pairs, self minima (N,), their pairs, coal queries made).
@@ -149,11 +171,10 @@ def minima(
     if not ids or N == 0:
         return (np.full(N, seed_obs[0]), np.full(N, seed_obs[1], dtype=np.int64),
                 np.full(N, seed_self[0]), np.full(N, seed_self[1], dtype=np.int64), 0)  # fmt: skip
-    LB = bounds(X[..., :3, 3], tables, len(ids))
-    LB[LB <= 0.0] = -math.inf  # overlapping bounding volumes: no bound on the penetration
-    order = np.argsort(LB, axis=1)
-    lbs = np.take_along_axis(LB, order, axis=1).tolist()
-    order_l = order.tolist()
+    order, lbs = sorted_bounds_of(X, tables, len(ids))
+    P = len(ids)
+    head = min(P, _HEAD)  # a row rarely needs more pairs than this: only they become lists
+    order_l, lbs_l = order[:, :head].tolist(), lbs[:, :head].tolist()
     sc = model.scratch()
     tfs, qargs, req, res = sc.tfs, sc.qargs, sc.req, sc.res
     G = len(model.geometries)
@@ -171,30 +192,46 @@ def minima(
     out_o, out_io, out_s, out_js = [so] * N, [io0] * N, [ss] * N, [js0] * N
     n_queries = 0
     keep = witness is not None
+    exact_self = self_below is None
+    below = -math.inf if self_below is None else float(self_below)
     for n in range(N):
         bo, io, bs, js = so, io0, ss, js0
+        # self pairs are asked while their bound is below sl: the best self distance, or
+        # (yes/no) `below` until one is found below it
+        sl = bs if exact_self else (below if bs >= below else -math.inf)
         placed = 0  # bit k: geometry k placed for this row
         near = None
         Rn, tn = R[n], t[n]
-        for c, lb in zip(order_l[n], lbs[n], strict=True):
-            if lb >= bo and lb >= bs:
+        cs, ls = order_l[n], lbs_l[n]
+        for part in (0, 1):
+            if part:  # the row's remaining pairs (seldom reached)
+                if head == P:
+                    break
+                cs, ls = order[n, head:].tolist(), lbs[n, head:].tolist()
+            stop = False
+            for c, lb in zip(cs, ls, strict=True):
+                if lb >= bo and lb >= sl:
+                    stop = True
+                    break
+                i, ob, movers, args, surf = cols[c]
+                if lb >= (bo if ob else sl):
+                    continue
+                for k in movers:
+                    if not (placed >> k) & 1:
+                        tfs[k].setTransform(Rn[k], tn[k])
+                        placed |= 1 << k
+                d = query(args, req, res, surf)
+                n_queries += 1
+                if ob:
+                    if d < bo:
+                        bo, io = d, i
+                        if keep:  # the result is cleared by the next query
+                            near = (res.getNearestPoint1(), res.getNearestPoint2())
+                elif d < bs and (exact_self or d < below):
+                    bs, js = d, i
+                    sl = bs if exact_self else -math.inf
+            if stop:
                 break
-            i, ob, movers, args, surf = cols[c]
-            if lb >= (bo if ob else bs):
-                continue
-            for k in movers:
-                if not (placed >> k) & 1:
-                    tfs[k].setTransform(Rn[k], tn[k])
-                    placed |= 1 << k
-            d = query(args, req, res, surf)
-            n_queries += 1
-            if ob:
-                if d < bo:
-                    bo, io = d, i
-                    if keep:  # the result is cleared by the next query
-                        near = (res.getNearestPoint1(), res.getNearestPoint2())
-            elif d < bs:
-                bs, js = d, i
         out_o[n], out_io[n], out_s[n], out_js[n] = bo, io, bs, js
         if near is not None and witness is not None:
             witness[n, :3], witness[n, 3:] = near
@@ -264,8 +301,30 @@ class Witness(NamedTuple):
     obstacle: FloatArray
 
 
-def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance, Witness]:
-    """`clearance_q` and the witness points of each row's obstacle clearance (`Witness`).
+class ObstacleClearance(NamedTuple):
+    """Obstacle clearances at a batch of joint vectors, the self pairs decided yes/no only.
+
+    Attributes:
+        obstacle_distance: (N,) minimum signed distance over robot-obstacle pairs [m], exact
+            (+inf if none).
+        obstacle_pair: (N,) index into `CollisionModel.pairs` of the pair attaining it (-1).
+        free: (N,) obstacle_distance >= margin and every self pair >= self_margin (as
+            `Clearance.free`).
+        witness: the two points attaining each obstacle clearance (`Witness`).
+        n_queries: coal distance queries this call made.
+    """
+
+    obstacle_distance: FloatArray
+    obstacle_pair: NDArray[np.int64]
+    free: NDArray[np.bool_]
+    witness: Witness
+    n_queries: int = 0
+
+
+def obstacle_clearance_q(model: CollisionModel, q: ArrayLike) -> ObstacleClearance:
+    """Exact obstacle clearance, its witness points and the free flag of joint vectors q (N, 7)
+    [rad]; the self pairs are asked only until one is below the self margin (so no self
+    distances: cheaper than `clearance_q` when only the obstacle clearance is wanted).
 
     Raises:
         InputError: q is not (N, 7) (or (7,)) finite joint angles.
@@ -275,10 +334,11 @@ def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance,
     L, X = placements_q(model, q)
     inf = (math.inf, -1)
     near = np.full((q.shape[0], 6), np.nan)
-    od, oi, sd, si, n_queries = minima(
-        model, X, tables.all_pairs, tables.bounds_all, inf, inf, witness=near
-    )
-    cl = summarise(model, None, od, oi, sd, si, n_queries)
+    od, oi, sd, _, n_queries = minima(
+        model, X, tables.all_pairs, tables.bounds_all, inf, inf, witness=near,
+        self_below=model.self_margin,
+    )  # fmt: skip
+    free = (od >= model.margin) & (sd >= model.self_margin)
     ok = (od > 0.0) & np.isfinite(od) & (oi >= 0) & np.all(np.isfinite(near), axis=1)
     joint = np.full(q.shape[0], -1, dtype=np.int64)
     local = np.full((q.shape[0], 3), np.nan)
@@ -291,7 +351,7 @@ def clearance_witness_q(model: CollisionModel, q: ArrayLike) -> tuple[Clearance,
         joint[rows] = j
         local[rows] = np.einsum("nji,nj->ni", T[:, :3, :3], d)  # R^T (p - t)
     obstacle = np.where(ok[:, None], near[:, 3:], np.nan)
-    return cl, Witness(joint, local, obstacle)
+    return ObstacleClearance(od, oi, free, Witness(joint, local, obstacle), n_queries)
 
 
 def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:

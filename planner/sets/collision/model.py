@@ -24,12 +24,12 @@ from planner.sets.collision.chain import Chain, chain_of
 from planner.sets.collision.checker import (
     BoundTables,
     Clearance,
-    Witness,
+    ObstacleClearance,
     bound_tables,
     check_joints,
 )
 from planner.sets.collision.checker import clearance_q as _clearance_q
-from planner.sets.collision.checker import clearance_witness_q as _clearance_witness_q
+from planner.sets.collision.checker import obstacle_clearance_q as _obstacle_clearance_q
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
 from planner.sets.collision.pin_world import PinWorld
@@ -260,14 +260,16 @@ class CollisionModel:
         """
         return _clearance_q(self, q)
 
-    def clearance_witness_q(self, q: ArrayLike) -> tuple[Clearance, Witness]:
-        """`clearance_q` and, per row, two points attaining its obstacle clearance
-        (`checker.Witness`: an upper bound of the obstacle clearance at any other q).
+    def obstacle_clearance_q(self, q: ArrayLike) -> ObstacleClearance:
+        """Exact obstacle clearance of joint vectors q (N, 7) [rad], the free flag (as
+        ``clearance_q(q).free``) and, per row, two points attaining the clearance
+        (`checker.Witness`: an upper bound of the obstacle clearance at any other q); self
+        pairs are only decided yes/no (`checker.obstacle_clearance_q`).
 
         Raises:
             InputError: q is not (N, 7) (or (7,)) finite joint angles.
         """
-        return _clearance_witness_q(self, q)
+        return _obstacle_clearance_q(self, q)
 
     def free_q(self, q: ArrayLike, *, margin: float | None = None) -> NDArray[np.bool_]:
         """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.

@@ -87,3 +87,22 @@ def test_brute_force_placements_match_pinocchio(iiwa: Robot) -> None:
         pin.updateGeometryPlacements(iiwa.model, data, iiwa.collision_model, gd)
         for k in range(len(gd.oMg)):
             np.testing.assert_allclose(iiwa.base @ gd.oMg[k].homogeneous, X[n, k], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["tabletop", "mesh_bin", "shelf"])
+def test_compiled_sorted_bounds_equal_numpy_bounds(name: str) -> None:
+    """The compiled, sorted lower bounds are `bounds` (numpy) with the overlapping ones at
+    -inf, each row in stable increasing order."""
+    from planner.sets.collision.checker import bounds, placements_q, sorted_bounds_of
+
+    _, m = scene_and_model(name)
+    q = np.random.default_rng(8).uniform(m.robot.lower, m.robot.upper, size=(200, 7))
+    X = placements_q(m, q)[1]
+    n = len(m.tables.all_pairs)
+    ref = bounds(X[..., :3, 3], m.tables.bounds_all, n)
+    ref[ref <= 0.0] = -math.inf
+    order, lbs = sorted_bounds_of(X, m.tables.bounds_all, n)
+    want = np.argsort(ref, axis=1, kind="stable")
+    assert np.array_equal(order, want)
+    assert np.allclose(lbs, np.take_along_axis(ref, want, axis=1), atol=1e-12, rtol=0)
+    assert np.isneginf(lbs).any() and np.isfinite(lbs).any()

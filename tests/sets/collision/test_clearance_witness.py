@@ -23,7 +23,8 @@ def _world_points(model: CollisionModel, q: np.ndarray, joint: np.ndarray, local
 
 @pytest.mark.parametrize("name", NAMES)
 def test_witness_points_bound_the_clearance_at_other_states(name: str) -> None:
-    """Every shipped scene: the clearance is clearance_q's; the two points are that distance
+    """Every shipped scene: the obstacle clearance and the free flag are clearance_q's (the
+    self pairs decided yes/no only, with fewer queries); the two points are that distance
     apart; at nearby and far joint vectors the obstacle clearance (coal, exhaustive minimum
     with pruning) never exceeds their distance, and where it is below the required clearance
     the state is not free."""
@@ -32,13 +33,15 @@ def test_witness_points_bound_the_clearance_at_other_states(name: str) -> None:
     robot = model.robot
     rng = np.random.default_rng(7)
     q = rng.uniform(robot.lower, robot.upper, size=(120, 7))
-    cl, wit = model.clearance_witness_q(q)
+    # folded configurations too: some self-colliding, some not
+    q = np.vstack([q, q[:60] * np.array([1, 1, 1, 0, 1, 1, 1]) + [0, 0, 0, 2.0, 0, 2.0, 0]])
+    cl = model.obstacle_clearance_q(q)
+    wit = cl.witness
     ref = model.clearance_q(q)
-    for a, b in zip(cl, ref, strict=True):
-        if isinstance(a, np.ndarray):
-            assert np.array_equal(a, b)
-        else:
-            assert a == b
+    assert np.array_equal(cl.obstacle_distance, ref.obstacle_distance)
+    assert np.array_equal(cl.free, ref.free)
+    assert (~ref.free).sum() >= 10 and (ref.self_distance < model.self_margin).sum() >= 5
+    assert cl.n_queries < ref.n_queries
     has = wit.joint >= 0
     pos = (cl.obstacle_distance > 0) & np.isfinite(cl.obstacle_distance)
     assert np.array_equal(has, pos)  # a witness exactly where the clearance is positive
@@ -64,6 +67,8 @@ def test_witness_points_bound_the_clearance_at_other_states(name: str) -> None:
 
 def test_no_witness_without_obstacles(iiwa) -> None:
     model = CollisionModel(iiwa)
-    cl, wit = model.clearance_witness_q(np.zeros((3, 7)))
+    cl = model.obstacle_clearance_q(np.zeros((3, 7)))
+    wit = cl.witness
     assert np.all(np.isinf(cl.obstacle_distance)) and np.all(wit.joint == -1)
+    assert np.array_equal(cl.free, model.clearance_q(np.zeros((3, 7))).free)
     assert np.all(np.isnan(wit.local)) and np.all(np.isnan(wit.obstacle))
