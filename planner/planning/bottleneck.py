@@ -29,7 +29,7 @@ from planner.planning.feasibility import FeasibilityMap
 from planner.planning.lazy_dp import LazyProgramme, LazyResult
 from planner.planning.objective import Objective, joint_margins
 from planner.planning.paths import CartesianPath
-from planner.planning.witness import WitnessGrid
+from planner.planning.witness import WitnessGrid, WitnessSet
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -122,13 +122,16 @@ def _programme(
     prior: FloatArray | None = None,
     reach: tuple[int, int] | None = None,
     prior_bounds: FloatArray | None = None,
-) -> LazyProgramme:
+    seed: WitnessSet | None = None,
+) -> tuple[LazyProgramme, WitnessGrid | None]:
     """The lazy programme over the eligible states of an (s, Ψ) grid (planner.planning.lazy_dp):
     one batch IK of the eligible states, their joint term as the upper bound, lowered by the
     witness bounds (planner.planning.witness, `reach`: rows and cells each witness reaches)
     of the states evaluated (default: `witness.FINE_REACH`), the clearance asked only where
     the programme needs it; `prior` (K, N): margins known already (nan where not), reused at
-    eligible states; `prior_bounds` (K, N): upper bounds known already (`Bottleneck.bounds`)."""
+    eligible states; `prior_bounds` (K, N): upper bounds known already (`Bottleneck.bounds`);
+    `seed`: witnesses of another grid of this path and configuration, applied first.
+    Returns the programme and its witness grid (None without collision model)."""
     k_n, n = eligible.shape
     rows, cells = np.nonzero(eligible)
     q = grid_joints(robot, path, gc, s, grid, eligible)
@@ -138,7 +141,8 @@ def _programme(
     upper = upper.reshape(k_n, n)
     start = start_cell(grid, start_psi)
     if collision is None:  # the joint term is the margin: every value is known
-        return LazyProgramme(upper, _never, w, start=start, known=np.ones((k_n, n), dtype=bool))
+        known_all = np.ones((k_n, n), dtype=bool)
+        return LazyProgramme(upper, _never, w, start=start, known=known_all), None
     known = None
     if prior_bounds is not None:
         upper = np.where(eligible, np.minimum(upper, prior_bounds), upper)
@@ -148,7 +152,12 @@ def _programme(
     rr, rc = witness.FINE_REACH if reach is None else reach
     wg = WitnessGrid(robot, collision, objective, q, (k_n, n), joint_margin=joint_margin,
                      reach_rows=rr, reach_cells=rc)  # fmt: skip
-    return LazyProgramme(upper, wg.exact, w, start=start, known=known, tighten=wg.tighten)
+    if seed is not None:
+        done = np.isneginf(upper) if known is None else known | np.isneginf(upper)
+        wg.seed(seed, s, grid, upper, done)
+        known = done
+    prog = LazyProgramme(upper, wg.exact, w, start=start, known=known, tighten=wg.tighten)
+    return prog, wg
 
 
 def grid_joints(
@@ -194,7 +203,7 @@ def _lazy_grid(
     plot: margins where evaluated, -inf where infeasible or not eligible, nan where not
     evaluated)."""
     prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
-                      joint_margin, prior, prior_bounds=prior_bounds)  # fmt: skip
+                      joint_margin, prior, prior_bounds=prior_bounds)[0]  # fmt: skip
     while not prog.complete:
         if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
             break
@@ -207,7 +216,9 @@ def _lazy_grid(
 
 class GridProgramme:
     """The map-free lazy programme of one configuration, advanced a round at a time (so that
-    several configurations can be advanced best first, `planner.planning.candidate`).
+    several configurations can be advanced best first, `planner.planning.candidate`);
+    `seed`: witnesses found on another grid of the path and configuration (e.g. the coarse
+    estimate's, `estimate.CoarseRanking.witnesses`), applied before the first round.
 
     Attributes:
         gc: the configuration.
@@ -228,12 +239,13 @@ class GridProgramme:
         dpsi: float = math.radians(1.0),
         start_psi: float | None = None,
         joint_margin: float = 0.0,
+        seed: WitnessSet | None = None,
     ) -> None:
         self.gc = gc
         self.s, self.grid, self.cell, w = _grid(ds, dpsi, max_dpsi_ds)
         eligible = np.ones((self.s.size, self.grid.size), dtype=bool)
-        self.prog = _programme(robot, collision, path, gc, objective, self.s, self.grid, w,
-                               eligible, start_psi, joint_margin)  # fmt: skip
+        self.prog, _ = _programme(robot, collision, path, gc, objective, self.s, self.grid, w,
+                                  eligible, start_psi, joint_margin, seed=seed)  # fmt: skip
 
     def bottleneck(self) -> Bottleneck:
         """The result so far (`Bottleneck.complete` False while the programme is not)."""

@@ -15,7 +15,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,9 @@ from planner.planning.paths import CartesianPath
 from planner.planning.search_types import PsiPath, SearchSettings
 from planner.robot.ik import GC
 from planner.robot.model import Robot
+
+if TYPE_CHECKING:
+    from planner.planning.estimate import CoarseRanking
 
 log = logging.getLogger(__name__)
 
@@ -183,8 +186,7 @@ def grid_candidate(
     path: CartesianPath,
     settings: SearchSettings,
     objective: Objective,
-    order: list[GC],
-    estimates: dict[GC, float],
+    ranking: CoarseRanking,
     *,
     start_psi: float | None = None,
     joint_margin: float = 0.0,
@@ -192,14 +194,14 @@ def grid_candidate(
 ) -> CandidateOutcome:
     """The best configuration's map-free grid optimum and its grid path, checked exactly.
 
-    The configurations are taken in `order` (best coarse estimate first) as the map flow
-    takes them: each one's lazy programme (`bottleneck.GridProgramme`) runs until it is
-    complete or its bound drops to the best optimum found (it cannot win: no more clearance
-    is asked for it), and a configuration whose estimate does not beat that optimum is not
-    run. The winner's grid path is checked exactly (`check_candidate`) and turned into a
-    joint path. The programmes stop early (no candidate; the maps decide) when the states
-    asked exceed `budget`, or when a programme has had PROBE states asked and fewer than
-    MIN_FEASIBLE of them were collision-free.
+    The configurations are taken in the order of their coarse estimates (`ranking`, best
+    first) as the map flow takes them: each one's lazy programme (`bottleneck.GridProgramme`)
+    runs until it is complete or its bound drops to the best optimum found (it cannot win: no
+    more clearance is asked for it), and a configuration whose estimate does not beat that
+    optimum is not run (nor is its estimate completed). The winner's grid path is checked
+    exactly (`check_candidate`) and turned into a joint path. The programmes stop early (no
+    candidate; the maps decide) when the states asked exceed `budget`, or when a programme
+    has had PROBE states asked and fewer than MIN_FEASIBLE of them were collision-free.
 
     Args:
         map_robot: the arm with the hard limits (URDF limits less joint_margin).
@@ -208,8 +210,7 @@ def grid_candidate(
         path: the tool path.
         settings: the search settings.
         objective: the margin scales.
-        order: configurations, best estimate first.
-        estimates: {gc: coarse estimate} (`bottleneck.estimate_bottleneck`).
+        ranking: the coarse estimates of the configurations (`estimate.CoarseRanking`).
         start_psi: Ψ at s = 0 [rad] or None.
         joint_margin: as in `MarginOracle`.
         budget: clearance queries allowed in all (default CANDIDATE_BUDGET).
@@ -229,11 +230,12 @@ def grid_candidate(
     best = -math.inf
     spent = 0
     stopped = False
-    for g in order:
-        if g not in estimates or (winner is not None and estimates[g] <= best):
-            continue
+    order: list[GC] = []
+    while (g := ranking.next(set(order), best if winner is not None else None)) is not None:
+        order.append(g)
         gp = GridProgramme(map_robot, collision, path, g, objective, settings.max_dpsi_ds,
-                           start_psi=start_psi, joint_margin=joint_margin)  # fmt: skip
+                           start_psi=start_psi, joint_margin=joint_margin,
+                           seed=ranking.witnesses(g))  # fmt: skip
         progs[g] = p = gp.prog
         while not p.complete and p.value > best:
             if p.give_up(PROBE, MIN_FEASIBLE) or spent + p.pending() > budget:
@@ -272,7 +274,7 @@ def grid_candidate(
             log.info("grid candidate of gc %s: joint path failed: %s", tuple(g), exc)
     tried: dict[GC, str] = {}
     if found is not None:
-        for h in order:
+        for h in order + [h for h in ranking.gcs if h not in progs]:
             if h == g:
                 tried[h] = "planned (grid candidate, no feasibility map needed)"
             elif h in dps:
@@ -281,8 +283,9 @@ def grid_candidate(
                     f"optimum {d.value:.3f} of gc {tuple(g)}"
                 )
             else:
+                exact = "" if ranking.known(h) else "at most "
                 tried[h] = (
-                    f"not mapped: its coarse margin estimate {estimates.get(h, -math.inf):.3f} "
+                    f"not mapped: its coarse margin estimate ({exact}{ranking.upper(h):.3f}) "
                     f"does not exceed the optimum {d.value:.3f} found"
                 )
     return CandidateOutcome(found, dps, tried, dp_time, time.perf_counter() - t0)

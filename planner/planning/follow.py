@@ -175,7 +175,7 @@ def follow_path(
     from planner.planning.bottleneck import Bottleneck, bottleneck_dp
     from planner.planning.candidate import grid_candidate
     from planner.planning.corridor_search import search_corridor
-    from planner.planning.estimate import estimate_bottleneck
+    from planner.planning.estimate import CoarseRanking
 
     objective = objective or Objective()
     map_robot = with_joint_margin(robot, joint_margin)
@@ -210,21 +210,19 @@ def follow_path(
     cand = None
     if margin and collision is not None:
         # Rank the configurations by a coarse estimate of their optimum (5 deg x 5 % of s, no
-        # map), then try the cheap candidate first (planner.planning.candidate): the map-free
-        # lazy programmes in that order, and the winner's grid path checked exactly. Maps only
-        # when that fails: in the bounds' order, skipping those whose bound cannot win.
+        # map, computed best first: planner.planning.estimate), then try the cheap candidate
+        # first (planner.planning.candidate): the map-free lazy programmes in that order, and
+        # the winner's grid path checked exactly. Maps only when that fails: in the bounds'
+        # order, skipping those whose bound cannot win.
         t_dp = time.perf_counter()
         full = [g for g in order if not np.isfinite(screen[g][0])]
-        est: dict[GC, float] = {g: math.inf for g in full}  # one configuration: no ranking
-        for g in full if len(full) > 1 else ():
-            est[g] = estimate_bottleneck(
-                map_robot, collision, path, g, objective, settings.max_dpsi_ds,
-                start_psi=start_psi, joint_margin=joint_margin,
-            )  # fmt: skip
+        ranking = CoarseRanking(
+            map_robot, collision, path, full, objective, settings.max_dpsi_ds,
+            start_psi=start_psi, joint_margin=joint_margin,
+        )  # fmt: skip
         dp_time += time.perf_counter() - t_dp
-        ranked = sorted(est, key=lambda g: -est[g])
         cand = grid_candidate(
-            map_robot, robot, collision, path, settings, objective, ranked, est,
+            map_robot, robot, collision, path, settings, objective, ranking,
             start_psi=start_psi, joint_margin=joint_margin,
         )  # fmt: skip
         dp_time += cand.dp_time
@@ -250,7 +248,9 @@ def follow_path(
                 margin_grid=(d.s, d.grid_psi, d.values),
             )  # fmt: skip
         # the programmes' bounds where they ran (exact upper bounds), else the estimates
-        bounds = {g: cand.dps[g].value if g in cand.dps else est[g] for g in est}
+        t_dp = time.perf_counter()
+        bounds = {g: cand.dps[g].value if g in cand.dps else ranking.exact(g) for g in full}
+        dp_time += time.perf_counter() - t_dp
         todo = sorted(bounds, key=lambda g: -bounds[g]) + [g for g in order if g not in bounds]
 
     def attempt(g: GC) -> tuple[PsiPath, FloatArray, FloatArray] | None:

@@ -113,13 +113,12 @@ def joint_margins(
     the robot's (hard) limit; -inf where a joint is outside its limit or the row is NaN
     (unreachable). `state_margins` is the minimum of this and the clearance term.
     """
-    out = np.full(q.shape[0], -np.inf)
-    ok = np.all(np.isfinite(q), axis=1)
-    if not ok.any():
-        return out
-    qq = q[ok]
-    d_joint = np.minimum(qq - robot.lower, robot.upper - qq).min(axis=1)
-    out[ok] = np.where(d_joint >= 0.0, (d_joint + joint_margin) / objective.joint_scale, -np.inf)
+    from planner.planning.objective_kernels import joint_term
+
+    qa = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, 7)
+    lo = np.ascontiguousarray(robot.lower, dtype=np.float64)
+    hi = np.ascontiguousarray(robot.upper, dtype=np.float64)
+    out: FloatArray = joint_term(qa, lo, hi, float(joint_margin), float(objective.joint_scale))
     return out
 
 

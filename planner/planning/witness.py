@@ -15,7 +15,7 @@ the collision model's (`sets.collision.chain`, the one its clearance queries use
 from __future__ import annotations
 
 import logging
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,7 +25,7 @@ from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FINE_REACH", "SLACK", "WitnessGrid"]
+__all__ = ["FINE_REACH", "SLACK", "WitnessGrid", "WitnessSet"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -37,6 +37,23 @@ SLACK = 1e-6
 #: The neighbourhood of an evaluated state whose bounds its witness lowers on the 1 deg x 1 %
 #: grid of the bottleneck programmes: rows of s and Ψ cells either side.
 FINE_REACH = (6, 18)
+
+
+class WitnessSet(NamedTuple):
+    """Witnesses of evaluated states, placed by their (s, Ψ) (`WitnessGrid.witnesses`): each
+    bounds the obstacle clearance at any joint vector, so another grid of the same path and
+    configuration can use them where its states lie near (`WitnessGrid.seed`).
+
+    Attributes:
+        s, psi: (E,) the evaluated states' path parameter and arm angle [rad].
+        joint, local, obstacle: (E,), (E, 3), (E, 3) as in `sets.collision.checker.Witness`.
+    """
+
+    s: FloatArray
+    psi: FloatArray
+    joint: IntArray
+    local: FloatArray
+    obstacle: FloatArray
 
 
 class WitnessGrid:
@@ -97,18 +114,52 @@ class WitnessGrid:
     def tighten(self, r: IntArray, c: IntArray, vals: FloatArray, done: BoolArray) -> None:
         """Lower the bounds `vals` (K, N) of the states around (r, c) (evaluated by `exact`) not
         yet `done` by their witnesses; -inf and done where infeasible (in place)."""
-        from planner.planning.witness_kernels import tighten
-
         flat = r * self.shape[1] + c
         keep = self._joint[flat] >= 0
-        if self._chain is None or not keep.any():
-            return
         f = flat[keep]
+        self._apply(r[keep], c[keep], self._joint[f], self._local[f], self._obstacle[f], vals, done)
+
+    def witnesses(self, s: FloatArray, psi: FloatArray) -> WitnessSet:
+        """The witnesses found so far, placed at their states' (s, Ψ): s (K,), psi (N,) the
+        grid's path parameters and Ψ cell centres [rad]."""
+        flat = np.flatnonzero(self._joint >= 0)
+        r, c = np.divmod(flat, self.shape[1])
+        return WitnessSet(s[r], psi[c], self._joint[flat], self._local[flat], self._obstacle[flat])
+
+    def seed(
+        self, ws: WitnessSet, s: FloatArray, psi: FloatArray, vals: FloatArray, done: BoolArray
+    ) -> None:
+        """Lower `vals` / `done` (K, N) by witnesses of another grid of the same path and
+        configuration (`witnesses`), each applied around this grid's state nearest it: s (K,)
+        and psi (N,) this grid's path parameters and Ψ cell centres (uniform) [rad]."""
+        if ws.s.size == 0:
+            return
+        k_n, n = self.shape
+        r = np.clip(np.rint(ws.s * (k_n - 1)), 0, k_n - 1).astype(np.int64)
+        cell = 2.0 * np.pi / n
+        c = np.rint((ws.psi - psi[0]) / cell).astype(np.int64) % n
+        self._apply(r, c, ws.joint, ws.local, ws.obstacle, vals, done)
+
+    def _apply(
+        self,
+        r: IntArray,
+        c: IntArray,
+        joint: IntArray,
+        local: FloatArray,
+        obstacle: FloatArray,
+        vals: FloatArray,
+        done: BoolArray,
+    ) -> None:
+        from planner.planning.witness_kernels import tighten
+
+        if self._chain is None or r.size == 0:
+            return
         base, placements, axes = self._chain
         col = self.collision
         self.n_lowered += tighten(
-            self.q, vals, done, r[keep].astype(np.int64), c[keep].astype(np.int64),
-            self._joint[f], self._local[f], self._obstacle[f], self.reach[0], self.reach[1],
+            self.q, vals, done, r.astype(np.int64), c.astype(np.int64),
+            np.ascontiguousarray(joint, dtype=np.int64), np.ascontiguousarray(local),
+            np.ascontiguousarray(obstacle), self.reach[0], self.reach[1],
             float(col.margin), float(self.objective.clearance_scale), SLACK, self._cache,
             self._cached, base, placements, axes,
         )  # fmt: skip

@@ -108,3 +108,60 @@ def test_map_free_programme_with_witnesses_equals_full_evaluation(name, gc):
     assert lazy.complete
     assert lazy.value == _brute(robot, col, path, gc, obj, L)
     assert lazy.n_states < 101 * 360 // 4
+
+
+@pytest.mark.parametrize("name", ["default", "shelf"])
+def test_best_first_ranking_is_the_sorted_estimates(name):
+    """CoarseRanking yields the configurations in the stable order of their exact estimates,
+    skipping those at or below a floor, and needs fewer coarse states than all estimates."""
+    from planner.planning.estimate import CoarseRanking
+
+    scene, robot, col, path = _scene(name)
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    gcs = list(GC.all())
+    est = {g: estimate_bottleneck(robot, col, path, g, obj, L) for g in gcs}
+    want = sorted(gcs, key=lambda g: -est[g])
+    full = CoarseRanking(robot, col, path, gcs, obj, L)
+    got: list[GC] = []
+    while (g := full.next(set(got))) is not None:
+        assert full.known(g) and full.exact(g) == est[g]
+        got.append(g)
+    assert got == want
+    floor = sorted(est.values())[len(est) // 2]  # the median estimate
+    part = CoarseRanking(robot, col, path, gcs, obj, L)
+    got = []
+    while (g := part.next(set(got), floor)) is not None:
+        got.append(g)
+    assert got == [g for g in want if est[g] > floor]
+    assert all(part.upper(g) >= est[g] for g in gcs)
+    assert part.n_evaluated < full.n_evaluated
+    single = CoarseRanking(robot, col, path, gcs[:1], obj, L)
+    assert single.next(set()) == gcs[0] and single.exact(gcs[0]) == math.inf
+    assert single.n_evaluated == 0
+
+
+@pytest.mark.parametrize("name", ["default", "tabletop"])
+def test_coarse_witnesses_seed_the_fine_programme(name):
+    """Seeded with the coarse estimate's witnesses, the fine programme has the same optimum
+    (and path value) as unseeded, and asks fewer clearances."""
+    from planner.planning.bottleneck import GridProgramme
+    from planner.planning.estimate import CoarseRanking
+
+    scene, robot, col, path = _scene(name)
+    obj = Objective()
+    L = scene.planner.max_dpsi_ds
+    gc, other = GC(1, 1, 1), GC(-1, -1, -1)
+    ranking = CoarseRanking(robot, col, path, [gc, other], obj, L)
+    ranking.exact(gc)
+    seed = ranking.witnesses(gc)
+    assert seed is not None and seed.s.size > 20
+    runs = []
+    for sd in (None, seed):
+        gp = GridProgramme(robot, col, path, gc, obj, L, seed=sd)
+        while not gp.prog.complete:
+            gp.prog.step()
+        runs.append(gp.bottleneck())
+    plain, seeded = runs
+    assert seeded.value == plain.value
+    assert seeded.n_states < plain.n_states
