@@ -59,6 +59,14 @@ def _counting() -> None:
 
     CollisionModel.clearance_q = cq  # type: ignore[method-assign,assignment]
     CollisionModel.collision_free = cf  # type: ignore[method-assign,assignment]
+    obstacle_q = getattr(CollisionModel, "obstacle_clearance_q", None)
+    if obstacle_q is not None:  # the lazy programmes' clearance (self pairs yes/no)
+
+        def oq(self: CollisionModel, q: object) -> object:
+            COUNTS["clearance"] += int(np.asarray(q).reshape(-1, 7).shape[0])
+            return obstacle_q(self, q)
+
+        CollisionModel.obstacle_clearance_q = oq  # type: ignore[method-assign]
     CollisionModel._bench_counting = True  # type: ignore[attr-defined]
 
 
