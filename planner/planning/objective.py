@@ -90,7 +90,7 @@ def margin_values(
 ) -> FloatArray:
     """Margin of states (s_i, Ψ_i) (module docstring); -inf where the state is infeasible.
 
-    One batch IK and one batch clearance query (`CollisionModel.clearance_q`).
+    One batch IK and one batch clearance query (`state_margins`).
 
     Args:
         fmap: the map (its robot's limits are the hard ones: URDF limits less joint_margin).
@@ -132,7 +132,9 @@ def state_margins(
 ) -> FloatArray:
     """Margin of joint vectors q (N, 7) (NaN rows: unreachable); -inf where infeasible.
 
-    The clearance is asked only for the rows within the joint limits (one batch query).
+    The clearance is asked only for the rows within the joint limits (one batch query,
+    `CollisionModel.obstacle_clearance_q`: the self pairs only decide whether the state is
+    free, their distances are not needed).
 
     Args:
         robot: the arm whose limits are the hard ones (URDF limits less joint_margin).
@@ -185,12 +187,9 @@ def _margins(
 
         none = Witness(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
         return out, idx, none if witness else None
-    wit = None
-    if witness:
-        cl = collision.obstacle_clearance_q(q[idx])  # self pairs yes/no only
-        wit = cl.witness
-    else:
-        cl = collision.clearance_q(q[idx])
+    # the exact obstacle clearance and the free flag; the self pairs decided yes/no only
+    cl = collision.obstacle_clearance_q(q[idx])
+    wit = cl.witness if witness else None
     excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
     val = np.minimum(out[idx], excess / objective.clearance_scale)
     out[idx] = np.where(np.asarray(cl.free, dtype=bool), val, -np.inf)

@@ -19,7 +19,8 @@ __all__ = ["CountingCollision", "as_counting", "configs_checked", "counted_check
 class CountingCollision:
     """Proxy of a `planner.sets.collision.CollisionModel` that counts the work done through it.
 
-    Counts configurations collision-checked (rows passed to `clearance_q` and `free_q`; for
+    Counts configurations collision-checked (rows passed to `clearance_q`,
+    `obstacle_clearance_q` and `free_q`; for
     `all_free_q` and `first_collision_q`, which stop at the first collision, the rows up to and
     including it), collision-free set
     scans (`collision_free` / `collision_free_intervals` calls) and coal distance queries (read
@@ -55,6 +56,13 @@ class CountingCollision:
         """`CollisionModel.clearance_q`, counting its rows and coal queries."""
         res = self.wrapped.clearance_q(q)
         self.configs_checked += len(res.distance)
+        self.coal_queries += int(res.n_queries)
+        return res
+
+    def obstacle_clearance_q(self, q: ArrayLike) -> Any:
+        """`CollisionModel.obstacle_clearance_q`, counting its rows and coal queries."""
+        res = self.wrapped.obstacle_clearance_q(q)
+        self.configs_checked += len(res.obstacle_distance)
         self.coal_queries += int(res.n_queries)
         return res
 

@@ -40,6 +40,10 @@ def test_counts_rows_and_queries_of_clearance() -> None:
     assert proxy.configs_checked == 16 + 3  # checked up to the collision, not beyond
     n = proxy.configs_checked
     assert proxy.all_free_q(qc[:2]) and proxy.configs_checked == n + 2
+    n, nq = proxy.configs_checked, proxy.coal_queries
+    oc = proxy.obstacle_clearance_q(q)  # the lazy programmes' clearance (self pairs yes/no)
+    np.testing.assert_array_equal(oc.obstacle_distance, direct.obstacle_distance)
+    assert proxy.configs_checked == n + 5 and proxy.coal_queries == nq + oc.n_queries > nq
     # delegation: everything else is the model's
     assert proxy.margin == cm.margin and proxy.robot is cm.robot and proxy.pairs is cm.pairs
     assert as_counting(proxy) is proxy and CountingCollision(proxy).wrapped is cm
