@@ -10,7 +10,8 @@ a dynamic programme solved exactly in O(K N w); the optimum is max_i V_K(i) and 
 read back from the argmax of each window (the compiled kernel of planner.planning.lazy_dp).
 Margins are those of `objective.state_margins` at the grid states (inside the connectivity
 corridor for `bottleneck_dp`), evaluated lazily: the joint term bounds the margin from above,
-and the clearance is asked only at the states the programme needs to certify its optimum.
+lowered around every evaluated state by its witness points (planner.planning.witness), and the
+clearance is asked only at the states the programme needs to certify its optimum.
 """
 
 from __future__ import annotations
