@@ -64,8 +64,14 @@ def sorted_bounds(
         for c in range(n_cols):
             if lb[c] <= 0.0:
                 lb[c] = -np.inf
-        idx = np.argsort(lb, kind="mergesort")
+        # stable insertion sort (a few dozen pairs: cheaper to compile than np.argsort)
         for c in range(n_cols):
-            order[m, c] = idx[c]
-            out[m, c] = lb[idx[c]]
+            v = lb[c]
+            j = c
+            while j > 0 and out[m, j - 1] > v:
+                out[m, j] = out[m, j - 1]
+                order[m, j] = order[m, j - 1]
+                j -= 1
+            out[m, j] = v
+            order[m, j] = c
     return order, out

@@ -27,7 +27,7 @@ FK_TOL = 1e-9
 
 
 class Chain(NamedTuple):
-    """A 7-R serial chain (world frames of joints 0..7: `chain_kernels.chain_frames`).
+    """A 7-R serial chain (world frames of joints 0..7: `chain_kernels.chain_placements`).
 
     Attributes:
         base: (4, 4) the root (joint 0) in the world frame.
@@ -41,9 +41,8 @@ class Chain(NamedTuple):
 
     def frames(self, q: FloatArray) -> FloatArray:
         """World frames (M, 8, 3, 4) of joints 0..7 at joint angles q (M, 7) [rad]."""
-        from planner.sets.collision.chain_kernels import chain_frames
-
-        return chain_frames(self.base, self.placements, self.axes, _rows(q))  # type: ignore[no-any-return]
+        none = np.zeros(0, dtype=np.int64)
+        return self.placements_of(q, none, np.zeros((0, 4, 4)))[0]
 
     def placements_of(
         self, q: FloatArray, joint: NDArray[np.int64], local: FloatArray

@@ -58,17 +58,6 @@ def frames_into(
 
 
 @njit(cache=True)
-def chain_frames(
-    base: FloatArray, placements: FloatArray, axes: FloatArray, q: FloatArray
-) -> FloatArray:  # pragma: no cover - compiled
-    """World frames (M, 8, 3, 4) of joints 0..7 at joint angles q (M, 7) [rad]."""
-    out = np.empty((q.shape[0], 8, 3, 4))
-    for m in range(q.shape[0]):
-        frames_into(base, placements, axes, q[m], out[m])
-    return out
-
-
-@njit(cache=True)
 def chain_placements(
     base: FloatArray,
     placements: FloatArray,
