@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +22,9 @@ from planner.planning.feasibility import FeasibilityMap
 from planner.planning.search_types import OBJECTIVE_TYPES
 from planner.robot.model import Robot
 
+if TYPE_CHECKING:
+    from planner.sets.collision.checker import Witness
+
 __all__ = [
     "CorridorOracle",
     "OBJECTIVE_TYPES",
@@ -30,6 +33,7 @@ __all__ = [
     "margin_at_least",
     "margin_values",
     "state_margins",
+    "state_margins_witness",
     "with_joint_margin",
 ]
 
@@ -92,7 +96,7 @@ def margin_values(
 ) -> FloatArray:
     """Margin of states (s_i, Ψ_i) (module docstring); -inf where the state is infeasible.
 
-    One batch IK and one batch clearance query (`CollisionModel.clearance_q`).
+    One batch IK and one batch clearance query (`state_margins`).
 
     Args:
         fmap: the map (its robot's limits are the hard ones: URDF limits less joint_margin).
@@ -115,13 +119,12 @@ def joint_margins(
     the robot's (hard) limit; -inf where a joint is outside its limit or the row is NaN
     (unreachable). `state_margins` is the minimum of this and the clearance term.
     """
-    out = np.full(q.shape[0], -np.inf)
-    ok = np.all(np.isfinite(q), axis=1)
-    if not ok.any():
-        return out
-    qq = q[ok]
-    d_joint = np.minimum(qq - robot.lower, robot.upper - qq).min(axis=1)
-    out[ok] = np.where(d_joint >= 0.0, (d_joint + joint_margin) / objective.joint_scale, -np.inf)
+    from planner.planning.objective_kernels import joint_term
+
+    qa = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, 7)
+    lo = np.ascontiguousarray(robot.lower, dtype=np.float64)
+    hi = np.ascontiguousarray(robot.upper, dtype=np.float64)
+    out: FloatArray = joint_term(qa, lo, hi, float(joint_margin), float(objective.joint_scale))
     return out
 
 
@@ -135,7 +138,9 @@ def state_margins(
 ) -> FloatArray:
     """Margin of joint vectors q (N, 7) (NaN rows: unreachable); -inf where infeasible.
 
-    The clearance is asked only for the rows within the joint limits (one batch query).
+    The clearance is asked only for the rows within the joint limits (one batch query,
+    `CollisionModel.obstacle_clearance_q`: the self pairs only decide whether the state is
+    free, their distances are not needed).
 
     Args:
         robot: the arm whose limits are the hard ones (URDF limits less joint_margin).
@@ -144,17 +149,57 @@ def state_margins(
         objective: the scales.
         joint_margin: as in `margin_values`.
     """
+    return _margins(robot, collision, q, objective, joint_margin, witness=False)[0]
+
+
+def state_margins_witness(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    *,
+    joint_margin: float = 0.0,
+) -> tuple[FloatArray, NDArray[np.int64], Witness]:
+    """`state_margins` and the witness points of the clearances it asked.
+
+    Returns:
+        (margins (N,), the rows whose clearance was asked (M,), their
+        `planner.sets.collision.checker.Witness` (M rows)).
+
+    Raises:
+        InputError: collision is None (no clearance, no witness).
+    """
+    if collision is None:
+        raise InputError("state_margins_witness: no collision model")
+    out, idx, wit = _margins(robot, collision, q, objective, joint_margin, witness=True)
+    return out, idx, wit
+
+
+def _margins(
+    robot: Robot,
+    collision: Any,
+    q: FloatArray,
+    objective: Objective,
+    joint_margin: float,
+    *,
+    witness: bool,
+) -> tuple[FloatArray, NDArray[np.int64], Any]:
     out = joint_margins(robot, q, objective, joint_margin=joint_margin)
     if collision is None:
-        return out
+        return out, np.zeros(0, dtype=np.int64), None
     idx = np.flatnonzero(np.isfinite(out))
     if idx.size == 0:
-        return out
-    cl = collision.clearance_q(q[idx])
+        from planner.sets.collision.checker import Witness
+
+        none = Witness(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+        return out, idx, none if witness else None
+    # the exact obstacle clearance and the free flag; the self pairs decided yes/no only
+    cl = collision.obstacle_clearance_q(q[idx])
+    wit = cl.witness if witness else None
     excess = np.asarray(cl.obstacle_distance, dtype=float) - collision.margin
     val = np.minimum(out[idx], excess / objective.clearance_scale)
     out[idx] = np.where(np.asarray(cl.free, dtype=bool), val, -np.inf)
-    return out
+    return out, idx, wit
 
 
 def margin_at_least(
