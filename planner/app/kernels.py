@@ -29,7 +29,8 @@ def compile_all() -> dict[str, float]:
 
     Groups: ``ik_limits`` (`planner.robot.self_motion.compile_kernels`: the IK and the
     joint-limit sets), ``programme`` (`planner.planning.lazy_dp.dp_solve`: the bottleneck
-    programme's forward pass and read-back), ``corridor`` (`CorridorArrays.contains`).
+    programme's forward pass and read-back), ``corridor`` (`CorridorArrays.contains`),
+    ``margin`` (the margin objective's joint term, bounds, placements and witness bounds).
     """
     from planner.robot.self_motion import compile_kernels
 
@@ -47,9 +48,41 @@ def compile_all() -> dict[str, float]:
     corridor = CorridorArrays.build(np.array([0.0, 1.0]), [full, full], 1.0)
     corridor.contains(np.array([0.5]), np.array([0.0]), 1e-9)
     out["corridor"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _compile_margin_kernels()
+    out["margin"] = time.perf_counter() - t0
     for name, seconds in out.items():
         log.info("kernels %s: %.2f s", name, seconds)
     return out
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    """a, read-only (as the robot's limits and a chain's arrays are)."""
+    a.setflags(write=False)
+    return a
+
+
+def _compile_margin_kernels() -> None:
+    """The margin objective's kernels (joint term, sorted bounds, chain placements, witness
+    tightening) on tiny inputs of the product's types (numpy and numba only: no coal)."""
+    from planner.planning.objective_kernels import joint_term
+    from planner.planning.witness_kernels import tighten
+    from planner.sets.collision.bound_kernels import sorted_bounds
+    from planner.sets.collision.chain_kernels import chain_placements
+
+    i1 = np.zeros(1, dtype=np.int64)
+    joint_term(np.zeros((2, 7)), _ro(np.full(7, -1.0)), _ro(np.ones(7)), 0.0, 0.1)
+    sorted_bounds(np.zeros((2, 3, 3)), i1, i1, np.zeros((1, 3)), np.ones((1, 3)), np.ones(1),
+                  i1 + 1, i1, i1 + 1, np.ones(1), 2)  # fmt: skip
+    base = _ro(np.hstack([np.eye(3), np.zeros((3, 1))]))
+    placements = _ro(np.repeat(np.eye(4)[None, :3], 7, axis=0))
+    axes = _ro(np.tile([0.0, 0.0, 1.0], (7, 1)))
+    chain_placements(base, placements, axes, np.zeros((2, 7)), i1, np.eye(4)[None].copy())
+    k_n, n = 3, 4
+    tighten(np.zeros((k_n * n, 7)), np.zeros((k_n, n)), np.zeros((k_n, n), dtype=bool),
+            i1, i1, i1, np.zeros((1, 3)), np.ones((1, 3)), 1, 1, 0.0, 0.02, 1e-6,
+            np.zeros((k_n * n, 8, 3, 4)), np.zeros(k_n * n, dtype=bool),
+            base, placements, axes)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -58,7 +58,11 @@ class Chain(NamedTuple):
 
 
 def _rows(q: FloatArray) -> FloatArray:
-    return np.ascontiguousarray(np.asarray(q, dtype=np.float64).reshape(-1, 7))
+    """q as a C-contiguous, writable (M, 7) float array: one compiled specialisation."""
+    out = np.asarray(q, dtype=np.float64).reshape(-1, 7)
+    if not (out.flags.c_contiguous and out.flags.writeable):
+        out = np.array(out, dtype=np.float64, order="C")
+    return out
 
 
 def chain_of(robot: Any) -> Chain | None:
