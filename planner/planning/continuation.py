@@ -55,7 +55,7 @@ SPLIT = 2
 BUFFER = 0.0002
 #: Candidate arm angles per psi_resolution (moves up to psi_resolution need no inner states).
 SUB = 4
-#: Candidates whose motions are checked together in one batch (moves of more than one Ψ step).
+#: Candidates whose motions are checked together in one batch (moves beyond psi_resolution).
 CHUNK = 6
 #: Half-width (in steps of s) of the moving average tried on the finished polyline.
 SMOOTH_HALF = 8
