@@ -95,9 +95,16 @@ def install_wheel(tmp: Path, repo: Path = _REPO) -> tuple[str, dict[str, float]]
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
                    check=True)  # fmt: skip
     python = str(venv / "bin" / "python")
-    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", str(wheel)], env=clean,
-                   check=True, capture_output=True)  # fmt: skip
+    # --ignore-installed: a planner of the same version in the outer environment (visible
+    # through --system-site-packages) would otherwise count as installed and be used instead
+    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", "--ignore-installed",
+                    str(wheel)], env=clean, check=True, capture_output=True)  # fmt: skip
     times["install it"] = time.perf_counter() - t0
+    probe = [python, "-c", "import planner; print(planner.__file__)"]
+    got = subprocess.run(probe, env=clean, cwd=tmp, check=True, capture_output=True, text=True)
+    where = got.stdout.strip()
+    if not where.startswith(str(venv)):
+        raise RuntimeError(f"the scratch venv imports planner from {where}, not the wheel")
     return python, times
 
 

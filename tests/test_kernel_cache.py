@@ -72,8 +72,10 @@ def test_wheel_ships_a_cache_that_is_used_only_where_valid(tmp_path: Path) -> No
 
     venv = tmp_path / "venv"
     assert _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)]).returncode == 0
+    # --ignore-installed: the outer environment's planner (an install of the same version,
+    # visible through --system-site-packages) would otherwise satisfy the requirement
     inst = _run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--no-deps",
-                 str(wheel)], env=_env())  # fmt: skip
+                 "--ignore-installed", str(wheel)], env=_env())  # fmt: skip
     assert inst.returncode == 0, inst.stderr
     work = tmp_path / "elsewhere"  # not the checkout: its planner would be imported
     work.mkdir()
