@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 from bench.machine import machine_info, print_machine
 
-from planner.app.pipeline import plan_scene, robot_for_scene
-from planner.app.scene import Scene, load_scene, packaged_scene_path, packaged_scenes
+from planner.app.pipeline import plan_scene, robot_for_scene, with_objective_type
+from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
 from planner.errors import PlannerError, SceneError
+from planner.planning.search_types import OBJECTIVE_TYPES
 from planner.sets.collision import CollisionModel
 
 DRAKE = Path(__file__).resolve().parents[1] / "tests" / "data" / "drake_iiwa14.urdf"
@@ -71,21 +72,10 @@ def _counting() -> None:
     CollisionModel._bench_counting = True  # type: ignore[attr-defined]
 
 
-def with_objective(scene: Scene, objective: str | None) -> Scene:
-    """The scene with its planner.objective type replaced (its scales kept), if given."""
-    if objective is None:
-        return scene
-    import dataclasses
-
-    pl = scene.planner
-    kind = (objective, *pl.objective[1:])
-    return dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
-
-
 def bench_scene(name: str, seeds: int, objective: str | None = None) -> dict[str, object]:
     """Plan one scene with seeds 0..seeds-1 and collect stage times and query counts."""
     _counting()
-    scene = with_objective(load_scene(packaged_scene_path(name)), objective)
+    scene = with_objective_type(load_scene(packaged_scene_path(name)), objective)
     robot = robot_for_scene(scene)
     collision = CollisionModel.from_scene(scene, robot)
     rows = []
@@ -281,7 +271,7 @@ def main() -> None:
         "the ready pose), and scenes whose task starts there (pick_place)",
     )
     ap.add_argument("--blocked", action="store_true", help="refusal and map-time benchmark")
-    ap.add_argument("--objective", choices=("margin", "length", "feasible"),
+    ap.add_argument("--objective", choices=OBJECTIVE_TYPES,
                     help="replace every scene's planner.objective type")  # fmt: skip
     args = ap.parse_args()
     if args.blocked:

@@ -234,19 +234,14 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     # leaves none of them (and an unwritable --out is refused before any planning).
     seed = _seed(args.seed)
     out_dir = prepare_out_dir(Path(args.out)) if args.out else None
-    from planner.app.pipeline import plan_scene
+    from planner.app.pipeline import plan_scene, with_objective_type
     from planner.app.scene import load_scene, packaged_scene_path
 
     path = Path(args.scene) if args.scene else packaged_scene_path("default")
     if args.scene and not path.is_file():
         raise UsageError(f"scene: file not found: {path}")
     scene = load_scene(path)
-    if getattr(args, "objective", None) is not None:
-        import dataclasses
-
-        pl = scene.planner
-        kind = (args.objective, *pl.objective[1:])
-        scene = dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
+    scene = with_objective_type(scene, getattr(args, "objective", None))
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
     try:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +38,7 @@ __all__ = [
     "robot_for_scene",
     "task_settings",
     "verify_trajectory",
+    "with_objective_type",
     "write_outputs",
 ]
 
@@ -213,6 +215,21 @@ class PlanResult:
         for kind, path in self.files.items():
             lines.append(f"  {kind}: {path}")
         return "\n".join(lines)
+
+
+def with_objective_type(scene: Scene, kind: str | None) -> Scene:
+    """The scene with its planner.objective type replaced by ``kind`` (its scales kept); the
+    scene itself when kind is None.
+
+    Raises:
+        InputError: kind is not one of `search_types.OBJECTIVE_TYPES`.
+    """
+    if kind is None:
+        return scene
+    pl = scene.planner
+    objective = (kind, *pl.objective[1:])
+    Objective(*objective)  # validates the type
+    return dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=objective))
 
 
 def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSettings:

@@ -202,16 +202,10 @@ def run_armangle_feasible(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
 
 def _armangle_path(ctx: TaskContext, seed: int, objective: str | None) -> Outcome:
     """`plan_scene` on the task's scene, with its objective type replaced if given."""
-    import dataclasses
-
-    from planner.app.pipeline import plan_scene
+    from planner.app.pipeline import plan_scene, with_objective_type
     from planner.errors import NoPlanError
 
-    scene = ctx.scene
-    if objective is not None:
-        pl = scene.planner
-        kind = (objective, *pl.objective[1:])
-        scene = dataclasses.replace(scene, planner=dataclasses.replace(pl, objective=kind))
+    scene = with_objective_type(ctx.scene, objective)
     n0 = ctx.collision.configs_checked  # ctx.collision is the job's CountingCollision
     t0 = time.perf_counter()
     try:

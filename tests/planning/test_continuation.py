@@ -137,9 +137,17 @@ def test_start_cells_are_the_middles_of_the_longest_best_runs_on_the_circle() ->
 
 
 def test_objective_types_and_scene_field() -> None:
+    from planner.app.pipeline import with_objective_type
+
     assert Objective(type="feasible").type == "feasible"
     with pytest.raises(InputError, match="margin, length, feasible"):
         Objective(type="fast")
+    scene = load_scene(packaged_scene_path("tabletop"))
+    got = with_objective_type(scene, "feasible")
+    assert got.planner.objective == ("feasible", *scene.planner.objective[1:])
+    assert with_objective_type(scene, None) is scene
+    with pytest.raises(InputError, match="margin, length, feasible"):
+        with_objective_type(scene, "fast")
 
 
 def test_scene_with_the_feasible_objective_plans_from_the_command_line(tmp_path: Path) -> None:
