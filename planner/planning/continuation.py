@@ -20,6 +20,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,7 @@ from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Continuation", "continue_path"]
+__all__ = ["Continuation", "Stop", "continue_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -61,6 +62,21 @@ CHUNK = 6
 SMOOTH_HALF = 8
 
 
+class Stop(str, Enum):
+    """Why the stepping stopped short of s = 1 (the value is the message)."""
+
+    NO_START = "no feasible start arm angle at s = 0"
+    START = "the start state is infeasible"
+    UNREACHABLE = "the pose is out of reach"
+    LIMITS = "every arm angle within reach violates a joint limit"
+    COLLISION = "every arm angle within reach collides"
+
+    @property
+    def collision_bound(self) -> bool:
+        """Whether a clearance requirement can have caused it (a smaller buffer may pass)."""
+        return self in (Stop.NO_START, Stop.START, Stop.COLLISION)
+
+
 @dataclass(frozen=True, eq=False)
 class Continuation:
     """What `continue_path` found for one configuration.
@@ -69,14 +85,14 @@ class Continuation:
         gc: the configuration.
         psi_path: Ψ(s) that passed the exact check, or None.
         furthest_s: the largest s reached by any start (1.0 when psi_path is set).
-        reason: why it stopped short (empty when psi_path is set).
+        reason: why it stopped short (None when psi_path is set).
         states: (s, Ψ) states checked (stepping and the motion check).
     """
 
     gc: GC
     psi_path: PsiPath | None
     furthest_s: float
-    reason: str
+    reason: Stop | None
     states: int
 
 
@@ -178,15 +194,15 @@ class _Follower:
             free[idx] = self._free(q[idx])
         return [float(grid[i]) for i in _start_cells(score, free, STARTS)]
 
-    def run(self, psi0: float) -> tuple[FloatArray, int, str]:
-        """Ψ per step from psi0 (unwrapped), the steps made and why it stopped ('' at s = 1)."""
+    def run(self, psi0: float) -> tuple[FloatArray, int, Stop | None]:
+        """Ψ per step from psi0 (unwrapped), the steps made and why it stopped (None at s = 1)."""
         k_n = self.s.size
         psi = np.empty(k_n)
         psi[0] = psi0
         q0 = self._joints(0, np.array([psi0]))
         score0 = float(self._score(q0)[0])
         if not (math.isfinite(score0) and self._free(q0)[0]):
-            return psi[:1], 0, "the start state is infeasible"
+            return psi[:1], 0, Stop.START
         q_prev, prev_tier = q0[0], float(math.floor(score0 / SCORE_TIER + 1e-9))
         q_pred = q_prev
         for k in range(1, k_n):
@@ -197,13 +213,13 @@ class _Follower:
                 if got is None:
                     got = self._step(k, psi[k - 1], q_pred, prev_tier, self.offs)
             except UnreachableError:
-                return psi[:k], k - 1, "the pose is out of reach"
-            if got is None or isinstance(got, str):  # (None only for the cheap moves)
-                return psi[:k], k - 1, got or "every arm angle within reach collides"
+                return psi[:k], k - 1, Stop.UNREACHABLE
+            if got is None or isinstance(got, Stop):  # (None only for the cheap moves)
+                return psi[:k], k - 1, got or Stop.COLLISION
             psi[k], q_k, tier_k = got
             q_pred = 2.0 * q_k - q_prev
             q_prev, prev_tier = q_k, tier_k
-        return psi, k_n - 1, ""
+        return psi, k_n - 1, None
 
     def _step(
         self,
@@ -212,10 +228,10 @@ class _Follower:
         q_pred: FloatArray,
         prev_tier: float,
         offs: NDArray[np.int64],
-    ) -> tuple[float, FloatArray, float] | str | None:
+    ) -> tuple[float, FloatArray, float] | Stop | None:
         """The next state (Ψ, q, tier) among the moves offs (in steps of h) from Ψ = p0 at
-        row k - 1; None if, for the cheap moves, each one loses tier or collides; a reason
-        string if the whole window fails.
+        row k - 1; None if, for the cheap moves, each one loses tier or collides; the `Stop`
+        if the whole window fails.
 
         The joints keep their rates as well as they can (the largest deviation from the
         previous step's joint motion q_pred, in units of each joint's velocity limit: the least
@@ -229,7 +245,7 @@ class _Follower:
         score = self._score(q)
         ok = np.isfinite(score)
         if not ok.any():
-            return "every arm angle within reach violates a joint limit" if whole else None
+            return Stop.LIMITS if whole else None
         tier = np.where(ok, np.floor(score / SCORE_TIER + 1e-9), -np.inf)
         best = float(tier[ok].max())
         if not whole and best < prev_tier:
@@ -242,7 +258,7 @@ class _Follower:
         order = order[np.lexsort((step, tier[order] < target))]
         got = self._first_free(k, p0, cand, q, order, offs)
         if got is None:
-            return "every arm angle within reach collides" if whole else None
+            return Stop.COLLISION if whole else None
         return float(cand[got]), q[got], float(tier[got])
 
     def _first_free(
@@ -326,13 +342,13 @@ def continue_path(
             for passages narrower than that (the caller checks the dense joint path then).
     """
     f = _Follower(robot, collision, path, gc, settings, objective, joint_margin, buffer)
-    furthest, why = 0.0, "no feasible start arm angle at s = 0"
+    furthest, why = 0.0, Stop.NO_START
     for psi0 in f.starts(start_psi):
         psi, k, reason = f.run(psi0)
-        if not reason:
+        if reason is None:
             got = f.finish(psi, start_psi is not None, settings.simplify)
-            return Continuation(gc, got, 1.0, "", f.checker.count + f.n_free)
+            return Continuation(gc, got, 1.0, None, f.checker.count + f.n_free)
         if f.s[k] >= furthest:
             furthest, why = float(f.s[k]), reason
-    log.info("continuation of gc %s stops at s = %.3f: %s", tuple(gc), furthest, why)
+    log.info("continuation of gc %s stops at s = %.3f: %s", tuple(gc), furthest, why.value)
     return Continuation(gc, None, furthest, why, f.checker.count + f.n_free)

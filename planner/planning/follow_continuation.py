@@ -52,7 +52,7 @@ def by_continuation(
     t0 = time.perf_counter()
     screen_time = 0.0
     tried: dict[GC, str] = {}
-    passed: list[GC] = []
+    retry: list[GC] = []  # stopped where the buffer may be the cause: tried again without it
 
     def screened(g: GC) -> bool:
         nonlocal screen_time
@@ -62,7 +62,6 @@ def by_continuation(
         if np.isfinite(first):
             tried[g] = f"not tried: {why} at s = {first:.3f} (limits screen)"
             return False
-        passed.append(g)
         return True
 
     def attempts() -> Iterator[tuple[GC, float]]:
@@ -70,7 +69,7 @@ def by_continuation(
         for g in gcs:
             if screened(g):
                 yield g, BUFFER
-        for g in list(passed):
+        for g in list(retry):
             yield g, 0.0
 
     for g, buffer in attempts():
@@ -79,7 +78,10 @@ def by_continuation(
                           buffer=buffer)  # fmt: skip
         note = "" if buffer > 0.0 else " (without the clearance buffer)"
         if c.psi_path is None:
-            tried[g] = f"continuation stopped at s = {c.furthest_s:.3f}: {c.reason}{note}"
+            why = c.reason.value if c.reason is not None else ""
+            tried[g] = f"continuation stopped at s = {c.furthest_s:.3f}: {why}{note}"
+            if buffer > 0.0 and c.reason is not None and c.reason.collision_bound:
+                retry.append(g)
             continue
         try:
             s_dense, q_dense = joint_path(robot, path, g, c.psi_path)
@@ -90,6 +92,8 @@ def by_continuation(
                              rows=buffer > 0.0)  # fmt: skip
         if knots is None:  # between the checked states (the stepping keeps a buffer)
             tried[g] = f"continuation: the joint path collides{note}"
+            if buffer > 0.0:
+                retry.append(g)
             continue
         s_dense, q_dense = knots
         tried[g] = "planned (continuation, no feasibility map needed)"

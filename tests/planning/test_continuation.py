@@ -84,7 +84,7 @@ def test_a_dead_end_falls_back_to_the_maps(monkeypatch: pytest.MonkeyPatch) -> N
     wide = 1e-3
     with_buffer = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE, buffer=wide)
     assert with_buffer.psi_path is None and with_buffer.furthest_s > 0.9
-    assert "collides" in with_buffer.reason
+    assert with_buffer.reason is continuation.Stop.COLLISION and with_buffer.reason.collision_bound
     assert continue_path(robot, col, path, gc, SETTINGS, FEASIBLE).psi_path is not None
     orig = continuation.continue_path
 
@@ -297,3 +297,29 @@ def test_smoothing_keeps_a_given_start_and_the_bound() -> None:
     assert free.psi[0] != psi[0]  # without a given start the average moves it
     raw = f.finish(psi, True, False)
     assert np.array_equal(raw.psi, psi)
+
+
+def test_only_stops_a_buffer_can_cause_are_tried_again_without_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from planner.planning import follow_continuation
+    from planner.planning.continuation import Continuation, Stop
+
+    assert not Stop.LIMITS.collision_bound and not Stop.UNREACHABLE.collision_bound
+    assert Stop.COLLISION.collision_bound and Stop.START.collision_bound
+    _, robot, col, path = _setup("default")
+    a, b = GC(1, 1, 1), GC(-1, -1, -1)
+    stops = {a: Stop.LIMITS, b: Stop.COLLISION}
+    calls: list[tuple[GC, float]] = []
+
+    def fake(robot, collision, path, gc, settings, objective, **kw):  # type: ignore[no-untyped-def]
+        calls.append((gc, kw["buffer"]))
+        return Continuation(gc, None, 0.5, stops[gc], 0)
+
+    monkeypatch.setattr(continuation, "continue_path", fake)
+    got, tried = follow_continuation.by_continuation(
+        robot, robot, col, path, SETTINGS, FEASIBLE, (a, b), None, 0.0
+    )
+    assert got is None
+    assert calls == [(a, continuation.BUFFER), (b, continuation.BUFFER), (b, 0.0)]
+    assert tried[a].endswith(Stop.LIMITS.value) and "without the clearance buffer" in tried[b]
