@@ -133,11 +133,32 @@ def yaml_error_line(exc: yaml.YAMLError) -> str:
 def _events(text: str) -> Iterator[yaml.Event]:
     """The event stream, by LibYAML when PyYAML has it (fast on any nesting), else pure Python.
 
-    A syntax error ends the stream quietly: the full parse reports it with PyYAML's message.
+    LibYAML (0.2.5 as bundled by PyYAML >= 6.0.2) refuses nesting beyond its own limit of 1000
+    levels while scanning, before any event of the inner levels: that is deeper than
+    :data:`MAX_DEPTH`, so it is reported as this module's limit. Any other LibYAML error
+    replays the stream in pure Python (iterative: no recursion, whatever the nesting), which
+    either meets the limit or the same syntax error; a syntax error ends the stream quietly,
+    and the full parse reports it with PyYAML's message.
     """
-    loader = getattr(yaml, "CSafeLoader", None) if yaml.__with_libyaml__ else None
+    if yaml.__with_libyaml__:
+        seen = 0
+        try:
+            for event in yaml.parse(text, Loader=yaml.CSafeLoader):
+                seen += 1
+                yield event
+            return
+        except yaml.MarkedYAMLError as exc:
+            if "nesting depth" in str(exc.problem):
+                msg = f"nested deeper than {MAX_DEPTH} levels"
+                raise YamlLimitError(None, None, msg, exc.problem_mark) from None
+        except yaml.YAMLError:
+            pass
+    else:
+        seen = 0
     try:
-        yield from yaml.parse(text, Loader=loader or SceneLoader)
+        for i, event in enumerate(yaml.parse(text, Loader=SceneLoader)):
+            if i >= seen:
+                yield event
     except yaml.YAMLError:
         return
 

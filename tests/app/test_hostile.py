@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from planner.app import cli
 from planner.app.atomic import TMP_PREFIX, AtomicFiles, prepare_folder
@@ -160,6 +161,37 @@ def test_alias_bomb_and_deep_nesting_use_bounded_memory() -> None:
         finally:
             tracemalloc.stop()
         assert peak < 20e6, peak
+
+
+@pytest.mark.parametrize("libyaml", [True, False], ids=["libyaml", "pure-python"])
+def test_deep_nesting_refused_by_either_parser(
+    monkeypatch: pytest.MonkeyPatch, libyaml: bool
+) -> None:
+    """Both of PyYAML's parsers refuse deep nesting with the limit's message, in bounded memory.
+
+    LibYAML (bundled by PyYAML >= 6.0.2) stops at its own 1000 levels with a scanner error; the
+    pure-Python parser has no limit. Either way the loader names MAX_DEPTH.
+    """
+    if libyaml and not yaml.__with_libyaml__:
+        pytest.fail("this PyYAML has no LibYAML: the libyaml case cannot be tested here")
+    monkeypatch.setattr(yaml, "__with_libyaml__", libyaml)
+    for text in (
+        "obstacles: " + "[" * 20000 + "]" * 20000 + "\n",
+        "task: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n",
+        "a:\n" + "".join("  " * i + "- \n" for i in range(200)),
+    ):
+        tracemalloc.start()
+        try:
+            with deadline(), pytest.raises(YamlLimitError, match=f"nested deeper than {MAX_DEPTH}"):
+                load_yaml_text(text)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        assert peak < 20e6, peak
+    # a syntax error deep inside still reads as PyYAML's syntax error, not as a limit
+    with pytest.raises(yaml.YAMLError) as info:
+        load_yaml_text("a: [[[1, 2]]\nb: {")
+    assert not isinstance(info.value, YamlLimitError)
 
 
 def test_yaml_limits_are_exact() -> None:
