@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.machine import machine_info, print_machine
+from bench.scratch_venv import overlay_venv
 
 _PHASES = r"""
 import json, sys, time
@@ -92,11 +93,9 @@ def install_wheel(tmp: Path, repo: Path = _REPO) -> tuple[str, dict[str, float]]
     (wheel,) = wheels.glob("planner-*.whl")
     t0 = time.perf_counter()
     venv = tmp / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
-                   check=True)  # fmt: skip
-    python = str(venv / "bin" / "python")
+    python = str(overlay_venv(venv))  # sees this interpreter's packages (venv, system, conda)
     # --ignore-installed: a planner of the same version in the outer environment (visible
-    # through --system-site-packages) would otherwise count as installed and be used instead
+    # through the overlay) would otherwise count as installed and be used instead
     subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", "--ignore-installed",
                     str(wheel)], env=clean, check=True, capture_output=True)  # fmt: skip
     times["install it"] = time.perf_counter() - t0

@@ -1,11 +1,12 @@
 """The wheel ships numba's kernel cache (hatch_build.py); numba uses it only where it is valid.
 
-Built with pip as `pip install .` builds it, installed into a fresh venv (the development
-environment's packages visible, the wheel without dependencies). The oracle is numba's own
-cache log (``NUMBA_DEBUG_CACHE=1``: a line per entry loaded or saved): the first plan after
-installing loads the kernels and compiles none; on a foreign CPU (``NUMBA_CPU_NAME``) or a
-changed kernel source the shipped entries are not used (everything it needs is compiled, and
-the plan is the same).
+Built with pip as `pip install .` builds it, installed without dependencies into a fresh venv
+that sees the calling environment's packages through a .pth file (whatever kind of environment
+runs the tests: a venv, a system Python, conda). The oracle is numba's own cache log
+(``NUMBA_DEBUG_CACHE=1``: a line per entry loaded or saved): the first plan after installing
+loads the kernels and compiles none; on a foreign CPU (``NUMBA_CPU_NAME``) or a changed kernel
+source the shipped entries are not used (everything it needs is compiled, and the plan is the
+same).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from bench.scratch_venv import overlay_venv
 
 REPO = Path(__file__).resolve().parents[1]
 KERNELS = (
@@ -71,9 +73,9 @@ def test_wheel_ships_a_cache_that_is_used_only_where_valid(tmp_path: Path) -> No
         assert any(n.startswith(prefix) and n.endswith(".nbc") for n in names), prefix
 
     venv = tmp_path / "venv"
-    assert _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)]).returncode == 0
+    overlay_venv(venv)  # sees this interpreter's packages: a venv, a system Python or conda
     # --ignore-installed: the outer environment's planner (an install of the same version,
-    # visible through --system-site-packages) would otherwise satisfy the requirement
+    # visible through the overlay) would otherwise satisfy the requirement
     inst = _run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--no-deps",
                  "--ignore-installed", str(wheel)], env=_env())  # fmt: skip
     assert inst.returncode == 0, inst.stderr
