@@ -4,8 +4,8 @@
 those of the venv (or conda environment) the caller runs in: inside a venv the scratch venv
 then misses every dependency. Instead the scratch venv is a plain venv with a ``.pth`` file
 that adds the calling interpreter's own site-packages folders (and their ``.pth`` files) to
-its ``sys.path``, after its own: a package installed into the scratch venv (the wheel under test) wins over the same
-package in the outer environment, and everything else comes from the outer environment.
+its ``sys.path``, after its own: a package installed into the scratch venv (the wheel under
+test) wins over the same package outside, and everything else comes from outside.
 """
 
 from __future__ import annotations
