@@ -107,6 +107,9 @@ def run_batch(
     ray_address: str | None = None,
     seed: int | None = None,
     plots: bool = True,
+    view: bool = True,
+    objective: str | None = None,
+    debug: bool = False,
     on_done: Callable[[SceneRow, int, int], None] | None = None,
     plan: Callable[[SceneJob], SceneRow] = plan_job,
 ) -> BatchResult:
@@ -121,6 +124,9 @@ def run_batch(
         ray_address: run on Ray instead (``auto``, ``ray://HOST:PORT`` or ``HOST:PORT``).
         seed: planner seed for every scene (default: each scene's own).
         plots: write the PNG plots of each plan.
+        view: write each scene's 3-D view (scene.html).
+        objective: ``planner.objective.type`` for every scene (default: each scene's own).
+        debug: keep the traceback of a scene's unexpected error in its row.
         on_done: called with (row, scenes done, scenes in all) as each scene finishes.
         plan: the module-level function that plans one job in a worker (`plan_job`).
 
@@ -137,7 +143,9 @@ def run_batch(
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     jobs = [
-        SceneJob(i, str(s), str(Path(s).resolve()), str(out / name), seed, plots)
+        SceneJob(
+            i, str(s), str(Path(s).resolve()), str(out / name), seed, plots, view, objective, debug
+        )
         for i, (s, name) in enumerate(zip(scenes, folder_names(scenes), strict=True))
     ]
     rows: dict[int, SceneRow] = {}

@@ -7,15 +7,17 @@ import hashlib
 import json
 import logging
 import pickle
+import traceback
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from planner.app.plan_folder import FolderOptions
 from planner.errors import NoPlanError, PlannerError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["SceneJob", "SceneRow", "Status", "init_worker", "models_for", "plan_job"]
+__all__ = ["SceneJob", "SceneRow", "Status", "init_worker", "models_for", "plan_job", "row_of"]
 
 
 class Status(str, enum.Enum):
@@ -38,6 +40,9 @@ class SceneJob:
         out_dir: its output folder, absolute.
         seed: planner seed override, or None for the scene's own.
         plots: write the PNG plots.
+        view: write the 3-D view (scene.html).
+        objective: ``planner.objective.type`` override, or None for the scene's own.
+        debug: keep the traceback of an unexpected error in the row (`--debug`).
     """
 
     index: int
@@ -46,6 +51,14 @@ class SceneJob:
     out_dir: str
     seed: int | None = None
     plots: bool = True
+    view: bool = True
+    objective: str | None = None
+    debug: bool = False
+
+    @property
+    def options(self) -> FolderOptions:
+        """What `planner plan` would be asked for this scene."""
+        return FolderOptions(self.plots, self.view, self.seed, self.objective)
 
 
 @dataclass(frozen=True)
@@ -58,8 +71,11 @@ class SceneRow:
         status: what became of it.
         gc: the configuration planned, or None.
         planning_time_s, duration_s, min_clearance_m: as in `plan`'s summary [s, s, m].
-        objective: the plan's objective value, when the planner reports one.
+        objective: the plan's objective value, when the objective has one (margin, length;
+            None for ``feasible`` and for tasks without a path).
         reason: why there is no plan ("" when planned).
+        traceback: the traceback of an unexpected error, with ``--debug`` ("" otherwise; not
+            written to results.csv or results.json).
     """
 
     scene: str
@@ -71,6 +87,7 @@ class SceneRow:
     min_clearance_m: float | None = None
     objective: float | None = None
     reason: str = ""
+    traceback: str = ""
 
     @property
     def success(self) -> bool:
@@ -80,6 +97,7 @@ class SceneRow:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (status as its text, gc as a list)."""
         d = asdict(self)
+        del d["traceback"]
         d["status"] = self.status.value
         d["gc"] = list(self.gc) if self.gc is not None else None
         d["success"] = self.success
@@ -126,47 +144,72 @@ def models_for(scene: Any) -> tuple[Any, Any]:
 
 
 def plan_job(job: SceneJob) -> SceneRow:
-    """Plan one scene into ``job.out_dir`` (the usual `plan` outputs); never raises for a scene.
+    """Plan one scene into ``job.out_dir`` as `planner plan --out` does; never raises for a scene.
 
-    A scene without a plan gets a summary.json with ``success: false`` and the reason.
+    The folder holds the outputs of `plan` for the same scene and options: a plan's files, or a
+    refusal's summary (``success: false``, the reason) with the failure's pictures, never a
+    trajectory. An unexpected error (a bug) becomes a FAILED row with a summary saying so.
     """
-    from planner.app.pipeline import plan_scene
+    from planner.app.outputs import prepare_out_dir
+    from planner.app.plan_folder import plan_into_folder
     from planner.app.scene import load_scene
 
     folder = Path(job.out_dir)
     try:
+        prepare_out_dir(folder)  # the previous run's outputs go first, as in `plan`
         scene = load_scene(job.path)
         robot, collision = models_for(scene)
-        result = plan_scene(
-            scene,
-            out_dir=folder,
-            plots=job.plots,
-            robot=robot,
-            collision=collision,
-            seed=job.seed,
-        )
+        result = plan_into_folder(scene, folder, job.options, robot=robot, collision=collision)
     except PlannerError as exc:
         status = Status.NO_PLAN if isinstance(exc, NoPlanError) or exc.exit_code == 3 else None
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        row = SceneRow(job.scene, folder.name, status or Status.BAD_INPUT, reason=reason)
+        row = SceneRow(job.scene, folder.name, status or Status.BAD_INPUT, reason=_first(exc))
+        if row.status is Status.BAD_INPUT:  # a refusal wrote its own summary and pictures
+            write_failure(row, folder)
+        return row
+    except Exception as exc:  # a bug: the other scenes still run
+        detail = traceback.format_exc() if job.debug else ""
+        reason = f"{type(exc).__name__}: {_first(exc)}"
+        row = SceneRow(job.scene, folder.name, Status.FAILED, reason=reason, traceback=detail)
         write_failure(row, folder)
         return row
-    s = result.summary()
+    return row_of(job, folder.name, result.summary())
+
+
+def _first(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def row_of(job: SceneJob, folder: str, s: dict[str, Any]) -> SceneRow:
+    """The results row of a planned scene, from its summary (`PlanResult.summary`)."""
     objective = s.get("objective")
+    value = objective.get("value") if isinstance(objective, dict) else None
     return SceneRow(
         scene=job.scene,
-        folder=folder.name,
+        folder=folder,
         status=Status.PLANNED,
         gc=tuple(int(v) for v in s["gc"]),  # type: ignore[arg-type]
         planning_time_s=float(s["planning_time_s"]),
         duration_s=float(s["duration_s"]),
         min_clearance_m=float(s["min_clearance_m"]),
-        objective=float(objective["value"]) if isinstance(objective, dict) else None,
+        objective=None if value is None else float(value),
     )
 
 
 def write_failure(row: SceneRow, folder: Path) -> None:
-    """summary.json of a scene without a plan: ``success: false``, the status and the reason."""
-    folder.mkdir(parents=True, exist_ok=True)
+    """summary.json of a scene without a plan: ``success: false``, the status and the reason.
+
+    The previous run's outputs in the folder go first (no old trajectory beside the new
+    summary); a folder that cannot be written is logged, the row stays as it is.
+    """
+    from planner.app.atomic import AtomicFiles
+    from planner.app.outputs import prepare_out_dir
+
     payload = {"success": False, "status": row.status.value, "reason": row.reason}
-    (folder / "summary.json").write_text(json.dumps(payload, indent=2) + "\n")
+    try:
+        prepare_out_dir(folder)
+        with AtomicFiles(folder) as files:
+            files.path("summary.json").write_text(json.dumps(payload, indent=2) + "\n")
+            files.commit()
+    except (OSError, PlannerError) as exc:
+        log.warning("%s: cannot write its summary: %s", folder, exc)

@@ -131,7 +131,11 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
     ba.add_argument("--ray", metavar="ADDRESS", help="run on Ray: auto, ray://HOST:PORT, HOST:PORT")
     ba.add_argument("--seed", type=int, help="planner seed for every scene (default: their own)")
+    ba.add_argument("--objective", choices=OBJECTIVE_CHOICES,
+                    help="what Ψ(s) optimises in every scene (default: each scene's "
+                    "planner.objective.type)")  # fmt: skip
     ba.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ba.add_argument("--no-view", action="store_true", help="skip the 3-D views (scene.html)")
     ba.add_argument("--json", action="store_true", help="results.json's content on stdout")
     ba.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return ap

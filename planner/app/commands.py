@@ -11,8 +11,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from planner.errors import NoPlanError
-
 if TYPE_CHECKING:  # numpy and the robot layer are imported by the commands that use them
     import numpy as np
 
@@ -233,32 +231,25 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     # The old run's files go first, so that a run that fails or is interrupted from here on
     # leaves none of them (and an unwritable --out is refused before any planning).
     seed = _seed(args.seed)
-    out_dir = prepare_out_dir(Path(args.out)) if args.out else None
-    from planner.app.pipeline import plan_scene, with_objective_type
+    if args.scene == "":
+        raise UsageError("scene: expected a scene file, got an empty name")
+    if args.out == "":
+        raise UsageError("--out: expected a folder, got an empty name")
+    out_dir = prepare_out_dir(Path(args.out)) if args.out is not None else None
+    from planner.app.plan_folder import FolderOptions, plan_into_folder
     from planner.app.scene import load_scene, packaged_scene_path
 
-    path = Path(args.scene) if args.scene else packaged_scene_path("default")
-    if args.scene and not path.is_file():
+    path = Path(args.scene) if args.scene is not None else packaged_scene_path("default")
+    if args.scene is not None and not path.is_file():
         raise UsageError(f"scene: file not found: {path}")
     scene = load_scene(path)
-    scene = with_objective_type(scene, getattr(args, "objective", None))
+    options = FolderOptions(
+        plots=not args.no_plots, view=not args.no_view, seed=seed, objective=args.objective
+    )
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
     try:
-        result = plan_scene(
-            scene,
-            out_dir=out_dir,
-            plots=not args.no_plots,
-            view=not args.no_view,
-            progress=bar,
-            seed=seed,
-        )
-    except NoPlanError as exc:
-        if out_dir is not None:
-            from planner.app.failed import write_failure
-
-            write_failure(exc, out_dir, plots=not args.no_plots, view=not args.no_view, scene=scene)
-        raise
+        result = plan_into_folder(scene, out_dir, options, progress=bar)
     finally:
         if bar is not None:
             bar.close()
@@ -304,6 +295,9 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
             ray_address=args.ray,
             seed=_seed(args.seed),
             plots=not args.no_plots,
+            view=not args.no_view,
+            objective=args.objective,
+            debug=args.debug,
             on_done=done,
         )
     finally:
@@ -315,6 +309,10 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
         for r in result.rows:
             what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else r.reason
             print(f"{r.folder}: {r.status.value} ({what})", file=out)
+        if args.debug:
+            for r in result.rows:
+                if r.traceback:
+                    print(f"{r.folder}: {r.traceback.rstrip()}", file=err)
         n_ok = sum(r.success for r in result.rows)
         print(f"{n_ok}/{len(result.rows)} planned -> {Path(args.out) / 'results.csv'}", file=out)
     return result.exit_code

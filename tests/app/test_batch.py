@@ -305,3 +305,112 @@ def test_only_bad_scenes_exit_2(scenes: list[Path], tmp_path: Path) -> None:
     ]
     assert rows[1]["reason"] == f"file not found: {tmp_path / 'nope.yaml'}"
     assert "0/2 planned" in stdout
+
+
+#: Keys of summary.json that measure the run, not the plan (times; where the files went).
+_RUN_KEYS = ("planning_time_s", "stage_times_s", "files")
+
+
+def _plan_summary(folder: Path) -> dict[str, object]:
+    s = json.loads((folder / "summary.json").read_text())
+    for seg in s.get("segments", []):
+        for key in _RUN_KEYS:
+            seg.pop(key, None)
+    return {k: v for k, v in s.items() if k not in _RUN_KEYS}
+
+
+def _cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """The installed command in a fresh process (as a user runs it)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    if "PYTHONPATH" in os.environ:  # a checkout under test, not the installed package
+        env["PYTHONPATH"] = os.environ["PYTHONPATH"]
+    return subprocess.run(
+        [sys.executable, "-m", "planner", *argv], cwd=cwd, capture_output=True, text=True, env=env
+    )
+
+
+@pytest.mark.slow
+def test_batch_of_every_shipped_scene_equals_plan(tmp_path: Path) -> None:
+    """Every shipped scene: batch plans it, into the files and summary `planner plan` writes.
+
+    Both run in fresh processes, one scene each: coal's distances differ in the last digits
+    (~1e-11 m) with the queries made earlier in a process (see docs/reliability.md), which can
+    tip the margin objective between two near-equal paths; a batch worker that planned another
+    scene first is such a process. The batch of all scenes together must plan every one.
+    """
+    objective = None
+    shipped = sorted((REPO / "configs" / "scenes").glob("*.yaml"))
+    assert len(shipped) >= 7
+    extra = ["--objective", objective] if objective else []
+    every = _cli("batch", *map(str, shipped), "--out", "all", "--workers", "2", "--no-view",
+                 *extra, cwd=tmp_path)  # fmt: skip
+    assert every.returncode == 0, every.stdout + every.stderr
+    assert f"{len(shipped)}/{len(shipped)} planned" in every.stdout
+    rows = {r["folder"]: r for r in _csv_rows(tmp_path / "all")}
+    for scene in shipped:
+        one, b = tmp_path / "plan" / scene.stem, tmp_path / "b" / scene.stem
+        got = _cli("plan", str(scene), "--out", str(one), *extra, cwd=tmp_path)
+        assert got.returncode == 0, got.stderr
+        got = _cli("batch", str(scene), "--out", str(b), "--workers", "1", *extra, cwd=tmp_path)
+        assert got.returncode == 0, got.stderr
+        folder = b / scene.stem
+        assert sorted(p.name for p in folder.iterdir()) == sorted(p.name for p in one.iterdir())
+        assert "scene.html" in {p.name for p in folder.iterdir()}
+        assert _plan_summary(folder) == _plan_summary(one), scene.stem
+        summary = _plan_summary(one)
+        row = _csv_rows(b)[0]
+        assert row["gc"] == " ".join(map(str, summary["gc"]))  # type: ignore[call-overload]
+        value = (summary.get("objective") or {}).get("value")  # type: ignore[attr-defined]
+        assert row["objective"] == ("" if value is None else str(value)), scene.stem
+        assert rows[scene.stem]["status"] == "planned", scene.stem
+        assert rows[scene.stem]["gc"] == row["gc"], scene.stem
+
+
+@pytest.mark.slow
+def test_batch_of_every_shipped_scene_with_the_feasible_objective(tmp_path: Path) -> None:
+    """`--objective feasible` in batch as in plan (it crashed on the value the objective lacks)."""
+    shipped = sorted((REPO / "configs" / "scenes").glob("*.yaml"))
+    code, stdout, err = _batch([*map(str, shipped), "--out", str(tmp_path), "--workers", "2",
+                                "--objective", "feasible", "--no-view"])  # fmt: skip
+    assert code == 0, stdout + err
+    for row in _csv_rows(tmp_path):
+        assert row["status"] == "planned" and row["objective"] == "", row
+        summary = json.loads((tmp_path / row["folder"] / "summary.json").read_text())
+        if summary["objective"]:  # tasks with a path
+            assert summary["objective"]["type"] == "feasible", row
+
+
+def test_failed_scene_keeps_no_old_trajectory(scenes: list[Path], tmp_path: Path) -> None:
+    """A scene that planned in an earlier batch and fails now: summary and pictures, no
+    trajectory (the old run's trajectory.csv and joints.png are gone)."""
+    out = tmp_path / "b"
+    good = tmp_path / "noplan.yaml"
+    good.write_text(SHIPPED[0].read_text())
+    assert _batch([str(good), "--out", str(out), "--no-view"])[0] == 0
+    assert (out / "noplan" / "trajectory.csv").is_file()
+    good.write_text(scenes[2].read_text())  # the blocked scene, under the same name
+    code, stdout, err = _batch([str(good), "--out", str(out)])
+    assert code == 3, stdout + err
+    names = {p.name for p in (out / "noplan").iterdir()}
+    assert "trajectory.csv" not in names and "joints.png" not in names, names
+    assert {"summary.json", "feasibility_map.png", "scene.html"} <= names, names
+    summary = json.loads((out / "noplan" / "summary.json").read_text())
+    assert summary["success"] is False and "collision with block" in summary["reason"]
+
+
+def test_debug_shows_the_traceback_of_a_bug(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--debug: an unexpected error in a scene prints its traceback (the batch still ends)."""
+    import planner.app.plan_folder as plan_folder
+
+    def broken(*args: object, **kw: object) -> object:
+        raise KeyError("value")
+
+    monkeypatch.setattr(plan_folder, "plan_into_folder", broken)
+    row = plan_job(SceneJob(0, "x", str(SHIPPED[0]), str(tmp_path / "x"), debug=True))
+    assert row.status is Status.FAILED and row.reason == "KeyError: 'value'"
+    assert "Traceback (most recent call last)" in row.traceback and "broken" in row.traceback
+    assert "traceback" not in row.to_dict()
+    quiet = plan_job(SceneJob(0, "x", str(SHIPPED[0]), str(tmp_path / "y")))
+    assert quiet.traceback == "" and quiet.status is Status.FAILED
