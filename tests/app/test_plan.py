@@ -217,3 +217,38 @@ def test_velocity_scale_halves_the_velocity_limits() -> None:
     assert peak_half <= 0.5 + 1e-6
     assert peak_full > 0.5  # at full speed some joint goes faster than half its limit, so ...
     assert half.trajectory.duration > full.trajectory.duration  # ... the half-speed bound binds
+
+
+def test_a_floor_under_the_base_changes_nothing(tmp_path: Path) -> None:
+    """A floor the base stands on (touching the base link) gives the plan without the floor:
+    the base link's constant distance to it neither caps the margin objective nor becomes the
+    reported clearance; a floor through the base is a scene error naming the pair (exit 2)."""
+    data = yaml.safe_load(packaged_scene_path("default").read_text())
+    floor = {"name": "floor", "type": "box", "size": [2.0, 2.0, 0.04],
+             "pose": {"xyz": [0.3, 0.0, -0.02]}}  # fmt: skip
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(yaml.safe_dump(data))
+    data["obstacles"].append(floor)
+    on_floor = tmp_path / "floor.yaml"
+    on_floor.write_text(yaml.safe_dump(data))
+    out = {}
+    for path in (plain, on_floor):
+        got = io.StringIO()
+        assert main(["plan", str(path), "--json", "--no-plots", "--no-view"], out=got) == 0
+        s = json.loads(got.getvalue())
+        out[path.stem] = {
+            k: v
+            for k, v in s.items()
+            if k not in ("planning_time_s", "stage_times_s", "segments", "files")
+        }
+    assert out["floor"] == out["plain"]
+    assert out["floor"]["min_clearance_m"] > 0.05  # not the base link's 0 mm to the floor
+    floor["pose"]["xyz"][2] = -0.01  # 10 mm up: through the base link
+    on_floor.write_text(yaml.safe_dump(data))
+    err = io.StringIO()
+    assert main(["plan", str(on_floor), "--no-plots", "--no-view"], out=io.StringIO(), err=err) == 2
+    assert err.getvalue().count("\n") == 1
+    assert (
+        "iiwa_link_0, whose collision shape no joint moves, lies 10.0 mm inside obstacle 'floor'"
+        in err.getvalue()
+    )

@@ -36,6 +36,7 @@ from planner.sets.collision.pin_world import PinWorld
 from planner.sets.collision.scan import DEFAULT_TOL, CollisionFreeResult
 from planner.sets.collision.scan import clearance as _clearance
 from planner.sets.collision.scan import collision_free as _collision_free
+from planner.sets.collision.static import StaticClearance, StaticCollisionError, static_pairs
 from planner.sets.collision.world import (
     PerThread,
     QueryScratch,
@@ -115,13 +116,17 @@ class CollisionModel:
     Raises:
         PlannerError: the robot's collision meshes could not be loaded.
         InputError: a negative margin, an unknown link name in ``allowed_collision_pairs``, or
-            a malformed SRDF.
+            a malformed SRDF; `StaticCollisionError`: a robot link that no joint moves lies
+            inside an obstacle.
 
     Attributes:
         robot, margin, self_margin: as given.
         geometries: `GeometryInfo` of every robot geometry.
         parts: obstacle pieces (`ObstaclePart`).
-        pairs: every checked `Pair` (obstacle pairs first, then self pairs).
+        pairs: every checked `Pair` (obstacle pairs first, then self pairs); the pairs of a
+            never-moving robot geometry and an obstacle are not among them (`static`).
+        static: the constant distances of the never-moving robot geometries to the obstacle
+            pieces, checked once (`planner.sets.collision.static`).
         skipped_link_pairs: non-adjacent link pairs not checked (override, SRDF or always
             touching).
         tables: `PairTables` derived from the pairs.
@@ -161,7 +166,11 @@ class CollisionModel:
             selfp, self.skipped_link_pairs = self_pairs(
                 robot, self.geometries, allowed_collision_pairs, n_self_samples, seed
             )
-        self.pairs: tuple[Pair, ...] = build_pairs(self.geometries, self.parts, surface, selfp)
+        self.static: tuple[StaticClearance, ...] = static_pairs(robot, self.geometries, self.parts)
+        unchecked = frozenset((c.geometry, c.part) for c in self.static)
+        self.pairs: tuple[Pair, ...] = build_pairs(
+            self.geometries, self.parts, surface, selfp, unchecked
+        )
         self.tables = self._tables()
         self.chain: Chain | None = chain_of(robot)
         fixed: list[FloatArray | None] = [None] * G + [p.placement for p in self.parts]
@@ -219,7 +228,8 @@ class CollisionModel:
         """Model of a `planner.app.scene.Scene` (robot loaded from the scene unless given).
 
         Raises:
-            SceneError: ``robot.allowed_collision_pairs`` names an unknown link.
+            SceneError: ``robot.allowed_collision_pairs`` names an unknown link, or a robot
+                link that no joint moves lies inside an obstacle.
         """
         spec = scene.robot
         if robot is None:
@@ -233,6 +243,8 @@ class CollisionModel:
             return cls(robot, scene.obstacles, **kwargs)
         except PairError as exc:
             raise SceneError(exc.message, field=f"robot.{exc.field}") from None
+        except StaticCollisionError as exc:
+            raise SceneError(str(exc), field="obstacles") from None
 
     def scratch(self) -> QueryScratch:
         """The calling thread's coal objects for querying this model (made on first use)."""

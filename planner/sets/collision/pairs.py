@@ -64,13 +64,16 @@ def build_pairs(
     parts: Sequence[ObstaclePart],
     surface: Sequence[bool],
     self_pairs: Sequence[tuple[int, int]],
+    unchecked: frozenset[tuple[int, int]] = frozenset(),
 ) -> tuple[Pair, ...]:
-    """Every robot-obstacle pair (geometry-major), then the given self pairs.
+    """Every robot-obstacle pair (geometry-major) but the unchecked ones, then the self pairs.
 
     Args:
         geometries: robot geometries (objects 0..G-1); parts: obstacle pieces (objects G..).
         surface: per object, whether it is surface-only (a BVH mesh).
         self_pairs: geometry index pairs (a, b) checked against each other.
+        unchecked: (geometry index, obstacle piece index) pairs left out (never-moving
+            geometry: `planner.sets.collision.static`).
     """
     G = len(geometries)
     pairs = [
@@ -84,6 +87,7 @@ def build_pairs(
         )
         for gi, g in enumerate(geometries)
         for pi, p in enumerate(parts)
+        if (gi, pi) not in unchecked
     ]
     for a, b in self_pairs:
         ga, gb = geometries[a], geometries[b]

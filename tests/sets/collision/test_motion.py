@@ -22,6 +22,7 @@ from planner.sets.collision.radii import (
     shape_line_radius,
     shape_point_radius,
 )
+from planner.sets.collision.static import StaticCollisionError
 from planner.sets.obstacles import Obstacle
 
 from .helpers import BruteForce
@@ -65,6 +66,16 @@ def _obstacles_near(robot: Robot, q: np.ndarray, rng: np.random.Generator) -> li
     return out
 
 
+def _model(robot: Robot, obstacles: list[Obstacle]) -> CollisionModel:
+    """The model of the obstacles, less those inside a never-moving robot shape (a scene
+    error: every configuration would collide)."""
+    while True:
+        try:
+            return CollisionModel(robot, obstacles)
+        except StaticCollisionError as exc:
+            obstacles = [o for o in obstacles if o.name != exc.obstacle]
+
+
 def _check_distance_rates(robot: Robot, n_poses: int, seed: int) -> None:
     """|Δd/ΔΨ| of every scanned pair (independent Pinocchio placements, coal distances) stays
     below the pair's bound over windows of half-width 0.02 rad."""
@@ -75,7 +86,8 @@ def _check_distance_rates(robot: Robot, n_poses: int, seed: int) -> None:
     worst, tested = 0.0, 0
     for q in _configs(robot, n_poses, seed):
         obstacles = _obstacles_near(robot, q, rng)
-        m = CollisionModel(robot, obstacles)
+        m = _model(robot, obstacles)
+        obstacles = [o for o in obstacles if o.name in {p.name for p in m.parts}]
         bf = BruteForce(robot, obstacles, 0.0)
         G = len(m.geometries)
         shapes = [g.geometry for g in robot.collision_model.geometryObjects]

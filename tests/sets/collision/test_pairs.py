@@ -70,4 +70,7 @@ def test_override_and_disable(iiwa: Robot, tmp_path: Path) -> None:
     )
     (tmp_path / "s.yaml").write_text(no_self)
     ms = CollisionModel.from_scene(load_scene(tmp_path / "s.yaml"), iiwa)
-    assert all(p.kind == "obstacle" for p in ms.pairs) and len(ms.pairs) == 10
+    assert all(p.kind == "obstacle" for p in ms.pairs)
+    # 10 geometries x 1 obstacle, less the 3 shapes that never move (base link, link 1's
+    # cylinder about joint 1, the shoulder sphere): checked once, not pairs
+    assert len(ms.static) == 3 and len(ms.pairs) == 10 - 3
