@@ -75,6 +75,8 @@ class NoPlanError(PlannerError):
         psi: an arm angle [rad] at `s` that shows the blocking pose (with `gc`), or None.
         blocker: what blocks at `s` (planner.sets.feasible.Blocker), or None.
         segment: 0-based index of the task segment that fails, or None.
+        pose: (4, 4) tool pose [m] in the world frame where planning fails, for failures
+            without a path parameter (a reach goal), else None.
     """
 
     exit_code = 3
@@ -89,8 +91,10 @@ class NoPlanError(PlannerError):
         psi: float | None = None,
         blocker: Any = None,
         segment: int | None = None,
+        pose: Any = None,
     ):
         super().__init__(message)
+        self.pose = pose
         self.s = s
         self.reason = reason
         self.gc = gc

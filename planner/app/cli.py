@@ -42,6 +42,12 @@ __all__ = [
 #: the CLI parses its arguments before numpy and the planning modules are loaded).
 OBJECTIVE_CHOICES = ("margin", "length", "feasible")
 
+SEED_HELP = (
+    "seed of the sampling-based searches (OMPL: free motions, reaches, and paths the grid "
+    "programme does not settle); a plan that needs none is the same for every seed "
+    "(default: the scene's planner.seed)"
+)
+
 
 def _one_line(text: str) -> str:
     return " ".join(text.split())
@@ -98,8 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
     ik = sub.add_parser("ik", help="analytic IK at an arm angle")
     _add_pose_args(ik)
     ik.add_argument("--psi", type=float, required=True, help="arm angle [rad] (deg with --degrees)")
-    ik.add_argument("--gc", nargs=3, type=int, metavar=("ARM", "ELBOW", "WRIST"))
-    ik.add_argument("--all", action="store_true", help="all eight configurations")
+    which = ik.add_mutually_exclusive_group(required=True)
+    which.add_argument("--gc", nargs=3, type=int, metavar=("ARM", "ELBOW", "WRIST"),
+                       help="the configuration: three values of +1 or -1")  # fmt: skip
+    which.add_argument("--all", action="store_true", help="all eight configurations")
     _add_robot_args(ik)
     ik.add_argument("--json", action="store_true", help="JSON on stdout")
 
@@ -112,15 +120,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plan", help="plan a scene's task (default: the packaged default scene)")
     pl.add_argument("scene", nargs="?", help="scene YAML (default: the packaged default.yaml)")
-    pl.add_argument("--out", help="folder for trajectory.csv, summary.json and plots")
+    pl.add_argument("--out", help="folder for trajectory.csv, summary.json, the plots and "
+                    "the 3-D view (without --out nothing is written)")  # fmt: skip
     pl.add_argument("--json", action="store_true", help="JSON summary on stdout")
-    pl.add_argument("--seed", type=int, help="planner seed (default: the scene's planner.seed)")
+    pl.add_argument("--seed", type=int, help=SEED_HELP)
     pl.add_argument("--objective", choices=OBJECTIVE_CHOICES,
                     help="what Ψ(s) optimises (default: the scene's planner.objective.type); "
                     "feasible: the first feasible path, fastest")  # fmt: skip
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")
+    pl.add_argument("--verbose", action="store_true",
+                    help="also say why each other configuration was not planned")  # fmt: skip
 
     vw = sub.add_parser("view", help="open DIR/scene.html (from `plan --out DIR`) in a browser")
     vw.add_argument("dir", help="output folder of `planner plan --out`")
@@ -130,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--out", required=True, help="folder: one subfolder per scene, results.csv")
     ba.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
     ba.add_argument("--ray", metavar="ADDRESS", help="run on Ray: auto, ray://HOST:PORT, HOST:PORT")
-    ba.add_argument("--seed", type=int, help="planner seed for every scene (default: their own)")
+    ba.add_argument("--seed", type=int, help=SEED_HELP + ", for every scene")
     ba.add_argument("--objective", choices=OBJECTIVE_CHOICES,
                     help="what Ψ(s) optimises in every scene (default: each scene's "
                     "planner.objective.type)")  # fmt: skip

@@ -257,7 +257,7 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     if args.json:
         print(json.dumps(summary), file=out)
     else:
-        print(result.report(), file=out)
+        print(result.report(verbose=args.verbose), file=out)
     return EXIT_OK
 
 

@@ -182,12 +182,12 @@ class PlanResult:
             "objective": self.objective,
         }
 
-    def report(self) -> str:
-        """A few lines for a person."""
+    def report(self, *, verbose: bool = False) -> str:
+        """A few lines for a person; ``verbose`` adds why each other configuration was not
+        planned."""
         t = self.stage_times
-        main = self.psi_path.planner_name if self.psi_path is not None else "joint space"
         lines = [
-            f"plan found with gc {tuple(self.gc)} ({main})",
+            f"plan found with gc {tuple(self.gc)} ({self.planner_name})",
             f"  planning time {self.planning_time_s:.3f} s ("
             + ", ".join(f"{k} {t.get(k, 0.0):.3f}" for k in PLANNING_STAGES if t.get(k))
             + ")",
@@ -209,7 +209,7 @@ class PlanResult:
                 lines.append(
                     f"  segment {e.index} ({e.name}, {e.kind.value}): {t0:.3f} - {t1:.3f} s"
                 )
-        for g, why in self.tried.items():
+        for g, why in self.tried.items() if verbose else ():
             if g != self.gc:
                 lines.append(f"  gc {tuple(g)}: {why}")
         for kind, path in self.files.items():

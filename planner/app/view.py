@@ -21,8 +21,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.app.failure_pose import shown_pose
 from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat, meshcat_visualizer_class
-from planner.errors import PlannerError
 
 if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult
@@ -115,23 +115,21 @@ def failure_page(scene: Scene, error: NoPlanError, *, robot: Robot | None = None
 
     first = str(error).splitlines()[0] if str(error) else type(error).__name__
     lines = [first]
-    where = [f"segment {segment}"] if segment is not None else []
-    T = None
+    where = f"segment {segment}, " if segment is not None else ""
+    T = getattr(error, "pose", None)
     if path is not None and s is not None and math.isfinite(s):
         T = path.pose(min(max(float(s), 0.0), 1.0))
-        where.append(f"s = {float(s):.4f}")
-    q = None
-    if T is not None and gc is not None and psi is not None:
-        try:
-            q = robot.ik(T, float(psi), gc)
-            where.append(f"gc {tuple(int(v) for v in gc)}, psi = {float(psi):.4f} rad")
-        except PlannerError as exc:
-            lines.append(f"no blocking pose to show: {str(exc).splitlines()[0]}")
-    if where:
-        lines.append("blocking pose at " + ", ".join(where))
+        where += f"s = {float(s):.4f}, "
+    shown = shown_pose(scene, robot, T, gc, psi, where)
+    if shown is not None:
+        lines.append(shown.label)
+        hit_links |= {n for n in shown.pair if n not in obstacle_names}
+        hit_obstacles |= {n for n in shown.pair if n in obstacle_names}
+    else:
+        lines.append("no robot pose to show (the tool pose is out of reach)")
     if blocker is not None:
         lines.append(f"blocked by {blocker}" + (f": red {', '.join(names)}" if names else ""))
-    lines.append("orange: tool path; yellow sphere: the tool pose at the failing s")
+    lines.append("orange: tool path; yellow sphere: the failing tool pose")
 
     page = PageInfo(
         title=f"{_scene_name(scene)}: no plan",
@@ -144,8 +142,8 @@ def failure_page(scene: Scene, error: NoPlanError, *, robot: Robot | None = None
     b.line("tool_path", tool)
     if T is not None:
         b.marker("failing_pose", T)
-    if q is not None:
-        b.robot(robot, "robot", q, ROBOT_RGBA, hit_links=hit_links)
+    if shown is not None:
+        b.robot(robot, "robot", shown.q, ROBOT_RGBA, hit_links=hit_links)
     return b.html()
 
 

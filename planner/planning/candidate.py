@@ -276,7 +276,7 @@ def grid_candidate(
     if found is not None:
         for h in order + [h for h in ranking.gcs if h not in progs]:
             if h == g:
-                tried[h] = "planned (grid candidate, no feasibility map needed)"
+                tried[h] = "planned (grid candidate, without searching a feasibility map)"
             elif h in dps:
                 tried[h] = (
                     f"not mapped: its grid bound {dps[h].value:.3f} does not exceed the "

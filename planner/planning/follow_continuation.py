@@ -96,7 +96,7 @@ def by_continuation(
                 retry.append(g)
             continue
         s_dense, q_dense = knots
-        tried[g] = "planned (continuation, no feasibility map needed)"
+        tried[g] = "planned (continuation, without searching a feasibility map)"
         search = time.perf_counter() - t0 - screen_time
         t_lim = time.perf_counter()
         fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background

@@ -105,11 +105,13 @@ def reach_goal(
     order = gc_order(robot, q_start, gcs)
     psi0 = None if q_start is None else float(robot.arm_angle(_joints(q_start))[0])
     blockers: list[tuple[GC, str]] = []
+    kinds: list[Any] = []  # the Blocker of each empty set
     rejected = 0
     for g in order:
         fs = feasible_set(robot, collision, Tw, g)
         if fs.is_empty:
             blockers.append((g, str(fs.blocker)))
+            kinds.append(fs.blocker)
             continue
         feasible = fs.feasible
         psi = feasible.arc_midpoint() if psi0 is None else feasible.central_point(psi0)
@@ -122,18 +124,34 @@ def reach_goal(
         log.warning("reach_goal: q at psi %.6f, gc %s from a feasible set is not valid", psi, g)
     p = Tw[:3, 3]
     where = f"tool at x={p[0]:.3f} y={p[1]:.3f} z={p[2]:.3f} m"
-    causes = "; ".join(f"gc {list(g)}: {why}" for g, why in blockers)
+    causes = _causes(blockers)
     if rejected:
         raise NoPlanError(
             f"no reach goal ({where}): {rejected} goal(s) from non-empty feasible sets failed "
-            f"the collision check ({causes})",
+            f"the collision check: {causes}",
             reason="collision check",
+            pose=Tw,
         )
-    kinds = {why for _, why in blockers}
+    causes_once = {why for _, why in blockers}
     raise NoPlanError(
-        f"no reach goal ({where}): the feasible arm-angle set is empty for all {len(order)} "
-        f"configurations tried ({causes})",
-        reason=kinds.pop() if len(kinds) == 1 else "empty feasible set",
+        f"no reach goal ({where}): no feasible arm angle in any of the {len(order)} "
+        f"configurations tried: {causes}",
+        reason=causes_once.pop() if len(causes_once) == 1 else "empty feasible set",
+        blocker=kinds[0] if len(set(map(str, kinds))) == 1 else None,
+        pose=Tw,
+    )
+
+
+def _causes(blockers: list[tuple[GC, str]]) -> str:
+    """The causes, each once: ``cause`` when one blocks every configuration, else
+    ``cause for gc (1, 1, 1), (1, -1, 1); cause for gc ...``."""
+    by: dict[str, list[GC]] = {}
+    for g, why in blockers:
+        by.setdefault(why, []).append(g)
+    if len(by) == 1:
+        return next(iter(by))
+    return "; ".join(
+        f"{why} for gc {', '.join(str(tuple(g)) for g in gcs)}" for why, gcs in by.items()
     )
 
 

@@ -399,8 +399,10 @@ def _in_segment(exc: NoPlanError, k: int, seg: Segment, planner: _Planner) -> No
         s = exc.s
     elif where.startswith("the free motion to the path"):
         s = 0.0
-    at = f" at s = {s:.3f}" if math.isfinite(s) else ""
-    msg = f"segment {k} ({seg.name}) fails{at}, in {where}: {exc}"
+    # s is the path parameter on a path only (a free motion's progress is no place to name)
+    at = f" at s = {s:.3f}," if where == "the path" and math.isfinite(s) else ""
+    msg = f"segment {k} ({seg.name}) fails{at} in {where}: {exc}"
     return NoPlanError(
-        msg, s=s, reason=exc.reason, gc=exc.gc, psi=exc.psi, blocker=exc.blocker, segment=k
+        msg, s=s, reason=exc.reason, gc=exc.gc, psi=exc.psi, blocker=exc.blocker, segment=k,
+        pose=exc.pose,
     )

@@ -49,12 +49,16 @@ class Blocker:
         return self.names[1] if self.kind is BlockerKind.OBSTACLE and self.names else None
 
     def __str__(self) -> str:
-        """Short cause: ``unreachable``, ``joint limits`` (``joint limits (joint 4)``),
-        ``collision with NAME``, ``self-collision A / B`` or ``collision``."""
+        """Short cause: ``unreachable (the wrist centre lies 12.3 mm beyond ...)``, ``joint
+        limits`` (``joint limits (joint 4)``), ``collision with NAME (LINK)``, ``self-collision
+        A / B`` or ``collision``."""
+        if self.kind is BlockerKind.UNREACHABLE and self.detail:
+            why = self.detail.removeprefix("pose out of reach: ")
+            return f"unreachable ({why.split(' (')[0]})"
         if self.kind is BlockerKind.JOINT_LIMITS and self.joint is not None:
             return f"joint limits (joint {self.joint})"
         if self.kind is BlockerKind.OBSTACLE and self.names:
-            return f"collision with {self.names[1]}"
+            return f"collision with {self.names[1]} ({self.names[0]})"
         if self.kind is BlockerKind.SELF and self.names:
             return f"self-collision {self.names[0]} / {self.names[1]}"
         return self.kind.value

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import planner
-from planner.app.cli import main
+from planner.app.cli import build_parser, main
+from planner.app.scene import packaged_scene_path
 from planner.robot.model import load_robot
 
 T43 = [0.5336, -0.7707, 0.3481, -0.5840, -0.8381, -0.5372, 0.0953, 0.0320]
@@ -184,3 +185,44 @@ def test_intervals_with_scene_fills_collision_free() -> None:
     assert np.all(robot.within_limits(q)) and np.all(cm.clearance_q(q).free)
     outside = (~free).sample(50)
     assert not np.any(cm.clearance(T, (1, 1, 1), outside).free[5:-5])
+
+
+def _plan_text(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["plan", *argv, "--no-plots", "--no-view"], out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_plan_report_names_other_configurations_only_when_verbose() -> None:
+    code, text, _ = _plan_text()
+    assert code == 0 and "plan found with gc (-1, -1, -1) (grid candidate)" in text
+    assert "not mapped" not in text and "gc (1, 1, 1):" not in text
+    code, verbose, _ = _plan_text("--verbose")
+    assert code == 0 and verbose.count("not mapped") == 7  # the seven other configurations
+    assert "no feasibility map needed" not in verbose
+
+
+def test_reach_report_names_its_planner() -> None:
+    code, text, _ = _plan_text(str(packaged_scene_path("tabletop_reach")))
+    assert code == 0 and "plan found with gc (1, 1, 1) (RRTConnect)" in text, text
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["plan", ""], "scene: expected a scene file, got an empty name"),
+        (["plan", "--out", ""], "--out: expected a folder, got an empty name"),
+        (["ik", "--pose", "0.5", "0", "0.5", "0", "0", "0", "--psi", "0"],
+         "one of the arguments --gc --all is required"),
+    ],
+)  # fmt: skip
+def test_usage_refusals(argv: list[str], needle: str) -> None:
+    out, err = io.StringIO(), io.StringIO()
+    assert main(argv, out=out, err=err) == 2
+    assert err.getvalue().count("\n") == 1 and needle in err.getvalue(), err.getvalue()
+    assert out.getvalue() == ""
+
+
+def test_ik_usage_shows_gc_or_all_as_required() -> None:
+    usage = build_parser()._subparsers._group_actions[0].choices["ik"].format_usage()  # type: ignore[union-attr]
+    assert "(--gc ARM ELBOW WRIST | --all)" in " ".join(usage.split()), usage

@@ -113,7 +113,7 @@ def _run(path: Path) -> tuple[int, str]:
 
 START = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0]
 HOME = {"joints": START}
-FAR = {"xyz": [1.5, 0, 0.4]}  # 0.3 m beyond the arm's reach
+FAR = {"xyz": [1.5, 0, 0.4]}  # the wrist centre (0.126 m below the tool) 682.5 mm out of reach
 GOAL = {"goal": {"xyz": [0.5, -0.3, 0.3], "rpy": [3.141592653589793, 0, 0]}}
 
 
@@ -133,9 +133,11 @@ GOAL = {"goal": {"xyz": [0.5, -0.3, 0.3], "rpy": [3.141592653589793, 0, 0]}}
          "task.segments[0].jionts: unknown key"),
         ({"segments": [GOAL]}, 2, "task.start: required"),
         ({"start": {"q": START}, "segments": [HOME, {"name": "far", "goal": FAR}]}, 3,
-         "segment 1 (far) fails at s = 1.000, in its goal configuration: no reach goal"),
+         "segment 1 (far) fails in its goal configuration: no reach goal"),
         ({"start": {"q": START}, "goal": FAR}, 3,
-         "segment 0 (reach) fails at s = 1.000"),
+         "segment 0 (reach) fails in its goal configuration: no reach goal (tool at x=1.500 "
+         "y=0.000 z=0.400 m): no feasible arm angle in any of the 8 configurations tried: "
+         "unreachable (the wrist centre lies 682.5 mm beyond the reachable shell)"),
     ],
 )  # fmt: skip
 def test_bad_tasks_exit_with_one_line(

@@ -310,3 +310,53 @@ def test_failure_colours_follow_the_blocker(blocker, red_links) -> None:
     assert hit == red_links
     obstacles = [c for p, c in colors.items() if p.startswith("/meshcat/obstacles/")]
     assert len(obstacles) == 3 and red not in obstacles
+
+
+def _robot_parts(html: str) -> dict[str, int]:
+    return {p: c for p, c in page_colors(html).items() if p.startswith("/meshcat/robot/")}
+
+
+def test_failure_without_an_arm_angle_draws_the_nearest_miss() -> None:
+    """An empty feasible set at the failing s (no Ψ to show): the view draws the sampled arm
+    angle with the most clearance, in red where it still collides, and says so."""
+    scene = load_scene(packaged_scene_path("default"))
+    robot, _, link, obstacle = colliding_pose(scene)
+    blocker = Blocker(BlockerKind.OBSTACLE, names=(link, obstacle))
+    error = NoPlanError("no plan", s=0.25, blocker=blocker)  # no gc, no psi
+    html = failure_page(scene, error, robot=robot)
+    assert len(_robot_parts(html)) == 10 and "nearest miss at s = 0.2500, gc (" in html
+    label = re.search(r"nearest miss at s = 0.2500, gc \(([-0-9, ]+)\), psi = ([-0-9.]+) rad", html)
+    assert label is not None
+    # the oracle: no sampled arm angle of any configuration clears more than the one shown
+    cm = CollisionModel.from_scene(scene, robot)
+    T = scene.task.path.build().pose(0.25)
+    gc, psi = GC(*map(int, label.group(1).split(", "))), float(label.group(2))
+    shown = cm.clearance_q(robot.ik(T, psi, gc)[None]).distance[0]
+    for g in GC.all():
+        q = robot.ik(T, np.linspace(-np.pi, np.pi, 181), g)
+        inside = np.all((q >= robot.lower) & (q <= robot.upper), axis=1)
+        if inside.any():
+            assert cm.clearance_q(q[inside]).distance.max() <= shown + 1e-12
+
+
+def test_reach_failure_draws_the_start_or_the_nearest_miss(tmp_path) -> None:
+    import yaml
+
+    data = yaml.safe_load(packaged_scene_path("tabletop_reach").read_text())
+    data["task"]["goal"]["xyz"] = [1.6, -0.25, 0.12]  # out of reach: the robot at its start
+    far = tmp_path / "far.yaml"
+    far.write_text(yaml.safe_dump(data))
+    assert run("plan", str(far), "--out", str(tmp_path / "far"), "--quiet")[0] == 3
+    html = (tmp_path / "far" / "scene.html").read_text()
+    assert "robot at its start configuration" in html and len(_robot_parts(html)) == 10
+    data["task"]["goal"]["xyz"] = [0.55, 0.0, 0.1]  # inside the crate: the nearest miss, red
+    inside = tmp_path / "inside.yaml"
+    inside.write_text(yaml.safe_dump(data))
+    assert run("plan", str(inside), "--out", str(tmp_path / "inside"), "--quiet")[0] == 3
+    html = (tmp_path / "inside" / "scene.html").read_text()
+    assert "nearest miss at segment 0, gc (" in html
+    red = 0xF21919
+    colors = page_colors(html)
+    assert colors["/meshcat/robot/visuals/iiwa_link_7_0"] == red  # the link in the crate
+    assert colors["/meshcat/obstacles/visuals/crate"] == red
+    assert colors["/meshcat/obstacles/visuals/table"] != red

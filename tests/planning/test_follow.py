@@ -58,7 +58,7 @@ def test_drake_default_scene_is_refused_with_the_reason(tmp_path: Path) -> None:
     cl = col.clearance_q(q[None])
     assert not cl.free[0]
     assert summary["blocker"].replace("self-collision ", "").split(" / ") == list(cl.pair[0]) or (
-        summary["blocker"] == f"collision with {cl.pair[0][1]}"
+        summary["blocker"] == f"collision with {cl.pair[0][1]} ({cl.pair[0][0]})"
     )
 
 

@@ -69,13 +69,16 @@ def test_blocked_goal_names_every_configurations_blocker(
 ) -> None:
     robot, cm = shelf
     T = pose_from_xyz_rpy([0.85, -0.15, 0.52], FORWARD)  # reachable, every solution collides
-    with pytest.raises(NoPlanError, match="empty for all 8") as info:
+    with pytest.raises(NoPlanError, match="in any of the 8 configurations tried") as info:
         reach_goal(robot, cm, T)
     msg = str(info.value)
     assert "\n" not in msg
-    for g in GC.all():
-        assert f"gc {list(g)}: " in msg
-    assert info.value.reason
+    causes = {g: str(feasible_set(robot, cm, T, g).blocker) for g in GC.all()}
+    for g, why in causes.items():  # each cause once, with its configurations if they differ
+        assert msg.count(why) == 1, (why, msg)
+        if len(set(causes.values())) > 1:
+            assert f"{why} for gc " in msg and str(tuple(g)) in msg, (g, msg)
+    assert info.value.reason and info.value.pose is not None
 
 
 def test_bad_input(walled: tuple[Robot, CollisionModel]) -> None:

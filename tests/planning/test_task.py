@@ -12,6 +12,7 @@ import itertools
 import numpy as np
 import pytest
 
+import planner
 from planner.app.pipeline import PlanResult, plan_scene
 from planner.app.scene import Scene, parse_scene
 from planner.errors import InputError, NoPlanError, SceneError
@@ -220,7 +221,16 @@ def test_goal_out_of_reach_exits_3() -> None:
     with pytest.raises(NoPlanError) as info:
         plan_scene(sc, plots=False)
     assert info.value.exit_code == 3 and info.value.segment == 0
-    assert str(info.value).startswith("segment 0 (reach) fails at s = 1.000, in its goal")
+    msg = str(info.value)
+    assert msg.startswith("segment 0 (reach) fails in its goal configuration: no reach goal")
+    assert "s = " not in msg  # no path parameter on a reach
+    np.testing.assert_allclose(info.value.pose[:3, 3], [1.4, 0.0, 0.4])  # the failing pose
+    # by how much: the wrist centre, d_wt above the tool pointing down, beyond |SW| <= reach
+    robot = planner.load_robot()
+    g = robot.geometry
+    wrist = np.array([1.4, 0.0, 0.4 + g.d_wt])
+    beyond = 1000 * (np.linalg.norm(wrist - [0, 0, g.d_bs]) - (g.d_se + g.d_ew))
+    assert f"unreachable (the wrist centre lies {beyond:.1f} mm beyond" in msg, msg
 
 
 def test_segment_names_default_per_kind() -> None:

@@ -38,7 +38,15 @@ def test_unreachable_pose(iiwa: Robot) -> None:
     f = feasible_set(iiwa, CollisionModel(iiwa), T_at(2.0, 0.0, 0.5), (1, 1, 1))
     assert f.is_empty and f.limits.is_empty and f.free.is_empty
     assert f.blocker is not None and f.blocker.kind is BlockerKind.UNREACHABLE
-    assert "mm" in f.blocker.detail and str(f.blocker) == "unreachable"
+    assert "mm" in f.blocker.detail
+    # the cause says by how much: the wrist centre's distance from the shoulder minus the reach
+    g, T = iiwa.geometry, T_at(2.0, 0.0, 0.5)
+    wrist = T[:3, 3] - g.d_wt * T[:3, 2]  # the wrist centre, d_wt behind the flange along z
+    beyond = 1000 * (np.linalg.norm(wrist - [0, 0, g.d_bs]) - (g.d_se + g.d_ew))
+    assert (
+        str(f.blocker) == f"unreachable (the wrist centre lies {beyond:.1f} mm beyond the "
+        "reachable shell)"
+    )
 
 
 def test_joint_limit_blocker_names_the_joint(iiwa: Robot) -> None:
@@ -65,7 +73,9 @@ def test_obstacle_blocker_names_the_obstacle(iiwa: Robot) -> None:
     f = feasible_set(iiwa, m, T, gc)
     assert f.is_empty and not f.limits.is_empty
     assert f.blocker is not None and f.blocker.kind is BlockerKind.OBSTACLE
-    assert f.blocker.obstacle == "ball" and str(f.blocker) == "collision with ball"
+    link = f.blocker.names[0]  # type: ignore[index]
+    assert link in {f.name for f in iiwa.model.frames}, link  # the robot link that meets it
+    assert f.blocker.obstacle == "ball" and str(f.blocker) == f"collision with ball ({link})"
 
 
 def test_self_blocker_names_the_links(iiwa: Robot) -> None:
