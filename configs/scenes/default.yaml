@@ -1,6 +1,7 @@
 # Packaged default scene: the tool traces an ellipse in a vertical plane in front of the arm,
 # pointing down, between a post and a ball; a table lies below. Feasible for at least one
-# configuration along the whole path (checked in tests/test_collision.py).
+# configuration along the whole path (planned in tests/app/test_plan.py with every packaged
+# path scene).
 robot:
   urdf: iiwa14
   tip: iiwa_link_ee

@@ -1,5 +1,5 @@
 # Figure 27 of the seed paper re-created: a cuboid and a cylinder beside the arm leave only the
-# arm-angle range [1.5584, 2.1789] collision-free for the goal pose at the end of the path
+# arm-angle range [1.5585, 2.1789] collision-free for the goal pose at the end of the path
 # (the paper reports [1.5584, 2.1784]; the paper's exact obstacle data are not given, these
 # were fitted to it). Contact counts as collision (margin 0), as in the paper. The path lowers
 # the tool onto that pose; it is feasible all along for the fixed configuration (1, 1, -1).
