@@ -3,6 +3,11 @@ site_description: >-
   Analytic arm-angle IK, exact feasible arm-angle sets and path planning for 7-DOF SRS arms
   (KUKA LBR iiwa)
 docs_dir: docs
+# --strict fails on a link to a missing page or anchor too.
+validation:
+  links:
+    anchors: warn
+    unrecognized_links: warn
 # docs/hooks/ holds the build hooks, not pages.
 exclude_docs: |
   hooks/
@@ -25,6 +30,10 @@ plugins:
           paths: [.]
           options:
             docstring_style: google
+            docstring_options:
+              # Args entries naming two parameters at once ("robot, collision: ...")
+              warn_unknown_params: false
+              warn_missing_types: false
             show_source: false
             show_root_heading: true
             show_root_full_path: false
