@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "planner"
-#: Layer order of DESIGN.md ("Layout"); a module may import its own layer and those before it.
+#: Layer order of docs/how-it-works.md ("Layers"); a module imports its own layer and those before.
 LAYERS = ("errors", "core", "robot", "sets", "planning", "app")
 HEAVY = ("ompl", "coal", "matplotlib", "pinocchio", "toppra", "scipy", "trimesh", "yaml")
 

@@ -1,4 +1,4 @@
-"""The `planner` command: ik, intervals, plan, view and batch (DESIGN.md, "Command line")."""
+"""The `planner` command: ik, intervals, plan, view and batch (docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Plan outputs in a folder: trajectory.csv (DESIGN.md header), summary.json and PNG plots.
+"""Plan outputs in a folder: trajectory.csv (docs/outputs.md), summary.json and PNG plots.
 
 Files are written atomically (:mod:`planner.app.atomic`): under temporary names, renamed into
 place together at the end, ``summary.json`` last; a run that fails or is interrupted leaves
@@ -91,7 +91,7 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
 
             paths = [p for p in result.task.pieces if p.kind == "path"]
             for i, piece in enumerate(paths):
-                # the first path's map keeps the DESIGN.md name; later paths' carry the segment
+                # the first path's map keeps the documented name; later paths' carry the segment
                 name = "feasibility_map.png" if i == 0 else f"feasibility_map_{piece.segment}.png"
                 follow = piece.follow
                 grid = feasible_grid(follow.fmap, result.scene, result.robot, follow.margin_grid)

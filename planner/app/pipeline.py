@@ -162,7 +162,7 @@ class PlanResult:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """The `plan` JSON of DESIGN.md, plus stage times, what was tried and the segments."""
+        """The `plan` JSON of docs/cli.md, plus stage times, what was tried and the segments."""
         return {
             "success": True,
             "gc": list(self.gc),

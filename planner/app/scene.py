@@ -1,6 +1,6 @@
 """Scene YAML -> validated, immutable :class:`Scene` (robot placement, obstacles, task, settings).
 
-The schema is the "Scene YAML" section of DESIGN.md (this module is a little over 400 lines
+The schema is documented key by key in docs/scenes.md (this module is a little over 400 lines
 because this docstring restates the schema's rules, which users read here). Rules applied
 everywhere:
 
@@ -17,7 +17,7 @@ everywhere:
   (a capsule extends ``length / 2 + radius`` either side of its centre); ``mesh.file`` is read
   with trimesh (any format it knows: STL, OBJ, PLY, ...) and scaled by ``scale`` in its own frame.
 
-Extensions to the DESIGN.md schema (all optional, defaults in brackets):
+Keys beyond the basic schema (all optional, defaults in brackets):
 
 - ``robot.allowed_collision_pairs: [[linkA, linkB], ...]`` [null]: link pairs never checked for
   self-collision; when given (even empty) it replaces the automatic choice of skipped pairs.
@@ -113,7 +113,7 @@ FloatArray = NDArray[np.float64]
 #: bindings lack when it runs).
 KNOWN_PLANNERS: tuple[str, ...] = SUPPORTED_ALGORITHMS
 
-#: Default joint acceleration limits [rad/s^2] (DESIGN.md).
+#: Default joint acceleration limits [rad/s^2] (docs/scenes.md, ``limits.acceleration``).
 DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72, 15.72)
 
 #: Default robot model (packaged name).

@@ -1,6 +1,6 @@
 """The `task` section of a scene YAML -> planner.planning.task_spec.TaskSpec.
 
-Schema (DESIGN.md "Scene YAML"): exactly one of ``path`` (follow a Cartesian path), ``goal``
+Schema (docs/scenes.md, "task"): exactly one of ``path`` (follow a Cartesian path), ``goal``
 (a reach task: a POSE) or ``segments`` (a non-empty list, each entry exactly one of
 ``{goal: POSE}``, ``{path: {...}}``, ``{joints: [7]}``, with an optional ``name``), plus the
 optional ``gc`` (3 signs), ``start_psi`` (in [-pi, pi]) and ``start: {q: [7]}`` (the robot's

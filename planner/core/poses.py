@@ -1,6 +1,6 @@
 """Rotation and pose helpers: roll-pitch-yaw, quaternions, SO(3) projection, slerp, pose errors.
 
-Conventions (see DESIGN.md): poses are 4x4 homogeneous matrices; roll-pitch-yaw is fixed-axis
+Conventions (docs/scenes.md): poses are 4x4 homogeneous matrices; roll-pitch-yaw is fixed-axis
 (extrinsic x, then y, then z), ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``; quaternions are stored
 scalar-last ``[x, y, z, w]``. Every function accepts leading batch dimensions where noted.
 """

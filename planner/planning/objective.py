@@ -3,7 +3,7 @@
 The margin of a state (s, Ψ) is min(d_joint / joint_scale, (clearance - margin) / clearance_scale),
 d_joint the distance [rad] of the nearest joint to its URDF limit, clearance the smallest
 robot-obstacle distance [m] and margin the scene's required clearance. A path's value is the
-worst margin along it; the planner maximises it (DESIGN.md, ``planner.objective``).
+worst margin along it; the planner maximises it (docs/scenes.md, ``planner.objective``).
 """
 
 from __future__ import annotations

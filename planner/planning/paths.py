@@ -1,6 +1,6 @@
 """Tool paths by name: the path types, :class:`PathSpec` and its validation from a mapping.
 
-Scene YAML (``task.path``), see DESIGN.md; :func:`parse_path_spec` validates a mapping into a
+Scene YAML (``task.path``), see docs/scenes.md; :func:`parse_path_spec` validates a mapping into a
 :class:`PathSpec` (errors are SceneErrors naming the dotted field). The paths themselves
 (parameterisation, frames, accuracy) are described in :mod:`planner.planning.path_curves`.
 

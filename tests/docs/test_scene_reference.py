@@ -107,13 +107,16 @@ def _scenes(tmp: Path) -> Iterator[tuple[str, dict[str, Any]]]:
     }
     start = {"q": [0, 0.5, 0, -1.2, 0, 0.9, 0]}
     for kind, path in paths.items():
-        yield f"path {kind}", {
-            "robot": robot,
-            "obstacles": obstacles,
-            "task": {"path": path, "gc": [1, 1, -1], "start_psi": 0.5, "start": start},
-            "planner": planner_,
-            "limits": limits,
-        }
+        yield (
+            f"path {kind}",
+            {
+                "robot": robot,
+                "obstacles": obstacles,
+                "task": {"path": path, "gc": [1, 1, -1], "start_psi": 0.5, "start": start},
+                "planner": planner_,
+                "limits": limits,
+            },
+        )
     segments = [
         {"name": "approach", "goal": _pose(0.5, -0.2, 0.5)},
         *({"name": k, "path": p} for k, p in paths.items()),

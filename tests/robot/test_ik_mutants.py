@@ -1,8 +1,8 @@
 """IK contracts the mutation run showed unpinned: the rotation tolerance and zero-sign conventions.
 
 * Input rotations within 1e-3 of orthonormal (||R^T R - I||, Frobenius) are projected onto SO(3),
-  others refused (DESIGN / `check_pose`): checked at 2x and 0.5x the documented value, through
-  the scalar, array and batched entry points;
+  others refused (docs/how-it-works.md / `check_pose`): checked at 2x and 0.5x the documented
+  value, through the scalar, array and batched entry points;
 * `arm_angle` reads a zero sine (q2 = 0, q6 = 0) and q4 = 0 as +1 ("zero sines count as +1").
 """
 
