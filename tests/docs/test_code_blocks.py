@@ -8,7 +8,7 @@
 - ``yaml`` blocks are scenes loaded with ``planner.load_scene`` from ``configs/scenes/`` of the
   copy (so ``meshes/bin.stl`` resolves as in the shipped scenes); a block preceded by
   ``<!-- scene fragment: a.b -->`` is placed under that dotted key first.
-- ``json`` blocks must parse; ``text`` blocks are output or diagrams (listed, not run).
+- ``json`` blocks must parse; ``text`` blocks are output listings or diagrams, not code.
 - A block preceded by ``<!-- not run: reason -->`` is reported as a skipped test with that
   reason, never left out silently; README's first block (the install lines that CI runs
   verbatim) must be exactly those two lines and is reported the same way.
@@ -117,13 +117,6 @@ def test_every_block_has_a_known_language_and_markers_have_reasons() -> None:
     bad += [f"{b.where}: a fragment marker on a {b.lang} block" for b in ALL
             if b.fragment and b.lang != "yaml"]  # fmt: skip
     assert not bad, "fenced blocks must be bash, python, yaml, json or text:\n" + "\n".join(bad)
-
-
-def test_text_blocks_are_listed() -> None:
-    """Output listings and diagrams: shown, not run (listed with -rP)."""
-    for b in ALL:
-        if b.lang == "text":
-            print(f"{b.where}: text block (output or diagram), not executed")
 
 
 @pytest.mark.parametrize(
