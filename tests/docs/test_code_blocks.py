@@ -1,7 +1,8 @@
 """Every fenced code block of README.md and docs/ is executed (or visibly marked as not run).
 
-- ``bash`` blocks run as one script (``bash -e -o pipefail``, line by line in order) with the
-  ``planner`` and ``python`` next to this interpreter, in a scratch copy of the repository's
+- ``bash`` blocks run as one script (``bash -e -o pipefail``, line by line in order) with
+  ``planner`` and ``python`` being this interpreter (``python -m planner``, the same command,
+  with the repository first on ``PYTHONPATH``), in a scratch copy of the repository's
   ``configs/`` and ``urdf/`` (so ``out/`` and other outputs land there), one copy per page, the
   page's blocks in order.
 - ``python`` blocks run with this interpreter in the same folder.
@@ -29,7 +30,6 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-BIN = Path(sys.executable).parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 RUN = ("bash", "python", "yaml")
 SHOWN = ("text", "json")
@@ -134,12 +134,22 @@ def _scratch(tmp: Path) -> Path:
     work.mkdir()
     for name in ("configs", "urdf"):
         shutil.copytree(ROOT / name, work / name)
+    # `planner` and `python` of the blocks: this interpreter (wherever pip put the scripts)
+    bin_dir = tmp / "bin"
+    bin_dir.mkdir()
+    for name, argv in (
+        ("planner", f'"{sys.executable}" -m planner'),
+        ("python", f'"{sys.executable}"'),
+    ):
+        shim = bin_dir / name
+        shim.write_text(f'#!/bin/sh\nexec {argv} "$@"\n')
+        shim.chmod(0o755)
     return work
 
 
-def _env() -> dict[str, str]:
+def _env(cwd: Path) -> dict[str, str]:
     env = dict(os.environ)
-    env["PATH"] = f"{BIN}{os.pathsep}{env.get('PATH', '')}"
+    env["PATH"] = f"{cwd.parent / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
     env["MPLBACKEND"] = "Agg"
     for k in ("DISPLAY", "WAYLAND_DISPLAY"):  # `planner view` would open a browser
@@ -149,7 +159,7 @@ def _env() -> dict[str, str]:
 
 def _run(block: Block, argv: list[str], cwd: Path) -> None:
     proc = subprocess.run(
-        argv, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=900, check=False
+        argv, cwd=cwd, env=_env(cwd), capture_output=True, text=True, timeout=900, check=False
     )
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-30:])

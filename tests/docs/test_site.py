@@ -2,22 +2,24 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-MKDOCS = Path(sys.executable).parent / "mkdocs"
 
 
 def test_mkdocs_build_strict(tmp_path: Path) -> None:
-    assert MKDOCS.is_file(), f"{MKDOCS} not found: install the docs tools, pip install '.[docs]'"
+    assert importlib.util.find_spec("mkdocs") and importlib.util.find_spec("material"), (
+        "mkdocs-material is not installed: pip install '.[docs]'"
+    )
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
     site = tmp_path / "site"
     proc = subprocess.run(
-        [str(MKDOCS), "build", "--strict", "--site-dir", str(site)],
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
         cwd=ROOT,
         env=env,
         capture_output=True,
