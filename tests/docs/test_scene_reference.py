@@ -276,3 +276,31 @@ def test_the_test_scenes_reach_every_validator(recorded: Recorder) -> None:
         "these validators call check_keys but the test's scenes never reach them; extend "
         f"_scenes() (and docs/scenes.md): {sorted(missed)}"
     )
+
+
+#: Rows whose range lists every accepted value, and a scene that makes the validator list them.
+ENUMERATIONS = {
+    "planner.algorithm": {"planner": {"algorithm": "no-such-value"}},
+    "planner.objective.type": {"planner": {"objective": {"type": "no-such-value"}}},
+    "obstacles[].type": {"obstacles": [{"name": "x", "type": "no-such-value"}]},
+    "task.path.type": {"task": {"path": {"type": "no-such-value"}}},
+}
+
+
+@pytest.mark.parametrize("key", sorted(ENUMERATIONS))
+def test_enumerated_values_are_those_the_validator_accepts(key: str, tmp_path: Path) -> None:
+    from planner.errors import SceneError
+
+    with pytest.raises(SceneError) as info:
+        parse_scene(ENUMERATIONS[key], tmp_path)
+    m = re.search(r"expected one of:? ([\w-]+(?:, (?!got\b)[\w-]+)*)", str(info.value))
+    assert m, str(info.value)
+    accepted = [v.strip() for v in m.group(1).split(",") if v.strip()]
+    cells = {}
+    for line in PAGE.read_text().splitlines():
+        row = ROW.match(line)
+        if row:
+            cells[row.group(1)] = row.group(3)
+    cell = cells[key].split("|")[3]  # the range column: type | unit | default | range
+    listed = re.findall(r"`([\w-]+)`", cell)
+    assert listed == accepted, f"docs/scenes.md lists {listed} for {key}; the validator: {accepted}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -36,3 +37,14 @@ def test_mkdocs_build_strict(tmp_path: Path) -> None:
     )
     api = (site / "api" / "index.html").read_text()
     assert "load_scene" in api and "plan_scene" in api, "the API reference is empty"
+
+
+def test_api_page_documents_every_public_name() -> None:
+    import planner
+
+    page = (ROOT / "docs" / "api.md").read_text()
+    documented = set(re.findall(r"^::: planner\.(\w+)\s*$", page, flags=re.M))
+    missing = sorted(set(planner.__all__) - documented)
+    unknown = sorted(documented - set(planner.__all__))
+    assert not missing, f"docs/api.md lacks ::: planner.NAME for {missing}"
+    assert not unknown, f"docs/api.md documents names planner does not export: {unknown}"
