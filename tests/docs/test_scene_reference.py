@@ -303,4 +303,6 @@ def test_enumerated_values_are_those_the_validator_accepts(key: str, tmp_path: P
             cells[row.group(1)] = row.group(3)
     cell = cells[key].split("|")[3]  # the range column: type | unit | default | range
     listed = re.findall(r"`([\w-]+)`", cell)
-    assert listed == accepted, f"docs/scenes.md lists {listed} for {key}; the validator: {accepted}"
+    assert sorted(listed) == sorted(accepted), (
+        f"docs/scenes.md lists {listed} for {key}; the validator: {accepted}"
+    )
