@@ -86,7 +86,7 @@ def _layer(module: str) -> int | None:
 def test_every_module_is_in_a_layer() -> None:
     stray = [m for m in _graph() if m.count(".") >= 1 and _layer(m) is None]
     stray = [m for m in stray if m not in ("planner.__main__",)]
-    assert not stray, f"modules outside the layers of DESIGN.md: {stray}"
+    assert not stray, f"modules outside the layers of docs/how-it-works.md: {stray}"
 
 
 def test_no_upward_imports() -> None:
