@@ -125,6 +125,7 @@ class TrajectoryCheck(enum.Enum):
     POSITION_LIMIT = "position limit"
     VELOCITY_LIMIT = "velocity limit"
     ACCELERATION_LIMIT = "acceleration limit"
+    JERK_LIMIT = "jerk limit"
     PATH = "tool off the path"
     CLEARANCE = "clearance"
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -85,7 +86,7 @@ def prepare_folder(folder: Path | str, names: Iterable[str]) -> Path:
             raise OutputError(msg, str(target)) from None
     for stale in path.glob(TMP_PREFIX + "*"):
         with contextlib.suppress(OSError):  # not ours to remove: harmless
-            stale.unlink()
+            _remove(stale)
     return path
 
 
@@ -107,6 +108,7 @@ class AtomicFiles:
         self.folder = Path(folder)
         self._temps: dict[str, Path] = {}
         self._placed: list[Path] = []
+        self._parents: list[Path] = []  # temporary folders holding a folder of the set
         self._done = False
         add_cleanup(self.discard)
 
@@ -135,6 +137,26 @@ class AtomicFiles:
         self._temps[name] = Path(tmp)
         return Path(tmp)
 
+    def directory(self, name: str) -> Path:
+        """A free path named ``name`` inside a temporary folder, for the folder ``name``: the
+        caller creates and fills it (writers such as rosbags name their files after it); it is
+        renamed into place like the files at commit.
+
+        Raises:
+            OutputError: the temporary name cannot be reserved.
+        """
+        if self._done:
+            raise ValueError("AtomicFiles: already committed or discarded")
+        try:
+            parent = Path(tempfile.mkdtemp(dir=self.folder, prefix=f"{TMP_PREFIX}{name}-"))
+        except OSError as exc:
+            raise OutputError(
+                f"--out: cannot write in {self.folder}: {_why(exc)}", str(self.folder)
+            ) from None
+        self._parents.append(parent)
+        self._temps[name] = parent / name
+        return parent / name
+
     def commit(self) -> dict[str, Path]:
         """Flush each file to disk and rename it onto its final name, in request order.
 
@@ -147,8 +169,10 @@ class AtomicFiles:
         final = {name: self.folder / name for name in self._temps}
         try:
             for tmp in self._temps.values():
-                with open(tmp, "rb+") as fh:
-                    os.fsync(fh.fileno())
+                for f in sorted(tmp.rglob("*")) if tmp.is_dir() else [tmp]:
+                    if f.is_file():
+                        with open(f, "rb+") as fh:
+                            os.fsync(fh.fileno())
             for name, tmp in self._temps.items():
                 self._placed.append(final[name])  # before the rename: a signal between the two
                 os.replace(tmp, final[name])  # must still find it to remove
@@ -157,6 +181,10 @@ class AtomicFiles:
             raise OutputError(f"--out: cannot write {exc.filename}: {_why(exc)}") from None
         self._temps.clear()
         self._placed.clear()
+        for parent in self._parents:
+            with contextlib.suppress(OSError):
+                parent.rmdir()
+        self._parents.clear()
         self._done = True
         remove_cleanup(self.discard)
         _fsync_folder(self.folder)
@@ -164,9 +192,10 @@ class AtomicFiles:
 
     def discard(self) -> None:
         """Remove every temporary file and every file of the set already renamed into place."""
-        for p in [*self._temps.values(), *self._placed]:
+        for p in [*self._temps.values(), *self._placed, *self._parents]:
             with contextlib.suppress(OSError):
-                p.unlink(missing_ok=True)
+                _remove(p)
+        self._parents.clear()
         self._temps.clear()
         self._placed.clear()
         self._done = True
@@ -183,6 +212,14 @@ class AtomicFiles:
     ) -> None:
         if not self._done:
             self.discard()  # left without commit: by an exception, or a forgotten commit
+
+
+def _remove(p: Path) -> None:
+    """Remove a file, or a folder with its files (nothing if missing)."""
+    if p.is_dir() and not p.is_symlink():
+        shutil.rmtree(p)
+    else:
+        p.unlink(missing_ok=True)
 
 
 def _fsync_folder(folder: Path) -> None:

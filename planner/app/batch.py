@@ -110,6 +110,7 @@ def run_batch(
     view: bool = True,
     objective: str | None = None,
     debug: bool = False,
+    bag: bool = True,
     on_done: Callable[[SceneRow, int, int], None] | None = None,
     plan: Callable[[SceneJob], SceneRow] = plan_job,
 ) -> BatchResult:
@@ -127,6 +128,7 @@ def run_batch(
         view: write each scene's 3-D view (scene.html).
         objective: ``planner.objective.type`` for every scene (default: each scene's own).
         debug: keep the traceback of a scene's unexpected error in its row.
+        bag: write each plan's ROS 2 bag and trajectory.yaml.
         on_done: called with (row, scenes done, scenes in all) as each scene finishes.
         plan: the module-level function that plans one job in a worker (`plan_job`).
 
@@ -144,7 +146,16 @@ def run_batch(
     out.mkdir(parents=True, exist_ok=True)
     jobs = [
         SceneJob(
-            i, str(s), str(Path(s).resolve()), str(out / name), seed, plots, view, objective, debug
+            i,
+            str(s),
+            str(Path(s).resolve()),
+            str(out / name),
+            seed,
+            plots,
+            view,
+            objective,
+            debug,
+            bag,
         )
         for i, (s, name) in enumerate(zip(scenes, folder_names(scenes), strict=True))
     ]

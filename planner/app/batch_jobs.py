@@ -43,6 +43,7 @@ class SceneJob:
         view: write the 3-D view (scene.html).
         objective: ``planner.objective.type`` override, or None for the scene's own.
         debug: keep the traceback of an unexpected error in the row (`--debug`).
+        bag: write the ROS 2 bag and trajectory.yaml.
     """
 
     index: int
@@ -54,11 +55,12 @@ class SceneJob:
     view: bool = True
     objective: str | None = None
     debug: bool = False
+    bag: bool = True
 
     @property
     def options(self) -> FolderOptions:
         """What `planner plan` would be asked for this scene."""
-        return FolderOptions(self.plots, self.view, self.seed, self.objective)
+        return FolderOptions(self.plots, self.view, self.seed, self.objective, self.bag)
 
 
 @dataclass(frozen=True)

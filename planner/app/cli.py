@@ -121,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")
+    pl.add_argument("--no-bag", action="store_true",
+                    help="skip the ROS 2 bag (trajectory_bag/) and trajectory.yaml")  # fmt: skip
 
     vw = sub.add_parser("view", help="open DIR/scene.html (from `plan --out DIR`) in a browser")
     vw.add_argument("dir", help="output folder of `planner plan --out`")
@@ -136,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "planner.objective.type)")  # fmt: skip
     ba.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     ba.add_argument("--no-view", action="store_true", help="skip the 3-D views (scene.html)")
+    ba.add_argument("--no-bag", action="store_true",
+                    help="skip the ROS 2 bags (trajectory_bag/) and trajectory.yaml")  # fmt: skip
     ba.add_argument("--json", action="store_true", help="results.json's content on stdout")
     ba.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return ap

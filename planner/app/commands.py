@@ -244,8 +244,9 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
         raise UsageError(f"scene: file not found: {path}")
     scene = load_scene(path)
     options = FolderOptions(
-        plots=not args.no_plots, view=not args.no_view, seed=seed, objective=args.objective
-    )
+        plots=not args.no_plots, view=not args.no_view, seed=seed, objective=args.objective,
+        bag=not args.no_bag,
+    )  # fmt: skip
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
     try:
@@ -298,6 +299,7 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
             view=not args.no_view,
             objective=args.objective,
             debug=args.debug,
+            bag=not args.no_bag,
             on_done=done,
         )
     finally:

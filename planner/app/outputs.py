@@ -1,4 +1,7 @@
-"""Plan outputs in a folder: trajectory.csv (DESIGN.md header), summary.json and PNG plots.
+"""Plan outputs in a folder: trajectory.csv (DESIGN.md header), summary.json, PNG plots, ROS 2.
+
+trajectory.csv writes every number in its shortest exact form (it reads back to the same
+float), so that its jerk and the ROS 2 bag's values are those of the plan.
 
 Files are written atomically (:mod:`planner.app.atomic`): under temporary names, renamed into
 place together at the end, ``summary.json`` last; a run that fails or is interrupted leaves
@@ -14,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from planner.app.atomic import AtomicFiles, prepare_folder
+from planner.errors import OutputError
 
 if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult
@@ -41,7 +45,10 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "feasibility_map.png",
     "joints.png",
     "scene.html",
+    "trajectory.yaml",
 )
+#: The ROS 2 bag folder a plan run writes (removed at the start of a run, with its files only).
+BAG_FOLDER = "trajectory_bag"
 
 
 def prepare_out_dir(out: Path) -> Path:
@@ -51,11 +58,31 @@ def prepare_out_dir(out: Path) -> Path:
         OutputError: ``out`` cannot be created or written (exit code 2).
     """
     later_maps = [p.name for p in Path(out).glob("feasibility_map_*.png")]
+    _remove_old_bag(Path(out).expanduser().absolute() / BAG_FOLDER)
     return prepare_folder(out, (*OUTPUT_NAMES, *later_maps))
 
 
-def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bool = False) -> None:
-    """Write trajectory.csv, summary.json, the PNG plots and the 3-D view into ``out``.
+def _remove_old_bag(bag: Path) -> None:
+    """Remove a previous run's bag folder; refuse one holding files a bag does not have."""
+    import shutil
+
+    if not bag.is_dir() or bag.is_symlink():
+        return
+    ours = ("metadata.yaml",)
+    odd = [p.name for p in bag.iterdir()
+           if not (p.is_file() and (p.name in ours or p.suffix == ".mcap"))]  # fmt: skip
+    if odd:
+        raise OutputError(f"--out: {bag} holds {odd[0]!r}, not a bag of a previous run", str(bag))
+    try:
+        shutil.rmtree(bag)
+    except OSError as exc:
+        raise OutputError(f"--out: cannot remove the old {bag}: {exc.strerror}", str(bag)) from None
+
+
+def write_outputs(
+    result: PlanResult, out: Path, *, plots: bool = True, view: bool = False, bag: bool = True
+) -> None:
+    """Write trajectory.csv, summary.json, the PNG plots, the 3-D view and the ROS 2 bag.
 
     The previous run's files in ``out`` are removed first; the new ones appear together at the
     end (atomically, see the module docstring), or not at all if this raises.
@@ -69,6 +96,8 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
         out: output folder.
         plots: also draw the PNG plots (imports matplotlib).
         view: also write scene.html, the 3-D view (imports meshcat).
+        bag: also write trajectory_bag/ (rosbag2, MCAP) and trajectory.yaml: the trajectory as
+            one ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (`planner.app.ros_bag`).
     """
     import numpy as np  # here: importing this module must stay light (the CLI's first step)
 
@@ -82,7 +111,10 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
             w = csv.writer(fh)
             w.writerow(CSV_HEADER)
             w.writerows(
-                [[f"{v:.9g}" for v in row] + [int(k)] for row, k in zip(rows, segment, strict=True)]
+                [
+                    [repr(v) for v in row] + [int(k)]
+                    for row, k in zip(rows.tolist(), segment, strict=True)
+                ]
             )
         result.files["trajectory"] = str(out / "trajectory.csv")
         if plots:
@@ -100,8 +132,17 @@ def write_outputs(result: PlanResult, out: Path, *, plots: bool = True, view: bo
                 result.files[name.removesuffix(".png")] = str(out / name)
             bounds = result.segment_bounds() if len(result.segment_names) > 1 else None
             plot_joints(result.trajectory, result.robot, files.path("joints.png"),
-                        segments=bounds, names=result.segment_names)  # fmt: skip
+                        segments=bounds, names=result.segment_names,
+                        jerk_limits=result.scene.limits.jerk)  # fmt: skip
             result.files["joints"] = str(out / "joints.png")
+        if bag:
+            from planner.app.ros_bag import trajectory_yaml, write_bag
+
+            names = result.robot.joint_names
+            write_bag(files.directory(BAG_FOLDER), names, traj)
+            files.path("trajectory.yaml").write_text(trajectory_yaml(names, traj))
+            result.files["bag"] = str(out / BAG_FOLDER)
+            result.files["trajectory_yaml"] = str(out / "trajectory.yaml")
         if view:
             from planner.app.view import write_view
 

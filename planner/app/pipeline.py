@@ -17,6 +17,7 @@ from planner.errors import SceneError
 from planner.planning.feasibility import FeasibilityMap, Progress
 from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, objective_json
 from planner.planning.free_motion import MotionLimits
+from planner.planning.jerk_profile import jerk_summary
 from planner.planning.objective import Objective
 from planner.planning.search_types import SearchSettings
 from planner.planning.task import TaskSettings
@@ -177,6 +178,7 @@ class PlanResult:
             "control_rate_hz": 1.0 / self.trajectory.dt,
             "samples": int(self.trajectory.t.size),
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
+            **jerk_summary(self.trajectory, self.scene.limits.jerk, self.task.pieces),
             "planner": self.planner_name,
             "segments": self.segment_summaries(),
             "objective": self.objective,
@@ -249,6 +251,7 @@ def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSe
         algorithm=scene.planner.algorithm,
         time_limit=scene.planner.time_limit,
         seed=seed,
+        jerk=np.asarray(scene.limits.jerk, dtype=float),
     )
     return TaskSettings(
         search=search,
@@ -264,6 +267,7 @@ def plan_scene(
     out_dir: Path | None = None,
     plots: bool = True,
     view: bool = False,
+    bag: bool = True,
     progress: Progress | None = None,
     robot: Robot | None = None,
     collision: Any = None,
@@ -276,6 +280,7 @@ def plan_scene(
         out_dir: if given, write trajectory.csv, summary.json and plots there.
         plots: write PNG plots (with out_dir).
         view: write scene.html, the 3-D view (with out_dir; not part of planning_time_s).
+        bag: write trajectory_bag/ and trajectory.yaml, the ROS 2 message (with out_dir).
         progress: callback (stage label, fraction) for long stages.
         robot, collision: reuse already built models (benchmarks).
         seed: override the scene's planner seed.
@@ -319,5 +324,5 @@ def plan_scene(
         margin_grid=first.margin_grid if first is not None else None,
     )
     if out_dir is not None:
-        write_outputs(result, Path(out_dir), plots=plots, view=view)
+        write_outputs(result, Path(out_dir), plots=plots, view=view, bag=bag)
     return result

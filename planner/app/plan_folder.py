@@ -24,12 +24,14 @@ class FolderOptions:
         view: write the 3-D view (scene.html).
         seed: planner seed, or None for the scene's own ``planner.seed``.
         objective: ``planner.objective.type`` to use instead of the scene's, or None.
+        bag: write the ROS 2 bag (trajectory_bag/) and trajectory.yaml.
     """
 
     plots: bool = True
     view: bool = True
     seed: int | None = None
     objective: str | None = None
+    bag: bool = True
 
 
 def plan_into_folder(
@@ -69,6 +71,7 @@ def plan_into_folder(
             out_dir=out_dir,
             plots=options.plots,
             view=options.view,
+            bag=options.bag,
             progress=progress,
             robot=robot,
             collision=collision,

@@ -109,8 +109,12 @@ def plot_joints(
     *,
     segments: Sequence[tuple[float, float]] | None = None,
     names: Sequence[str] = (),
+    jerk_limits: Any = None,
 ) -> Path:
-    """Joint positions and velocities against time, with their limits; write PNG.
+    """Joint positions, velocities and jerks against time, with their limits; write PNG.
+
+    The jerk is that of the control steps (`planner.planning.jerk_profile.sampled_jerk`), drawn
+    as a step per control period.
 
     Args:
         traj: the trajectory (t, q, dq).
@@ -119,16 +123,20 @@ def plot_joints(
         segments: (start, end) time [s] of each task segment: the boundaries are drawn as
             vertical lines and the segments named (from `names`) above the top row.
         names: the segments' names.
+        jerk_limits: (7,) jerk limits [rad/s^3] drawn dashed (None: none drawn).
     """
+    from planner.planning.jerk_profile import sampled_jerk
+
     plt = _pyplot()
-    fig, axes = plt.subplots(7, 2, figsize=(10, 11), dpi=100, sharex=True)
+    fig, axes = plt.subplots(7, 3, figsize=(14, 11), dpi=100, sharex=True)
+    jerk = sampled_jerk(traj.t, traj.ddq)
     vel = robot.velocity_limits
     cuts = sorted({t for _, t in segments[:-1]}) if segments else []
     for j in range(7):
         for ax in axes[j]:
             for t in cuts:
                 ax.axvline(t, color="0.45", ls=":", lw=0.9)
-        a, b = axes[j]
+        a, b, c = axes[j]
         a.plot(traj.t, traj.q[:, j], color="tab:blue", lw=1.2)
         for lim in (robot.lower[j], robot.upper[j]):
             a.axhline(lim, color="tab:red", ls="--", lw=0.8)
@@ -137,8 +145,15 @@ def plot_joints(
         for lim in (-vel[j], vel[j]):
             b.axhline(lim, color="tab:red", ls="--", lw=0.8)
         b.set_ylabel(f"dq{j + 1} [rad/s]")
+        if jerk.size:
+            c.step(traj.t[:-1], jerk[:, j], where="post", color="tab:purple", lw=1.0)
+        if jerk_limits is not None:
+            for lim in (-jerk_limits[j], jerk_limits[j]):
+                c.axhline(lim, color="tab:red", ls="--", lw=0.8)
+        c.set_ylabel(f"jerk{j + 1} [rad/s³]")
     axes[-1][0].set_xlabel("t [s]")
     axes[-1][1].set_xlabel("t [s]")
+    axes[-1][2].set_xlabel("t [s]")
     for ax in axes[0] if segments else ():
         for k, (t0, t1) in enumerate(segments or ()):
             if t1 > t0 and k < len(names):
@@ -147,7 +162,9 @@ def plot_joints(
     top = " (segments dotted)" if segments else ""
     axes[0][0].set_title(f"joint positions (limits dashed){top}", pad=14 if segments else 6)
     axes[0][1].set_title(f"joint velocities (limits dashed){top}", pad=14 if segments else 6)
-    fig.subplots_adjust(left=0.08, right=0.985, bottom=0.045, top=0.955, hspace=0.18, wspace=0.26)
+    axes[0][2].set_title(f"joint jerks per control step (limits dashed){top}",
+                         pad=14 if segments else 6)  # fmt: skip
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.045, top=0.955, hspace=0.18, wspace=0.3)
     fig.savefig(out)
     plt.close(fig)
     return out

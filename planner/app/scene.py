@@ -29,6 +29,9 @@ Extensions to the DESIGN.md schema (all optional, defaults in brackets):
 - ``planner.s_resolution`` [0.01]: step in ``s`` for feasibility maps and motion checks, in (0, 1].
 - ``planner.seed`` must be an integer >= 0.
 - ``limits.control_rate`` [100.0]: trajectory sampling rate [Hz].
+- ``limits.jerk`` [`DEFAULT_JERK`]: joint jerk limits [rad/s^3], one number for all joints or
+  seven, in [0.1, 1e6]; the jerk of every control step (the difference of consecutive
+  accelerations over the step) stays within them (docs/trajectories.md).
 - Bounds (values that would allocate or compute without limit are refused, naming the bound):
   ``planner.time_limit`` <= 3600 s, ``planner.s_resolution`` >= 1e-4, ``planner.seed`` <
   2^32, ``limits.velocity_scale`` >= 1e-3, ``limits.acceleration`` in [1e-3, 1e3] rad/s^2,
@@ -89,6 +92,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_ACCELERATION",
+    "DEFAULT_JERK",
     "DEFAULT_ROBOT",
     "KNOWN_PLANNERS",
     "LimitSettings",
@@ -115,6 +119,12 @@ KNOWN_PLANNERS: tuple[str, ...] = SUPPORTED_ALGORITHMS
 
 #: Default joint acceleration limits [rad/s^2] (DESIGN.md).
 DEFAULT_ACCELERATION: tuple[float, ...] = (8.57, 8.57, 8.74, 11.36, 12.23, 15.72, 15.72)
+
+#: Default joint jerk limits [rad/s^3]: DEFAULT_ACCELERATION reached from rest in 0.05 s (KUKA
+#: publishes no jerk limit for the iiwa; docs/trajectories.md says why this ramp).
+DEFAULT_JERK: tuple[float, ...] = tuple(round(a / 0.05, 6) for a in DEFAULT_ACCELERATION)
+#: Accepted range of ``limits.jerk`` [rad/s^3].
+JERK_RANGE = (0.1, 1e6)
 
 #: Default robot model (packaged name).
 DEFAULT_ROBOT = "iiwa14"
@@ -189,12 +199,14 @@ class LimitSettings:
         acceleration: joint acceleration limits [rad/s^2], one per joint.
         control_rate: trajectory sampling rate [Hz].
         joint_margin: keep every joint this far inside its limits [rad] (hard constraint).
+        jerk: joint jerk limits [rad/s^3], one per joint.
     """
 
     velocity_scale: float = 1.0
     acceleration: tuple[float, ...] = DEFAULT_ACCELERATION
     control_rate: float = 100.0
     joint_margin: float = 0.0
+    jerk: tuple[float, ...] = DEFAULT_JERK
 
 
 @dataclass(frozen=True, eq=False)
@@ -355,7 +367,7 @@ def _parse_limits(value: Any) -> LimitSettings:
     if value is None:
         return LimitSettings()
     data = as_mapping(value, f)
-    check_keys(data, f, ("velocity_scale", "acceleration", "control_rate", "joint_margin"))
+    check_keys(data, f, ("velocity_scale", "acceleration", "control_rate", "joint_margin", "jerk"))
     kw: dict[str, Any] = {}
     if data.get("velocity_scale") is not None:
         kw["velocity_scale"] = as_number(
@@ -379,7 +391,22 @@ def _parse_limits(value: Any) -> LimitSettings:
         )
     if data.get("joint_margin") is not None:
         kw["joint_margin"] = as_number(data["joint_margin"], "limits.joint_margin", ge=0.0, le=1.0)
+    if data.get("jerk") is not None:
+        kw["jerk"] = _parse_jerk(data["jerk"])
     return LimitSettings(**kw)
+
+
+def _parse_jerk(value: Any) -> tuple[float, ...]:
+    """``limits.jerk``: one number for all seven joints, or seven numbers [rad/s^3]."""
+    f = "limits.jerk"
+    lo, hi = JERK_RANGE
+    if isinstance(value, (list, tuple)):
+        if len(value) != 7:
+            fail(f, f"expected a positive number or 7 numbers, got {count_items(len(value))}")
+        return tuple(float(x) for x in as_vector(value, f, 7, ge=lo, le=hi))
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        fail(f, f"expected a positive number or 7 numbers, got {show_value(value)}")
+    return (as_number(value, f, ge=lo, le=hi),) * 7
 
 
 def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> Scene:

@@ -46,6 +46,7 @@ class MotionLimits:
         algorithm: OMPL joint-space planner (one of `JOINT_PLANNERS`).
         time_limit: OMPL budget per motion [s].
         seed: OMPL seed.
+        jerk: (7,) joint jerk limits [rad/s^3], or None for none (toppra's law as it is).
     """
 
     velocity: FloatArray
@@ -54,6 +55,7 @@ class MotionLimits:
     algorithm: str = "RRTConnect"
     time_limit: float = 5.0
     seed: int = 0
+    jerk: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +150,7 @@ def timed_free_motion(
                 control_rate=limits.control_rate,
                 pos_lower=pos_lower,
                 pos_upper=pos_upper,
+                jerk_limits=limits.jerk,
             )
         except NoPlanError as exc:
             timing_time += time.perf_counter() - t1

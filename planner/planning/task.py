@@ -132,7 +132,7 @@ class _Planner:
         m = self.settings.motion
         limits = MotionLimits(
             m.velocity, m.acceleration, m.control_rate, m.algorithm, m.time_limit,
-            m.seed + self.n_motions,
+            m.seed + self.n_motions, m.jerk,
         )  # fmt: skip
         self.n_motions += 1
         fm = timed_free_motion(
@@ -163,9 +163,15 @@ class _Planner:
         self.where = ("the path", float("nan"))
         m = self.settings.motion
         t0 = time.perf_counter()
+        if m.jerk is not None:  # the polyline's corners would be a sawtooth of the joints
+            from planner.planning.psi_smoothing import smooth_follow
+
+            fol = smooth_follow(self.robot, self.collision, path, fol, self.settings.joint_margin)
+            q_path = np.array(fol.q)
+            q_path[0] = self.q if self.q is not None else q_path[0]
         traj = time_parameterize(
             fol.s, q_path, m.velocity, m.acceleration, control_rate=m.control_rate,
-            pos_lower=self.robot.lower, pos_upper=self.robot.upper,
+            pos_lower=self.robot.lower, pos_upper=self.robot.upper, jerk_limits=m.jerk,
         )  # fmt: skip
         self.times["timing"] += time.perf_counter() - t0
         psi = _wrap(fol.psi_path.psi_at(traj.s))
@@ -230,7 +236,7 @@ class _Planner:
         m = self.settings.motion
         t0 = time.perf_counter()
         clear, err = verify_trajectory(
-            self.robot, self.collision, path, traj, m.velocity, m.acceleration
+            self.robot, self.collision, path, traj, m.velocity, m.acceleration, m.jerk
         )
         self.times["check"] += time.perf_counter() - t0
         piece = Piece(segment, kind, traj, psi, path, fol, algorithm, clear, err)

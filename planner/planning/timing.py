@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import math
 import time
@@ -27,6 +28,7 @@ from planner.planning.timing_input import (
 )
 from planner.planning.trajectory import (
     MAX_SAMPLES,
+    Law,
     TimeLaw,
     Trajectory,
     peak_ratios,
@@ -65,6 +67,8 @@ POSITION_TOL = 1e-9
 _SCALE_MARGIN = 1e-9
 #: A stretch above this is logged as a warning (more gridpoints would give a faster motion).
 _WARN_SCALE = 1.05
+#: Velocity-limit fractions of the further toppra laws filtered into jerk-limited ones.
+_JERK_VELOCITY_FACTORS = (0.7,)
 #: Level the ``toppra`` logger is held at while toppra runs (it logs every call at INFO/WARNING).
 _TOPPRA_LOG_LEVEL = logging.ERROR
 
@@ -135,6 +139,7 @@ def time_parameterize(
     pos_lower: ArrayLike | None = None,
     pos_upper: ArrayLike | None = None,
     gridpoints: int | ArrayLike | None = None,
+    jerk_limits: ArrayLike | None = None,
 ) -> Trajectory:
     """Time-optimal rest-to-rest timing of a joint path within velocity and acceleration limits.
 
@@ -161,6 +166,10 @@ def time_parameterize(
         pos_upper: (dof,) upper joint limits [rad]; the spline must stay below them.
         gridpoints: toppra gridpoints: None for `default_gridpoints`, an int for that many
             uniformly spaced points, or an explicit strictly increasing array from s[0] to s[-1].
+        jerk_limits: (dof,) symmetric joint jerk limits [rad/s³], > 0, or None for none. When
+            given, toppra's law is the bound of a jerk-limited law (`jerk_profile`): the jerk of
+            the samples (`jerk_profile.sampled_jerk`) stays within them, and the accelerations
+            do not chatter.
 
     Returns:
         The sampled Trajectory (t = 0, dt, 2 dt, ..., duration), starting and ending at rest at
@@ -181,6 +190,7 @@ def time_parameterize(
     acc = check_limits(acc_limits, dof, "acc_limits")
     rate = positive_scalar(control_rate, "control_rate")
     grid = check_gridpoints(gridpoints, s_arr)
+    jerk = None if jerk_limits is None else check_limits(jerk_limits, dof, "jerk_limits")
     variation = np.sum(np.abs(np.diff(q_arr, axis=0)), axis=0)
     if not np.any(variation > 0.0):
         raise InputError("q: the joint path does not move (all waypoints equal); nothing to time")
@@ -208,7 +218,24 @@ def time_parameterize(
             f"{rate:g} Hz, more than the bound of {bound:,} (lower the control rate or raise "
             "the velocity or acceleration limits)"
         )
-    traj = _verified(path, law, k, rate, vel, acc)
+    smooth: Law = law
+    if jerk is not None:
+        from planner.planning.jerk_profile import jerk_limited_law
+
+        smooth = jerk_limited_law(path, law, vel, acc, jerk, rate)
+        for f in _JERK_VELOCITY_FACTORS:  # a gentler bound can filter into a shorter law
+            est = _duration_estimate(variation, f * vel, acc)
+            slow, _ = fit_to_limits(path, _run_toppra(path, grid, f * vel, acc, est), vel, acc)
+            cand = jerk_limited_law(path, slow, vel, acc, jerk, rate)
+            if cand.duration < smooth.duration:
+                smooth = dataclasses.replace(cand, optimal=law.duration)
+        if not smooth.duration * rate < bound:
+            raise InputError(
+                f"control_rate: the jerk-limited trajectory lasts {smooth.duration:.6g} s, more "
+                f"than {bound:,} samples at {rate:g} Hz (lower the control rate or raise the "
+                "limits)"
+            )
+    traj = _verified(path, smooth, k, rate, vel, acc, jerk)
     _LOG.debug(
         "timed %d waypoints on %d gridpoints: toppra %.1f ms, total %.1f ms, duration %.4f s",
         s_arr.size,
@@ -314,10 +341,17 @@ def _run_toppra(
 
 
 def _verified(
-    path: CubicSpline, law: TimeLaw, k: float, rate: float, vel: FloatArray, acc: FloatArray
+    path: CubicSpline,
+    law: Law,
+    k: float,
+    rate: float,
+    vel: FloatArray,
+    acc: FloatArray,
+    jerk: FloatArray | None = None,
 ) -> Trajectory:
     """Sample at ``rate`` and check the samples, and a `VERIFY_OVERSAMPLING` times finer sampling,
-    against the limits (relative tolerance `LIMIT_RTOL`).
+    against the limits (relative tolerance `LIMIT_RTOL`); with ``jerk``, also the jerk of the
+    control steps (`jerk_profile.sampled_jerk`, relative tolerance `jerk_profile.JERK_RTOL`).
 
     The exact peaks of `fit_to_limits` already bound every sample, so this is a second line of
     defence: a violation is logged as a warning and removed by a further uniform stretch
@@ -330,7 +364,15 @@ def _verified(
         for sampled in (traj, fine):
             v = sampled.max_violation(vel, acc)
             worst = max(worst, v["velocity_ratio"], math.sqrt(v["acceleration_ratio"]))
-        if worst <= 1.0 + LIMIT_RTOL:
+        jerk_ok = True
+        if jerk is not None:
+            from planner.planning.jerk_profile import JERK_RTOL, sampled_jerk
+
+            rj = float(np.max(np.abs(sampled_jerk(traj.t, traj.ddq)) / jerk, initial=0.0))
+            jerk_ok = rj <= 1.0 + JERK_RTOL
+            if not jerk_ok:
+                worst = max(worst, rj ** (1.0 / 3.0) * (1.0 + LIMIT_RTOL))
+        if jerk_ok and worst <= 1.0 + LIMIT_RTOL:
             return traj
         _LOG.warning(
             "sampled trajectory exceeds the limits by %.3g (relative): time stretched by %.9f",

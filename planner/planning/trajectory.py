@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +16,7 @@ from planner.planning.timing_input import check_limits, positive_scalar
 
 __all__ = [
     "MAX_SAMPLES",
+    "Law",
     "TimeLaw",
     "Trajectory",
     "concatenate",
@@ -29,6 +31,23 @@ __all__ = [
 MAX_SAMPLES = 1_000_000
 
 FloatArray = NDArray[np.float64]
+
+
+class Law(Protocol):
+    """A rest-to-rest time law s(t): `TimeLaw`, or a jerk-limited one (`jerk_profile.SmoothLaw`)."""
+
+    @property
+    def duration(self) -> float:
+        """Total time [s]."""
+        ...
+
+    def scaled(self, k: float) -> Law:
+        """The law slowed down uniformly by ``k``."""
+        ...
+
+    def __call__(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(s, ṡ, s̈) at times ``t`` [s]."""
+        ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,11 +182,11 @@ class Trajectory:
     dt: float
     time_scale: float = 1.0
     path: CubicSpline | None = field(default=None, repr=False)
-    law: TimeLaw | None = field(default=None, repr=False)
+    law: Law | None = field(default=None, repr=False)
 
     @classmethod
     def from_law(
-        cls, path: CubicSpline, law: TimeLaw, control_rate: float, time_scale: float = 1.0
+        cls, path: CubicSpline, law: Law, control_rate: float, time_scale: float = 1.0
     ) -> Trajectory:
         """Sample the motion q(s(t)) of a time law along a joint spline.
 
@@ -241,8 +260,8 @@ class Trajectory:
 
         Unlike `max_violation` this does not depend on the sampling (see `peak_ratios`).
         """
-        if self.path is None or self.law is None:
-            raise InputError("trajectory: peak_ratios() needs the path and time law")
+        if self.path is None or not isinstance(self.law, TimeLaw):
+            raise InputError("trajectory: peak_ratios() needs the path and a toppra time law")
         dof = self.q.shape[1]
         return peak_ratios(
             self.path,
@@ -362,9 +381,7 @@ def concatenate(parts: Sequence[Trajectory]) -> tuple[Trajectory, NDArray[np.int
     return joined, np.concatenate(idx)
 
 
-def sample_law(
-    path: CubicSpline, law: TimeLaw, times: FloatArray, dt: float, k: float
-) -> Trajectory:
+def sample_law(path: CubicSpline, law: Law, times: FloatArray, dt: float, k: float) -> Trajectory:
     """The Trajectory of the motion q(s(t)) at ``times`` [s]."""
     s, sd, sdd = law(times)
     d1 = path(s, 1)

@@ -26,8 +26,12 @@ def verify_trajectory(
     traj: Any,
     vel: NDArray[np.float64],
     acc: NDArray[np.float64],
+    jerk: NDArray[np.float64] | None = None,
 ) -> tuple[float, tuple[float, float]]:
     """Check every control step: limits, tool on the path, clearance by coal.
+
+    With ``jerk`` (rad/s³), the jerk of every step (`jerk_profile.sampled_jerk`: the difference
+    of consecutive accelerations over their time step) is checked too, to `jerk_profile.JERK_RTOL`.
 
     Returns:
         (min clearance [m], (max position error [m], max rotation error [rad])); without a
@@ -55,6 +59,15 @@ def verify_trajectory(
         if np.any(over):
             i, j = (int(k) for k in np.argwhere(over)[0])
             _fail(check, t[i], j, float(abs(x[i, j])), float(np.asarray(limit)[j]), unit)
+    if jerk is not None:
+        from planner.planning.jerk_profile import JERK_RTOL, sampled_jerk
+
+        jk = sampled_jerk(t, ddq)
+        over = np.abs(jk) > np.asarray(jerk) * (1 + JERK_RTOL)
+        if np.any(over):
+            i, j = (int(k) for k in np.argwhere(over)[0])
+            bound = float(np.asarray(jerk)[j])
+            _fail(TrajectoryCheck.JERK_LIMIT, t[i], j, float(abs(jk[i, j])), bound, "rad/s^3")
     path_err = (0.0, 0.0)
     if path is not None:
         pe, re = pose_error(robot.fk_batch(q), path.pose(np.clip(traj.s, 0.0, 1.0)))
