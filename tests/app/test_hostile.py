@@ -487,7 +487,9 @@ def test_plan_replaces_the_old_run(tmp_path: Path) -> None:
     )
     assert code == 0, err
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["notes.txt", "summary.json", "trajectory.csv"]
+    assert names == [
+        "notes.txt", "summary.json", "trajectory.csv", "trajectory.yaml", "trajectory_bag"
+    ]  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
     assert summary == json.loads(stdout) and summary["success"] is True
     rows = (out / "trajectory.csv").read_text().splitlines()
