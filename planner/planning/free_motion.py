@@ -134,8 +134,14 @@ def timed_free_motion(
     plan_time = time.perf_counter() - t0
     timing_time = 0.0
     why = ""
-    for step in DENSIFY_STEPS:
+    # with a jerk limit, the polyline's corners rounded first (`smoothed_polyline`), if valid
+    smooth = (True, False) if limits.jerk is not None else (False,)
+    for step, rounded in ((st, r) for st in DENSIFY_STEPS for r in smooth):
         s, q = densify_joint_path(motion.q, step)
+        if rounded:
+            from planner.planning.psi_smoothing import smoothed_polyline
+
+            q = smoothed_polyline(s, q)
         ok, why = _spline_valid(checker, s, q)
         if not ok:
             log.debug("free motion: spline at %.3g rad knots invalid (%s)", step, why)

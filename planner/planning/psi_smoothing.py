@@ -1,4 +1,4 @@
-"""A C²-smooth Ψ(s) in place of the search's polyline before timing, kept only if it is as valid."""
+"""Polylines rounded before timing: Ψ(s) of a path, the joints of a free motion (kept if valid)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,13 @@ from numpy.typing import NDArray
 
 from planner.planning.joint_path import JOINT_PATH_DS, MAX_JOINT_STEP
 
-__all__ = ["PSI_SMOOTHING_WIDTH", "smooth_follow", "smoothed_psi"]
+__all__ = [
+    "FREE_SMOOTHING_RAD",
+    "PSI_SMOOTHING_WIDTH",
+    "smooth_follow",
+    "smoothed_polyline",
+    "smoothed_psi",
+]
 
 _LOG = logging.getLogger(__name__)
 
@@ -20,6 +26,9 @@ FloatArray = NDArray[np.float64]
 #: Width in s of the first of the two moving averages applied to the Ψ(s) polyline (the second
 #: is half as wide): two vertices of the search's 0.01 grid, enough to round each corner.
 PSI_SMOOTHING_WIDTH = 0.02
+#: Width [rad of joint-space arc length] of the first moving average of a free motion's joint
+#: polyline (at most 0.3 of its length).
+FREE_SMOOTHING_RAD = 0.3
 #: Points per moving-average window (midpoint rule on the piecewise-linear Ψ).
 _WINDOW_POINTS = 41
 #: Clearance [m] and joint-limit [rad] slack the smoothed path must keep beyond the margins.
@@ -51,6 +60,30 @@ def smoothed_psi(psi_at: Any, s: FloatArray, width: float = PSI_SMOOTHING_WIDTH)
     u1, u2 = u * width, u * (0.5 * width)
     x = np.asarray(s, dtype=float)[:, None, None] + u1[None, :, None] + u2[None, None, :]
     return np.asarray(np.mean(ext(x), axis=(1, 2)), dtype=float)
+
+
+def smoothed_polyline(
+    s: FloatArray, q: FloatArray, width: float = FREE_SMOOTHING_RAD
+) -> FloatArray:
+    """A joint polyline q(s) with its corners rounded: each joint filtered like `smoothed_psi`.
+
+    Args:
+        s: (K,) the normalised arc length of the points, 0 to 1.
+        q: (K, dof) the points [rad].
+        width: width of the first box [rad of arc length]; at most 0.3 of the path.
+
+    Returns:
+        (K, dof) the rounded path at ``s``; the end points are kept (to roundoff). The caller
+        checks it (a rounded corner can cut into an obstacle).
+    """
+    s = np.asarray(s, dtype=float)
+    q = np.asarray(q, dtype=float)
+    length = float(np.sum(np.linalg.norm(np.diff(q, axis=0), axis=1)))
+    w = min(width / length, 0.3) if length > 0.0 else 0.3
+    cols = [smoothed_psi(lambda x, j=j: np.interp(x, s, q[:, j]), s, w) for j in range(q.shape[1])]
+    out = np.column_stack(cols)
+    out[0], out[-1] = q[0], q[-1]
+    return out
 
 
 def smooth_follow(

@@ -12,7 +12,7 @@ from planner.planning.jerk_profile import (
     joint_derivatives,
     sampled_jerk,
 )
-from planner.planning.psi_smoothing import smoothed_psi
+from planner.planning.psi_smoothing import smoothed_polyline, smoothed_psi
 from planner.planning.timing import joint_spline, time_parameterize
 from planner.planning.trajectory import TimeLaw, Trajectory
 from planner.planning.verify import verify_trajectory
@@ -175,3 +175,17 @@ def test_smoothed_psi_keeps_the_ends_and_rounds_the_corners() -> None:
     assert np.max(np.abs(out - psi_at(s))) < 0.01
     curv = np.abs(np.diff(out, 2)) / (s[1] - s[0]) ** 2
     assert np.max(curv) < 0.1 * np.max(np.abs(np.diff(psi_at(s), 2)) / (s[1] - s[0]) ** 2)
+
+
+def test_smoothed_polyline_keeps_the_ends_and_rounds_the_corner() -> None:
+    from planner.planning.joint_motion import densify_joint_path
+
+    corner = np.array([[0.0] * 7, [1.0] + [0.0] * 6, [1.0, 1.0] + [0.0] * 5])
+    s, q = densify_joint_path(corner, 0.01)
+    out = smoothed_polyline(s, q)
+    np.testing.assert_array_equal(out[0], q[0])
+    np.testing.assert_array_equal(out[-1], q[-1])
+    k = int(np.argmin(np.abs(s - 0.5)))  # the corner
+    assert 0.01 < np.linalg.norm(out[k] - q[k]) < 0.3 / 4  # cut by less than width / 4
+    away = np.abs(s - 0.5) > 0.3
+    np.testing.assert_allclose(out[away], q[away], atol=1e-12)  # straight parts unchanged
