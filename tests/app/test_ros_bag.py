@@ -121,3 +121,16 @@ def test_atomic_directory_is_removed_on_failure(tmp_path: Path) -> None:
         files.commit()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bag", "summary.json"]
     assert (tmp_path / "bag" / "x.mcap").read_text() == "x"
+
+
+def test_batch_writes_the_bag_unless_no_bag(tmp_path: Path) -> None:
+    from planner.app.scene import packaged_scene_path
+
+    scene = str(packaged_scene_path("tabletop"))
+    for flag, present in (([], True), (["--no-bag"], False)):
+        out = tmp_path / ("bag" if present else "nobag")
+        argv = ["batch", scene, "--out", str(out), "--workers", "1", "--no-plots", "--quiet"]
+        assert main([*argv, *flag], out=io.StringIO(), err=io.StringIO()) == 0
+        (folder,) = [p for p in out.iterdir() if p.is_dir()]
+        assert (folder / "trajectory_bag" / "metadata.yaml").exists() is present
+        assert (folder / "trajectory.yaml").exists() is present
