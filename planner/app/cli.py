@@ -130,6 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pl.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")
+    pl.add_argument("--no-bag", action="store_true",
+                    help="skip the ROS 2 bag (trajectory_bag/) and trajectory.yaml")  # fmt: skip
     pl.add_argument("--verbose", action="store_true",
                     help="also say why each other configuration was not planned")  # fmt: skip
 
@@ -147,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "planner.objective.type)")  # fmt: skip
     ba.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     ba.add_argument("--no-view", action="store_true", help="skip the 3-D views (scene.html)")
+    ba.add_argument("--no-bag", action="store_true",
+                    help="skip the ROS 2 bags (trajectory_bag/) and trajectory.yaml")  # fmt: skip
     ba.add_argument("--json", action="store_true", help="results.json's content on stdout")
     ba.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return ap

@@ -46,6 +46,7 @@ class MotionLimits:
         algorithm: OMPL joint-space planner (one of `JOINT_PLANNERS`).
         time_limit: OMPL budget per motion [s].
         seed: OMPL seed.
+        jerk: (7,) joint jerk limits [rad/s^3], or None for none (toppra's law as it is).
     """
 
     velocity: FloatArray
@@ -54,6 +55,7 @@ class MotionLimits:
     algorithm: str = "RRTConnect"
     time_limit: float = 5.0
     seed: int = 0
+    jerk: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,8 +134,14 @@ def timed_free_motion(
     plan_time = time.perf_counter() - t0
     timing_time = 0.0
     why = ""
-    for step in DENSIFY_STEPS:
+    # with a jerk limit, the polyline's corners rounded first (`smoothed_polyline`), if valid
+    smooth = (True, False) if limits.jerk is not None else (False,)
+    for step, rounded in ((st, r) for st in DENSIFY_STEPS for r in smooth):
         s, q = densify_joint_path(motion.q, step)
+        if rounded:
+            from planner.planning.psi_smoothing import smoothed_polyline
+
+            q = smoothed_polyline(s, q)
         ok, why = _spline_valid(checker, s, q)
         if not ok:
             log.debug("free motion: spline at %.3g rad knots invalid (%s)", step, why)
@@ -148,6 +156,7 @@ def timed_free_motion(
                 control_rate=limits.control_rate,
                 pos_lower=pos_lower,
                 pos_upper=pos_upper,
+                jerk_limits=limits.jerk,
             )
         except NoPlanError as exc:
             timing_time += time.perf_counter() - t1
