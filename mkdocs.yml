@@ -57,6 +57,7 @@ nav:
   - Command line: cli.md
   - Python API: api.md
   - Outputs: outputs.md
+  - Trajectories and ROS 2: trajectories.md
   - How it works: how-it-works.md
   - Robot descriptions: robots.md
   - Reliability and testing: reliability.md

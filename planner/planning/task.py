@@ -409,6 +409,12 @@ def _in_segment(exc: NoPlanError, k: int, seg: Segment, planner: _Planner) -> No
     at = f" at s = {s:.3f}," if where == "the path" and math.isfinite(s) else ""
     msg = f"segment {k} ({seg.name}) fails{at} in {where}: {exc}"
     return NoPlanError(
-        msg, s=s, reason=exc.reason, gc=exc.gc, psi=exc.psi, blocker=exc.blocker, segment=k,
+        msg,
+        s=s,
+        reason=exc.reason,
+        gc=exc.gc,
+        psi=exc.psi,
+        blocker=exc.blocker,
+        segment=k,
         pose=exc.pose,
     )
