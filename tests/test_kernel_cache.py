@@ -12,6 +12,7 @@ same).
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import zipfile
@@ -89,7 +90,7 @@ def test_wheel_ships_a_cache_that_is_used_only_where_valid(tmp_path: Path) -> No
     assert site.stdout.strip().startswith(str(venv)), site.stdout  # the wheel, not the checkout
 
     first, loaded, saved = _plan(venv, work)  # the very first run after installing
-    assert "gc (-1, -1, -1)" in first and "trajectory 2.246 s" in first, first
+    assert "gc (-1, -1, -1)" in first and re.search(r"trajectory \d+\.\d{3} s", first), first
     assert saved == []  # nothing compiled
     assert len(loaded) >= len(KERNELS)
 

@@ -27,22 +27,26 @@ PATH_SCENES = [name for name in packaged_scenes() if _has_path(name)]
 
 
 def brute_force_clearance(scene: Scene, robot, q: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """Min distance robot-obstacles per configuration, with Pinocchio placements and coal."""
+    """Min distance robot-obstacles per configuration, with Pinocchio placements and coal, over
+    the robot shapes that move; shapes whose distance to every obstacle is the same all along
+    (the base link on a floor) may rest on an obstacle (>= -1 um), never lie inside one."""
     model, gmodel = robot.model, robot.collision_model
     data, gdata = model.createData(), gmodel.createData()
     req, res = coal.DistanceRequest(), coal.DistanceResult()
     obstacles = [(ob.geometry(), ob.coal_transform()) for ob in scene.obstacles]
-    out = np.full(len(q), np.inf)
+    d = np.full((len(q), len(gmodel.geometryObjects), len(obstacles)), np.inf)
     base = pin.SE3(robot.base[:3, :3], robot.base[:3, 3])
     for k, qk in enumerate(q):
         pin.updateGeometryPlacements(model, data, gmodel, gdata, qk)
-        for go, M in zip(gmodel.geometryObjects, gdata.oMg, strict=True):
+        for g, (go, M) in enumerate(zip(gmodel.geometryObjects, gdata.oMg, strict=True)):
             W = base * M
             tf = coal.Transform3s(W.rotation, W.translation)
-            for shape, otf in obstacles:
+            for o, (shape, otf) in enumerate(obstacles):
                 res.clear()
-                out[k] = min(out[k], coal.distance(go.geometry, tf, shape, otf, req, res))
-    return out
+                d[k, g, o] = coal.distance(go.geometry, tf, shape, otf, req, res)
+    still = np.all(np.ptp(d, axis=0) < 2e-6, axis=1) if len(q) > 1 else np.zeros(d.shape[1], bool)
+    assert np.all(d[:, still] >= -1e-6), "a never-moving robot shape inside an obstacle"
+    return d[:, ~still].min(axis=(1, 2), initial=np.inf)
 
 
 @pytest.fixture(scope="module")

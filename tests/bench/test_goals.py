@@ -38,7 +38,7 @@ def test_rejection_loop_gives_up_on_a_blocked_goal() -> None:
     n0 = configs_checked(chk)
     e = arm_angle_goal(robot, chk.collision, T)
     assert not e.success and e.set_computations == 8 and e.collision_checks == 0
-    assert "empty for all 8" in e.reason
+    assert "no feasible arm angle in any of the 8 configurations" in e.reason
     assert configs_checked(chk) == n0
 
 

@@ -30,7 +30,8 @@ def tool_poses(robot: Any, q: np.ndarray) -> np.ndarray:
 
 
 def brute_force_clearances(scene: Any, robot: Any, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(obstacle, self) minimum distances [m] per configuration, by direct coal queries.
+    """(obstacle, self) minimum distances [m] per configuration, by direct coal queries; the
+    obstacle distances over the robot shapes that move.
 
     Self pairs: every pair of robot geometries on joints more than one apart (adjacent links
     touch by design; the packaged SRDF disables exactly those).
@@ -47,7 +48,7 @@ def brute_force_clearances(scene: Any, robot: Any, q: np.ndarray) -> tuple[np.nd
         if abs(int(gos[i].parentJoint) - int(gos[j].parentJoint)) > 1
     ]
     base = pin.SE3(robot.base[:3, :3], robot.base[:3, 3])
-    obs = np.full(len(q), np.inf)
+    each = np.full((len(q), len(gos), len(obstacles)), np.inf)  # per shape and obstacle
     slf = np.full(len(q), np.inf)
     for k, qk in enumerate(q):
         pin.updateGeometryPlacements(model, data, gmodel, gdata, qk)
@@ -55,15 +56,19 @@ def brute_force_clearances(scene: Any, robot: Any, q: np.ndarray) -> tuple[np.nd
         for M in gdata.oMg:
             W = base * M
             tfs.append(coal.Transform3s(W.rotation, W.translation))
-        for go, tf in zip(gos, tfs, strict=True):
-            for shape, otf in obstacles:
+        for g, (go, tf) in enumerate(zip(gos, tfs, strict=True)):
+            for o, (shape, otf) in enumerate(obstacles):
                 res.clear()
-                obs[k] = min(obs[k], coal.distance(go.geometry, tf, shape, otf, req, res))
+                each[k, g, o] = coal.distance(go.geometry, tf, shape, otf, req, res)
         for i, j in pairs:
             res.clear()
             d = coal.distance(gos[i].geometry, tfs[i], gos[j].geometry, tfs[j], req, res)
             slf[k] = min(slf[k], d)
-    return obs, slf
+    # a shape whose distance to every obstacle never changes (the base link on a floor) may
+    # rest on an obstacle, never lie in one, and is no clearance of the motion
+    still = np.all(np.ptp(each, axis=0) < 2e-6, axis=1) if len(q) > 1 else np.zeros(len(gos), bool)
+    assert np.all(each[:, still] >= -1e-6), "a never-moving robot shape inside an obstacle"
+    return each[:, ~still].min(axis=(1, 2), initial=np.inf), slf
 
 
 def rotation_angle(R: np.ndarray) -> np.ndarray:
