@@ -24,13 +24,13 @@ if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult, plan_scene
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
-    from planner.planning.feasibility import FeasibilityMap, build_feasibility_map
-    from planner.planning.path_curves import CirclePath, EllipsePath, LinePath, WaypointsPath
-    from planner.planning.search import search_psi
-    from planner.planning.search_types import PsiPath, SearchSettings
-    from planner.planning.task_spec import TaskSpec
-    from planner.planning.timing import time_parameterize
-    from planner.planning.trajectory import Trajectory
+    from planner.planning.maps.feasibility import FeasibilityMap, build_feasibility_map
+    from planner.planning.paths.curves import CirclePath, EllipsePath, LinePath, WaypointsPath
+    from planner.planning.search.psi_search import search_psi
+    from planner.planning.search.types import PsiPath, SearchSettings
+    from planner.planning.task.spec import TaskSpec
+    from planner.planning.timing.parameterize import time_parameterize
+    from planner.planning.timing.trajectory import Trajectory
     from planner.robot.ik import GC
     from planner.robot.model import Robot, load_robot
     from planner.robot.self_motion import SelfMotion
@@ -39,29 +39,29 @@ if TYPE_CHECKING:
 #: Public name -> module that defines it.
 _LAZY: dict[str, str] = {
     "BatchResult": "planner.app.batch",
-    "CirclePath": "planner.planning.path_curves",
+    "CirclePath": "planner.planning.paths.curves",
     "CollisionModel": "planner.sets.collision",
-    "EllipsePath": "planner.planning.path_curves",
-    "FeasibilityMap": "planner.planning.feasibility",
+    "EllipsePath": "planner.planning.paths.curves",
+    "FeasibilityMap": "planner.planning.maps.feasibility",
     "GC": "planner.robot.ik",
     "IntervalSet": "planner.core.intervals",
-    "LinePath": "planner.planning.path_curves",
+    "LinePath": "planner.planning.paths.curves",
     "PlanResult": "planner.app.pipeline",
-    "PsiPath": "planner.planning.search_types",
+    "PsiPath": "planner.planning.search.types",
     "Robot": "planner.robot.model",
     "Scene": "planner.app.scene",
-    "SearchSettings": "planner.planning.search_types",
+    "SearchSettings": "planner.planning.search.types",
     "SelfMotion": "planner.robot.self_motion",
-    "TaskSpec": "planner.planning.task_spec",
-    "Trajectory": "planner.planning.trajectory",
-    "WaypointsPath": "planner.planning.path_curves",
-    "build_feasibility_map": "planner.planning.feasibility",
+    "TaskSpec": "planner.planning.task.spec",
+    "Trajectory": "planner.planning.timing.trajectory",
+    "WaypointsPath": "planner.planning.paths.curves",
+    "build_feasibility_map": "planner.planning.maps.feasibility",
     "load_robot": "planner.robot.model",
     "load_scene": "planner.app.scene",
     "plan_scene": "planner.app.pipeline",
     "run_batch": "planner.app.batch",
-    "search_psi": "planner.planning.search",
-    "time_parameterize": "planner.planning.timing",
+    "search_psi": "planner.planning.search.psi_search",
+    "time_parameterize": "planner.planning.timing.parameterize",
 }
 
 __all__ = [

@@ -37,7 +37,7 @@ import pinocchio as pin
 from bench.machine import machine_info, print_machine
 
 from planner.app.scene import load_scene
-from planner.planning.joint_motion import JointSpaceChecker
+from planner.planning.motion.joint_motion import JointSpaceChecker
 from planner.sets.collision import CollisionModel, pin_world
 
 REPO = Path(__file__).resolve().parents[1]

@@ -34,7 +34,7 @@ from bench.machine import machine_info, print_machine
 from planner.app.pipeline import plan_scene, robot_for_scene, with_objective_type
 from planner.app.scene import load_scene, packaged_scene_path, packaged_scenes
 from planner.errors import PlannerError, SceneError
-from planner.planning.search_types import OBJECTIVE_TYPES
+from planner.planning.search.types import OBJECTIVE_TYPES
 from planner.sets.collision import CollisionModel
 
 DRAKE = Path(__file__).resolve().parents[1] / "tests" / "data" / "drake_iiwa14.urdf"
@@ -212,7 +212,7 @@ def bench_blocked() -> None:
     """Time to refuse the blocked scenes; map time per (pose, GC), packaged vs Drake URDF."""
     import tempfile
 
-    from planner.planning.feasibility import build_feasibility_map
+    from planner.planning.maps.feasibility import build_feasibility_map
     from planner.robot.ik import GC
 
     print(f"# bench_plan: {' '.join(sys.argv)}")

@@ -49,7 +49,7 @@ def worker(urdf: str, n_poses: int) -> dict[str, Any]:
 
     from planner.app.scene import load_scene
     from planner.errors import UnreachableError
-    from planner.planning.feasibility import build_feasibility_map
+    from planner.planning.maps.feasibility import build_feasibility_map
     from planner.robot.ik import GC
     from planner.sets.collision import CollisionModel
 

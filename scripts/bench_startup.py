@@ -41,7 +41,8 @@ scene = load_scene(packaged_scene_path(sys.argv[1])); mark("read the scene")
 robot = robot_for_scene(scene); mark("load the robot")
 from planner.sets.collision import CollisionModel
 collision = CollisionModel.from_scene(scene, robot); mark("build the collision model")
-from planner.planning.toppra_import import import_toppra; import_toppra(); mark("import toppra")
+from planner.planning.timing.toppra_import import import_toppra
+import_toppra(); mark("import toppra")
 import ompl.base, ompl.geometric; mark("import OMPL")
 print(json.dumps(marks))
 """

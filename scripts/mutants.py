@@ -43,11 +43,11 @@ _INT = "planner/core/intervals.py"
 _SCAN = "planner/sets/collision/scan.py"
 _EVAL = "planner/sets/collision/evaluate.py"
 _MOTION = "planner/sets/collision/motion.py"
-_VER = "planner/planning/verify.py"
+_VER = "planner/planning/timing/verify.py"
 _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
-_CONT = "planner/planning/continuation.py"
-_FCONT = "planner/planning/follow_continuation.py"
+_CONT = "planner/planning/strategies/feasible/continuation.py"
+_FCONT = "planner/planning/strategies/feasible/plan.py"
 T_CONT = ("tests/planning/test_continuation.py",)
 
 T_IK = (

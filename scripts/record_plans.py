@@ -22,7 +22,7 @@ import numpy as np
 from planner.app.pipeline import plan_scene, with_objective_type
 from planner.app.scene import load_scene
 from planner.errors import PlannerError
-from planner.planning.search_types import OBJECTIVE_TYPES
+from planner.planning.search.types import OBJECTIVE_TYPES
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "configs" / "scenes"

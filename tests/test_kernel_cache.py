@@ -25,8 +25,8 @@ KERNELS = (
     "planner/robot/__pycache__/kernels_ik.joints_indexed-",
     "planner/robot/__pycache__/kernels_ik.prepare_flanges-",
     "planner/robot/__pycache__/kernels_limits.joint_limit_sets-",
-    "planner/planning/__pycache__/lazy_dp._forward-",
-    "planner/planning/__pycache__/lazy_dp._back-",
+    "planner/planning/strategies/margin/__pycache__/lazy_dp._forward-",
+    "planner/planning/strategies/margin/__pycache__/lazy_dp._back-",
 )
 
 

@@ -17,6 +17,21 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "planner"
 #: Layer order of DESIGN.md ("Layout"); a module may import its own layer and those before it.
 LAYERS = ("errors", "core", "robot", "sets", "planning", "app")
+#: Order of the sub-packages inside a layer package (same rule: a sub-package imports only itself
+#: and those before it): the planning layer reads as the job, paths -> maps -> ... -> task.
+SUBLAYERS: dict[str, tuple[str, ...]] = {
+    "planner.planning": (
+        "paths",
+        "maps",
+        "search",
+        "objectives",
+        "timing",
+        "motion",
+        "strategies",
+        "task",
+    ),
+    "planner.planning.strategies": ("result", "length", "margin", "feasible", "follow"),
+}
 HEAVY = ("ompl", "coal", "matplotlib", "pinocchio", "toppra", "scipy", "trimesh", "yaml")
 
 
@@ -100,6 +115,39 @@ def test_no_upward_imports() -> None:
             if ld is not None and ld > lm:
                 bad.append(f"{mod} imports {dep} ({LAYERS[lm]} -> {LAYERS[ld]})")
     assert not bad, "upward imports:\n" + "\n".join(sorted(bad))
+
+
+def _sublayer(module: str, package: str) -> int | None:
+    """Index of the sub-package (or module) of ``package`` that holds ``module``, if any."""
+    if not module.startswith(package + "."):
+        return None
+    child = module[len(package) + 1 :].split(".")[0]
+    order = SUBLAYERS[package]
+    return order.index(child) if child in order else None
+
+
+def test_every_planning_module_is_in_a_sublayer() -> None:
+    stray = [
+        m
+        for m in _graph()
+        for pkg in SUBLAYERS
+        if m.startswith(pkg + ".") and _sublayer(m, pkg) is None
+    ]
+    assert not stray, f"modules outside the sub-packages of SUBLAYERS: {stray}"
+
+
+def test_no_upward_imports_between_sublayers() -> None:
+    bad = []
+    for mod, deps in _graph().items():
+        for pkg, order in SUBLAYERS.items():
+            lm = _sublayer(mod, pkg)
+            if lm is None:
+                continue
+            for dep in deps:
+                ld = _sublayer(dep, pkg)
+                if ld is not None and ld > lm:
+                    bad.append(f"{mod} imports {dep} ({order[lm]} -> {order[ld]})")
+    assert not bad, "upward imports between sub-packages:\n" + "\n".join(sorted(bad))
 
 
 def test_no_import_cycles() -> None:

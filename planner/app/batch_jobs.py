@@ -94,7 +94,7 @@ _ROBOTS: dict[tuple[str, str | None, bytes], Any] = {}
 def init_worker() -> None:
     """Worker initialiser: import the heavy modules once (OMPL, toppra, coal)."""
     logging.getLogger("toppra").setLevel(logging.ERROR)
-    from planner.planning.toppra_import import import_toppra
+    from planner.planning.timing.toppra_import import import_toppra
 
     import_toppra()
     from ompl import base  # noqa: F401

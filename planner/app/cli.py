@@ -38,7 +38,7 @@ __all__ = [
 ]
 
 
-#: `planner plan --objective` (planner.planning.search_types.OBJECTIVE_TYPES, not imported here:
+#: `planner plan --objective` (planner.planning.search.types.OBJECTIVE_TYPES, not imported here:
 #: the CLI parses its arguments before numpy and the planning modules are loaded).
 OBJECTIVE_CHOICES = ("margin", "length", "feasible")
 

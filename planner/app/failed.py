@@ -25,7 +25,7 @@ def write_failure(
     the blocking pose) for a failed plan, atomically, summary.json last.
 
     Args:
-        exc: the refusal; a `planner.planning.connectivity.BlockedPathError` also gives the
+        exc: the refusal; a `planner.planning.maps.connectivity.BlockedPathError` also gives the
             per-configuration analysis and the map of the configuration that got furthest.
         out: the output folder (created).
         plots: write the PNG.
@@ -51,7 +51,7 @@ def write_failure(
     }
     components = getattr(exc, "components", None)
     if components:
-        from planner.planning.follow import furthest_json
+        from planner.planning.strategies.follow import furthest_json
 
         summary["configurations"] = furthest_json(components)
     maps = getattr(exc, "maps", None) or {}

@@ -28,7 +28,8 @@ def compile_all() -> dict[str, float]:
     """Compile or load every kernel group; returns the seconds [s] each group took.
 
     Groups: ``ik_limits`` (`planner.robot.self_motion.compile_kernels`: the IK and the
-    joint-limit sets), ``programme`` (`planner.planning.lazy_dp.dp_solve`: the bottleneck
+    joint-limit sets), ``programme`` (`planner.planning.strategies.margin.lazy_dp.dp_solve`: the
+    bottleneck
     programme's forward pass and read-back), ``corridor`` (`CorridorArrays.contains`),
     ``margin`` (the margin objective's joint term, bounds, placements and witness bounds).
     """
@@ -36,13 +37,13 @@ def compile_all() -> dict[str, float]:
 
     out = {"ik_limits": compile_kernels()}
     t0 = time.perf_counter()
-    from planner.planning.lazy_dp import dp_solve
+    from planner.planning.strategies.margin.lazy_dp import dp_solve
 
     dp_solve(np.arange(12.0).reshape(3, 4), 1, -1)
     out["programme"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     from planner.core.intervals import IntervalSet
-    from planner.planning.corridor_arrays import CorridorArrays
+    from planner.planning.maps.corridor_arrays import CorridorArrays
 
     full = IntervalSet([(-np.pi, np.pi)])
     corridor = CorridorArrays.build(np.array([0.0, 1.0]), [full, full], 1.0)
@@ -65,8 +66,8 @@ def _ro(a: np.ndarray) -> np.ndarray:
 def _compile_margin_kernels() -> None:
     """The margin objective's kernels (joint term, sorted bounds, chain placements, witness
     tightening) on tiny inputs of the product's types (numpy and numba only: no coal)."""
-    from planner.planning.objective_kernels import joint_term
-    from planner.planning.witness_kernels import tighten
+    from planner.planning.objectives.kernels import joint_term
+    from planner.planning.strategies.margin.witness_kernels import tighten
     from planner.sets.collision.bound_kernels import sorted_bounds
     from planner.sets.collision.chain_kernels import chain_placements
 

@@ -14,13 +14,13 @@ from numpy.typing import NDArray
 from planner.app.outputs import write_outputs
 from planner.app.scene import Scene, robot_for_scene
 from planner.errors import SceneError
-from planner.planning.feasibility import FeasibilityMap, Progress
-from planner.planning.follow import JOINT_PATH_DS, MAX_JOINT_STEP, objective_json
-from planner.planning.free_motion import MotionLimits
-from planner.planning.objective import Objective
-from planner.planning.search_types import SearchSettings
-from planner.planning.task import TaskSettings
-from planner.planning.verify import verify_trajectory
+from planner.planning.maps.feasibility import FeasibilityMap, Progress
+from planner.planning.motion.free_motion import MotionLimits
+from planner.planning.objectives.objective import Objective
+from planner.planning.search.types import SearchSettings
+from planner.planning.strategies.follow import JOINT_PATH_DS, MAX_JOINT_STEP, objective_json
+from planner.planning.task.plan import TaskSettings
+from planner.planning.timing.verify import verify_trajectory
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -50,9 +50,10 @@ class PlanResult:
     Attributes:
         gc: the configuration of the first path followed (of the final configuration when the
             task follows no path).
-        trajectory: the timed trajectory of the whole task (planner.planning.trajectory.
+        trajectory: the timed trajectory of the whole task (planner.planning.timing.trajectory.
             Trajectory; for a task of one part, that part's own, with its spline and time law).
-        psi_path: Ψ(s) of the first path followed (planner.planning.search.PsiPath), or None.
+        psi_path: Ψ(s) of the first path followed (planner.planning.search.psi_search.PsiPath), or
+        None.
         fmap: the feasibility map of that path's configuration, or None.
         maps: maps built for every configuration tried on that path.
         tried: {gc: outcome} for each configuration considered on that path.
@@ -60,7 +61,7 @@ class PlanResult:
         min_clearance_m: smallest clearance over the control steps [m].
         max_path_error: (position [m], rotation [rad]) of the tool against the paths.
         files: written files by kind.
-        task: the planned task (planner.planning.task.TaskPlan): segments and parts.
+        task: the planned task (planner.planning.task.plan.TaskPlan): segments and parts.
     """
 
     scene: Scene
@@ -286,8 +287,8 @@ def plan_scene(
             feasible configuration, or a search found nothing in the time limit; for tasks
             with a start or segments the message names the segment.
     """
-    from planner.planning.task import plan_task
-    from planner.planning.toppra_import import import_toppra
+    from planner.planning.task.plan import plan_task
+    from planner.planning.timing.toppra_import import import_toppra
     from planner.sets.collision import CollisionModel
 
     import_toppra()  # here, so that its import time is not counted as timing

@@ -77,9 +77,9 @@ from planner.core.schema import (
     show_value,
 )
 from planner.errors import SceneError
-from planner.planning.paths import parse_path_spec
-from planner.planning.search_types import OBJECTIVE_TYPES, SUPPORTED_ALGORITHMS
-from planner.planning.task_spec import TaskSpec
+from planner.planning.paths.spec import parse_path_spec
+from planner.planning.search.types import OBJECTIVE_TYPES, SUPPORTED_ALGORITHMS
+from planner.planning.task.spec import TaskSpec
 from planner.sets.obstacles import Obstacle
 
 logger = logging.getLogger(__name__)
@@ -108,7 +108,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: OMPL geometric planners accepted by ``planner.algorithm``: those `planning.search` drives (a
+#: OMPL geometric planners accepted by ``planner.algorithm``: those `planning.search.psi_search`
+#: drives (a
 #: constant, so that reading a scene imports no OMPL; the search reports one the installed
 #: bindings lack when it runs).
 KNOWN_PLANNERS: tuple[str, ...] = SUPPORTED_ALGORITHMS
@@ -169,7 +170,7 @@ class PlannerSettings:
         max_dpsi_ds: largest allowed |dΨ/ds| [rad per unit s].
         s_resolution: step in ``s`` for feasibility maps and motion checks.
         objective: ``(type, joint_scale [rad], clearance_scale [m])``; type ``margin``,
-            ``length`` or ``feasible`` (planner.planning.objective.Objective).
+            ``length`` or ``feasible`` (planner.planning.objectives.objective.Objective).
     """
 
     time_limit: float = 5.0

@@ -1,4 +1,4 @@
-"""The `task` section of a scene YAML -> planner.planning.task_spec.TaskSpec.
+"""The `task` section of a scene YAML -> planner.planning.task.spec.TaskSpec.
 
 Schema (DESIGN.md "Scene YAML"): exactly one of ``path`` (follow a Cartesian path), ``goal``
 (a reach task: a POSE) or ``segments`` (a non-empty list, each entry exactly one of
@@ -25,8 +25,8 @@ from planner.core.schema import (
     parse_pose,
     show_value,
 )
-from planner.planning.paths import parse_path_spec
-from planner.planning.task_spec import (
+from planner.planning.paths.spec import parse_path_spec
+from planner.planning.task.spec import (
     GoalSegment,
     JointsSegment,
     PathSegment,

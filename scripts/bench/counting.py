@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.errors import InputError
-from planner.planning.joint_motion import MOTION_RESOLUTION, JointSpaceChecker
+from planner.planning.motion.joint_motion import MOTION_RESOLUTION, JointSpaceChecker
 
 if TYPE_CHECKING:
     from planner.robot.model import Robot

@@ -16,8 +16,8 @@ from bench.numik import NumIKParams, numerical_ik
 from bench.results import GoalResult
 from bench.validate import _joints, _positive_int
 from planner.errors import NoPlanError
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.reach import gc_order, reach_goal
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.motion.reach import gc_order, reach_goal
 from planner.robot.ik import GC
 
 if TYPE_CHECKING:
@@ -98,7 +98,7 @@ def arm_angle_goal(
     q_start: ArrayLike | None = None,
     gcs: tuple[GC, ...] | None = None,
 ) -> GoalResult:
-    """The arm-angle goal configuration (`planner.planning.reach.reach_goal`), with its work.
+    """The arm-angle goal configuration (`planner.planning.motion.reach.reach_goal`), with its work.
 
     One exact feasible-set computation per configuration tried (in `gc_order`, up to the one
     chosen, or all of them when every set is empty); the collision checks and coal queries are

@@ -15,10 +15,10 @@ from bench.numik import NumIKParams, numerical_ik
 from bench.results import JointPath, _empty_path
 from bench.validate import _positive_float, _positive_int
 from bench.waypoints import waypoint_grid
-from planner.planning.joint_motion import JointSpaceChecker
+from planner.planning.motion.joint_motion import JointSpaceChecker
 
 if TYPE_CHECKING:
-    from planner.planning.paths import CartesianPath
+    from planner.planning.paths.spec import CartesianPath
     from planner.robot.model import Robot
 
 FloatArray = NDArray[np.float64]

@@ -86,7 +86,8 @@ class _KeepClearance:
 def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
     """The common metrics of a timed trajectory, after the package's trajectory check.
 
-    Every control step is checked by `planner.planning.verify.verify_trajectory` (joint position,
+    Every control step is checked by `planner.planning.timing.verify.verify_trajectory` (joint
+    position,
     velocity and acceleration limits; obstacle clearance >= the margin, self clearance >= the
     self margin, by coal), without a tool path: the 7-D path followers constrain the tool only
     at their waypoints, so their deviation from the path is a metric here, not a failure. A
@@ -98,7 +99,7 @@ def measure(ctx: TaskContext, out: Outcome) -> dict[str, Any]:
     """
     from planner.core.poses import pose_error
     from planner.errors import PlannerError
-    from planner.planning.verify import verify_trajectory
+    from planner.planning.timing.verify import verify_trajectory
 
     row: dict[str, Any] = {k: None for k in SUCCESS_NUMERIC}
     traj = out.traj

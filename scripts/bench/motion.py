@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 from bench.counting import configs_checked
 from bench.results import JointPath, _empty_path
 from planner.errors import NoPlanError
-from planner.planning.joint_motion import JointSpaceChecker, plan_joint_motion
+from planner.planning.motion.joint_motion import JointSpaceChecker, plan_joint_motion
 
 __all__ = ["joint_motion_path"]
 
@@ -24,7 +24,8 @@ def joint_motion_path(
     seed: int = 0,
     range_: float | None = 0.5,
 ) -> JointPath:
-    """OMPL planning in the 7-D joint space (`planner.planning.joint_motion.plan_joint_motion`).
+    """OMPL planning in the 7-D joint space
+    (`planner.planning.motion.joint_motion.plan_joint_motion`).
 
     Args:
         checker: validity of configurations and motions; its collision model is a

@@ -166,7 +166,7 @@ def reach_outcome(ctx: TaskContext, answer: dict[str, Any]) -> Outcome:
     if q.shape[0] < 2 or not np.any(np.abs(np.diff(q, axis=0)) > 0.0):
         out.reason = "mplib result: the path does not move"
         return out
-    from planner.planning.joint_motion import densify_joint_path
+    from planner.planning.motion.joint_motion import densify_joint_path
 
     try:
         s, qd = densify_joint_path(q, DENSIFY_STEP)
@@ -315,7 +315,7 @@ def screw_start(ctx: TaskContext) -> tuple[FloatArray | None, str]:
     if ctx.q_start is not None:
         found: tuple[FloatArray | None, str] = (np.asarray(ctx.q_start, dtype=float), "")
     else:
-        from planner.planning.reach import reach_goal
+        from planner.planning.motion.reach import reach_goal
         from planner.robot.ik import GC
 
         gc = ctx.scene.task.gc if ctx.scene.task is not None else None

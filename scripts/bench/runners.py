@@ -69,7 +69,7 @@ def init_worker(suite: Suite, verbose: bool = False) -> None:
     _CONTEXTS.clear()
     from ompl import base  # noqa: F401  (first import costs ~0.3 s: keep it out of the timings)
 
-    from planner.planning.timing import time_parameterize
+    from planner.planning.timing.parameterize import time_parameterize
 
     q = np.zeros((2, 7))
     q[1] = 0.1
@@ -117,7 +117,7 @@ def task_context(task: TaskDef) -> TaskContext:
 
 
 def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarray:
-    from planner.planning.joint_motion import JointSpaceChecker
+    from planner.planning.motion.joint_motion import JointSpaceChecker
     from planner.sets.feasible import feasible_set
 
     spec = task.start or {}
@@ -165,7 +165,7 @@ class Outcome:
 
 
 def _time(ctx: TaskContext, s: np.ndarray, q: np.ndarray) -> Any:
-    from planner.planning.timing import time_parameterize
+    from planner.planning.timing.parameterize import time_parameterize
 
     return time_parameterize(
         s,
@@ -292,7 +292,7 @@ def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: st
     from bench.goals import arm_angle_goal, numerical_goal
     from bench.motion import joint_motion_path
     from planner.errors import NoPlanError
-    from planner.planning.joint_motion import densify_joint_path
+    from planner.planning.motion.joint_motion import densify_joint_path
 
     if ctx.goal is None or ctx.q_start is None:
         raise suite_error(f"task {ctx.task.name}", "a reach method needs a goal and a start")

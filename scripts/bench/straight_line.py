@@ -8,9 +8,9 @@ import time
 import numpy as np
 
 from planner.errors import NoPlanError
-from planner.planning.arcs import wrap1
-from planner.planning.motion_check import MotionChecker
-from planner.planning.search_types import FeasibilityOracle, PsiPath, SearchSettings, check_angle
+from planner.planning.maps.arcs import wrap1
+from planner.planning.search.motion_check import MotionChecker
+from planner.planning.search.types import FeasibilityOracle, PsiPath, SearchSettings, check_angle
 
 __all__ = ["straight_line_psi"]
 

@@ -35,10 +35,10 @@ from bench.results import JointPath
 from bench.validate import _positive_float, _positive_int
 from bench.waypoints import waypoint_grid
 from planner.errors import InputError
-from planner.planning.joint_motion import JointSpaceChecker
+from planner.planning.motion.joint_motion import JointSpaceChecker
 
 if TYPE_CHECKING:
-    from planner.planning.paths import CartesianPath
+    from planner.planning.paths.spec import CartesianPath
     from planner.robot.model import Robot
 
 FloatArray = NDArray[np.float64]

@@ -12,7 +12,7 @@ from bench.validate import _positive_float, _positive_int
 from planner.core.poses import rotation_distance
 
 if TYPE_CHECKING:
-    from planner.planning.paths import CartesianPath
+    from planner.planning.paths.spec import CartesianPath
 
 FloatArray = NDArray[np.float64]
 

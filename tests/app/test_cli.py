@@ -117,7 +117,7 @@ def test_plan_seed_overrides_the_scene_seed(monkeypatch: pytest.MonkeyPatch) -> 
 def test_plan_objective_overrides_the_scene_objective() -> None:
     """`plan --objective feasible` plans by continuation; a bad type is a one-line usage error."""
     from planner.app.cli import OBJECTIVE_CHOICES
-    from planner.planning.search_types import OBJECTIVE_TYPES
+    from planner.planning.search.types import OBJECTIVE_TYPES
 
     assert OBJECTIVE_CHOICES == OBJECTIVE_TYPES
     from planner.app.scene import packaged_scene_path

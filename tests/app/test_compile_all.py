@@ -92,9 +92,9 @@ def _assert_covered(res: dict[str, object]) -> None:
         "planner.robot.kernels_ik.prepare_flanges",
         "planner.robot.kernels_ik.joints_indexed",
         "planner.robot.kernels_limits.joint_limit_sets",
-        "planner.planning.lazy_dp._forward",
-        "planner.planning.lazy_dp._back",
-        "planner.planning.corridor_arrays._inside",
+        "planner.planning.strategies.margin.lazy_dp._forward",
+        "planner.planning.strategies.margin.lazy_dp._back",
+        "planner.planning.maps.corridor_arrays._inside",
     ):
         assert len(before[name]) == 1, name
 

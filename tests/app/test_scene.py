@@ -25,7 +25,7 @@ from planner.app.scene import (
 )
 from planner.core.poses import pose_from_xyz_rpy, quat_to_matrix, rpy_to_matrix
 from planner.errors import PlannerError, SceneError
-from planner.planning.paths import CirclePath, EllipsePath, LinePath, PathSpec, WaypointsPath
+from planner.planning.paths.spec import CirclePath, EllipsePath, LinePath, PathSpec, WaypointsPath
 from planner.sets.obstacles import Obstacle
 
 DESIGN_EXAMPLE = """
@@ -504,7 +504,7 @@ def test_scientific_notation_is_a_number(tmp_path: Path) -> None:
 def test_known_planners_exist_in_ompl() -> None:
     import ompl.geometric as og
 
-    from planner.planning.search import SUPPORTED_ALGORITHMS
+    from planner.planning.search.psi_search import SUPPORTED_ALGORITHMS
 
     candidates = set(SUPPORTED_ALGORITHMS)
     assert "RRTConnect" in KNOWN_PLANNERS

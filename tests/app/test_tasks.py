@@ -24,7 +24,7 @@ from planner.app.scene import (
     parse_scene,
 )
 from planner.errors import SceneError
-from planner.planning.task_spec import GoalSegment, JointsSegment, PathSegment
+from planner.planning.task.spec import GoalSegment, JointsSegment, PathSegment
 from tests.planning.task_checks import check_plan
 
 TASK_SCENES = ("pick_place", "tabletop_reach")

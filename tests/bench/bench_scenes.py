@@ -15,8 +15,8 @@ from bench.results import JointPath
 
 from planner.app.scene import Scene, load_scene, parse_scene
 from planner.core.poses import pose_error, pose_from_xyz_rpy
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.paths import LinePath
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.paths.spec import LinePath
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
 

@@ -8,8 +8,8 @@ from bench.counting import CountingCollision, as_counting, configs_checked, coun
 from bench_scenes import POSE_A, free, ik_q, walled
 
 from planner.errors import InputError
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.reach import reach_goal
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.motion.reach import reach_goal
 from planner.robot.ik import GC
 from planner.sets.feasible import feasible_set
 

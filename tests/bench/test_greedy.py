@@ -9,7 +9,7 @@ from bench_scenes import PI, POSE_A, POSE_B, check_path_result, free, walled
 
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError
-from planner.planning.paths import LinePath
+from planner.planning.paths.spec import LinePath
 
 
 def test_greedy_follows_a_free_path() -> None:

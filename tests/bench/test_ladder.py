@@ -11,8 +11,8 @@ from bench_scenes import PI, POSE_A, POSE_B, check_path_result, free, walled
 
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.paths import LinePath
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.paths.spec import LinePath
 
 
 def test_ladder_graph_follows_a_free_path() -> None:

@@ -10,7 +10,7 @@ from bench_scenes import DOWN, POSE_A, POSE_B, free, ik_q, walled
 
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError
-from planner.planning.joint_motion import JointSpaceChecker
+from planner.planning.motion.joint_motion import JointSpaceChecker
 
 
 def test_motion_counts_its_collision_checks() -> None:

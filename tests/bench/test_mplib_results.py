@@ -31,7 +31,7 @@ from bench.suite import load_suite
 from bench_scenes import REPO
 
 from planner.core.poses import pose_error
-from planner.planning.reach import reach_goal
+from planner.planning.motion.reach import reach_goal
 
 SUITE = REPO / "configs" / "benchmarks" / "default.yaml"
 

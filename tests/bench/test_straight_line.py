@@ -10,7 +10,7 @@ import pytest
 from bench.straight_line import straight_line_psi
 
 from planner.errors import NoPlanError
-from planner.planning.search_types import SearchSettings
+from planner.planning.search.types import SearchSettings
 
 
 class _Corridor:

@@ -12,8 +12,8 @@ from bench_scenes import PI, POSE_A, POSE_B, free, walled
 
 from planner.core.poses import pose_error, pose_from_xyz_rpy
 from planner.errors import InputError
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.paths import LinePath
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.paths.spec import LinePath
 from planner.robot.model import Robot, load_robot
 from planner.sets.collision import CollisionModel
 

@@ -6,7 +6,7 @@ from bench.waypoints import waypoint_grid
 from bench_scenes import DOWN, PI
 
 from planner.core.poses import pose_from_xyz_rpy
-from planner.planning.paths import LinePath
+from planner.planning.paths.spec import LinePath
 
 
 def test_waypoint_grid_spacing() -> None:

@@ -69,7 +69,7 @@ def test_toppra_and_meshcat_without_their_notebook_and_plot_modules() -> None:
     matplotlib.pyplot, IPython nor trimesh; each still imports and works afterwards."""
     code = textwrap.dedent("""
         import sys
-        from planner.planning.toppra_import import import_toppra
+        from planner.planning.timing.toppra_import import import_toppra
         from planner.app.view_html import meshcat_visualizer_class
         tp = import_toppra()
         cls = meshcat_visualizer_class()

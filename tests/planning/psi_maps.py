@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from planner.planning.search_types import PsiPath, SearchSettings
+from planner.planning.search.types import PsiPath, SearchSettings
 
 PI = math.pi
 ALGORITHMS = ("RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BITstar")

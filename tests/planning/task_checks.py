@@ -84,7 +84,7 @@ def check_plan(scene: Any, result: Any) -> dict[str, float]:
       differences of the samples) within limits; dq is the derivative of q (trapezoid rule);
     - clearance >= margin to obstacles and >= 0 between non-adjacent links (coal, every step).
     """
-    from planner.planning.task_spec import GoalSegment, JointsSegment, PathSegment
+    from planner.planning.task.spec import GoalSegment, JointsSegment, PathSegment
 
     robot, traj, task = result.robot, result.trajectory, scene.task
     t, q, dq, ddq = traj.t, traj.q, traj.dq, traj.ddq

@@ -10,10 +10,10 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene
-from planner.planning.blocking import BlockedPathError
-from planner.planning.follow import follow_path
-from planner.planning.objective import Objective
-from planner.planning.search_types import SearchSettings
+from planner.planning.maps.blocking import BlockedPathError
+from planner.planning.objectives.objective import Objective
+from planner.planning.search.types import SearchSettings
+from planner.planning.strategies.follow import follow_path
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
@@ -143,7 +143,7 @@ def test_map_free_lazy_programme_equals_brute_force():
     """The lazy programme over the whole grid (no map) has the brute force's value exactly,
     asking fewer clearances than the grid has states; stopped by a budget it is incomplete with
     a value that bounds the optimum from above."""
-    from planner.planning.bottleneck import grid_bottleneck
+    from planner.planning.strategies.margin.bottleneck import grid_bottleneck
 
     scene, robot, col, path, g = _fig27()
     obj = Objective()
@@ -158,15 +158,15 @@ def test_map_free_lazy_programme_equals_brute_force():
     known = np.isfinite(part.values)
     s, psi = np.meshgrid(part.s, part.grid_psi, indexing="ij")
     q = robot.ik_batch(path.pose(s[known]), psi[known], g, on_unreachable="nan")
-    from planner.planning.objective import state_margins
+    from planner.planning.objectives.objective import state_margins
 
     assert np.allclose(state_margins(robot, col, q, obj), part.values[known], atol=1e-12)
 
 
 def test_corridor_programme_reuses_prior_margins():
-    from planner.planning.bottleneck import bottleneck_dp, grid_bottleneck
-    from planner.planning.connectivity import analyse_connectivity
-    from planner.planning.feasibility import build_feasibility_map
+    from planner.planning.maps.connectivity import analyse_connectivity
+    from planner.planning.maps.feasibility import build_feasibility_map
+    from planner.planning.strategies.margin.bottleneck import bottleneck_dp, grid_bottleneck
 
     scene, robot, col, path, g = _fig27()
     obj = Objective()

@@ -11,10 +11,10 @@ import pytest
 from bench_plan import BLOCKED_BALL
 
 from planner.core.intervals import IntervalSet
-from planner.planning.connectivity import S_TOL, analyse_connectivity
-from planner.planning.corridor_search import search_corridor
-from planner.planning.objective import Objective
-from planner.planning.search_types import SearchSettings
+from planner.planning.maps.connectivity import S_TOL, analyse_connectivity
+from planner.planning.objectives.objective import Objective
+from planner.planning.search.types import SearchSettings
+from planner.planning.strategies.length import search_corridor
 from planner.robot.ik import GC
 from planner.sets.feasible import BlockerKind
 

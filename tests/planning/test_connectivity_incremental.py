@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.core.intervals import IntervalSet, arc
-from planner.planning.connectivity import (
+from planner.planning.maps.connectivity import (
     _MAX_REFINE,
     PSI_TOL,
     S_TOL,

@@ -13,12 +13,12 @@ import yaml
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path
 from planner.errors import InputError
-from planner.planning import continuation
-from planner.planning.blocking import BlockedPathError
-from planner.planning.continuation import _start_cells, continue_path
-from planner.planning.follow import follow_path
-from planner.planning.objective import Objective
-from planner.planning.search_types import SearchSettings
+from planner.planning.maps.blocking import BlockedPathError
+from planner.planning.objectives.objective import Objective
+from planner.planning.search.types import SearchSettings
+from planner.planning.strategies.feasible import continuation
+from planner.planning.strategies.feasible.continuation import _start_cells, continue_path
+from planner.planning.strategies.follow import follow_path
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
@@ -176,7 +176,7 @@ def test_scene_with_the_feasible_objective_plans_from_the_command_line(tmp_path:
 
 
 def test_step_score_is_the_objective_joint_term_capped_and_thresholded(iiwa) -> None:  # type: ignore[no-untyped-def]
-    from planner.planning.objective import joint_margins
+    from planner.planning.objectives.objective import joint_margins
 
     _, robot, col, path = _setup("default")
     obj = Objective(type="feasible", joint_scale=0.2)
@@ -198,8 +198,8 @@ def test_the_stepped_polyline_passes_the_motion_check_it_was_built_under(name: s
     # of it must pass the search's motion check (same resolution, margin >= the buffer's)
     from dataclasses import replace
 
-    from planner.planning.candidate import MarginOracle
-    from planner.planning.motion_check import MotionChecker
+    from planner.planning.search.motion_check import MotionChecker
+    from planner.planning.strategies.margin.candidate import MarginOracle
 
     _, robot, col, path = _setup(name)
     raw = replace(SETTINGS, simplify=False)
@@ -217,10 +217,10 @@ def test_timing_knots_are_the_steps_only_when_their_spline_stays_on_the_path() -
     from types import SimpleNamespace
 
     from planner.core.poses import pose_error
-    from planner.planning.follow_continuation import KNOT_TOL_M, timing_knots
-    from planner.planning.joint_path import joint_path
-    from planner.planning.search_types import PsiPath
-    from planner.planning.timing import joint_spline
+    from planner.planning.search.types import PsiPath
+    from planner.planning.strategies.feasible.plan import KNOT_TOL_M, timing_knots
+    from planner.planning.timing.joint_path import joint_path
+    from planner.planning.timing.parameterize import joint_spline
 
     _, robot, col, path = _setup("default")
     gc = GC(1, 1, 1)
@@ -302,8 +302,8 @@ def test_smoothing_keeps_a_given_start_and_the_bound() -> None:
 def test_only_stops_a_buffer_can_cause_are_tried_again_without_it(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from planner.planning import follow_continuation
-    from planner.planning.continuation import Continuation, Stop
+    from planner.planning.strategies.feasible import plan as follow_continuation
+    from planner.planning.strategies.feasible.continuation import Continuation, Stop
 
     assert not Stop.LIMITS.collision_bound and not Stop.UNREACHABLE.collision_bound
     assert Stop.COLLISION.collision_bound and Stop.START.collision_bound

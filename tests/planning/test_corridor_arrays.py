@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.core.intervals import IntervalSet, arc
-from planner.planning.corridor_arrays import CorridorArrays
+from planner.planning.maps.corridor_arrays import CorridorArrays
 
 
 def reference(grid, sets, slope, s, psi, tol):

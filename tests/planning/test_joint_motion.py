@@ -1,4 +1,4 @@
-"""planner.planning.joint_motion: validity checks, densification, OMPL motions in 7-D."""
+"""planner.planning.motion.joint_motion: validity checks, densification, OMPL motions in 7-D."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from planner.app.pipeline import robot_for_scene
 from planner.app.scene import parse_scene
 from planner.core.poses import pose_from_xyz_rpy
 from planner.errors import InputError, NoPlanError
-from planner.planning.joint_motion import (
+from planner.planning.motion.joint_motion import (
     JOINT_PLANNERS,
     JointSpaceChecker,
     densify_joint_path,

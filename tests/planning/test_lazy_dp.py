@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.errors import InternalError
-from planner.planning.bottleneck import window_max
-from planner.planning.lazy_dp import _back, _forward, dp_solve, lazy_bottleneck
+from planner.planning.strategies.margin.bottleneck import window_max
+from planner.planning.strategies.margin.lazy_dp import _back, _forward, dp_solve, lazy_bottleneck
 
 
 def reference(m: np.ndarray, w: int, start: int = -1) -> float:

@@ -7,7 +7,7 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path
-from planner.planning.objective import Objective, margin_at_least, state_margins
+from planner.planning.objectives.objective import Objective, margin_at_least, state_margins
 from planner.sets.collision import CollisionModel
 
 #: free_q's conservative band [m]: states this close to the threshold may be refused.

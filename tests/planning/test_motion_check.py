@@ -1,4 +1,4 @@
-"""Tests of planning.motion_check: the batched (coarse-to-fine) segment check."""
+"""Tests of planning.search.motion_check: the batched (coarse-to-fine) segment check."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from psi_maps import (
     wrap,
 )
 
-from planner.planning.motion_check import MotionChecker
-from planner.planning.search_types import SearchSettings
+from planner.planning.search.motion_check import MotionChecker
+from planner.planning.search.types import SearchSettings
 
 
 @pytest.mark.slow

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.planning.objective import Objective, joint_margins
+from planner.planning.objectives.objective import Objective, joint_margins
 from planner.robot.model import load_robot
 
 

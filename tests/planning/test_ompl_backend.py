@@ -1,4 +1,4 @@
-"""Tests of planning.ompl_backend: the directed motion validator and the planners' trees."""
+"""Tests of planning.search.ompl_backend: the directed motion validator and the planners' trees."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from psi_maps import (
     sine_map,
 )
 
-from planner.planning.motion_check import MotionChecker
-from planner.planning.ompl_backend import OmplProblem, ompl_classes, sample_goal_states
-from planner.planning.search_types import SearchSettings
+from planner.planning.search.motion_check import MotionChecker
+from planner.planning.search.ompl_backend import OmplProblem, ompl_classes, sample_goal_states
+from planner.planning.search.types import SearchSettings
 
 
 def test_motion_validator_direction() -> None:

@@ -1,4 +1,4 @@
-"""Tests for planning.paths: arc length, endpoints, slerp, vectorisation, errors."""
+"""Tests for planning.paths.spec: arc length, endpoints, slerp, vectorisation, errors."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from scipy.integrate import quad
 
 from planner.core.poses import pose_from_xyz_rpy, rotation_distance, rpy_to_matrix, slerp
 from planner.errors import InputError, SceneError
-from planner.planning.paths import (
+from planner.planning.paths.spec import (
     ROTATION_WEIGHT_M_PER_RAD,
     CartesianPath,
     CirclePath,

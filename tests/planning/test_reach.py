@@ -1,4 +1,4 @@
-"""planner.planning.reach: the reach goal from the exact feasible arm-angle sets."""
+"""planner.planning.motion.reach: the reach goal from the exact feasible arm-angle sets."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, parse_scene
 from planner.core.poses import pose_error, pose_from_xyz_rpy
 from planner.errors import InputError, NoPlanError
-from planner.planning.joint_motion import JointSpaceChecker
-from planner.planning.reach import gc_order, reach_goal
+from planner.planning.motion.joint_motion import JointSpaceChecker
+from planner.planning.motion.reach import gc_order, reach_goal
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel

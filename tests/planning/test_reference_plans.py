@@ -1,46 +1,67 @@
 """The recorded plans: every shipped scene x objective type plans as it did (to 1e-12).
 
 The reference, tests/data/reference_plans.npz, is written by scripts/record_plans.py (re-record
-it only for an intended change of behaviour). Plans are deterministic: two runs in separate
-processes (different hash seeds) agree bit for bit.
+it only for an intended change of behaviour). The plans are re-made the same way, by the script
+in a fresh process: two such runs (different hash seeds) agree bit for bit, but a plan can
+depend on what the process planned before at the 1e-11 level (paper_fig27 with the length
+objective after test_follow's plan of the same scene), so the comparison does not re-plan inside
+the test process.
 """
 
 from __future__ import annotations
 
 import json
-from functools import cache
+import os
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from record_plans import run, scene_names  # scripts/, on sys.path by tests/conftest.py
+from record_plans import scene_names  # scripts/, on sys.path by tests/conftest.py
 
-from planner.planning.search_types import OBJECTIVE_TYPES
-from tests.conftest import DATA
+import planner
+from planner.planning.search.types import OBJECTIVE_TYPES
+from tests.conftest import DATA, REPO
 
 REFERENCE = DATA / "reference_plans.npz"
 TOL = 1e-12
+Plans = tuple[dict[str, Any], dict[str, np.ndarray]]
 
 
-@cache
-def _reference() -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    with np.load(REFERENCE) as data:
+def _load(path: Path) -> Plans:
+    with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
     return json.loads(str(arrays.pop("meta"))), arrays
 
 
-def test_every_scene_is_recorded() -> None:
-    meta, _ = _reference()
-    assert sorted(meta) == sorted(f"{s}/{k}" for s in scene_names() for k in OBJECTIVE_TYPES)
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory: pytest.TempPathFactory) -> tuple[Plans, Plans]:
+    """(reference, the plans of this tree, made now by scripts/record_plans.py)."""
+    out = tmp_path_factory.mktemp("plans") / "plans.npz"
+    env = dict(os.environ)
+    tree = str(Path(planner.__file__).resolve().parents[1])  # the planner under test
+    env["PYTHONPATH"] = os.pathsep.join([tree, *filter(None, [env.get("PYTHONPATH")])])
+    script = REPO / "scripts" / "record_plans.py"
+    subprocess.run(
+        [sys.executable, str(script), "--out", str(out)], env=env, check=True, capture_output=True
+    )
+    return _load(REFERENCE), _load(out)
+
+
+def test_every_scene_is_recorded(plans: tuple[Plans, Plans]) -> None:
+    (meta, _), (got, _) = plans
+    want = sorted(f"{s}/{k}" for s in scene_names() for k in OBJECTIVE_TYPES)
+    assert sorted(meta) == want and sorted(got) == want
 
 
 @pytest.mark.parametrize("kind", OBJECTIVE_TYPES)
 @pytest.mark.parametrize("scene", scene_names())
-def test_plan_matches_reference(scene: str, kind: str) -> None:
-    meta, arrays = _reference()
+def test_plan_matches_reference(plans: tuple[Plans, Plans], scene: str, kind: str) -> None:
+    (meta, ref), (meta_now, now) = plans
     key = f"{scene}/{kind}"
-    want = meta[key]
-    got = run(scene, kind)
+    want, got = meta[key], meta_now[key]
     assert got["ok"] == want["ok"], got.get("error", want.get("error"))
     if not want["ok"]:
         assert got["error"] == want["error"]
@@ -50,6 +71,6 @@ def test_plan_matches_reference(scene: str, kind: str) -> None:
     np.testing.assert_allclose(got["values"], want["values"], rtol=0, atol=TOL, equal_nan=True)
     assert abs(got["duration"] - want["duration"]) <= TOL
     for field in ("t", "q", "dq", "ddq"):
-        ref = arrays[f"{key}/{field}"]
-        assert got[field].shape == ref.shape, field
-        np.testing.assert_allclose(got[field], ref, rtol=0, atol=TOL, err_msg=field)
+        a, b = now[f"{key}/{field}"], ref[f"{key}/{field}"]
+        assert a.shape == b.shape, field
+        np.testing.assert_allclose(a, b, rtol=0, atol=TOL, err_msg=field)

@@ -1,4 +1,4 @@
-"""Tests of planning.roadmap: the front of the start tree reached by a failed search."""
+"""Tests of planning.search.roadmap: the front of the start tree reached by a failed search."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from psi_maps import (
     sine_map,
 )
 
-from planner.planning.motion_check import MotionChecker
-from planner.planning.ompl_backend import OmplProblem, sample_goal_states
-from planner.planning.roadmap import reached_front
+from planner.planning.search.motion_check import MotionChecker
+from planner.planning.search.ompl_backend import OmplProblem, sample_goal_states
+from planner.planning.search.roadmap import reached_front
 
 
 def test_tree_front_stops_at_the_empty_slice() -> None:

@@ -26,7 +26,7 @@ from psi_maps import (
 )
 
 from planner.errors import InputError, NoPlanError
-from planner.planning.search import SearchSettings, search_psi
+from planner.planning.search.psi_search import SearchSettings, search_psi
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -215,7 +215,7 @@ def test_no_nanobind_leaks_in_subprocess() -> None:
         """
         import numpy as np
         from planner.errors import NoPlanError
-        from planner.planning.search import SearchSettings, search_psi
+        from planner.planning.search.psi_search import SearchSettings, search_psi
 
         class M:
             def __init__(self, gap):
@@ -260,7 +260,7 @@ def test_no_nanobind_leaks_in_subprocess() -> None:
 def test_algorithm_missing_from_the_bindings_is_reported_when_solving(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import planner.planning.search as search
+    import planner.planning.search.psi_search as search
 
     settings = quick("PRM")  # accepted: PRM is a supported name
     monkeypatch.setattr(search, "available_algorithms", lambda: ("RRTConnect",))

@@ -1,4 +1,4 @@
-"""Tests of planning.search_types: settings validation, the oracle protocol, PsiPath."""
+"""Tests of planning.search.types: settings validation, the oracle protocol, PsiPath."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from psi_maps import (
 )
 
 from planner.errors import InputError
-from planner.planning.search_types import (
+from planner.planning.search.types import (
     FeasibilityOracle,
     PsiPath,
     SearchSettings,
@@ -120,8 +120,8 @@ def test_importing_the_search_and_its_settings_does_not_import_ompl() -> None:
 
     code = (
         "import sys\n"
-        "import planner.planning.search, planner.planning.smoothing\n"
-        "from planner.planning.search_types import SearchSettings\n"
+        "import planner.planning.search.psi_search, planner.planning.search.smoothing\n"
+        "from planner.planning.search.types import SearchSettings\n"
         "SearchSettings(algorithm='BITstar')\n"
         "print('ompl' in sys.modules)\n"
     )

@@ -1,4 +1,4 @@
-"""Tests of planning.smoothing, through the search with and without simplification."""
+"""Tests of planning.search.smoothing, through the search with and without simplification."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from psi_maps import (
     sine_map,
 )
 
-from planner.planning.search import search_psi
-from planner.planning.search_types import PsiPath
+from planner.planning.search.psi_search import search_psi
+from planner.planning.search.types import PsiPath
 
 
 def test_smoothing_reduces_roughness() -> None:

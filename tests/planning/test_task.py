@@ -1,4 +1,4 @@
-"""Tasks planned by `planner.planning.task.plan_task`, each checked independently.
+"""Tasks planned by `planner.planning.task.plan.plan_task`, each checked independently.
 
 Scenes are small (a table and one obstacle, short lines) so that each plan takes a second or
 two; the checks are those of `task_checks.check_plan` (Pinocchio FK, coal brute force, finite
@@ -15,8 +15,8 @@ import pytest
 from planner.app.pipeline import PlanResult, plan_scene
 from planner.app.scene import Scene, parse_scene
 from planner.errors import InputError, NoPlanError, SceneError
-from planner.planning.task_spec import GoalSegment, JointsSegment, PathSegment, TaskSpec
-from planner.planning.trajectory import Trajectory, concatenate
+from planner.planning.task.spec import GoalSegment, JointsSegment, PathSegment, TaskSpec
+from planner.planning.timing.trajectory import Trajectory, concatenate
 from tests.planning.task_checks import check_plan
 
 PI = 3.141592653589793
@@ -276,9 +276,9 @@ class _HalfSpace:
 def test_free_motion_spline_is_checked_between_its_knots() -> None:
     """A polyline with a corner on the boundary is valid; the spline through it overshoots the
     corner, and the check between knots sees it (dense sampling of the spline is the oracle)."""
-    from planner.planning.free_motion import _spline_valid
-    from planner.planning.joint_motion import densify_joint_path
-    from planner.planning.timing import joint_spline
+    from planner.planning.motion.free_motion import _spline_valid
+    from planner.planning.motion.joint_motion import densify_joint_path
+    from planner.planning.timing.parameterize import joint_spline
 
     corner = np.zeros((3, 7))
     corner[1:, 0] = 0.5

@@ -1,4 +1,4 @@
-"""Tests for planning.timing: toppra timing within limits, exact peak checks, input validation."""
+"""Tests for planning.timing.parameterize: toppra timing in limits, exact peak checks, inputs."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.interpolate import CubicSpline
 
 from planner.errors import InputError, NoPlanError
-from planner.planning import timing
-from planner.planning.timing import (
+from planner.planning.timing import parameterize as timing
+from planner.planning.timing.parameterize import (
     Trajectory,
     check_continuity,
     fit_to_limits,
@@ -196,7 +196,7 @@ def test_duration_is_scale_robust(length):
 def test_toppra_overshoot_is_detected_and_removed(caplog):
     """toppra only enforces limits at gridpoints: on a coarse grid it overshoots between them."""
     s, q = sinusoid_path(300, seed=3)
-    with caplog.at_level(logging.INFO, logger="planner.planning.timing"):
+    with caplog.at_level(logging.INFO, logger="planner.planning.timing.parameterize"):
         traj = time_parameterize(s, q, VEL, ACC, gridpoints=60)
     raw = traj.law.scaled(1.0 / traj.time_scale)
     rv, ra = peak_ratios(traj.path, raw, VEL, ACC)
@@ -215,7 +215,7 @@ def test_sampling_verification_catches_what_the_exact_check_misses(monkeypatch, 
     """Second line of defence: with the exact peak check disabled, sampling still fixes it."""
     s, q = sinusoid_path(300, seed=3)
     monkeypatch.setattr(timing, "peak_ratios", lambda *args: (0.5, 0.5))
-    with caplog.at_level(logging.WARNING, logger="planner.planning.timing"):
+    with caplog.at_level(logging.WARNING, logger="planner.planning.timing.parameterize"):
         traj = time_parameterize(s, q, VEL, ACC, gridpoints=60)
     assert traj.time_scale > 1 + 1e-4
     assert any("sampled trajectory exceeds" in r.getMessage() for r in caplog.records)

@@ -1,4 +1,4 @@
-"""Tests for planning.timing_input: the continuity check and the default toppra gridpoints."""
+"""Tests for planning.timing.inputs: the continuity check and the default toppra gridpoints."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.errors import NoPlanError
-from planner.planning import timing_input
-from planner.planning.timing_input import check_continuity
+from planner.planning.timing import inputs as timing_input
+from planner.planning.timing.inputs import check_continuity
 
 
 def line_path(m: int = 200) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""Tests for planning.trajectory: the time law and the exact peak ratios of a timed spline."""
+"""Tests for planning.timing.trajectory: the time law and the exact peak ratios of a spline."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
-from planner.planning.trajectory import TimeLaw, Trajectory, peak_ratios
+from planner.planning.timing.trajectory import TimeLaw, Trajectory, peak_ratios
 
 # iiwa14-like limits [rad/s], [rad/s²]
 VEL = np.array([1.71, 1.71, 1.75, 2.27, 2.44, 3.14, 3.14])

@@ -1,4 +1,4 @@
-"""Tests for planning.verify: the final step-by-step check rejects each kind of violation."""
+"""Tests for planning.timing.verify: the final step-by-step check rejects each kind of violation."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from planner.errors import InternalError, TrajectoryCheck, VerificationError
-from planner.planning.paths import LinePath
-from planner.planning.verify import verify_trajectory
+from planner.planning.paths.spec import LinePath
+from planner.planning.timing.verify import verify_trajectory
 from planner.robot.model import Robot
 
 

@@ -15,8 +15,8 @@ import pinocchio as pin
 import pytest
 
 from planner.errors import TrajectoryCheck, VerificationError
-from planner.planning.paths import LinePath
-from planner.planning.verify import verify_trajectory
+from planner.planning.paths.spec import LinePath
+from planner.planning.timing.verify import verify_trajectory
 from planner.robot.model import Robot
 
 # The documented tolerances (planning/verify.py, README), written out: a test that read them from

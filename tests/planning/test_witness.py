@@ -11,11 +11,16 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene
-from planner.planning.bottleneck import _grid, grid_bottleneck, grid_joints, start_cell
-from planner.planning.estimate import estimate_bottleneck
-from planner.planning.lazy_dp import dp_solve
-from planner.planning.objective import Objective, joint_margins, state_margins
-from planner.planning.witness import WitnessGrid
+from planner.planning.objectives.objective import Objective, joint_margins, state_margins
+from planner.planning.strategies.margin.bottleneck import (
+    _grid,
+    grid_bottleneck,
+    grid_joints,
+    start_cell,
+)
+from planner.planning.strategies.margin.estimate import estimate_bottleneck
+from planner.planning.strategies.margin.lazy_dp import dp_solve
+from planner.planning.strategies.margin.witness import WitnessGrid
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
@@ -114,7 +119,7 @@ def test_map_free_programme_with_witnesses_equals_full_evaluation(name, gc):
 def test_best_first_ranking_is_the_sorted_estimates(name):
     """CoarseRanking yields the configurations in the stable order of their exact estimates,
     skipping those at or below a floor, and needs fewer coarse states than all estimates."""
-    from planner.planning.estimate import CoarseRanking
+    from planner.planning.strategies.margin.estimate import CoarseRanking
 
     scene, robot, col, path = _scene(name)
     obj = Objective()
@@ -145,8 +150,8 @@ def test_best_first_ranking_is_the_sorted_estimates(name):
 def test_coarse_witnesses_seed_the_fine_programme(name):
     """Seeded with the coarse estimate's witnesses, the fine programme has the same optimum
     (and path value) as unseeded, and asks fewer clearances."""
-    from planner.planning.bottleneck import GridProgramme
-    from planner.planning.estimate import CoarseRanking
+    from planner.planning.strategies.margin.bottleneck import GridProgramme
+    from planner.planning.strategies.margin.estimate import CoarseRanking
 
     scene, robot, col, path = _scene(name)
     obj = Objective()

@@ -2,7 +2,8 @@
 
 `chain_of` reads the reduced Pinocchio model (joint placements, revolute axes) and the base,
 and checks the compiled frames against `Robot.link_placements` once, so that the clearance
-queries (`checker`) and the witness bounds built on them (planner.planning.witness) place the
+queries (`checker`) and the witness bounds built on them
+(planner.planning.strategies.margin.witness) place the
 geometry as Pinocchio does.
 """
 

@@ -1,0 +1,1 @@
+"""Feasible (s, Ψ) maps: arm-angle arithmetic, the maps, the sweep, connectivity, blocking."""

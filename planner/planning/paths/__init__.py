@@ -1,0 +1,1 @@
+"""Cartesian tool paths T(s): the abstract path, the curves and their spec."""

@@ -1,0 +1,1 @@
+"""The feasible objective: Ψ(s) by continuation, no map and no optimum."""

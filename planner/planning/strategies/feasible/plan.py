@@ -1,0 +1,155 @@
+"""The feasible objective's plan of one path by continuation, before any feasibility map."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.core.poses import pose_error
+from planner.errors import NoPlanError
+from planner.planning.maps.feasibility import build_feasibility_map, limits_only_screen
+from planner.planning.objectives.objective import Objective
+from planner.planning.paths.spec import CartesianPath
+from planner.planning.search.types import PsiPath, SearchSettings
+from planner.planning.strategies.result import PathFollow
+from planner.planning.timing.joint_path import joint_path
+from planner.planning.timing.verify import PATH_TOL_M, PATH_TOL_RAD
+from planner.robot.ik import GC
+from planner.robot.model import Robot
+
+log = logging.getLogger(__name__)
+
+__all__ = ["by_continuation", "timing_knots"]
+
+#: The spline through the stepping's states must keep the tool this close to the path [m, rad]
+#: (a tenth of the final check's tolerance) to be timed instead of the dense samples.
+KNOT_TOL_M, KNOT_TOL_RAD = 0.1 * PATH_TOL_M, 0.1 * PATH_TOL_RAD
+
+
+def by_continuation(
+    map_robot: Robot,
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    settings: SearchSettings,
+    objective: Objective,
+    gcs: tuple[GC, ...],
+    start_psi: float | None,
+    joint_margin: float,
+) -> tuple[PathFollow | None, dict[GC, str]]:
+    """The feasible objective's plan by continuation
+    (planner.planning.strategies.feasible.continuation): the
+    configurations in gcs' order, each screened on the joint limits alone when its turn comes
+    (`feasibility.limits_only_screen`), the first whose stepping reaches s = 1 and whose joint
+    path is continuous and collision-free; None if none does (the maps decide then), and
+    {gc: what happened} for the configurations tried."""
+    from planner.planning.strategies.feasible.continuation import BUFFER, continue_path
+
+    t0 = time.perf_counter()
+    screen_time = 0.0
+    tried: dict[GC, str] = {}
+    retry: list[GC] = []  # stopped where the buffer may be the cause: tried again without it
+
+    def screened(g: GC) -> bool:
+        nonlocal screen_time
+        t = time.perf_counter()
+        first, why = limits_only_screen(map_robot, path, (g,))[g]
+        screen_time += time.perf_counter() - t
+        if np.isfinite(first):
+            tried[g] = f"not tried: {why} at s = {first:.3f} (limits screen)"
+            return False
+        return True
+
+    def attempts() -> Iterator[tuple[GC, float]]:
+        # with a clearance buffer first; then, for passages narrower than it, without
+        for g in gcs:
+            if screened(g):
+                yield g, BUFFER
+        for g in list(retry):
+            yield g, 0.0
+
+    for g, buffer in attempts():
+        c = continue_path(map_robot, collision, path, g, settings, objective,
+                          start_psi=start_psi, joint_margin=joint_margin,
+                          buffer=buffer)  # fmt: skip
+        note = "" if buffer > 0.0 else " (without the clearance buffer)"
+        if c.psi_path is None:
+            why = c.reason.value if c.reason is not None else ""
+            tried[g] = f"continuation stopped at s = {c.furthest_s:.3f}: {why}{note}"
+            if buffer > 0.0 and c.reason is not None and c.reason.collision_bound:
+                retry.append(g)
+            continue
+        try:
+            s_dense, q_dense = joint_path(robot, path, g, c.psi_path)
+        except NoPlanError as exc:
+            tried[g] = f"continuation: joint path failed{note}: {exc}"
+            continue
+        knots = timing_knots(map_robot, collision, path, g, c.psi_path, s_dense, q_dense,
+                             rows=buffer > 0.0)  # fmt: skip
+        if knots is None:  # between the checked states (the stepping keeps a buffer)
+            tried[g] = f"continuation: the joint path collides{note}"
+            if buffer > 0.0:
+                retry.append(g)
+            continue
+        s_dense, q_dense = knots
+        tried[g] = "planned (continuation, no feasibility map needed)"
+        search = time.perf_counter() - t0 - screen_time
+        t_lim = time.perf_counter()
+        fmap = build_feasibility_map(map_robot, path, g, None)  # the plot's background
+        for h in gcs:
+            tried.setdefault(h, "not tried: an earlier configuration planned")
+        return PathFollow(
+            gc=g, psi_path=c.psi_path, fmap=fmap, maps={}, tried=tried, s=s_dense, q=q_dense,
+            stage_times={"map": screen_time, "search": search,
+                         "limits_map": time.perf_counter() - t_lim},
+            objective=objective,  # no margin value: the feasible objective measures none
+        ), tried  # fmt: skip
+    log.info("continuation failed in every configuration; the maps decide")
+    return None, tried
+
+
+def timing_knots(
+    robot: Robot,
+    collision: Any,
+    path: CartesianPath,
+    gc: GC,
+    psi_path: PsiPath,
+    s_dense: NDArray[np.float64],
+    q_dense: NDArray[np.float64],
+    *,
+    rows: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The knots (s, q) of the joint path the timing gets, after checking what it will follow.
+
+    With ``rows``, the polyline's own states (Ψ(s)'s vertices, ~2.5x fewer than the dense
+    samples: toppra takes half the time) when the spline through them (`timing.joint_spline`),
+    sampled at s_dense, keeps the tool within KNOT_TOL of the path, stays inside the robot's
+    limits and is collision-free (C++ check, the model's margins); else the dense samples
+    (s_dense, q_dense: exact IK) if they are collision-free; None if they collide.
+
+    Args:
+        robot: the arm with the hard limits.
+        collision: the collision model, or None.
+        path, gc, psi_path: the tool path, the configuration and the planned Ψ(s).
+        s_dense, q_dense: the dense joint path (`joint_path.joint_path`).
+        rows: whether to try the polyline's states first.
+    """
+    from planner.planning.timing.parameterize import joint_spline
+
+    def free(q: NDArray[np.float64]) -> bool:
+        return collision is None or collision.first_collision_q(q) < 0
+
+    if rows and psi_path.s.size >= 4:
+        rs = np.array(psi_path.s, dtype=np.float64)
+        rq = robot.ik_batch(path.pose(rs), psi_path.psi, gc)
+        q_sp = np.asarray(joint_spline(rs, rq)(s_dense), dtype=np.float64)
+        pe, re = pose_error(robot.fk_batch(q_sp), path.pose(s_dense))
+        on_path = float(np.max(pe)) <= KNOT_TOL_M and float(np.max(re)) <= KNOT_TOL_RAD
+        if on_path and bool(np.all(robot.within_limits(q_sp))) and free(q_sp):
+            return rs, rq
+    return (s_dense, q_dense) if free(q_dense) else None

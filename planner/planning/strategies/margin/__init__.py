@@ -1,0 +1,1 @@
+"""The margin objective: cheap candidate, coarse estimate, bottleneck programme, witness bounds."""

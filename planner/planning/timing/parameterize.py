@@ -1,0 +1,382 @@
+"""Time parameterisation of joint paths with toppra, with exact velocity and acceleration checks."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+
+from planner.errors import InputError, NoPlanError
+from planner.planning.timing.inputs import (
+    MAX_STAGES,
+    MIN_STAGES,
+    check_bounds,
+    check_continuity,
+    check_gridpoints,
+    check_limits,
+    check_waypoints,
+    default_gridpoints,
+    positive_scalar,
+)
+from planner.planning.timing.trajectory import (
+    MAX_SAMPLES,
+    TimeLaw,
+    Trajectory,
+    peak_ratios,
+    quadratic_roots,
+)
+
+__all__ = [
+    "LIMIT_RTOL",
+    "MAX_STAGES",
+    "MIN_STAGES",
+    "POSITION_TOL",
+    "VERIFY_OVERSAMPLING",
+    "TimeLaw",
+    "Trajectory",
+    "check_continuity",
+    "default_gridpoints",
+    "fit_to_limits",
+    "joint_spline",
+    "peak_ratios",
+    "time_parameterize",
+]
+
+_LOG = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+
+#: Relative tolerance on the limits (the brief's contract: nothing exceeds a limit by more).
+LIMIT_RTOL = 1e-6
+#: The result is verified by sampling at the control rate and this many times faster.
+VERIFY_OVERSAMPLING = 10
+_VERIFY_TRIES = 3
+#: Tolerance [rad] on the spline staying inside the position limits.
+POSITION_TOL = 1e-9
+#: Extra stretch applied on top of the measured overshoot so that roundoff cannot push a peak
+#: back over its limit.
+_SCALE_MARGIN = 1e-9
+#: A stretch above this is logged as a warning (more gridpoints would give a faster motion).
+_WARN_SCALE = 1.05
+#: Level the ``toppra`` logger is held at while toppra runs (it logs every call at INFO/WARNING).
+_TOPPRA_LOG_LEVEL = logging.ERROR
+
+
+def fit_to_limits(
+    path: CubicSpline, law: TimeLaw, vel_limits: ArrayLike, acc_limits: ArrayLike
+) -> tuple[TimeLaw, float]:
+    """Stretch a time law uniformly so that no velocity or acceleration exceeds its limit.
+
+    Slowing time by k divides every joint velocity by k and every joint acceleration by k², so
+    k = max(1, r_v, √r_a) with the exact peak ratios of `peak_ratios` makes both peaks <= 1 (a
+    1e-9 relative margin absorbs roundoff). The path is unchanged.
+
+    Args:
+        path: the joint spline q(s).
+        law: the time law to check.
+        vel_limits: (dof,) positive velocity limits [rad/s].
+        acc_limits: (dof,) positive acceleration limits [rad/s²].
+
+    Returns:
+        (law, k): the (possibly) stretched law and the factor applied (1.0 if none needed).
+    """
+    dof = int(np.shape(path.c)[2])
+    vel = check_limits(vel_limits, dof, "vel_limits")
+    acc = check_limits(acc_limits, dof, "acc_limits")
+    rv, ra = peak_ratios(path, law, vel, acc)
+    k = max(1.0, rv, math.sqrt(ra))
+    if k <= 1.0:
+        return law, 1.0
+    k *= 1.0 + _SCALE_MARGIN
+    _LOG.log(
+        logging.WARNING if k > _WARN_SCALE else logging.INFO,
+        "toppra overshoots the limits (velocity x%.6f, acceleration x%.6f): time stretched by "
+        "%.6f (duration %.4f s -> %.4f s)",
+        rv,
+        ra,
+        k,
+        law.duration,
+        law.duration * k,
+    )
+    return law.scaled(k), k
+
+
+def joint_spline(s: ArrayLike, q: ArrayLike) -> CubicSpline:
+    """The joint path q(s) through the waypoints: a not-a-knot cubic spline per joint.
+
+    Not-a-knot rather than natural: a natural spline forces q''=0 at both ends, which the true
+    joint path (from exact IK) does not satisfy, and costs O(h²) accuracy near the ends; not-a-knot
+    is O(h⁴) everywhere (it reproduces any cubic exactly, in particular straight lines), is C²
+    (so toppra sees continuous q', q'') and passes through every waypoint exactly. Its faithfulness
+    between waypoints is what keeps the tool on its Cartesian path: sample densely.
+
+    Args:
+        s: (M,) strictly increasing path parameters, M >= 2.
+        q: (M, dof) joint waypoints [rad].
+    """
+    s_arr, q_arr = check_waypoints(s, q)
+    return CubicSpline(s_arr, q_arr, axis=0, bc_type="not-a-knot")
+
+
+def time_parameterize(
+    s: ArrayLike,
+    q: ArrayLike,
+    vel_limits: ArrayLike,
+    acc_limits: ArrayLike,
+    *,
+    control_rate: float = 100.0,
+    pos_lower: ArrayLike | None = None,
+    pos_upper: ArrayLike | None = None,
+    gridpoints: int | ArrayLike | None = None,
+) -> Trajectory:
+    """Time-optimal rest-to-rest timing of a joint path within velocity and acceleration limits.
+
+    The path is the not-a-knot cubic spline through the waypoints (`joint_spline`). toppra (TOPP-RA,
+    seidel solver, joint velocity constraint plus joint acceleration constraint with the
+    interpolation discretisation) computes the path speeds at the gridpoints; the result is the
+    constant-path-acceleration law between gridpoints (toppra's ``ParametrizeConstAccel``). toppra
+    only enforces the limits at gridpoints, so the exact peaks of the continuous trajectory are
+    then computed (`peak_ratios`) and, if any limit is exceeded, time is stretched uniformly
+    (`fit_to_limits`, logged at INFO). Finally the motion is sampled at ``control_rate`` and the
+    samples, and a 10x finer sampling, are verified against the limits (`LIMIT_RTOL`).
+
+    Internally toppra runs on the parameter σ = c (s - s[0]) / (s[-1] - s[0]), with c an estimate
+    of the duration, so that its absolute tolerances see a path speed of order one whatever the
+    path's length.
+
+    Args:
+        s: (M,) strictly increasing path parameters in [0, 1] of the waypoints, M >= 2.
+        q: (M, dof) joint waypoints [rad] (dof = 7 for the arm).
+        vel_limits: (dof,) symmetric joint velocity limits [rad/s], > 0.
+        acc_limits: (dof,) symmetric joint acceleration limits [rad/s²], > 0.
+        control_rate: sampling rate of the output [Hz], > 0.
+        pos_lower: (dof,) lower joint limits [rad]; the spline must stay above them.
+        pos_upper: (dof,) upper joint limits [rad]; the spline must stay below them.
+        gridpoints: toppra gridpoints: None for `default_gridpoints`, an int for that many
+            uniformly spaced points, or an explicit strictly increasing array from s[0] to s[-1].
+
+    Returns:
+        The sampled Trajectory (t = 0, dt, 2 dt, ..., duration), starting and ending at rest at
+        the first and last waypoints.
+
+    Raises:
+        InputError: malformed input (shapes, NaN, non-monotone s, non-positive limits, ...), or
+            a trajectory needing more than MAX_SAMPLES / VERIFY_OVERSAMPLING samples.
+        NoPlanError: ``reason="joint limits"`` if the spline leaves [pos_lower, pos_upper] by more
+            than 1e-9 rad (``s`` where it first does); ``reason="time parameterization failed"`` if
+            toppra finds no parameterisation.
+    """
+    s_arr, q_arr = check_waypoints(s, q)
+    if s_arr[0] < 0.0 or s_arr[-1] > 1.0:
+        raise InputError(f"s: expected values in [0, 1], got [{s_arr[0]:.6g}, {s_arr[-1]:.6g}]")
+    dof = q_arr.shape[1]
+    vel = check_limits(vel_limits, dof, "vel_limits")
+    acc = check_limits(acc_limits, dof, "acc_limits")
+    rate = positive_scalar(control_rate, "control_rate")
+    grid = check_gridpoints(gridpoints, s_arr)
+    variation = np.sum(np.abs(np.diff(q_arr, axis=0)), axis=0)
+    if not np.any(variation > 0.0):
+        raise InputError("q: the joint path does not move (all waypoints equal); nothing to time")
+
+    path = CubicSpline(s_arr, q_arr, axis=0, bc_type="not-a-knot")
+    if pos_lower is not None or pos_upper is not None:
+        lo = check_bounds(pos_lower, dof, "pos_lower", -np.inf)
+        hi = check_bounds(pos_upper, dof, "pos_upper", np.inf)
+        if np.any(lo >= hi):
+            j = int(np.argmax(lo >= hi))
+            raise InputError(
+                f"pos_lower, pos_upper: expected lower < upper, joint {j + 1} has "
+                f"[{lo[j]}, {hi[j]}]"
+            )
+        _check_position_limits(path, lo, hi)
+
+    t0 = time.perf_counter()
+    law = _run_toppra(path, grid, vel, acc, _duration_estimate(variation, vel, acc))
+    t1 = time.perf_counter()
+    law, k = fit_to_limits(path, law, vel, acc)
+    n, bound = law.duration * rate, MAX_SAMPLES // VERIFY_OVERSAMPLING
+    if not n < bound:  # the check below samples VERIFY_OVERSAMPLING times finer
+        raise InputError(
+            f"control_rate: the trajectory lasts {law.duration:.6g} s, {n:.3g} samples at "
+            f"{rate:g} Hz, more than the bound of {bound:,} (lower the control rate or raise "
+            "the velocity or acceleration limits)"
+        )
+    traj = _verified(path, law, k, rate, vel, acc)
+    _LOG.debug(
+        "timed %d waypoints on %d gridpoints: toppra %.1f ms, total %.1f ms, duration %.4f s",
+        s_arr.size,
+        grid.size,
+        1e3 * (t1 - t0),
+        1e3 * (time.perf_counter() - t0),
+        traj.duration,
+    )
+    return traj
+
+
+# --------------------------------------------------------------------------- internals
+
+
+class _ScaledPath:
+    """toppra geometric path q(σ) = spline(s0 + σ / c) on σ in [0, c (s1 - s0)] (chain rule)."""
+
+    def __init__(self, spline: CubicSpline, s0: float, c: float, sigma_end: float) -> None:
+        self._spline = spline
+        self._s0 = s0
+        self._c = c
+        self._end = sigma_end
+
+    def __call__(self, sigma: Any, order: int = 0) -> FloatArray:
+        s = self._s0 + np.asarray(sigma, dtype=float) / self._c
+        out: FloatArray = self._spline(s, order) * self._c ** (-order)
+        return out
+
+    @property
+    def dof(self) -> int:
+        return int(self._spline.c.shape[2])
+
+    @property
+    def path_interval(self) -> FloatArray:
+        return np.array([0.0, self._end])
+
+    @property
+    def waypoints(self) -> None:
+        return None
+
+
+@contextlib.contextmanager
+def _quiet_toppra() -> Iterator[None]:
+    """Hold the ``toppra`` logger at ERROR while toppra runs, then restore its level."""
+    logger = logging.getLogger("toppra")
+    old = logger.level
+    logger.setLevel(_TOPPRA_LOG_LEVEL)
+    try:
+        yield
+    finally:
+        logger.setLevel(old)
+
+
+def _run_toppra(
+    path: CubicSpline, grid: FloatArray, vel: FloatArray, acc: FloatArray, c: float
+) -> TimeLaw:
+    """Run TOPP-RA on the spline over ``grid`` and return the time law in s units."""
+    from planner.planning.timing.toppra_import import import_toppra
+
+    toppra = import_toppra()  # local: slow for users who never time paths
+
+    s0, s1 = float(grid[0]), float(grid[-1])
+    scale = c / (s1 - s0)
+    sigma = (grid - s0) * scale
+    sigma[-1] = c  # exact: toppra compares the last gridpoint with path_interval[1]
+    tpath = _ScaledPath(path, s0, scale, c)
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(np.column_stack((-vel, vel))),
+        toppra.constraint.JointAccelerationConstraint(
+            np.column_stack((-acc, acc)),
+            discretization_scheme=toppra.constraint.DiscretizationType.Interpolation,
+        ),
+    ]
+    try:
+        with _quiet_toppra():
+            algo = toppra.algorithm.TOPPRA(
+                constraints,
+                tpath,
+                gridpoints=sigma,
+                solver_wrapper="seidel",
+                parametrizer="ParametrizeConstAccel",
+            )
+            _, sd_vec, _ = algo.compute_parameterization(0.0, 0.0)
+            code = algo.problem_data.return_code
+    except Exception as exc:  # toppra raises assorted ValueError/AssertionError/ToppraError
+        raise NoPlanError(
+            f"toppra failed: {type(exc).__name__}: {exc}", reason="time parameterization failed"
+        ) from exc
+    ok = code == toppra.algorithm.ParameterizationReturnCode.Ok
+    if not ok or sd_vec is None or not np.all(np.isfinite(sd_vec)):
+        raise NoPlanError(
+            f"toppra found no time parameterization ({code})",
+            reason="time parameterization failed",
+        )
+    sd = np.asarray(sd_vec, dtype=float) / scale
+    sd[0] = sd[-1] = 0.0  # rest to rest (toppra returns these up to its 1e-8 tolerances)
+    try:
+        return TimeLaw.from_speeds(grid, sd)
+    except InputError as exc:
+        raise NoPlanError(
+            f"toppra returned an unusable profile: {exc}", reason="time parameterization failed"
+        ) from exc
+
+
+def _verified(
+    path: CubicSpline, law: TimeLaw, k: float, rate: float, vel: FloatArray, acc: FloatArray
+) -> Trajectory:
+    """Sample at ``rate`` and check the samples, and a `VERIFY_OVERSAMPLING` times finer sampling,
+    against the limits (relative tolerance `LIMIT_RTOL`).
+
+    The exact peaks of `fit_to_limits` already bound every sample, so this is a second line of
+    defence: a violation is logged as a warning and removed by a further uniform stretch
+    (at most `_VERIFY_TRIES` times) before giving up with NoPlanError.
+    """
+    for _ in range(_VERIFY_TRIES):
+        traj = Trajectory.from_law(path, law, rate, k)
+        fine = Trajectory.from_law(path, law, rate * VERIFY_OVERSAMPLING, k)
+        worst = 1.0
+        for sampled in (traj, fine):
+            v = sampled.max_violation(vel, acc)
+            worst = max(worst, v["velocity_ratio"], math.sqrt(v["acceleration_ratio"]))
+        if worst <= 1.0 + LIMIT_RTOL:
+            return traj
+        _LOG.warning(
+            "sampled trajectory exceeds the limits by %.3g (relative): time stretched by %.9f",
+            worst - 1.0,
+            worst,
+        )
+        law = law.scaled(worst * (1.0 + _SCALE_MARGIN))
+        k *= worst * (1.0 + _SCALE_MARGIN)
+    raise NoPlanError(
+        "time parameterization failed: the sampled trajectory keeps exceeding the limits",
+        reason="time parameterization failed",
+    )
+
+
+def _duration_estimate(variation: FloatArray, vel: FloatArray, acc: FloatArray) -> float:
+    """Slowest joint's trapezoid time over its total variation [s] (a lower bound, > 0)."""
+    d = variation
+    trap = np.where(d > vel * vel / acc, d / vel + vel / acc, 2.0 * np.sqrt(d / acc))
+    return float(np.max(trap))
+
+
+def _check_position_limits(path: CubicSpline, lo: FloatArray, hi: FloatArray) -> None:
+    """Raise NoPlanError if the spline leaves [lo, hi] by more than `POSITION_TOL` anywhere."""
+    x = path.x
+    h = np.diff(x)[:, None]
+    c3, c2, c1 = path.c[0], path.c[1], path.c[2]
+    r1, r2 = quadratic_roots(3.0 * c3, 2.0 * c2, c1)
+    sig = [np.zeros_like(c1), np.broadcast_to(h, c1.shape), r1, r2]
+    worst = np.full(c1.shape, -np.inf)
+    where = np.zeros(c1.shape)
+    for sg in sig:
+        sg = np.clip(np.nan_to_num(sg, nan=0.0, posinf=0.0, neginf=0.0), 0.0, h)
+        val = path.c[3] + sg * (c1 + sg * (c2 + sg * c3))
+        excess = np.maximum(lo - val, val - hi)
+        better = excess > worst
+        worst = np.where(better, excess, worst)
+        where = np.where(better, x[:-1, None] + sg, where)
+    bad = worst > POSITION_TOL
+    if np.any(bad):
+        seg_bad = np.any(bad, axis=1)
+        i = int(np.argmax(seg_bad))
+        j = int(np.argmax(np.where(bad[i], worst[i], -np.inf)))
+        s_bad = float(where[i, j])
+        raise NoPlanError(
+            f"joint {j + 1} leaves its limits [{lo[j]:.6g}, {hi[j]:.6g}] by {worst[i, j]:.3g} rad "
+            f"at s={s_bad:.6g} (the spline through the waypoints overshoots)",
+            s=s_bad,
+            reason="joint limits",
+        )
