@@ -30,7 +30,7 @@ SUBLAYERS: dict[str, tuple[str, ...]] = {
         "strategies",
         "task",
     ),
-    "planner.planning.strategies": ("result", "length", "margin", "feasible", "follow"),
+    "planner.planning.strategies": ("result", "corridor", "margin", "feasible", "follow"),
 }
 HEAVY = ("ompl", "coal", "matplotlib", "pinocchio", "toppra", "scipy", "trimesh", "yaml")
 

@@ -14,7 +14,7 @@ from planner.core.intervals import IntervalSet
 from planner.planning.maps.connectivity import S_TOL, analyse_connectivity
 from planner.planning.objectives.objective import Objective
 from planner.planning.search.types import SearchSettings
-from planner.planning.strategies.length import search_corridor
+from planner.planning.strategies.corridor import search_corridor
 from planner.robot.ik import GC
 from planner.sets.feasible import BlockerKind
 

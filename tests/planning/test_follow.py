@@ -14,7 +14,7 @@ from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path
 from planner.errors import NoPlanError
 from planner.planning.search.types import SearchSettings
-from planner.planning.strategies import length as corridor_search
+from planner.planning.strategies import corridor as corridor_search
 from planner.planning.strategies.follow import follow_path
 from planner.planning.strategies.margin import candidate
 from planner.robot.ik import GC

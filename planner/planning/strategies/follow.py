@@ -121,8 +121,8 @@ def follow_path(
         NoPlanError: the searches found nothing in the time limit.
         InputError: a joint_margin that is negative or closes a joint's range.
     """
+    from planner.planning.strategies.corridor import search_corridor
     from planner.planning.strategies.feasible.plan import by_continuation
-    from planner.planning.strategies.length import search_corridor
     from planner.planning.strategies.margin.bottleneck import Bottleneck, bottleneck_dp
     from planner.planning.strategies.margin.candidate import grid_candidate
     from planner.planning.strategies.margin.estimate import CoarseRanking

@@ -26,7 +26,7 @@ from planner.errors import NoPlanError, UnreachableError
 from planner.planning.objectives.objective import Objective, margin_at_least, state_margins
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import PsiPath, SearchSettings
-from planner.planning.strategies.length import HIGH
+from planner.planning.strategies.corridor import HIGH
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -150,7 +150,7 @@ def check_candidate(
         joint_margin: as in `MarginOracle`.
         high: the fraction of the optimum the path must keep.
     """
-    from planner.planning.strategies.length import seeded_path
+    from planner.planning.strategies.corridor import seeded_path
 
     if not (math.isfinite(optimum) and optimum > 0.0) or grid_psi.size < 2:
         return None
