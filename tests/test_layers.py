@@ -30,7 +30,16 @@ SUBLAYERS: dict[str, tuple[str, ...]] = {
         "strategies",
         "task",
     ),
-    "planner.planning.strategies": ("result", "corridor", "margin", "feasible", "follow"),
+    "planner.planning.strategies": (
+        "problem",
+        "result",
+        "corridor",
+        "mapped",
+        "length",
+        "margin",
+        "feasible",
+        "follow",
+    ),
 }
 HEAVY = ("ompl", "coal", "matplotlib", "pinocchio", "toppra", "scipy", "trimesh", "yaml")
 

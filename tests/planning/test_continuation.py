@@ -304,6 +304,7 @@ def test_only_stops_a_buffer_can_cause_are_tried_again_without_it(
 ) -> None:
     from planner.planning.strategies.feasible import plan as follow_continuation
     from planner.planning.strategies.feasible.continuation import Continuation, Stop
+    from planner.planning.strategies.problem import PathProblem
 
     assert not Stop.LIMITS.collision_bound and not Stop.UNREACHABLE.collision_bound
     assert Stop.COLLISION.collision_bound and Stop.START.collision_bound
@@ -317,9 +318,8 @@ def test_only_stops_a_buffer_can_cause_are_tried_again_without_it(
         return Continuation(gc, None, 0.5, stops[gc], 0)
 
     monkeypatch.setattr(continuation, "continue_path", fake)
-    got, tried = follow_continuation.by_continuation(
-        robot, robot, col, path, SETTINGS, FEASIBLE, (a, b), None, 0.0
-    )
+    problem = PathProblem(robot, col, path, SETTINGS, gcs=(a, b), objective=FEASIBLE)
+    got, tried = follow_continuation.by_continuation(problem)
     assert got is None
     assert calls == [(a, continuation.BUFFER), (b, continuation.BUFFER), (b, 0.0)]
     assert tried[a].endswith(Stop.LIMITS.value) and "without the clearance buffer" in tried[b]

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from planner.planning.maps.connectivity import Connectivity
 from planner.planning.maps.feasibility import FeasibilityMap
 from planner.planning.objectives.objective import Objective
+from planner.planning.strategies.problem import Outcome
 from planner.robot.ik import GC
 
 __all__ = ["PathFollow", "furthest_json", "objective_json"]
@@ -26,10 +27,15 @@ class PathFollow:
         fmap: the feasibility map of that configuration; for a plan from the grid candidate
             (no map needed) its joint-limit map (collision None), the plot's background.
         maps: maps built for every configuration tried (empty for the grid candidate).
-        tried: {gc: outcome} for each configuration considered.
+        tried: {gc: outcome} for each configuration considered (`problem.Outcome`: the message,
+            a str, and its kind).
         s: (N,) path parameters of the joint path, 0 to 1.
         q: (N, 7) joint path [rad] from the exact IK along Ψ(s).
-        stage_times: seconds spent building maps ("map") and searching ("search").
+        stage_times: seconds per stage: "map" (the joint-limit screens, maps and sweeps,
+            and the joint-limit background map), "search" (the programmes, searches and
+            checks), "bottleneck" (the margin programmes alone, part of "search"; margin and
+            length objectives), "limits_map" (the background map alone, part of "map"; plans
+            without maps).
         components: {gc: Connectivity} for every configuration analysed.
         objective: the objective the plan was chosen by.
         objective_value: the margin of the returned Ψ(s) (worst over the joint-path samples;
@@ -45,7 +51,7 @@ class PathFollow:
     psi_path: Any
     fmap: FeasibilityMap
     maps: dict[GC, FeasibilityMap]
-    tried: dict[GC, str]
+    tried: dict[GC, Outcome]
     s: NDArray[np.float64]
     q: NDArray[np.float64]
     stage_times: dict[str, float]

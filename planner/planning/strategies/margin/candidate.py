@@ -27,6 +27,7 @@ from planner.planning.objectives.objective import Objective, margin_at_least, st
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import PsiPath, SearchSettings
 from planner.planning.strategies.corridor import HIGH
+from planner.planning.strategies.problem import Outcome, OutcomeKind
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -175,7 +176,7 @@ class CandidateOutcome:
 
     found: tuple[GC, PsiPath, FloatArray, FloatArray] | None
     dps: dict[GC, Any]
-    tried: dict[GC, str]
+    tried: dict[GC, Outcome]
     dp_time: float
     check_time: float
 
@@ -273,20 +274,23 @@ def grid_candidate(
             found = (g, psi_path, s_dense, q_dense)
         except NoPlanError as exc:
             log.info("grid candidate of gc %s: joint path failed: %s", tuple(g), exc)
-    tried: dict[GC, str] = {}
+    tried: dict[GC, Outcome] = {}
     if found is not None:
         for h in order + [h for h in ranking.gcs if h not in progs]:
             if h == g:
-                tried[h] = "planned (grid candidate, no feasibility map needed)"
+                msg = "planned (grid candidate, no feasibility map needed)"
+                tried[h] = Outcome(OutcomeKind.PLANNED, msg)
             elif h in dps:
-                tried[h] = (
+                msg = (
                     f"not mapped: its grid bound {dps[h].value:.3f} does not exceed the "
                     f"optimum {d.value:.3f} of gc {tuple(g)}"
                 )
+                tried[h] = Outcome(OutcomeKind.NOT_MAPPED, msg)
             else:
                 exact = "" if ranking.known(h) else "at most "
-                tried[h] = (
+                msg = (
                     f"not mapped: its coarse margin estimate ({exact}{ranking.upper(h):.3f}) "
                     f"does not exceed the optimum {d.value:.3f} found"
                 )
+                tried[h] = Outcome(OutcomeKind.NOT_MAPPED, msg)
     return CandidateOutcome(found, dps, tried, dp_time, time.perf_counter() - t0)
