@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from bench.runners import Outcome, TaskContext
+    from bench.context import Outcome, TaskContext
     from bench.suite import Suite
 
 

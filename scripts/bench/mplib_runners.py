@@ -32,14 +32,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from bench.context import DENSIFY_STEP, Outcome, TaskContext, time_joint_path
 from bench.mplib_shapes import grown_shapes
-from bench.runners import DENSIFY_STEP, Outcome, _time
 from bench.suite import Suite, suite_error
 from planner.errors import NoPlanError, PlannerError
 
 if TYPE_CHECKING:
     from bench.mplib_peer import MplibPeer
-    from bench.runners import TaskContext
 
 __all__ = [
     "MPLIB_RUNNERS",
@@ -170,7 +169,7 @@ def reach_outcome(ctx: TaskContext, answer: dict[str, Any]) -> Outcome:
 
     try:
         s, qd = densify_joint_path(q, DENSIFY_STEP)
-        out.traj = _time(ctx, s, qd)
+        out.traj = time_joint_path(ctx, s, qd)
     except (NoPlanError, PlannerError) as exc:
         out.reason = f"timing: {exc}"
         return out
@@ -297,7 +296,7 @@ def screw_outcome(
         out.reason = "mplib result: the tool does not move forward along the path"
         return out
     try:
-        out.traj = _time(ctx, s, q)
+        out.traj = time_joint_path(ctx, s, q)
     except (NoPlanError, PlannerError) as exc:
         out.reason = f"timing: {exc}"
         return out

@@ -6,8 +6,8 @@ import csv
 from pathlib import Path
 from typing import Any
 
+from bench.context import DENSIFY_STEP
 from bench.metrics import COLUMNS, DENSE_SAMPLES, STEP_SAMPLES, stat, summarize, values
-from bench.runners import DENSIFY_STEP
 from bench.suite import PATH_METHODS, REACH_METHODS, Suite
 
 

@@ -4,35 +4,17 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from bench.context import DENSIFY_STEP, Outcome, TaskContext, time_joint_path
 from bench.counting import CountingCollision
 from bench.metrics import SUCCESS_NUMERIC, measure
+from bench.mplib_runners import MPLIB_RUNNERS
 from bench.suite import Suite, TaskDef, suite_error
 from planner.errors import PlannerError
-
-#: Joint-space step [rad] of the polyline densification before timing an OMPL path.
-DENSIFY_STEP = 0.05
-
-
-@dataclass
-class TaskContext:
-    """Models of one task: scene, robot, the shared collision model, limits, path or goal."""
-
-    task: TaskDef
-    scene: Any
-    robot: Any
-    collision: Any
-    vel: np.ndarray
-    acc: np.ndarray
-    rate: float
-    path: Any = None
-    goal: np.ndarray | None = None
-    q_start: np.ndarray | None = None
-
 
 _SUITE: list[Suite] = []
 
@@ -144,40 +126,6 @@ def _start_configuration(task: TaskDef, robot: Any, collision: Any) -> np.ndarra
     return q
 
 
-@dataclass
-class Outcome:
-    """What a method produced (before the common measurements)."""
-
-    success: bool
-    reason: str = ""
-    time_s: float = 0.0
-    traj: Any = None
-    ik_solves: int = 0
-    set_computations: int = 0
-    collision_checks: int = 0
-    goal_adjustments: int | None = None
-    fraction: float = 0.0
-    waypoints: int = 0
-
-    @property
-    def adjustments(self) -> int:
-        return self.ik_solves + self.set_computations + self.collision_checks
-
-
-def _time(ctx: TaskContext, s: np.ndarray, q: np.ndarray) -> Any:
-    from planner.planning.timing.parameterize import time_parameterize
-
-    return time_parameterize(
-        s,
-        q,
-        ctx.vel,
-        ctx.acc,
-        control_rate=ctx.rate,
-        pos_lower=ctx.robot.lower,
-        pos_upper=ctx.robot.upper,
-    )
-
-
 def _ik_params(suite: Suite) -> Any:
     from bench.numik import NumIKParams
 
@@ -271,7 +219,7 @@ def _run_cartesian_7d(ctx: TaskContext, suite: Suite, seed: int, which: str) -> 
     )
     if jp.success:
         try:
-            out.traj = _time(ctx, jp.s, jp.q)
+            out.traj = time_joint_path(ctx, jp.s, jp.q)
         except NoPlanError as exc:
             out.success, out.reason = False, f"timing: {exc}"
     out.time_s = time.perf_counter() - t0
@@ -340,7 +288,7 @@ def _run_reach(ctx: TaskContext, suite: Suite, seed: int, goal: str, planner: st
     out.fraction = 1.0
     try:
         s, q = densify_joint_path(m.q, DENSIFY_STEP)
-        out.traj = _time(ctx, s, q)
+        out.traj = time_joint_path(ctx, s, q)
         out.success = True
     except NoPlanError as exc:
         out.reason = f"timing: {exc}"
@@ -362,8 +310,6 @@ def _reach_runner(goal: str, planner: str) -> Callable[[TaskContext, Suite, int]
 
 def _peer_runner(method: str) -> Callable[[TaskContext, Suite, int], Outcome]:
     def run(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
-        from bench.mplib_runners import MPLIB_RUNNERS  # imported late: it imports this module
-
         return MPLIB_RUNNERS[method](ctx, suite, seed)
 
     return run
