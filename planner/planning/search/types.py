@@ -77,18 +77,23 @@ def available_algorithms() -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class SearchSettings:
-    """Options of :func:`search_psi`.
+    """Options of the (s, Ψ) planning of one path: the OMPL search
+    (`planner.planning.search.psi_search.search_psi`), the exact motion checks, the smoothing,
+    the continuation and the strategies (`planner.planning.strategies`).
 
     Attributes:
         time_limit: wall-clock budget of the OMPL search [s] (restarts included; simplification
-            and the final checks come on top).
+            and the final checks come on top); for `strategies.follow.follow_path`, the budget
+            of all the path's searches together.
         algorithm: OMPL geometric planner name, one of :data:`SUPPORTED_ALGORITHMS` (checked
             here without importing OMPL; :func:`search_psi` checks that the installed bindings
             have it).
         seed: seed of OMPL's RNG (restarts use derived seeds); same seed, same result as long as
             the search finishes before the time limit.
         max_dpsi_ds: bound on |dΨ/ds| [rad per unit s].
-        s_resolution: largest step in s between checked states along a motion.
+        s_resolution: largest step in s between checked states along a motion (the motion
+            checks, the smoothing grid and the continuation's steps; the feasibility maps
+            choose their own slices and never read it).
         psi_resolution: largest step in Ψ [rad] between checked states along a motion.
         simplify: shortcut and smooth the planner's path (each change re-verified).
     """
@@ -148,7 +153,10 @@ class PsiPath:
     Attributes:
         s: (M,) path parameter, strictly increasing from exactly 0 to exactly 1.
         psi: (M,) arm angle [rad], unwrapped (continuous; may leave [-pi, pi]).
-        planner_name: what produced it (OMPL planner name, or ``straight_line``).
+        planner_name: what produced it: the OMPL planner's name (e.g. ``RRTConnect``),
+            ``bottleneck`` (the bottleneck grid path, checked exactly), ``corridor`` (the
+            sweep's corridor polyline), ``grid candidate`` (the map-free candidate) or
+            ``continuation`` (the feasible objective's stepping).
         planning_time_s: wall time spent producing it [s].
         states_checked: number of (s, Ψ) states the oracle evaluated.
 
