@@ -10,13 +10,12 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 
 logger = logging.getLogger(__name__)
-
-FloatArray = NDArray[np.float64]
 
 #: Below this rotation angle [rad] the exponential/logarithm maps use Taylor series.
 _SMALL_ANGLE = 1e-6

@@ -18,9 +18,9 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.core.poses import make_pose, quat_to_matrix, rpy_to_matrix
+from planner.core.types import FloatArray
 from planner.errors import InputError, SceneError
 
 __all__ = [
@@ -42,8 +42,6 @@ __all__ = [
     "resolve_file",
     "show_value",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: Largest accepted coordinate or length [m] of a position, size or path parameter (10 km).
 MAX_COORDINATE_M = 1e4

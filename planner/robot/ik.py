@@ -27,9 +27,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, UnreachableError
-
-FloatArray = NDArray[np.float64]
 
 #: Tolerance [m] within which a wrist centre beyond the reach shell is clamped onto it.
 REACH_TOL = 1e-9

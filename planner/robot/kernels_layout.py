@@ -32,8 +32,9 @@ import math
 import numpy as np
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 from planner.errors import PlannerError
-from planner.robot.ik import ChainGeometry, FloatArray
+from planner.robot.ik import ChainGeometry
 from planner.robot.limits import JointLimits
 
 MAP = 37

@@ -14,10 +14,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import invert_pose
+from planner.core.types import FloatArray
 from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot.description import read_description
-from planner.robot.ik import GC, ChainGeometry, FloatArray
+from planner.robot.ik import GC, ChainGeometry
 from planner.robot.limits import LIMIT_SLACK, JointLimits
 from planner.robot.polish import URDFChain
 from planner.robot.self_motion import SelfMotion, batch_ik, one_shot_ik

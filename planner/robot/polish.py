@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.robot.ik import FloatArray
+from planner.core.types import FloatArray
 
 #: Newton steps at most; each squares the residual (4e-5 m -> 1e-9 -> 1e-18).
 MAX_STEPS = 6

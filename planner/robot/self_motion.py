@@ -17,9 +17,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 from planner.errors import InputError, PlannerError, UnreachableError
 from planner.robot import kernels_layout as _lay
-from planner.robot.ik import GC, REACH_TOL, ChainGeometry, FloatArray
+from planner.robot.ik import GC, REACH_TOL, ChainGeometry
 
 if TYPE_CHECKING:
     from planner.robot.model import Robot

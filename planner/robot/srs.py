@@ -10,9 +10,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.core.poses import invert_pose, make_pose
+from planner.core.types import FloatArray
 from planner.errors import InputError, NotSRSError
 from planner.robot import ik as _ik
-from planner.robot.ik import ChainGeometry, FloatArray
+from planner.robot.ik import ChainGeometry
 
 
 class SRSDeviation(NamedTuple):

@@ -14,9 +14,9 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from planner.core.types import FloatArray
 from planner.errors import NotSRSError, PlannerError
 from planner.robot.description import Description
-from planner.robot.ik import FloatArray
 
 log = logging.getLogger(__name__)
 _STDERR_LOCK = threading.Lock()

@@ -10,12 +10,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, SceneError
 
 if TYPE_CHECKING:
     import coal
-
-FloatArray = NDArray[np.float64]
 
 #: Obstacle types a scene may use.
 OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh")

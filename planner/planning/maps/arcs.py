@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 
 __all__ = [
@@ -23,8 +24,6 @@ __all__ = [
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
-
-FloatArray = NDArray[np.float64]
 
 
 def wrap(x: FloatArray) -> FloatArray:

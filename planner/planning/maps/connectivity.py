@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 from planner.planning.maps.blocking import blocker_phrase, explain_blocked
 from planner.planning.maps.corridor_arrays import CorridorArrays
 from planner.planning.maps.feasibility import FeasibilityMap
@@ -60,8 +61,6 @@ __all__ = [
 S_TOL = 1e-3
 _MAX_REFINE = 200  # extra slices one analysis may add
 _EXPLAIN_SAMPLES = 33  # arm angles sampled to find what closes a band
-
-FloatArray = NDArray[np.float64]
 
 
 def _fmt_set(x: IntervalSet) -> str:

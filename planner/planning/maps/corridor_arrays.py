@@ -17,10 +17,10 @@ from numba import njit
 from numpy.typing import NDArray
 
 from planner.core.intervals import IntervalSet, wrap_angle
+from planner.core.types import FloatArray
 
 __all__ = ["CorridorArrays"]
 
-FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * np.pi
 
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 
 __all__ = ["JUMP_TOL", "PSI_TOL", "sweep"]
 
@@ -21,8 +21,6 @@ __all__ = ["JUMP_TOL", "PSI_TOL", "sweep"]
 PSI_TOL = 2e-4
 #: Gap [rad] the sweep may jump without refining (see `_first_jump`).
 JUMP_TOL = 0.05
-
-FloatArray = NDArray[np.float64]
 
 
 def sweep(

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.errors import NoPlanError
 from planner.planning.motion.joint_motion import (
     JOINT_PLANNERS,
@@ -26,8 +27,6 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 __all__ = ["DENSIFY_STEPS", "FreeMotion", "MotionLimits", "timed_free_motion"]
-
-FloatArray = NDArray[np.float64]
 
 #: Joint-space spacing [rad] of the spline knots along the smoothed OMPL path, tried in turn:
 #: a finer spacing keeps the spline closer to the checked polyline where a coarse one cuts a

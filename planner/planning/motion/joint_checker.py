@@ -12,12 +12,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 
 if TYPE_CHECKING:
     from planner.robot.model import Robot
-
-FloatArray = NDArray[np.float64]
 
 __all__ = ["MOTION_RESOLUTION", "JointSpaceChecker"]
 

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.planning.motion.joint_checker import (
     MOTION_RESOLUTION,
@@ -23,8 +24,6 @@ from planner.planning.motion.joint_checker import (
 )
 
 log = logging.getLogger(__name__)
-
-FloatArray = NDArray[np.float64]
 
 __all__ = [
     "JOINT_PLANNERS",

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.robot.ik import GC, check_pose
 from planner.sets.feasible import feasible_set
@@ -18,8 +19,6 @@ if TYPE_CHECKING:
     from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
-
-FloatArray = NDArray[np.float64]
 
 __all__ = ["ReachGoal", "gc_order", "reach_goal"]
 

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.maps.connectivity import Connectivity
 from planner.planning.maps.feasibility import FeasibilityMap
@@ -36,8 +37,6 @@ __all__ = [
     "state_margins_witness",
     "with_joint_margin",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

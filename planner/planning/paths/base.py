@@ -6,10 +6,11 @@ from abc import ABC, abstractmethod
 from typing import ClassVar, NoReturn
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from planner.core.poses import make_pose, project_to_so3
 from planner.core.schema import MAX_COORDINATE_M
+from planner.core.types import FloatArray
 from planner.errors import InputError
 
 __all__ = [
@@ -27,8 +28,6 @@ __all__ = [
     "rotation_arg",
     "vector_arg",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: Metres of equivalent travel per radian of rotation, used to allocate ``s`` to waypoint
 #: segments that rotate without moving (0.1 m/rad: turning in place by 1 rad takes as much

@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import rotation_distance, so3_exp, so3_log
 from planner.core.schema import MAX_COORDINATE_M
+from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.paths.base import (
     ROTATION_WEIGHT_M_PER_RAD,
@@ -58,8 +59,6 @@ from planner.planning.paths.base import (
 )
 
 __all__ = ["CirclePath", "EllipsePath", "LinePath", "WaypointsPath"]
-
-FloatArray = NDArray[np.float64]
 
 #: Gauss-Legendre nodes and weights on [0, 1] for the ellipse arc-length table.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)

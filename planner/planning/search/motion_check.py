@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.maps.arcs import wrap, wrap1
 from planner.planning.search.types import FeasibilityOracle, SearchSettings
@@ -15,7 +16,6 @@ _BOUND_RTOL = 1e-9  # relative slack on the |dΨ/ds| bound (floating-point noise
 _COARSE_MIN = 48  # motions with more states than this are checked coarse-to-fine
 _COARSE_STRIDE = 8
 
-FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 

@@ -11,8 +11,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.maps.arcs import distance_to_set, wrap
 from planner.planning.search.motion_check import MotionChecker
 from planner.planning.search.roadmap import GOAL_MARGIN, RoadmapGraph
@@ -29,8 +29,6 @@ _S_WEIGHT = 6.0
 _KPIECE_S_WEIGHT = 0.1
 _RRTSTAR_REFINE = 300  # RRT* iterations after its first solution
 _BITSTAR_GOALS = 32  # BIT* tries edges to every goal state early: keep them few
-
-FloatArray = NDArray[np.float64]
 
 
 def import_ompl() -> tuple[Any, Any, Any]:

@@ -10,8 +10,8 @@ import traceback
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.planning.maps.arcs import PI, TWO_PI, check_pieces, distance_to_set, wrap, wrap1
 from planner.planning.search.motion_check import MotionChecker
@@ -41,8 +41,6 @@ logger = logging.getLogger(__name__)
 _MAX_STARTS = 16  # start states added to the problem when start_psi is None
 _PRM_CHUNK = 50  # PRM growth iterations before the first roadmap query (doubles each time)
 _SWEEP_STATES = 20_000  # oracle budget of the failure-point sweep
-
-FloatArray = NDArray[np.float64]
 
 
 def _start_states(checker: MotionChecker, pieces: Sequence[tuple[float, float]]) -> list[float]:

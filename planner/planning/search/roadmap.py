@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.maps.arcs import distance_to_set, project_to_set, wrap
 from planner.planning.search.motion_check import MotionChecker
 
@@ -16,8 +17,6 @@ __all__ = ["GOAL_MARGIN", "RoadmapGraph", "query_roadmap", "reached_front"]
 
 GOAL_MARGIN = 1e-7  # [rad] goal states are placed this far inside the goal pieces
 _GRAPH_LINKS = 24  # start/goal connection attempts when querying a roadmap ourselves
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass

@@ -6,8 +6,8 @@ import logging
 import math
 
 import numpy as np
-from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.maps.arcs import wrap
 from planner.planning.search.motion_check import MotionChecker
 
@@ -18,8 +18,6 @@ logger = logging.getLogger(__name__)
 _SMOOTH_ITERS = 40  # projected Laplacian sweeps
 _CHUNK = 8  # sweeps between checks while they pass
 _MAX_CHECKS = 16  # exact checks of the smoothed curve (a tight corridor stops early)
-
-FloatArray = NDArray[np.float64]
 
 
 def unwrap_path(s: FloatArray, psi_wrapped: FloatArray) -> FloatArray:

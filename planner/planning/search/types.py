@@ -9,6 +9,7 @@ from typing import Protocol, overload, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.maps.arcs import subdivide, wrap
 
@@ -38,8 +39,6 @@ SUPPORTED_ALGORITHMS: tuple[str, ...] = (
 #: margin
 #: maximised, the shortest Ψ(s), or the first feasible Ψ(s) found by continuation.
 OBJECTIVE_TYPES: tuple[str, ...] = ("margin", "length", "feasible")
-
-FloatArray = NDArray[np.float64]
 
 
 @runtime_checkable

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planner.core.types import FloatArray
 from planner.errors import NoPlanError
 from planner.planning.maps.blocking import BlockedPathError
 from planner.planning.maps.connectivity import Connectivity, analyse_connectivity
@@ -27,7 +28,7 @@ from planner.planning.strategies.problem import (
 )
 from planner.planning.strategies.result import PathFollow
 from planner.planning.timing.joint_path import joint_path
-from planner.robot.ik import GC, FloatArray
+from planner.robot.ik import GC
 
 if TYPE_CHECKING:
     from planner.planning.strategies.margin.bottleneck import Bottleneck

@@ -11,12 +11,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from planner.core.types import FloatArray
 from planner.errors import NoPlanError
 from planner.planning.maps.feasibility import Progress
 from planner.planning.objectives.objective import Objective, state_margins, with_joint_margin
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import SearchSettings
-from planner.robot.ik import GC, FloatArray
+from planner.robot.ik import GC
 from planner.robot.model import Robot
 
 if TYPE_CHECKING:

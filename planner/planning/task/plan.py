@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.core.poses import pose_error
+from planner.core.types import FloatArray
 from planner.errors import NoPlanError, SceneError
 from planner.planning.motion.free_motion import MotionLimits
 from planner.planning.task.spec import (
@@ -43,8 +44,6 @@ __all__ = [
     "check_start",
     "plan_task",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: The tool is "already at" a pose when it is this close (position [m] and rotation [rad]).
 AT_POSE_TOL = 1e-9

@@ -5,9 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from enum import Enum
 
-import numpy as np
-from numpy.typing import NDArray
-
+from planner.core.types import FloatArray
 from planner.planning.paths.spec import PathSpec
 
 __all__ = [
@@ -18,8 +16,6 @@ __all__ = [
     "SegmentKind",
     "TaskSpec",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 class SegmentKind(str, Enum):

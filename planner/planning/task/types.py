@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.motion.free_motion import MotionLimits
 from planner.planning.task.spec import SegmentKind
 from planner.robot.ik import GC
@@ -19,8 +20,6 @@ if TYPE_CHECKING:
     from planner.planning.timing.trajectory import Trajectory
 
 __all__ = ["Piece", "SegmentPlan", "TaskPlan", "TaskSettings"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 
 __all__ = [
@@ -22,8 +23,6 @@ __all__ = [
     "float_array",
     "positive_scalar",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: Default toppra stage counts (number of gridpoints minus one), see `default_gridpoints`.
 MIN_STAGES = 400

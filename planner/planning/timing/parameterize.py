@@ -10,9 +10,10 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.planning.timing.inputs import (
     MAX_STAGES,
@@ -50,8 +51,6 @@ __all__ = [
 ]
 
 _LOG = logging.getLogger(__name__)
-
-FloatArray = NDArray[np.float64]
 
 #: Relative tolerance on the limits (the brief's contract: nothing exceeds a limit by more).
 LIMIT_RTOL = 1e-6

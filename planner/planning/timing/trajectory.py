@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.timing.inputs import check_limits, positive_scalar
 
@@ -27,8 +28,6 @@ __all__ = [
 #: Most samples one sampling of a trajectory may have (memory bound: each sample holds 22
 #: floats per joint set); `planning.timing.parameterize` refuses output rates that would need more.
 MAX_SAMPLES = 1_000_000
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,13 +15,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InternalError
 
 log = logging.getLogger(__name__)
 
 __all__ = ["Chain", "chain_of"]
-
-FloatArray = NDArray[np.float64]
 
 #: Largest difference [m] allowed between the compiled frames and `Robot.link_placements`.
 FK_TOL = 1e-9

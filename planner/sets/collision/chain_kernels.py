@@ -13,7 +13,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from planner.core.types import FloatArray
+
 IntArray = NDArray[np.int64]
 
 

@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InputError
-from planner.robot.ik import FloatArray
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.world import query
 

@@ -32,9 +32,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.core.poses import invert_pose
+from planner.core.types import FloatArray
 from planner.errors import PlannerError
 from planner.robot import ik as _ik
-from planner.robot.ik import GC, FloatArray
+from planner.robot.ik import GC
 from planner.sets.collision.memo import memo
 
 #: Tolerance [m] of the numerical tests of set invariance (carrier detection).

@@ -13,7 +13,8 @@ import math
 import numba
 import numpy as np
 
-from planner.robot.ik import ALIGN_TOL, FloatArray
+from planner.core.types import FloatArray
+from planner.robot.ik import ALIGN_TOL
 from planner.sets.collision.motion import COS2_MARGIN, HUGE
 
 _TWO_PI = 2.0 * math.pi

@@ -18,8 +18,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 from planner.errors import InputError, SceneError
-from planner.robot.ik import GC, FloatArray
+from planner.robot.ik import GC
 from planner.sets.collision.chain import Chain, chain_of
 from planner.sets.collision.checker import (
     BoundTables,

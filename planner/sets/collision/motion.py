@@ -39,8 +39,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner.core.types import FloatArray
 from planner.errors import PlannerError
-from planner.robot.ik import FloatArray
 
 #: Rate symbols of the weight vectors: the swing rate (1) and the joint rates q1', ..., q7'.
 SYMBOLS = ("u", "q1", "q2", "q3", "q5", "q6", "q7")

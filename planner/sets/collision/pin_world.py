@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from planner.robot.ik import FloatArray
+from planner.core.types import FloatArray
 from planner.sets.collision.pairs import Pair
 from planner.sets.collision.world import GJK_TOLERANCE, ObstaclePart
 

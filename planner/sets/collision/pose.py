@@ -15,8 +15,9 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.core.types import FloatArray
 from planner.robot import ik as _ik
-from planner.robot.ik import GC, FloatArray
+from planner.robot.ik import GC
 from planner.robot.ik_scalar import terms_scalar
 from planner.sets.collision.checker import distances_at
 from planner.sets.collision.geometry import world_frames

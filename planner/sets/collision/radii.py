@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 import coal
 import numpy as np
 
-from planner.robot.ik import FloatArray
+from planner.core.types import FloatArray
 from planner.sets.collision.motion import FIXED_LINES, HAS_S, HAS_W, LINES, THROUGH_S, THROUGH_W
 
 

@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 import coal
 import numpy as np
 
-from planner.robot.ik import FloatArray
+from planner.core.types import FloatArray
 
 log = logging.getLogger(__name__)
 

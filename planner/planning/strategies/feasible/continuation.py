@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import UnreachableError
 from planner.planning.objectives.objective import Objective
 from planner.planning.paths.spec import CartesianPath
@@ -38,8 +39,6 @@ from planner.robot.model import Robot
 log = logging.getLogger(__name__)
 
 __all__ = ["Continuation", "Stop", "continue_path"]
-
-FloatArray = NDArray[np.float64]
 
 #: Start arm angles tried per configuration: the middles of the STARTS longest comfortable free
 #: arcs at s = 0, found on a grid of START_CELL [rad].

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InternalError
 from planner.planning.maps.connectivity import Connectivity
 from planner.planning.maps.feasibility import FeasibilityMap
@@ -45,8 +46,6 @@ __all__ = [
     "grid_bottleneck",
     "window_max",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.core.intervals import IntervalSet
+from planner.core.types import FloatArray
 from planner.errors import NoPlanError, UnreachableError
 from planner.planning.objectives.objective import Objective, margin_at_least, state_margins
 from planner.planning.paths.spec import CartesianPath
@@ -43,8 +44,6 @@ __all__ = [
     "check_candidate",
     "grid_candidate",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: Clearance queries the map-free programmes may make in all before the candidate is given up
 #: for the maps (whose corridor programmes reuse the margins found)...

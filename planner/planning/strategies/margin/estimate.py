@@ -22,8 +22,8 @@ from collections.abc import Iterable
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.objectives.objective import Objective
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.strategies.margin.bottleneck import _grid, _programme
@@ -33,8 +33,6 @@ from planner.robot.ik import GC
 from planner.robot.model import Robot
 
 __all__ = ["COARSE_REACH", "CoarseRanking", "estimate_bottleneck"]
-
-FloatArray = NDArray[np.float64]
 
 #: Rows and Ψ cells either side each witness bound reaches on the coarse grid.
 COARSE_REACH = (2, 5)

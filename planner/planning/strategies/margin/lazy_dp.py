@@ -28,13 +28,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InternalError
 
 log = logging.getLogger(__name__)
 
 __all__ = ["LazyProgramme", "LazyResult", "dp_solve", "lazy_bottleneck"]
 
-FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 

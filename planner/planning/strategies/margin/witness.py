@@ -22,6 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.objectives.objective import Objective, state_margins_witness
 from planner.robot.model import Robot
 
@@ -29,7 +30,6 @@ log = logging.getLogger(__name__)
 
 __all__ = ["FINE_REACH", "SLACK", "WitnessGrid", "WitnessSet"]
 
-FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
