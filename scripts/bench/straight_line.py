@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 
+from planner.core.intervals import wrap_angle
 from planner.errors import NoPlanError
-from planner.planning.maps.arcs import wrap1
 from planner.planning.search.motion_check import MotionChecker
 from planner.planning.search.types import FeasibilityOracle, PsiPath, SearchSettings, check_angle
 
@@ -34,7 +34,7 @@ def straight_line_psi(
             bisection between the last feasible and the first infeasible sample).
     """
     settings = SearchSettings() if settings is None else settings
-    p = wrap1(check_angle("psi0", psi0))
+    p = wrap_angle(check_angle("psi0", psi0))
     t0 = time.perf_counter()
     checker = MotionChecker(oracle, settings)
     n = max(1, math.ceil(1.0 / settings.s_resolution - 1e-9))

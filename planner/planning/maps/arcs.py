@@ -1,4 +1,7 @@
-"""Arm-angle arithmetic on the circle [rad]: wrapping, polyline subdivision, sets of pieces."""
+"""Arm-angle arithmetic on the circle [rad]: polyline subdivision and sets of pieces.
+
+Wrapping is `planner.core.intervals.wrap_angle` (to [-pi, pi), inside values unchanged).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError
 
@@ -18,23 +22,10 @@ __all__ = [
     "distance_to_set",
     "project_to_set",
     "subdivide",
-    "wrap",
-    "wrap1",
 ]
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
-
-
-def wrap(x: FloatArray) -> FloatArray:
-    """Wrap to [-pi, pi); values already inside are returned unchanged (bit for bit)."""
-    a = np.asarray(x, dtype=np.float64)
-    return np.where((a >= -PI) & (a < PI), a, (a + PI) % TWO_PI - PI)
-
-
-def wrap1(x: float) -> float:
-    """Scalar :func:`wrap`: to [-pi, pi) [rad], unchanged if already inside."""
-    return x if -PI <= x < PI else (x + PI) % TWO_PI - PI
 
 
 def subdivide(
@@ -78,7 +69,7 @@ def project_to_set(
     A piece is shrunk by min(margin, a quarter of its length), so that projected points land
     strictly inside rather than on an end the oracle may round the other way.
     """
-    psi = wrap(psi)
+    psi = wrap_angle(psi)
     best = np.full(psi.shape, np.inf)
     out = psi.copy()
     for lo0, hi0 in pieces:
@@ -86,7 +77,7 @@ def project_to_set(
         lo, hi = lo0 + m, hi0 - m
         inside = (psi >= lo) & (psi <= hi)
         for end in (lo, hi):
-            d = np.abs(wrap(psi - end))
+            d = np.abs(wrap_angle(psi - end))
             better = (d < best) & ~inside
             out = np.where(better, end, out)
             best = np.where(better, d, best)
@@ -101,5 +92,5 @@ def distance_to_set(psi: float, pieces: Sequence[tuple[float, float]]) -> float:
     for lo, hi in pieces:
         if lo <= psi <= hi:
             return 0.0
-        best = min(best, abs(wrap1(psi - lo)), abs(wrap1(psi - hi)))
+        best = min(best, abs(wrap_angle(psi - lo)), abs(wrap_angle(psi - hi)))
     return best

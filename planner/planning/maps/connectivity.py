@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.core.intervals import IntervalSet
+from planner.core.intervals import IntervalSet, wrap_angle
 from planner.core.types import FloatArray
 from planner.planning.maps.blocking import blocker_phrase, explain_blocked
 from planner.planning.maps.corridor_arrays import CorridorArrays
@@ -160,7 +160,7 @@ class Connectivity:
             if here.is_empty:
                 return None
             psi[k] = here.central_point(float(psi[k + 1]))
-        steps = (np.diff(psi) + math.pi) % (2 * math.pi) - math.pi
+        steps = wrap_angle(np.diff(psi))
         return s.copy(), psi[0] + np.concatenate([[0.0], np.cumsum(steps)])
 
     # ----------------------------------------------------------------- explanation

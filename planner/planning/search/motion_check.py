@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError
-from planner.planning.maps.arcs import wrap, wrap1
 from planner.planning.search.types import FeasibilityOracle, SearchSettings
 
 __all__ = ["MotionChecker"]
@@ -35,7 +35,7 @@ class MotionChecker:
     def valid(self, s: float, psi: float) -> bool:
         """Exact test of one state (s, Ψ unwrapped); counted."""
         self.count += 1
-        return bool(self.oracle.is_valid(float(s), wrap1(float(psi))))
+        return bool(self.oracle.is_valid(float(s), wrap_angle(float(psi))))
 
     def valid_batch(self, s: FloatArray, psi: FloatArray) -> BoolArray:
         """Exact test of (N,) states (Ψ unwrapped); counted. Returns (N,) bools."""
@@ -43,7 +43,7 @@ class MotionChecker:
         if n == 0:
             return np.zeros(0, dtype=bool)
         self.count += n
-        out = np.asarray(self.oracle.is_valid_batch(s, wrap(psi)), dtype=bool).reshape(-1)
+        out = np.asarray(self.oracle.is_valid_batch(s, wrap_angle(psi)), dtype=bool).reshape(-1)
         if out.shape != (n,):
             raise InputError(f"oracle.is_valid_batch: returned shape {out.shape}, expected ({n},)")
         return out
@@ -109,7 +109,7 @@ class MotionChecker:
         """Directed motion on the circle (shortest arc), as the OMPL motion validator sees it."""
         if not s1 > s0:
             return False
-        p1u = p0 + wrap1(p1 - p0)
+        p1u = p0 + wrap_angle(p1 - p0)
         ok = bool(self.segments_ok(np.array([s0, s1]), np.array([p0, p1u]))[0])
         if ok and s1 > self.best_motion[0]:
             self.best_motion = (s1, p1)

@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
-from planner.planning.maps.arcs import distance_to_set, wrap
+from planner.planning.maps.arcs import distance_to_set
 from planner.planning.search.motion_check import MotionChecker
 from planner.planning.search.roadmap import GOAL_MARGIN, RoadmapGraph
 from planner.planning.search.types import SearchSettings
@@ -262,7 +263,7 @@ def sample_goal_states(checker: MotionChecker, pieces: Sequence[tuple[float, flo
         samples = np.clip(lo + (pos - (cum[k] - lengths[k])), lo + margin, hi - margin)
     else:
         samples = np.array([0.5 * (lo + hi) for lo, hi in pieces])
-    samples = wrap(np.asarray(samples, dtype=np.float64))
+    samples = wrap_angle(np.asarray(samples, dtype=np.float64))
     return samples[checker.valid_batch(np.ones(samples.size), samples)]
 
 

@@ -11,9 +11,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
-from planner.planning.maps.arcs import PI, TWO_PI, check_pieces, distance_to_set, wrap, wrap1
+from planner.planning.maps.arcs import PI, TWO_PI, check_pieces, distance_to_set
 from planner.planning.search.motion_check import MotionChecker
 from planner.planning.search.ompl_backend import OmplProblem, import_ompl, sample_goal_states
 from planner.planning.search.roadmap import query_roadmap, reached_front
@@ -54,11 +55,11 @@ def _start_states(checker: MotionChecker, pieces: Sequence[tuple[float, float]])
             cand.extend(np.linspace(lo, hi, k + 2)[1:-1].tolist())
     seen: list[float] = []
     for c in cand:
-        if all(abs(wrap1(c - q)) > 1e-6 for q in seen):
+        if all(abs(wrap_angle(c - q)) > 1e-6 for q in seen):
             seen.append(c)
     seen = seen[: max(_MAX_STARTS, len(pieces))]
     ok = checker.valid_batch(np.zeros(len(seen)), np.asarray(seen, dtype=np.float64))
-    return [float(wrap1(q)) for q, v in zip(seen, ok, strict=True) if v]
+    return [float(wrap_angle(q)) for q, v in zip(seen, ok, strict=True) if v]
 
 
 def _ompl_seed(seed: int, attempt: int) -> int:
@@ -115,7 +116,7 @@ def search_psi(
     checker = MotionChecker(oracle, settings)
     goal_pieces = check_pieces(oracle.goal_set(), "goal_set")
     if start_psi is not None:
-        psi0 = wrap1(check_angle("start_psi", start_psi))
+        psi0 = wrap_angle(check_angle("start_psi", start_psi))
         if not checker.valid(0.0, psi0):
             raise NoPlanError(
                 f"start_psi: {float(start_psi):.6g} rad is not feasible at s = 0",
@@ -251,7 +252,7 @@ def _extract(
     if raw is None:
         return None
     s, p = raw
-    if s[0] != 0.0 or s[-1] != 1.0 or distance_to_set(wrap1(p[-1]), goal_pieces) > 1e-9:
+    if s[0] != 0.0 or s[-1] != 1.0 or distance_to_set(wrap_angle(p[-1]), goal_pieces) > 1e-9:
         return None
     psi = unwrap_path(s, p)
     if not checker.path_ok(s, psi):
@@ -267,7 +268,7 @@ def _extract(
                 and s2[0] == 0.0
                 and s2[-1] == 1.0
                 and np.all(np.diff(s2) > 0.0)
-                and distance_to_set(wrap1(p2[-1]), goal_pieces) <= 1e-9
+                and distance_to_set(wrap_angle(p2[-1]), goal_pieces) <= 1e-9
             ):
                 psi2 = unwrap_path(s2, p2)
                 if checker.path_ok(s2, psi2):
@@ -293,7 +294,7 @@ def _sweep(checker: MotionChecker, seed_s: FloatArray, seed_psi: FloatArray) -> 
     grid_psi = np.asarray(-PI + (np.arange(n_psi) + 0.5) * cell, dtype=np.float64)
     reach = math.floor(checker.max_dpsi * h / cell + 1e-9)  # never faster than the bound
     k_seed = np.floor(seed_s / h + 1e-9).astype(np.int64)
-    c_seed = np.floor((wrap(seed_psi) + PI) / cell).astype(np.int64) % n_psi
+    c_seed = np.floor((wrap_angle(seed_psi) + PI) / cell).astype(np.int64) % n_psi
     k_first, k_last = int(k_seed.min()), int(k_seed.max())
     mask = np.zeros(n_psi, dtype=bool)
     best = float(seed_s.max())

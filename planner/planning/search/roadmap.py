@@ -9,8 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
-from planner.planning.maps.arcs import distance_to_set, project_to_set, wrap
+from planner.planning.maps.arcs import distance_to_set, project_to_set
 from planner.planning.search.motion_check import MotionChecker
 
 __all__ = ["GOAL_MARGIN", "RoadmapGraph", "query_roadmap", "reached_front"]
@@ -56,7 +57,7 @@ class RoadmapGraph:
         """Append vertices (s, Ψ wrapped); returns their indices."""
         idx = np.arange(self.s.size, self.s.size + s.size, dtype=np.int64)
         self.s = np.concatenate([self.s, s])
-        self.psi = np.concatenate([self.psi, wrap(psi)])
+        self.psi = np.concatenate([self.psi, wrap_angle(psi)])
         return idx
 
     def add_edges(self, e: NDArray[np.int64]) -> None:
@@ -73,7 +74,9 @@ class RoadmapGraph:
         e = self.edges
         if sources.size == 0:
             return np.full(n, np.inf), np.full(n, -9999, dtype=np.int32)
-        w = np.hypot(self.s[e[:, 1]] - self.s[e[:, 0]], wrap(self.psi[e[:, 1]] - self.psi[e[:, 0]]))
+        w = np.hypot(
+            self.s[e[:, 1]] - self.s[e[:, 0]], wrap_angle(self.psi[e[:, 1]] - self.psi[e[:, 0]])
+        )
         mat = coo_matrix((np.maximum(w, 1e-12), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
         dist, pred, _ = dijkstra(
             mat, directed=True, indices=sources, return_predecessors=True, min_only=True
@@ -86,9 +89,9 @@ class RoadmapGraph:
         new: list[tuple[int, int]] = []
         for i in idx:
             cand = np.flatnonzero(
-                checker.within_bound(self.s - self.s[i], wrap(self.psi - self.psi[i]))
+                checker.within_bound(self.s - self.s[i], wrap_angle(self.psi - self.psi[i]))
             )
-            d = np.hypot(self.s[cand], wrap(self.psi[cand] - self.psi[i]))
+            d = np.hypot(self.s[cand], wrap_angle(self.psi[cand] - self.psi[i]))
             for j in cand[np.argsort(d, kind="stable")][:_GRAPH_LINKS]:
                 if checker.motion_ok(0.0, self.psi[i], self.s[j], self.psi[j]):
                     new.append((int(i), int(j)))
@@ -109,7 +112,7 @@ class RoadmapGraph:
         )
         target = project_to_set(self.psi, pieces, margin=GOAL_MARGIN)
         gap = 1.0 - self.s
-        dpsi = wrap(target - self.psi)
+        dpsi = wrap_angle(target - self.psi)
         cand = np.flatnonzero(checker.within_bound(gap, dpsi))
         order = cand[np.lexsort((np.abs(dpsi[cand]), gap[cand]))][:_GRAPH_LINKS]
         ok = [int(j) for j in order if checker.motion_ok(self.s[j], self.psi[j], 1.0, target[j])]

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
-from planner.planning.maps.arcs import wrap
 from planner.planning.search.motion_check import MotionChecker
 
 __all__ = ["laplacian", "shortcut", "smooth_path", "unwrap_path"]
@@ -22,7 +22,7 @@ _MAX_CHECKS = 16  # exact checks of the smoothed curve (a tight corridor stops e
 
 def unwrap_path(s: FloatArray, psi_wrapped: FloatArray) -> FloatArray:
     """Ψ unwrapped along the polyline: each step is the shortest arc between wrapped samples."""
-    d = wrap(np.diff(psi_wrapped))
+    d = wrap_angle(np.diff(psi_wrapped))
     return np.concatenate([[psi_wrapped[0]], psi_wrapped[0] + np.cumsum(d)])
 
 

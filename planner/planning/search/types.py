@@ -9,9 +9,10 @@ from typing import Protocol, overload, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError
-from planner.planning.maps.arcs import subdivide, wrap
+from planner.planning.maps.arcs import subdivide
 
 __all__ = [
     "OBJECTIVE_TYPES",
@@ -200,7 +201,7 @@ class PsiPath:
     @property
     def psi_wrapped(self) -> FloatArray:
         """(M,) Ψ wrapped to [-pi, pi) [rad]."""
-        return wrap(self.psi)
+        return wrap_angle(self.psi)
 
     @property
     def max_dpsi_ds(self) -> float:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.poses import pose_error
 from planner.core.types import FloatArray
 from planner.errors import NoPlanError, SceneError
@@ -52,10 +53,6 @@ AT_POSE_TOL = 1e-9
 NEXT_PATH_TOL = 1e-6
 #: Configurations closer than this [rad] (largest joint difference) are the same: no motion.
 SAME_Q_TOL = 1e-9
-
-
-def _wrap(psi: Any) -> FloatArray:
-    return np.asarray((np.asarray(psi, dtype=float) + np.pi) % (2 * np.pi) - np.pi)
 
 
 def check_start(robot: Robot, collision: Any, q: FloatArray, field_: str) -> None:
@@ -141,7 +138,7 @@ class _Planner:
         self.times["motion"] += fm.plan_time
         self.times["timing"] += fm.timing_time
         traj = fm.trajectory
-        psi = _wrap(self.robot.arm_angle(traj.q)[0])
+        psi = wrap_angle(self.robot.arm_angle(traj.q)[0])
         self._append(segment, "free", traj, psi, None, None, fm.motion.algorithm)
         self.q = q_to
 
@@ -167,7 +164,7 @@ class _Planner:
             pos_lower=self.robot.lower, pos_upper=self.robot.upper,
         )  # fmt: skip
         self.times["timing"] += time.perf_counter() - t0
-        psi = _wrap(fol.psi_path.psi_at(traj.s))
+        psi = wrap_angle(fol.psi_path.psi_at(traj.s))
         self._append(segment, "path", traj, psi, path, fol, fol.psi_path.planner_name)
         self.q = np.array(traj.q[-1])
 

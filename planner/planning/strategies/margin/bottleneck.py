@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.intervals import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InternalError
 from planner.planning.maps.connectivity import Connectivity
@@ -106,7 +107,7 @@ def start_cell(grid: FloatArray, start_psi: float | None) -> int:
     """Index of the Ψ cell nearest ``start_psi`` [rad] on the circle, or -1 for a free start."""
     if start_psi is None:
         return -1
-    return int(np.argmin(np.abs((grid - start_psi + math.pi) % (2 * math.pi) - math.pi)))
+    return int(np.argmin(np.abs(wrap_angle(grid - start_psi))))
 
 
 def _programme(
