@@ -209,12 +209,7 @@ def _lazy_grid(
     evaluated)."""
     prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
                       joint_margin, prior, prior_bounds=prior_bounds)[0]  # fmt: skip
-    while not prog.complete:
-        if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
-            break
-        if prog.give_up(probe, min_feasible):
-            break
-        prog.step()
+    prog.run(max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible)
     res = prog.result()
     return res, res.values
 

@@ -238,18 +238,16 @@ def grid_candidate(
                            start_psi=start_psi, joint_margin=joint_margin,
                            seed=ranking.witnesses(g))  # fmt: skip
         progs[g] = p = gp.prog
-        while not p.complete and p.value > best:
-            if p.give_up(PROBE, MIN_FEASIBLE) or spent + p.pending() > budget:
-                log.info(
-                    "grid candidate: left to the maps after %d clearance queries (gc %s: %d "
-                    "asked, %d feasible, bound %.3f)", spent, tuple(g), p.n_evaluated,
-                    p.n_feasible, p.value,
-                )  # fmt: skip
-                stopped = True
-                break
-            before = p.n_evaluated
-            p.step()
-            spent += p.n_evaluated - before
+        n0 = p.n_evaluated
+        stopped = p.run(floor=best, max_evaluations=budget - spent + n0, probe=PROBE,
+                        min_feasible=MIN_FEASIBLE)  # fmt: skip
+        spent += p.n_evaluated - n0
+        if stopped:
+            log.info(
+                "grid candidate: left to the maps after %d clearance queries (gc %s: %d "
+                "asked, %d feasible, bound %.3f)", spent, tuple(g), p.n_evaluated,
+                p.n_feasible, p.value,
+            )  # fmt: skip
         progs[g] = gp
         if stopped:
             break

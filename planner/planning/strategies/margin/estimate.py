@@ -102,8 +102,7 @@ def estimate_bottleneck(
     """
     prog = _coarse(robot, collision, path, gc, objective, max_dpsi_ds, ds, dpsi, start_psi,
                    joint_margin).prog  # fmt: skip
-    while not prog.complete:
-        prog.step()
+    prog.run()
     return float(prog.value)
 
 
@@ -157,8 +156,7 @@ class CoarseRanking:
         if not self._progs:
             return math.inf
         p = self._progs[g]
-        while not p.complete:
-            p.step()
+        p.run()
         return float(p.value)
 
     def witnesses(self, g: GC) -> WitnessSet | None:

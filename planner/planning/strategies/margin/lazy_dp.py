@@ -246,6 +246,37 @@ class LazyProgramme:
         n = self.n_evaluated
         return probe > 0 and n >= probe and self.n_feasible < min_feasible * n
 
+    def run(
+        self,
+        *,
+        floor: float | None = None,
+        max_evaluations: int | None = None,
+        probe: int = 0,
+        min_feasible: float = 0.0,
+    ) -> bool:
+        """Step until complete, or until the bound drops to ``floor`` (it cannot beat it), or
+        until a stop; whether it stopped (a budget or the probe, not completion or the floor).
+
+        Args:
+            floor: stop once `value` <= floor; None: no floor.
+            max_evaluations: stop once more states than this would have been evaluated in all
+                (`n_evaluated`); None: no budget.
+            probe, min_feasible: stop once `probe` states were evaluated if fewer than the
+                fraction `min_feasible` of them had a finite value (`give_up`).
+
+        Raises:
+            InternalError: `exact` returned values above the bound (the bound is wrong).
+        """
+        while not self.complete and (floor is None or self.value > floor):
+            if self.rounds > _MAX_ROUNDS:  # pragma: no cover - each round evaluates a new state
+                raise InternalError("lazy_bottleneck: no convergence")
+            if max_evaluations is not None and self.n_evaluated + self.pending() > max_evaluations:
+                return True
+            if self.give_up(probe, min_feasible):
+                return True
+            self.step()
+        return False
+
     def result(self) -> LazyResult:
         """The outcome so far (incomplete: the bound, no path)."""
         values = _report(self.vals, self.done)
@@ -284,14 +315,7 @@ def lazy_bottleneck(
         InternalError: `exact` returned values above the bound (the bound is wrong).
     """
     prog = LazyProgramme(upper, exact, w, start=start, known=known, tighten=tighten)
-    while not prog.complete:
-        if prog.rounds > _MAX_ROUNDS:  # pragma: no cover - each round evaluates a new state
-            raise InternalError("lazy_bottleneck: no convergence")
-        if max_evaluations is not None and prog.n_evaluated + prog.pending() > max_evaluations:
-            break
-        if prog.give_up(probe, min_feasible):
-            break
-        prog.step()
+    prog.run(max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible)
     log.debug("lazy bottleneck: %d rounds, %d states evaluated", prog.rounds, prog.n_evaluated)
     return prog.result()
 
