@@ -21,7 +21,7 @@ from planner.robot.description import read_description
 from planner.robot.ik import GC, ChainGeometry
 from planner.robot.limits import LIMIT_SLACK, JointLimits
 from planner.robot.polish import URDFChain
-from planner.robot.self_motion import SelfMotion, batch_ik, one_shot_ik
+from planner.robot.self_motion import KernelView, SelfMotion, batch_ik, one_shot_ik
 from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap, derive_srs_map
 from planner.robot.urdf import arm_chain, parse_urdf
 
@@ -316,6 +316,20 @@ class Robot:
             UnreachableError: the pose is out of reach.
         """
         return SelfMotion(self, T).joint_limit_intervals(gc, per_joint=per_joint)
+
+    def kernel_view(self) -> KernelView:
+        """What the compiled IK and limit kernels need of this robot (`robot.self_motion`):
+        its SRS map, the fixed transforms of the ideal chain, the limits and the polish hook."""
+        return KernelView(
+            srs=self.srs,
+            pre=self._pre,
+            post=self._post,
+            lower=self.lower,
+            upper=self.upper,
+            joint_limits=self._joint_limits,
+            exact=self.chain is None,
+            polish=self._finish,
+        )
 
     # ------------------------------------------------------------------ helpers
     def _finish(self, T: ArrayLike, q: FloatArray) -> FloatArray:

@@ -11,6 +11,8 @@ same kernels. Numba is imported on the first SelfMotion, not at ``import planner
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -96,45 +98,69 @@ def compile_kernels() -> float:
     return time.perf_counter() - t0
 
 
+@dataclass(frozen=True, eq=False)
+class KernelView:
+    """What the compiled IK and joint-limit kernels need of a robot (`Robot.kernel_view`).
+
+    Attributes:
+        srs: the robot's SRS map (the ideal chain's geometry, joint signs and offsets).
+        pre, post: (4, 4) fixed transforms: the ideal chain's pose is pre @ T @ post for a
+            tip pose T in the world frame.
+        lower, upper: (7,) joint limits [rad].
+        joint_limits: the same limits in the form the limit kernels take.
+        exact: whether the ideal SRS chain is the URDF chain (no polish needed).
+        polish: (T (..., 4, 4) world tip poses [m], q (..., 7) [rad]) -> the ideal chain's IK
+            joints polished on the URDF chain and snapped onto the limits.
+    """
+
+    srs: Any
+    pre: FloatArray
+    post: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+    joint_limits: Any
+    exact: bool
+    polish: Callable[[ArrayLike, FloatArray], FloatArray]
+
+
 class RobotConstants:
-    """A robot's kernel constants: ``C`` (IK) and ``L`` (limits), layouts in `kernels_layout`.
+    """A robot's kernel constants: ``C`` (IK) and ``L`` (limits), layouts in `kernels_layout`,
+    and its polish hook (`KernelView.polish`).
 
     The arrays are private to the kernels and never written after construction; they are kept
     writable only because numba dispatches writable arrays about 1 µs faster per call.
     """
 
-    __slots__ = ("C", "L")
+    __slots__ = ("C", "L", "polish")
 
     C: FloatArray
     L: FloatArray
+    polish: Callable[[ArrayLike, FloatArray], FloatArray]
 
-    def __init__(self, robot: Robot) -> None:
-        srs = robot.srs
-        pre = np.asarray(robot._pre)
-        post = np.asarray(robot._post)
+    def __init__(self, view: KernelView) -> None:
+        srs = view.srs
         C = _lay.ik_constants(
             srs.geometry,
-            pre,
-            post,
+            np.asarray(view.pre),
+            np.asarray(view.post),
             srs.sign,
             srs.offset,
-            robot.lower,
-            robot.upper,
-            snap=robot.chain is None,
+            view.lower,
+            view.upper,
+            snap=view.exact,
         )
         object.__setattr__(self, "C", C)
-        object.__setattr__(self, "L", _lay.limit_constants(robot._joint_limits))
+        object.__setattr__(self, "L", _lay.limit_constants(view.joint_limits))
+        object.__setattr__(self, "polish", view.polish)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("RobotConstants is immutable")
 
 
 def robot_constants(robot: Robot) -> RobotConstants:
-    """The kernel constants of a robot, computed once and kept in its memo."""
-    try:
-        return robot._memo[_MEMO_KEY]  # type: ignore[no-any-return]
-    except KeyError:
-        return robot.memo(_MEMO_KEY, lambda: RobotConstants(robot))
+    """The kernel constants of a robot (from its public `Robot.kernel_view`), computed once
+    and kept in its memo."""
+    return robot.memo(_MEMO_KEY, lambda: RobotConstants(robot.kernel_view()))
 
 
 def unreachable_error(excess: float, d_sw: float, geo: ChainGeometry) -> UnreachableError:
@@ -182,9 +208,8 @@ def batch_ik(
     Tf = robot.to_canonical_pose(T)
     batch = Tf.shape[:-2]
     K = ik_kernels()
-    P = K.prepare_flanges(
-        kernel_array(Tf.reshape(-1, 4, 4)), robot_constants(robot).C, float(g.elbow)
-    )
+    consts = robot_constants(robot)
+    P = K.prepare_flanges(kernel_array(Tf.reshape(-1, 4, 4)), consts.C, float(g.elbow))
     bad = P[:, _lay.STATUS] != 0.0
     if on_unreachable == "raise" and bad.any():
         worst = int(np.argmax(P[:, _lay.EXCESS]))
@@ -201,7 +226,7 @@ def batch_ik(
         float(g.wrist),
         kernel_array(np.broadcast_to(psi, shape).ravel()),
     ).reshape(shape + (7,))
-    return robot._finish(T, q) if robot.chain is not None else q
+    return consts.polish(T, q) if robot.chain is not None else q
 
 
 def kernel_array(a: ArrayLike) -> FloatArray:
@@ -242,13 +267,14 @@ class SelfMotion:
         UnreachableError: the wrist centre is out of reach (says by how much).
     """
 
-    __slots__ = ("T", "_P", "_exact", "_one", "reach_excess", "robot")
+    __slots__ = ("T", "_P", "_exact", "_one", "_polish", "reach_excess", "robot")
 
     robot: Robot
     T: FloatArray
     reach_excess: float
     _P: FloatArray
     _exact: bool  # an exact SRS robot: no polish on the URDF chain
+    _polish: Callable[[ArrayLike, FloatArray], FloatArray]  # the robot's (KernelView.polish)
     _one: Any  # kernels_ik.joints_one's compiled entry: (P, int, float, out (7,)) only
 
     def __init__(self, robot: Robot, T: ArrayLike) -> None:
@@ -256,7 +282,8 @@ class SelfMotion:
         if Tw.shape != (4, 4):
             raise InputError(f"pose: expected a 4x4 homogeneous matrix, got shape {Tw.shape}")
         K = ik_kernels()
-        C = robot_constants(robot).C
+        consts = robot_constants(robot)
+        C = consts.C
         P = np.empty((2, _lay.ROW))
         K.prepare_pose(kernel_array(Tw), C, False, P)
         if P[0, _lay.STATUS] == 1.0:  # validate (raises) or project as Robot.to_canonical_pose
@@ -272,6 +299,7 @@ class SelfMotion:
         object.__setattr__(self, "reach_excess", float(P[0, _lay.EXCESS]))
         object.__setattr__(self, "_P", P)
         object.__setattr__(self, "_exact", robot.chain is None)
+        object.__setattr__(self, "_polish", consts.polish)
         object.__setattr__(self, "_one", _ONE if _ONE is not None else _joints_one_entry(P))
 
     def __setattr__(self, name: str, value: object) -> None:
@@ -329,7 +357,7 @@ class SelfMotion:
                 _KI.joints_many(self._P, gi, kernel_array(p), q)
         if self._exact:
             return q
-        return self.robot._finish(self.T, q)
+        return self._polish(self.T, q)
 
     def joint_limit_intervals(self, gc: ArrayLike | GC, per_joint: bool = False) -> Any:
         """Exact Ψ set keeping every joint within its limits (paper section III, eq. 34).
