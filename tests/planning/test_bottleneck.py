@@ -14,10 +14,19 @@ from planner.planning.maps.blocking import BlockedPathError
 from planner.planning.objectives.objective import Objective
 from planner.planning.search.types import SearchSettings
 from planner.planning.strategies.follow import follow_path
+from planner.planning.strategies.margin.lazy_dp import Budget
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
 SCENES = Path(__file__).resolve().parents[2] / "configs" / "scenes"
+
+
+def _problem(robot, col, path, obj, L, start_psi=None):  # type: ignore[no-untyped-def]
+    """The PathProblem of the margin programmes (hard limits: the robot's)."""
+    from planner.planning.strategies.problem import PathProblem
+
+    settings = SearchSettings(max_dpsi_ds=L)
+    return PathProblem(robot, col, path, settings, objective=obj, start_psi=start_psi)
 
 
 def brute_force(robot, col, path, gcs, obj, L, joint_margin=0.0):
@@ -149,10 +158,12 @@ def test_map_free_lazy_programme_equals_brute_force():
     obj = Objective()
     L = scene.planner.max_dpsi_ds
     opt = brute_force(robot, col, path, (g,), obj, L)
-    lazy = grid_bottleneck(robot, col, path, g, obj, L)
+    lazy = grid_bottleneck(_problem(robot, col, path, obj, L), g)
     assert lazy.complete and lazy.value == pytest.approx(opt, abs=1e-12)
     assert lazy.n_states < 101 * 360
-    part = grid_bottleneck(robot, col, path, g, obj, L, max_evaluations=2000)
+    part = grid_bottleneck(
+        _problem(robot, col, path, obj, L), g, budget=Budget(max_evaluations=2000)
+    )
     assert not part.complete and part.n_states <= 2000 and part.value >= opt
     # the margins it did evaluate are exact
     known = np.isfinite(part.values)
@@ -172,14 +183,15 @@ def test_corridor_programme_reuses_prior_margins():
     obj = Objective()
     L = scene.planner.max_dpsi_ds
     con, fmap = analyse_connectivity(build_feasibility_map(robot, path, g, col), L)
-    plain = bottleneck_dp(fmap, con, obj)
-    part = grid_bottleneck(robot, col, path, g, obj, L, max_evaluations=2000)
-    reused = bottleneck_dp(fmap, con, obj, prior=part.values, prior_bounds=part.bounds)
+    pb = _problem(robot, col, path, obj, L)
+    plain = bottleneck_dp(pb, fmap, con)
+    part = grid_bottleneck(pb, g, budget=Budget(max_evaluations=2000))
+    reused = bottleneck_dp(pb, fmap, con, prior=part.values, prior_bounds=part.bounds)
     assert reused.value == plain.value and reused.n_states <= plain.n_states
-    alone = bottleneck_dp(fmap, con, obj, prior=part.values)  # the margins without the bounds
+    alone = bottleneck_dp(pb, fmap, con, prior=part.values)  # the margins without the bounds
     assert alone.value == plain.value
     # given what the corridor programme asked and bounded, it asks nothing again
-    again = bottleneck_dp(fmap, con, obj, prior=plain.values, prior_bounds=plain.bounds)
+    again = bottleneck_dp(pb, fmap, con, prior=plain.values, prior_bounds=plain.bounds)
     assert again.value == plain.value and again.n_states == 0
 
 

@@ -12,10 +12,11 @@ import pytest
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene
 from planner.planning.objectives.objective import Objective, joint_margins, state_margins
+from planner.planning.search.types import SearchSettings
 from planner.planning.strategies.margin.bottleneck import (
-    _grid,
     grid_bottleneck,
     grid_joints,
+    lattice,
     start_cell,
 )
 from planner.planning.strategies.margin.estimate import estimate_bottleneck
@@ -27,6 +28,14 @@ from planner.sets.collision import CollisionModel
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ROOT / "configs" / "scenes"
 PATH_SCENES = ["default", "mesh_bin", "paper_fig27", "shelf", "tabletop"]
+
+
+def _problem(robot, col, path, obj, L, start_psi=None):  # type: ignore[no-untyped-def]
+    """The PathProblem of the margin programmes (hard limits: the robot's)."""
+    from planner.planning.strategies.problem import PathProblem
+
+    settings = SearchSettings(max_dpsi_ds=L)
+    return PathProblem(robot, col, path, settings, objective=obj, start_psi=start_psi)
 
 
 def _scene(name):
@@ -43,7 +52,7 @@ def test_tightened_bounds_never_below_the_exact_margins(name):
     the joint term."""
     scene, robot, col, path = _scene(name)
     obj = Objective()
-    s, grid, _, _ = _grid(0.01, math.radians(1.0), scene.planner.max_dpsi_ds)
+    s, grid, _, _ = lattice(0.01, math.radians(1.0), scene.planner.max_dpsi_ds)
     s = s[:16]  # s in [0, 0.15]: 16 x 360 states
     eligible = np.ones((s.size, grid.size), dtype=bool)
     rng = np.random.default_rng(11)
@@ -75,7 +84,7 @@ def test_lazy_coarse_estimate_equals_full_evaluation(name):
     scene, robot, col, path = _scene(name)
     obj = Objective()
     L = scene.planner.max_dpsi_ds
-    s, grid, _, w = _grid(0.05, math.radians(5.0), L)
+    s, grid, _, w = lattice(0.05, math.radians(5.0), L)
     n = grid.size
     for gc in GC.all():
         q = robot.ik_batch(path.pose(np.repeat(s, n)), np.tile(grid, s.size), gc,
@@ -83,12 +92,12 @@ def test_lazy_coarse_estimate_equals_full_evaluation(name):
         m = state_margins(robot, col, q, obj).reshape(s.size, n)
         for start_psi in (None, 0.4):
             ref, _ = dp_solve(m, w, start_cell(grid, start_psi))
-            got = estimate_bottleneck(robot, col, path, gc, obj, L, start_psi=start_psi)
+            got = estimate_bottleneck(_problem(robot, col, path, obj, L, start_psi), gc)
             assert got == ref
 
 
 def _brute(robot, col, path, gc, obj, L):
-    s, grid, _, w = _grid(0.01, math.radians(1.0), L)
+    s, grid, _, w = lattice(0.01, math.radians(1.0), L)
     q = grid_joints(robot, path, gc, s, grid, np.ones((s.size, grid.size), dtype=bool))
     m = state_margins(robot, col, q, obj).reshape(s.size, grid.size)
     return dp_solve(m, w)[0]
@@ -109,7 +118,7 @@ def test_map_free_programme_with_witnesses_equals_full_evaluation(name, gc):
     scene, robot, col, path = _scene(name)
     obj = Objective()
     L = scene.planner.max_dpsi_ds
-    lazy = grid_bottleneck(robot, col, path, gc, obj, L)
+    lazy = grid_bottleneck(_problem(robot, col, path, obj, L), gc)
     assert lazy.complete
     assert lazy.value == _brute(robot, col, path, gc, obj, L)
     assert lazy.n_states < 101 * 360 // 4
@@ -125,23 +134,23 @@ def test_best_first_ranking_is_the_sorted_estimates(name):
     obj = Objective()
     L = scene.planner.max_dpsi_ds
     gcs = list(GC.all())
-    est = {g: estimate_bottleneck(robot, col, path, g, obj, L) for g in gcs}
+    est = {g: estimate_bottleneck(_problem(robot, col, path, obj, L), g) for g in gcs}
     want = sorted(gcs, key=lambda g: -est[g])
-    full = CoarseRanking(robot, col, path, gcs, obj, L)
+    full = CoarseRanking(_problem(robot, col, path, obj, L), gcs)
     got: list[GC] = []
     while (g := full.next(set(got))) is not None:
         assert full.known(g) and full.exact(g) == est[g]
         got.append(g)
     assert got == want
     floor = sorted(est.values())[len(est) // 2]  # the median estimate
-    part = CoarseRanking(robot, col, path, gcs, obj, L)
+    part = CoarseRanking(_problem(robot, col, path, obj, L), gcs)
     got = []
     while (g := part.next(set(got), floor)) is not None:
         got.append(g)
     assert got == [g for g in want if est[g] > floor]
     assert all(part.upper(g) >= est[g] for g in gcs)
     assert part.n_evaluated < full.n_evaluated
-    single = CoarseRanking(robot, col, path, gcs[:1], obj, L)
+    single = CoarseRanking(_problem(robot, col, path, obj, L), gcs[:1])
     assert single.next(set()) == gcs[0] and single.exact(gcs[0]) == math.inf
     assert single.n_evaluated == 0
 
@@ -157,13 +166,13 @@ def test_coarse_witnesses_seed_the_fine_programme(name):
     obj = Objective()
     L = scene.planner.max_dpsi_ds
     gc, other = GC(1, 1, 1), GC(-1, -1, -1)
-    ranking = CoarseRanking(robot, col, path, [gc, other], obj, L)
+    ranking = CoarseRanking(_problem(robot, col, path, obj, L), [gc, other])
     ranking.exact(gc)
     seed = ranking.witnesses(gc)
     assert seed is not None and seed.s.size > 20
     runs = []
     for sd in (None, seed):
-        gp = GridProgramme(robot, col, path, gc, obj, L, seed=sd)
+        gp = GridProgramme(_problem(robot, col, path, obj, L), gc, seed=sd)
         while not gp.prog.complete:
             gp.prog.step()
         runs.append(gp.bottleneck())

@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,21 +31,34 @@ from planner.core.types import FloatArray
 from planner.errors import InternalError
 from planner.planning.maps.connectivity import Connectivity
 from planner.planning.maps.feasibility import FeasibilityMap
-from planner.planning.objectives.objective import Objective, joint_margins
+from planner.planning.objectives.objective import joint_margins
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.strategies.margin import witness
-from planner.planning.strategies.margin.lazy_dp import LazyProgramme, LazyResult
+from planner.planning.strategies.margin.lazy_dp import (
+    UNLIMITED,
+    Budget,
+    LazyProgramme,
+    LazyResult,
+)
 from planner.planning.strategies.margin.witness import WitnessGrid, WitnessSet
 from planner.robot.ik import GC
 from planner.robot.model import Robot
+
+if TYPE_CHECKING:
+    from planner.planning.strategies.problem import PathProblem
 
 log = logging.getLogger(__name__)
 
 __all__ = [
     "Bottleneck",
     "GridProgramme",
+    "Lattice",
     "bottleneck_dp",
     "grid_bottleneck",
+    "grid_joints",
+    "lattice",
+    "lazy_programme",
+    "start_cell",
     "window_max",
 ]
 
@@ -93,14 +107,31 @@ def window_max(v: FloatArray, w: int) -> tuple[FloatArray, NDArray[np.int64]]:
     return best, (np.arange(n) + shifts[t]) % n
 
 
-def _grid(ds: float, dpsi: float, max_dpsi_ds: float) -> tuple[FloatArray, FloatArray, float, int]:
-    """(s grid, Ψ cell centres [rad], cell width [rad], cells per s step the bound allows)."""
+class Lattice(NamedTuple):
+    """The (s, Ψ) grid of a programme.
+
+    Attributes:
+        s: (K+1,) path parameters, 0 to 1.
+        grid: (N,) Ψ cell centres [rad].
+        cell: the cell width [rad].
+        w: cells of Ψ per s step the dΨ/ds bound allows.
+    """
+
+    s: FloatArray
+    grid: FloatArray
+    cell: float
+    w: int
+
+
+def lattice(ds: float, dpsi: float, max_dpsi_ds: float) -> Lattice:
+    """The grid of steps ``ds`` in s and about ``dpsi`` [rad] in Ψ under the |dΨ/ds| bound
+    ``max_dpsi_ds`` [rad per unit s]."""
     k_n = max(2, math.ceil(1.0 / ds - 1e-9))
     s = np.linspace(0.0, 1.0, k_n + 1)
     n = max(8, round(2 * math.pi / dpsi))
     cell = 2 * math.pi / n
     grid = np.asarray(-math.pi + (np.arange(n) + 0.5) * cell, dtype=np.float64)
-    return s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9)
+    return Lattice(s, grid, cell, math.floor(max_dpsi_ds * (1.0 / k_n) / cell + 1e-9))
 
 
 def start_cell(grid: FloatArray, start_psi: float | None) -> int:
@@ -110,44 +141,51 @@ def start_cell(grid: FloatArray, start_psi: float | None) -> int:
     return int(np.argmin(np.abs(wrap_angle(grid - start_psi))))
 
 
-def _programme(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
+def lazy_programme(
+    problem: PathProblem,
     gc: GC,
-    objective: Objective,
-    s: FloatArray,
-    grid: FloatArray,
-    w: int,
+    lat: Lattice,
     eligible: NDArray[np.bool_],
-    start_psi: float | None,
-    joint_margin: float,
+    *,
     prior: FloatArray | None = None,
     reach: tuple[int, int] | None = None,
     prior_bounds: FloatArray | None = None,
     seed: WitnessSet | None = None,
 ) -> tuple[LazyProgramme, WitnessGrid | None]:
     """The lazy programme over the eligible states of an (s, Ψ) grid
-    (planner.planning.strategies.margin.lazy_dp):
-    one batch IK of the eligible states, their joint term as the upper bound, lowered by the
-    witness bounds (planner.planning.strategies.margin.witness, `reach`: rows and cells each
-    witness reaches)
-    of the states evaluated (default: `witness.FINE_REACH`), the clearance asked only where
-    the programme needs it; `prior` (K, N): margins known already (nan where not), reused at
-    eligible states; `prior_bounds` (K, N): upper bounds known already (`Bottleneck.bounds`);
-    `seed`: witnesses of another grid of this path and configuration, applied first.
-    Returns the programme and its witness grid (None without collision model)."""
+    (planner.planning.strategies.margin.lazy_dp).
+
+    One batch IK of the eligible states (`problem.map_robot`: the hard limits), their joint
+    term as the upper bound, lowered by the witness bounds of the states evaluated
+    (planner.planning.strategies.margin.witness), the clearance asked only where the programme
+    needs it.
+
+    Args:
+        problem: the path, the collision model (None: the joint term is the margin), the
+            objective, the start Ψ and the joint margin.
+        gc: the configuration.
+        lat: the grid; eligible: (K+1, N) the states the programme may use.
+        prior: (K+1, N) margins known already (nan where not), reused at eligible states.
+        reach: rows and cells each witness reaches (default: `witness.FINE_REACH`).
+        prior_bounds: (K+1, N) upper bounds known already (`Bottleneck.bounds`).
+        seed: witnesses of another grid of this path and configuration, applied first.
+
+    Returns:
+        The programme and its witness grid (None without collision model).
+    """
+    p = problem
+    robot, collision, objective = p.map_robot, p.collision, p.objective
     k_n, n = eligible.shape
     rows, cells = np.nonzero(eligible)
-    q = grid_joints(robot, path, gc, s, grid, eligible)
+    q = grid_joints(robot, p.path, gc, lat.s, lat.grid, eligible)
     flat = rows * n + cells
     upper = np.full(k_n * n, -np.inf)
-    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=joint_margin)
+    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=p.joint_margin)
     upper = upper.reshape(k_n, n)
-    start = start_cell(grid, start_psi)
+    start = start_cell(lat.grid, p.start_psi)
     if collision is None:  # the joint term is the margin: every value is known
         known_all = np.ones((k_n, n), dtype=bool)
-        return LazyProgramme(upper, _never, w, start=start, known=known_all), None
+        return LazyProgramme(upper, _never, lat.w, start=start, known=known_all), None
     known = None
     if prior_bounds is not None:
         upper = np.where(eligible, np.minimum(upper, prior_bounds), upper)
@@ -155,13 +193,13 @@ def _programme(
         known = eligible & ~np.isnan(prior)
         upper[known] = prior[known]
     rr, rc = witness.FINE_REACH if reach is None else reach
-    wg = WitnessGrid(robot, collision, objective, q, (k_n, n), joint_margin=joint_margin,
+    wg = WitnessGrid(robot, collision, objective, q, (k_n, n), joint_margin=p.joint_margin,
                      reach_rows=rr, reach_cells=rc)  # fmt: skip
     if seed is not None:
         done = np.isneginf(upper) if known is None else known | np.isneginf(upper)
-        wg.seed(seed, s, grid, upper, done)
+        wg.seed(seed, lat.s, lat.grid, upper, done)
         known = done
-    prog = LazyProgramme(upper, wg.exact, w, start=start, known=known, tighten=wg.tighten)
+    prog = LazyProgramme(upper, wg.exact, lat.w, start=start, known=known, tighten=wg.tighten)
     return prog, wg
 
 
@@ -186,34 +224,6 @@ def grid_joints(
     return q.reshape(k_n * n, 7)
 
 
-def _lazy_grid(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
-    gc: GC,
-    objective: Objective,
-    s: FloatArray,
-    grid: FloatArray,
-    w: int,
-    eligible: NDArray[np.bool_],
-    start_psi: float | None,
-    joint_margin: float,
-    prior: FloatArray | None = None,
-    max_evaluations: int | None = None,
-    probe: int = 0,
-    min_feasible: float = 0.0,
-    prior_bounds: FloatArray | None = None,
-) -> tuple[LazyResult, NDArray[np.float64]]:
-    """`_programme` run to the end (or to the budget). Returns (result, values (K, N) for the
-    plot: margins where evaluated, -inf where infeasible or not eligible, nan where not
-    evaluated)."""
-    prog = _programme(robot, collision, path, gc, objective, s, grid, w, eligible, start_psi,
-                      joint_margin, prior, prior_bounds=prior_bounds)[0]  # fmt: skip
-    prog.run(max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible)
-    res = prog.result()
-    return res, res.values
-
-
 class GridProgramme:
     """The map-free lazy programme of one configuration, advanced a round at a time (so that
     several configurations can be advanced best first,
@@ -229,24 +239,18 @@ class GridProgramme:
 
     def __init__(
         self,
-        robot: Robot,
-        collision: object,
-        path: CartesianPath,
+        problem: PathProblem,
         gc: GC,
-        objective: Objective,
-        max_dpsi_ds: float,
         *,
         ds: float = 0.01,
         dpsi: float = math.radians(1.0),
-        start_psi: float | None = None,
-        joint_margin: float = 0.0,
         seed: WitnessSet | None = None,
     ) -> None:
         self.gc = gc
-        self.s, self.grid, self.cell, w = _grid(ds, dpsi, max_dpsi_ds)
+        lat = lattice(ds, dpsi, problem.max_dpsi_ds)
+        self.s, self.grid, self.cell = lat.s, lat.grid, lat.cell
         eligible = np.ones((self.s.size, self.grid.size), dtype=bool)
-        self.prog, _ = _programme(robot, collision, path, gc, objective, self.s, self.grid, w,
-                                  eligible, start_psi, joint_margin, seed=seed)  # fmt: skip
+        self.prog, _ = lazy_programme(problem, gc, lat, eligible, seed=seed)
 
     def bottleneck(self) -> Bottleneck:
         """The result so far (`Bottleneck.complete` False while the programme is not)."""
@@ -276,14 +280,12 @@ def _result(
 
 
 def bottleneck_dp(
+    problem: PathProblem,
     fmap: FeasibilityMap,
     con: Connectivity,
-    objective: Objective,
     *,
     ds: float = 0.01,
     dpsi: float = math.radians(1.0),
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
     prior: FloatArray | None = None,
     prior_bounds: FloatArray | None = None,
 ) -> Bottleneck:
@@ -294,47 +296,40 @@ def bottleneck_dp(
     programme over every corridor state, with the clearance asked only where it matters.
 
     Args:
+        problem: the path: its objective (the margin scales), start Ψ (the start cell is the
+            nearest one; None: free) and joint margin; the map's robot, collision model and
+            path are the problem's.
         fmap: the configuration's map.
         con: its connectivity (only corridor states are evaluated; must be joined).
-        objective: the margin scales.
         ds: grid step in s.
         dpsi: Ψ cell width [rad].
-        start_psi: fix the start (the cell nearest it), or None.
-        joint_margin: as in `margin_values`.
         prior: (K+1, N) margins known already on this grid (nan where not), e.g. the
             `values` of an incomplete `grid_bottleneck`: not asked again.
         prior_bounds: (K+1, N) upper bounds of the margins known already on this grid (e.g.
             that programme's `bounds`), or None.
     """
-    s, grid, cell, w = _grid(ds, dpsi, con.max_dpsi_ds)
+    lat = lattice(ds, dpsi, con.max_dpsi_ds)
+    s, grid, cell = lat.s, lat.grid, lat.cell
     n = grid.size
     if not con.joined:
         return Bottleneck(
             fmap.gc, -math.inf, s, np.zeros(0), 0, grid, np.full((s.size, n), -np.inf)
         )
     inside = con.in_corridor(np.repeat(s, n), np.tile(grid, s.size)).reshape(s.size, n)
-    res, values = _lazy_grid(
-        fmap.robot, fmap.collision, fmap.path, fmap.gc, objective, s, grid, w, inside,
-        start_psi, joint_margin, prior=prior, prior_bounds=prior_bounds,
-    )  # fmt: skip
-    return _result(fmap.gc, res, s, grid, cell, values)
+    prog, _ = lazy_programme(problem, fmap.gc, lat, inside, prior=prior,
+                             prior_bounds=prior_bounds)  # fmt: skip
+    prog.run()
+    res = prog.result()
+    return _result(fmap.gc, res, s, grid, cell, res.values)
 
 
 def grid_bottleneck(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
+    problem: PathProblem,
     gc: GC,
-    objective: Objective,
-    max_dpsi_ds: float,
     *,
     ds: float = 0.01,
     dpsi: float = math.radians(1.0),
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
-    max_evaluations: int | None = None,
-    probe: int = 0,
-    min_feasible: float = 0.0,
+    budget: Budget = UNLIMITED,
 ) -> Bottleneck:
     """The exact grid optimum of the margin objective over the whole grid, with no map.
 
@@ -343,25 +338,17 @@ def grid_bottleneck(
     candidate only: grid states are feasible, the motions between them are not checked here.
 
     Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
-        collision: the collision model, or None.
-        path: the tool path.
+        problem: the path: `problem.map_robot` (the hard limits), the collision model (or
+            None), the objective, the dΨ/ds bound, the start Ψ (the nearest cell; None:
+            free) and the joint margin.
         gc: the configuration.
-        objective: the margin scales.
-        max_dpsi_ds: the |dΨ/ds| bound [rad per unit s].
         ds: grid step in s; dpsi: Ψ cell width [rad].
-        start_psi: fix the start (the cell nearest it), or None.
-        joint_margin: as in `margin_values`.
-        max_evaluations: clearance queries allowed (None: no budget); past it the result is
-            incomplete (`Bottleneck.complete` False, its value an upper bound).
-        probe, min_feasible: incomplete too when, after `probe` queries, fewer than the
-            fraction `min_feasible` of them were feasible
-            (planner.planning.strategies.margin.lazy_dp).
+        budget: clearance queries allowed (`lazy_dp.Budget`); when it stops the programme the
+            result is incomplete (`Bottleneck.complete` False, its value an upper bound).
     """
-    s, grid, cell, w = _grid(ds, dpsi, max_dpsi_ds)
-    eligible = np.ones((s.size, grid.size), dtype=bool)
-    res, values = _lazy_grid(
-        robot, collision, path, gc, objective, s, grid, w, eligible, start_psi, joint_margin,
-        max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible,
-    )  # fmt: skip
-    return _result(gc, res, s, grid, cell, values)
+    lat = lattice(ds, dpsi, problem.max_dpsi_ds)
+    eligible = np.ones((lat.s.size, lat.grid.size), dtype=bool)
+    prog, _ = lazy_programme(problem, gc, lat, eligible)
+    prog.run(budget=budget)
+    res = prog.result()
+    return _result(gc, res, lat.s, lat.grid, lat.cell, res.values)

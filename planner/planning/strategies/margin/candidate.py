@@ -26,9 +26,10 @@ from planner.core.types import FloatArray
 from planner.errors import NoPlanError, UnreachableError
 from planner.planning.objectives.objective import Objective, margin_at_least, state_margins
 from planner.planning.paths.spec import CartesianPath
-from planner.planning.search.types import PsiPath, SearchSettings
+from planner.planning.search.types import PsiPath
 from planner.planning.strategies.corridor import HIGH
-from planner.planning.strategies.problem import Outcome, OutcomeKind
+from planner.planning.strategies.margin.lazy_dp import Budget
+from planner.planning.strategies.problem import Outcome, OutcomeKind, PathProblem
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -123,39 +124,34 @@ class MarginOracle:
 
 
 def check_candidate(
-    robot: Robot,
-    collision: Any,
-    path: CartesianPath,
+    problem: PathProblem,
     gc: GC,
-    settings: SearchSettings,
-    objective: Objective,
     grid_s: FloatArray,
     grid_psi: FloatArray,
     optimum: float,
     *,
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
     high: float = HIGH,
 ) -> PsiPath | None:
     """The grid path (grid_s, grid_psi unwrapped) if it passes the exact check with margin >=
     high x optimum (smoothed under that threshold), else None.
 
     Args:
-        robot, collision, path, gc: as in `MarginOracle`.
-        settings: the search's resolutions and dΨ/ds bound, and whether to smooth.
-        objective: the margin scales.
+        problem: the path (`problem.map_robot`: the hard limits; the collision model, the
+            objective's scales, the settings' resolutions, dΨ/ds bound and smoothing, the
+            start Ψ the polyline is moved onto, or None, and the joint margin).
+        gc: the configuration.
         grid_s, grid_psi: the candidate polyline (`Bottleneck.s`, `Bottleneck.psi`).
         optimum: its grid value (> 0, else no candidate).
-        start_psi: Ψ at s = 0 [rad] (the polyline is moved onto it) or None.
-        joint_margin: as in `MarginOracle`.
         high: the fraction of the optimum the path must keep.
     """
     from planner.planning.strategies.corridor import seeded_path
 
     if not (math.isfinite(optimum) and optimum > 0.0) or grid_psi.size < 2:
         return None
-    oracle = MarginOracle(robot, collision, path, gc, objective, high * optimum, joint_margin)
-    got = seeded_path(oracle, settings, grid_s, grid_psi, start_psi, "grid candidate")
+    p = problem
+    oracle = MarginOracle(p.map_robot, p.collision, p.path, gc, p.objective, high * optimum,
+                          p.joint_margin)  # fmt: skip
+    got = seeded_path(oracle, p.settings, grid_s, grid_psi, p.start_psi, "grid candidate")
     if got is None:
         log.info("grid candidate of gc %s fails the exact check; mapping", tuple(gc))
     return got
@@ -181,17 +177,7 @@ class CandidateOutcome:
 
 
 def grid_candidate(
-    map_robot: Robot,
-    robot: Robot,
-    collision: Any,
-    path: CartesianPath,
-    settings: SearchSettings,
-    objective: Objective,
-    ranking: CoarseRanking,
-    *,
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
-    budget: int | None = None,
+    problem: PathProblem, ranking: CoarseRanking, *, budget: int | None = None
 ) -> CandidateOutcome:
     """The best configuration's map-free grid optimum and its grid path, checked exactly.
 
@@ -205,15 +191,9 @@ def grid_candidate(
     has had PROBE states asked and fewer than MIN_FEASIBLE of them were collision-free.
 
     Args:
-        map_robot: the arm with the hard limits (URDF limits less joint_margin).
-        robot: the arm (URDF limits), for the joint path.
-        collision: the collision model.
-        path: the tool path.
-        settings: the search settings.
-        objective: the margin scales.
+        problem: the path (with a collision model): `problem.map_robot` (the hard limits) for
+            the programmes and checks, `problem.robot` (URDF limits) for the joint path.
         ranking: the coarse estimates of the configurations (`estimate.CoarseRanking`).
-        start_psi: Ψ at s = 0 [rad] or None.
-        joint_margin: as in `MarginOracle`.
         budget: clearance queries allowed in all (default CANDIDATE_BUDGET).
 
     Returns:
@@ -234,13 +214,10 @@ def grid_candidate(
     order: list[GC] = []
     while (g := ranking.next(set(order), best if winner is not None else None)) is not None:
         order.append(g)
-        gp = GridProgramme(map_robot, collision, path, g, objective, settings.max_dpsi_ds,
-                           start_psi=start_psi, joint_margin=joint_margin,
-                           seed=ranking.witnesses(g))  # fmt: skip
+        gp = GridProgramme(problem, g, seed=ranking.witnesses(g))
         progs[g] = p = gp.prog
         n0 = p.n_evaluated
-        stopped = p.run(floor=best, max_evaluations=budget - spent + n0, probe=PROBE,
-                        min_feasible=MIN_FEASIBLE)  # fmt: skip
+        stopped = p.run(floor=best, budget=Budget(budget - spent + n0, PROBE, MIN_FEASIBLE))
         spent += p.n_evaluated - n0
         if stopped:
             log.info(
@@ -261,13 +238,10 @@ def grid_candidate(
     g = winner
     d = dps[g]
     found = None
-    psi_path = check_candidate(
-        map_robot, collision, path, g, settings, objective, d.s, d.psi, d.value,
-        start_psi=start_psi, joint_margin=joint_margin,
-    )  # fmt: skip
+    psi_path = check_candidate(problem, g, d.s, d.psi, d.value)
     if psi_path is not None:
         try:
-            s_dense, q_dense = joint_path(robot, path, g, psi_path)
+            s_dense, q_dense = joint_path(problem.robot, problem.path, g, psi_path)
             found = (g, psi_path, s_dense, q_dense)
         except NoPlanError as exc:
             log.info("grid candidate of gc %s: joint path failed: %s", tuple(g), exc)

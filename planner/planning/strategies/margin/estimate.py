@@ -19,18 +19,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from planner.core.types import FloatArray
-from planner.planning.objectives.objective import Objective
-from planner.planning.paths.spec import CartesianPath
-from planner.planning.strategies.margin.bottleneck import _grid, _programme
+from planner.planning.strategies.margin.bottleneck import lattice, lazy_programme
 from planner.planning.strategies.margin.lazy_dp import LazyProgramme
 from planner.planning.strategies.margin.witness import WitnessGrid, WitnessSet
 from planner.robot.ik import GC
-from planner.robot.model import Robot
+
+if TYPE_CHECKING:
+    from planner.planning.strategies.problem import PathProblem
 
 __all__ = ["COARSE_REACH", "CoarseRanking", "estimate_bottleneck"]
 
@@ -47,61 +47,34 @@ class _Coarse(NamedTuple):
     grid: FloatArray
 
 
-def _coarse(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
-    gc: GC,
-    objective: Objective,
-    max_dpsi_ds: float,
-    ds: float,
-    dpsi: float,
-    start_psi: float | None,
-    joint_margin: float,
-) -> _Coarse:
-    s, grid, _, w = _grid(ds, dpsi, max_dpsi_ds)
-    eligible = np.ones((s.size, grid.size), dtype=bool)
-    prog, wg = _programme(robot, collision, path, gc, objective, s, grid, w, eligible,
-                          start_psi, joint_margin, reach=COARSE_REACH)  # fmt: skip
-    return _Coarse(prog, wg, s, grid)
+def _coarse(problem: PathProblem, gc: GC, ds: float, dpsi: float) -> _Coarse:
+    lat = lattice(ds, dpsi, problem.max_dpsi_ds)
+    eligible = np.ones((lat.s.size, lat.grid.size), dtype=bool)
+    prog, wg = lazy_programme(problem, gc, lat, eligible, reach=COARSE_REACH)
+    return _Coarse(prog, wg, lat.s, lat.grid)
 
 
 def estimate_bottleneck(
-    robot: Robot,
-    collision: object,
-    path: CartesianPath,
-    gc: GC,
-    objective: Objective,
-    max_dpsi_ds: float,
-    *,
-    ds: float = COARSE_DS,
-    dpsi: float = COARSE_DPSI,
-    start_psi: float | None = None,
-    joint_margin: float = 0.0,
+    problem: PathProblem, gc: GC, *, ds: float = COARSE_DS, dpsi: float = COARSE_DPSI
 ) -> float:
     """A cheap estimate of a configuration's optimum: the same programme on a coarse grid.
 
     No feasibility map and no certified sets: the margin is evaluated at the grid states only
     (lazily, `COARSE_REACH`; the same value as all of them), so a narrow gap between grid
     states can be missed and the estimate is neither a lower nor an upper bound of
-    `bottleneck_dp`'s value; it only ranks configurations (`planner.planning.strategies.follow`).
+    `bottleneck_dp`'s value; it only ranks configurations (`planner.planning.strategies.margin.
+    plan`).
 
     Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
-        collision: the collision model, or None.
-        path: the tool path.
+        problem: the path (`problem.map_robot`: the hard limits; the collision model or None,
+            the objective, the dΨ/ds bound, the start Ψ and the joint margin).
         gc: the configuration.
-        objective: the margin scales.
-        max_dpsi_ds: the |dΨ/ds| bound [rad per unit s].
         ds: grid step in s; dpsi: Ψ cell width [rad].
-        start_psi: fix the start (the cell nearest it), or None.
-        joint_margin: as in `margin_values`.
 
     Returns:
         The best worst-margin over coarse grid paths (-inf if none).
     """
-    prog = _coarse(robot, collision, path, gc, objective, max_dpsi_ds, ds, dpsi, start_psi,
-                   joint_margin).prog  # fmt: skip
+    prog = _coarse(problem, gc, ds, dpsi).prog
     prog.run()
     return float(prog.value)
 
@@ -112,30 +85,17 @@ class CoarseRanking:
     A single configuration needs no ranking: its estimate is +inf and nothing is evaluated.
 
     Args:
-        robot, collision, path, objective, max_dpsi_ds, start_psi, joint_margin: as in
-            `estimate_bottleneck`.
+        problem: as in `estimate_bottleneck`.
         gcs: the configurations, in the order that breaks ties between equal estimates.
     """
 
-    def __init__(
-        self,
-        robot: Robot,
-        collision: object,
-        path: CartesianPath,
-        gcs: Iterable[GC],
-        objective: Objective,
-        max_dpsi_ds: float,
-        *,
-        start_psi: float | None = None,
-        joint_margin: float = 0.0,
-    ) -> None:
+    def __init__(self, problem: PathProblem, gcs: Iterable[GC]) -> None:
         self.gcs = list(gcs)
         self._progs: dict[GC, LazyProgramme] = {}
         self._coarse: dict[GC, _Coarse] = {}
         if len(self.gcs) > 1:
-            args = (objective, max_dpsi_ds, COARSE_DS, COARSE_DPSI, start_psi, joint_margin)
             for g in self.gcs:
-                self._coarse[g] = _coarse(robot, collision, path, g, *args)
+                self._coarse[g] = _coarse(problem, g, COARSE_DS, COARSE_DPSI)
                 self._progs[g] = self._coarse[g].prog
 
     @property

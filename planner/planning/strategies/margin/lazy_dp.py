@@ -33,7 +33,7 @@ from planner.errors import InternalError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["LazyProgramme", "LazyResult", "dp_solve", "lazy_bottleneck"]
+__all__ = ["UNLIMITED", "Budget", "LazyProgramme", "LazyResult", "dp_solve", "lazy_bottleneck"]
 
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
@@ -119,6 +119,27 @@ def dp_solve(m: FloatArray, w: int, start: int = -1) -> tuple[float, IntArray]:
     if value == -math.inf:
         return -math.inf, np.zeros(0, dtype=np.int64)
     return value, _back(v, int(w), end)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """When a lazy programme stops before it is complete (incomplete, with an upper bound).
+
+    Attributes:
+        max_evaluations: stop once more states than this would have been evaluated in all;
+            None: no limit.
+        probe, min_feasible: stop once `probe` (> 0) states were evaluated if fewer than the
+            fraction `min_feasible` of them had a finite value (a region mostly in collision,
+            which a map rules out more cheaply); probe 0: never.
+    """
+
+    max_evaluations: int | None = None
+    probe: int = 0
+    min_feasible: float = 0.0
+
+
+#: No budget: run to completion.
+UNLIMITED = Budget()
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,33 +267,24 @@ class LazyProgramme:
         n = self.n_evaluated
         return probe > 0 and n >= probe and self.n_feasible < min_feasible * n
 
-    def run(
-        self,
-        *,
-        floor: float | None = None,
-        max_evaluations: int | None = None,
-        probe: int = 0,
-        min_feasible: float = 0.0,
-    ) -> bool:
+    def run(self, *, floor: float | None = None, budget: Budget = UNLIMITED) -> bool:
         """Step until complete, or until the bound drops to ``floor`` (it cannot beat it), or
-        until a stop; whether it stopped (a budget or the probe, not completion or the floor).
+        until the budget stops it; whether the budget stopped it.
 
         Args:
             floor: stop once `value` <= floor; None: no floor.
-            max_evaluations: stop once more states than this would have been evaluated in all
-                (`n_evaluated`); None: no budget.
-            probe, min_feasible: stop once `probe` states were evaluated if fewer than the
-                fraction `min_feasible` of them had a finite value (`give_up`).
+            budget: when to stop before completion (`Budget`).
 
         Raises:
             InternalError: `exact` returned values above the bound (the bound is wrong).
         """
+        limit = budget.max_evaluations
         while not self.complete and (floor is None or self.value > floor):
             if self.rounds > _MAX_ROUNDS:  # pragma: no cover - each round evaluates a new state
                 raise InternalError("lazy_bottleneck: no convergence")
-            if max_evaluations is not None and self.n_evaluated + self.pending() > max_evaluations:
+            if limit is not None and self.n_evaluated + self.pending() > limit:
                 return True
-            if self.give_up(probe, min_feasible):
+            if self.give_up(budget.probe, budget.min_feasible):
                 return True
             self.step()
         return False
@@ -296,26 +308,20 @@ def lazy_bottleneck(
     *,
     start: int = -1,
     known: BoolArray | None = None,
-    max_evaluations: int | None = None,
-    probe: int = 0,
-    min_feasible: float = 0.0,
+    budget: Budget = UNLIMITED,
     tighten: Callable[[IntArray, IntArray, FloatArray, BoolArray], None] | None = None,
 ) -> LazyResult:
     """The exact grid optimum with as few exact evaluations as the bound allows (module doc).
 
     Args:
         upper, exact, w, start, known, tighten: as in `LazyProgramme`.
-        max_evaluations: stop (incomplete, with an upper bound) once more states than this
-            would have been evaluated; None: no budget.
-        probe, min_feasible: stop (incomplete) too once `probe` states were evaluated if fewer
-            than the fraction `min_feasible` of them had a finite value (a region mostly in
-            collision, which a map rules out more cheaply).
+        budget: stop (incomplete, with an upper bound) when it runs out (`Budget`).
 
     Raises:
         InternalError: `exact` returned values above the bound (the bound is wrong).
     """
     prog = LazyProgramme(upper, exact, w, start=start, known=known, tighten=tighten)
-    prog.run(max_evaluations=max_evaluations, probe=probe, min_feasible=min_feasible)
+    prog.run(budget=budget)
     log.debug("lazy bottleneck: %d rounds, %d states evaluated", prog.rounds, prog.n_evaluated)
     return prog.result()
 

@@ -71,17 +71,10 @@ def _candidate(
     from planner.planning.strategies.margin.candidate import grid_candidate
     from planner.planning.strategies.margin.estimate import CoarseRanking
 
-    p = problem
     full = [g for g in flow.order if not np.isfinite(flow.screen[g][0])]
     with timer("bottleneck"):
-        ranking = CoarseRanking(
-            p.map_robot, p.collision, p.path, full, p.objective, p.max_dpsi_ds,
-            start_psi=p.start_psi, joint_margin=p.joint_margin,
-        )  # fmt: skip
-    cand = grid_candidate(
-        p.map_robot, p.robot, p.collision, p.path, p.settings, p.objective, ranking,
-        start_psi=p.start_psi, joint_margin=p.joint_margin,
-    )  # fmt: skip
+        ranking = CoarseRanking(problem, full)
+    cand = grid_candidate(problem, ranking)
     timer.add("bottleneck", cand.dp_time)
     timer.add("search", cand.check_time)
     if cand.found is not None:
@@ -144,8 +137,8 @@ def _race(
         run = cand.dps.get(g) if cand is not None else None
         with timer("bottleneck"):
             dps[g] = bottleneck_dp(
-                flow.maps[g], flow.components[g], problem.objective, start_psi=problem.start_psi,
-                joint_margin=problem.joint_margin, prior=run.values if run is not None else None,
+                problem, flow.maps[g], flow.components[g],
+                prior=run.values if run is not None else None,
                 prior_bounds=run.bounds if run is not None else None,
             )  # fmt: skip
         best = max(best, dps[g].value)
