@@ -13,10 +13,10 @@ from planner.planning.maps.connectivity import (
     _MAX_REFINE,
     PSI_TOL,
     S_TOL,
-    _first_alive,
-    _first_jump,
-    _last_alive,
     analyse_connectivity,
+    first_alive,
+    first_jump,
+    last_alive,
     sweep,
 )
 from planner.robot.ik import GC
@@ -69,20 +69,20 @@ def plain(fmap, max_dpsi_ds, start_psi=None, s_tol=S_TOL, tol=PSI_TOL):
         f0 = fmap.feasible[0]
         init = f0 if start_psi is None else f0 & IntervalSet([(start_psi - tol, start_psi + tol)])
         fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
-        k = _last_alive(fwd)
+        k = last_alive(fwd)
         if 0 <= k < s.size - 1 and s[k + 1] - s[k] > s_tol and added < _MAX_REFINE:
             fmap, added = fmap.with_slices([0.5 * (s[k] + s[k + 1])]), added + 1
             continue
-        j = _first_jump(fwd, s, max_dpsi_ds, backward=False)
+        j = first_jump(fwd, s, max_dpsi_ds, backward=False)
         if j >= 0 and added < _MAX_REFINE:
             fmap, added = fmap.with_slices([0.5 * (s[j] + s[j + 1])]), added + 1
             continue
         bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
-        k0 = _first_alive(bwd)
+        k0 = first_alive(bwd)
         if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
             fmap, added = fmap.with_slices([0.5 * (s[k0 - 1] + s[k0])]), added + 1
             continue
-        j = _first_jump(bwd, s, max_dpsi_ds, backward=True)
+        j = first_jump(bwd, s, max_dpsi_ds, backward=True)
         if j >= 0 and added < _MAX_REFINE:
             fmap, added = fmap.with_slices([0.5 * (s[j] + s[j + 1])]), added + 1
             continue

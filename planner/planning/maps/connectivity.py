@@ -37,10 +37,10 @@ from planner.planning.maps.feasibility import FeasibilityMap
 from planner.planning.maps.sweep import (
     JUMP_TOL,
     PSI_TOL,
-    _first_alive,
-    _first_jump,
-    _last_alive,
-    _resweep,
+    first_alive,
+    first_jump,
+    last_alive,
+    resweep,
     sweep,
 )
 from planner.robot.ik import GC
@@ -257,15 +257,15 @@ def analyse_connectivity(
             fwd = sweep(fmap.feasible, s, max_dpsi_ds, init, tol=tol)
             bwd = None
         else:
-            fwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, fwd, ins, backward=False)
+            fwd = resweep(fmap.feasible, s, max_dpsi_ds, tol, fwd, ins, backward=False)
             if bwd is not None:
-                bwd = _resweep(fmap.feasible, s, max_dpsi_ds, tol, bwd, ins, backward=True)
+                bwd = resweep(fmap.feasible, s, max_dpsi_ds, tol, bwd, ins, backward=True)
         ins = None
-        k = _last_alive(fwd)
+        k = last_alive(fwd)
         if 0 <= k < s.size - 1 and s[k + 1] - s[k] > s_tol and added < _MAX_REFINE:
             refine(0.5 * (s[k] + s[k + 1]))
             continue
-        j = _first_jump(fwd, s, max_dpsi_ds, backward=False, clean=clean_f)
+        j = first_jump(fwd, s, max_dpsi_ds, backward=False, clean=clean_f)
         if j < 0:
             clean_f = float(s[-1])
         elif added < _MAX_REFINE:
@@ -274,11 +274,11 @@ def analyse_connectivity(
             continue
         if bwd is None:
             bwd = sweep(fmap.feasible, s, max_dpsi_ds, fmap.feasible[-1], backward=True, tol=tol)
-        k0 = _first_alive(bwd)
+        k0 = first_alive(bwd)
         if 0 < k0 < s.size and s[k0] - s[k0 - 1] > s_tol and added < _MAX_REFINE:
             refine(0.5 * (s[k0 - 1] + s[k0]))
             continue
-        j = _first_jump(bwd, s, max_dpsi_ds, backward=True, clean=clean_b)
+        j = first_jump(bwd, s, max_dpsi_ds, backward=True, clean=clean_b)
         if j < 0:
             clean_b = float(s[0])
         elif added < _MAX_REFINE:

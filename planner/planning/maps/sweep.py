@@ -15,11 +15,11 @@ import numpy as np
 from planner.core.intervals import IntervalSet
 from planner.core.types import FloatArray
 
-__all__ = ["JUMP_TOL", "PSI_TOL", "sweep"]
+__all__ = ["JUMP_TOL", "PSI_TOL", "first_alive", "first_jump", "last_alive", "resweep", "sweep"]
 
 #: Slack [rad] added to every growth step: twice the certified scan's boundary tolerance.
 PSI_TOL = 2e-4
-#: Gap [rad] the sweep may jump without refining (see `_first_jump`).
+#: Gap [rad] the sweep may jump without refining (see `first_jump`).
 JUMP_TOL = 0.05
 
 
@@ -61,12 +61,13 @@ def sweep(
     return out
 
 
-def _last_alive(sets: list[IntervalSet]) -> int:
+def last_alive(sets: list[IntervalSet]) -> int:
+    """Index of the last non-empty set (-1 if none)."""
     alive = [k for k, x in enumerate(sets) if not x.is_empty]
     return alive[-1] if alive else -1
 
 
-def _first_jump(
+def first_jump(
     sets: list[IntervalSet],
     s: FloatArray,
     max_dpsi_ds: float,
@@ -106,7 +107,7 @@ def _first_jump(
     return -1
 
 
-def _resweep(
+def resweep(
     feasible: tuple[IntervalSet, ...],
     s: FloatArray,
     max_dpsi_ds: float,
@@ -147,6 +148,7 @@ def _resweep(
     return new
 
 
-def _first_alive(sets: list[IntervalSet]) -> int:
+def first_alive(sets: list[IntervalSet]) -> int:
+    """Index of the first non-empty set (len(sets) if none)."""
     alive = [k for k, x in enumerate(sets) if not x.is_empty]
     return alive[0] if alive else len(sets)

@@ -18,7 +18,7 @@ from planner.errors import InputError
 if TYPE_CHECKING:
     from planner.robot.model import Robot
 
-__all__ = ["MOTION_RESOLUTION", "JointSpaceChecker"]
+__all__ = ["MOTION_RESOLUTION", "JointSpaceChecker", "joint_vector", "positive_number"]
 
 #: Largest joint-space step [rad] (Euclidean norm over the seven joints) between configurations
 #: checked along a straight joint-space motion: OMPL's validity-checking resolution in
@@ -27,14 +27,16 @@ __all__ = ["MOTION_RESOLUTION", "JointSpaceChecker"]
 MOTION_RESOLUTION = 0.02
 
 
-def _joints(q: ArrayLike, name: str) -> FloatArray:
+def joint_vector(q: ArrayLike, name: str) -> FloatArray:
+    """``q`` as 7 finite joint angles [rad] (a copy); InputError naming ``name`` otherwise."""
     arr = np.array(q, dtype=float)
     if arr.shape != (7,) or not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: expected 7 finite joint angles, got {np.asarray(q).tolist()}")
     return arr
 
 
-def _positive(value: Any, name: str, unit: str) -> float:
+def positive_number(value: Any, name: str, unit: str) -> float:
+    """``value`` as a finite number > 0 [unit]; InputError naming ``name`` otherwise."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"{name}: expected a positive number [{unit}], got {value!r}")
     v = float(value)
@@ -81,7 +83,7 @@ class JointSpaceChecker:
         *,
         joint_margin: float = 0.0,
     ) -> None:
-        self.resolution = _positive(resolution, "resolution", "rad")
+        self.resolution = positive_number(resolution, "resolution", "rad")
         if not (isinstance(joint_margin, (int, float)) and 0.0 <= joint_margin < math.inf):
             raise InputError(f"joint_margin: expected a margin >= 0 [rad], got {joint_margin!r}")
         self.robot = robot

@@ -19,8 +19,8 @@ from planner.errors import InputError, NoPlanError
 from planner.planning.motion.joint_checker import (
     MOTION_RESOLUTION,
     JointSpaceChecker,
-    _joints,
-    _positive,
+    joint_vector,
+    positive_number,
 )
 
 log = logging.getLogger(__name__)
@@ -85,7 +85,7 @@ def densify_joint_path(q: ArrayLike, max_step: float) -> tuple[FloatArray, Float
         InputError: bad waypoints or step, or a path that does not move.
     """
     qa = np.asarray(q, dtype=float)
-    step = _positive(max_step, "max_step", "rad")
+    step = positive_number(max_step, "max_step", "rad")
     if qa.ndim != 2 or qa.shape[0] < 2 or not np.all(np.isfinite(qa)):
         raise InputError(f"q: expected (M >= 2, dof) finite waypoints, got shape {qa.shape}")
     seg = np.linalg.norm(np.diff(qa, axis=0), axis=1)
@@ -146,16 +146,16 @@ def plan_joint_motion(
         InputError: bad configurations, algorithm, time limit or seed.
         NoPlanError: the start or the goal is invalid (says why), or no path was found in time.
     """
-    qs, qg = _joints(q_start, "q_start"), _joints(q_goal, "q_goal")
+    qs, qg = joint_vector(q_start, "q_start"), joint_vector(q_goal, "q_goal")
     if algorithm not in JOINT_PLANNERS:
         raise InputError(
             f"algorithm: expected one of {', '.join(JOINT_PLANNERS)}, got {algorithm!r}"
         )
-    limit = _positive(time_limit, "time_limit", "s")
+    limit = positive_number(time_limit, "time_limit", "s")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputError(f"seed: expected an int, got {seed!r}")
     if range_ is not None:
-        range_ = _positive(range_, "range_", "rad")
+        range_ = positive_number(range_, "range_", "rad")
     for name, q in (("start", qs), ("goal", qg)):
         if not checker.valid(q):
             raise NoPlanError(
