@@ -21,7 +21,8 @@ from planner.errors import (
 
 if TYPE_CHECKING:
     from planner.app.batch import BatchResult, run_batch
-    from planner.app.pipeline import PlanResult, plan_scene
+    from planner.app.pipeline import plan_scene
+    from planner.app.result import PlanResult
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
     from planner.planning.maps.feasibility import FeasibilityMap, build_feasibility_map
@@ -46,7 +47,7 @@ _LAZY: dict[str, str] = {
     "GC": "planner.robot.ik",
     "IntervalSet": "planner.core.intervals",
     "LinePath": "planner.planning.paths.curves",
-    "PlanResult": "planner.app.pipeline",
+    "PlanResult": "planner.app.result",
     "PsiPath": "planner.planning.search.types",
     "Robot": "planner.robot.model",
     "Scene": "planner.app.scene",

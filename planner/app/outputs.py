@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from planner.app.atomic import AtomicFiles, prepare_folder
 
 if TYPE_CHECKING:
-    from planner.app.pipeline import PlanResult
+    from planner.app.result import PlanResult
 
 __all__ = ["CSV_HEADER", "OUTPUT_NAMES", "prepare_out_dir", "write_outputs"]
 

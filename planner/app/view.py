@@ -25,7 +25,7 @@ from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat, meshc
 from planner.errors import PlannerError
 
 if TYPE_CHECKING:
-    from planner.app.pipeline import PlanResult
+    from planner.app.result import PlanResult
     from planner.app.scene import Scene
     from planner.errors import NoPlanError
     from planner.robot.model import Robot
