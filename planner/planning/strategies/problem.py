@@ -13,7 +13,7 @@ import numpy as np
 
 from planner.core.types import FloatArray
 from planner.errors import NoPlanError
-from planner.planning.maps.feasibility import Progress
+from planner.planning.maps.feasibility import FeasibilityMap, Progress, build_feasibility_map
 from planner.planning.objectives.objective import Objective, state_margins, with_joint_margin
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import SearchSettings
@@ -88,6 +88,11 @@ class PathProblem:
                 )
             )
         )
+
+    def background_map(self, gc: GC) -> FeasibilityMap:
+        """The joint-limit map of configuration gc (no collision model): the map plot's
+        background for a plan that needed no map."""
+        return build_feasibility_map(self.map_robot, self.path, gc, None)
 
     def report(self, label: str, fraction: float) -> None:
         """Pass a stage's progress to the callback, if any."""

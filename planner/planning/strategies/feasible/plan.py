@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from planner.core.poses import pose_error
 from planner.errors import NoPlanError
-from planner.planning.maps.feasibility import build_feasibility_map, limits_only_screen
+from planner.planning.maps.feasibility import limits_only_screen
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import PsiPath
 from planner.planning.strategies.problem import (
@@ -96,7 +96,7 @@ def by_continuation(
         msg = "planned (continuation, no feasibility map needed)"
         tried[g] = Outcome(OutcomeKind.PLANNED, msg)
         with timer("limits_map"):
-            fmap = build_feasibility_map(p.map_robot, p.path, g, None)  # the plot's background
+            fmap = p.background_map(g)
         for h in p.gcs:
             msg = "not tried: an earlier configuration planned"
             tried.setdefault(h, Outcome(OutcomeKind.NOT_TRIED, msg))

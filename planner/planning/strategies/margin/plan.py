@@ -7,7 +7,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.planning.maps.feasibility import build_feasibility_map
 from planner.planning.strategies.mapped import Found, MapFlow, follow_times
 from planner.planning.strategies.problem import (
     Outcome,
@@ -94,7 +93,7 @@ def _candidate_follow(
     """The plan of the cheap candidate (no map but the joint-limit one, the plot's background)."""
     g, psi_path, s_dense, q_dense = found
     with timer("limits_map"):
-        fmap = build_feasibility_map(problem.map_robot, problem.path, g, None)
+        fmap = problem.background_map(g)
     flow.tried.update(cand.tried)
     for h in flow.order:  # the configurations the joint limits ruled out
         if h not in flow.tried:
