@@ -67,9 +67,6 @@ def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSe
         velocity=robot.velocity_limits * scene.limits.velocity_scale,
         acceleration=np.asarray(scene.limits.acceleration, dtype=float),
         control_rate=scene.limits.control_rate,
-        algorithm=scene.planner.algorithm,
-        time_limit=scene.planner.time_limit,
-        seed=seed,
     )
     return TaskSettings(
         search=search,

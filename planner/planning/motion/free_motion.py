@@ -20,6 +20,7 @@ from planner.planning.motion.joint_motion import (
     densify_joint_path,
     plan_joint_motion,
 )
+from planner.planning.search.types import SearchSettings
 
 if TYPE_CHECKING:
     from planner.planning.timing.trajectory import Trajectory
@@ -36,23 +37,20 @@ DENSIFY_STEPS: tuple[float, ...] = (0.05, 0.01)
 
 @dataclass(frozen=True)
 class MotionLimits:
-    """Limits and options of free motions.
+    """The timing limits of every part of a task (free motions and paths).
+
+    The OMPL options of free motions (planner, time limit, seed) are the search's
+    (`planner.planning.search.types.SearchSettings`), passed to `timed_free_motion`.
 
     Attributes:
         velocity: (7,) joint velocity limits [rad/s].
         acceleration: (7,) joint acceleration limits [rad/s^2].
         control_rate: sampling rate [Hz].
-        algorithm: OMPL joint-space planner (one of `JOINT_PLANNERS`).
-        time_limit: OMPL budget per motion [s].
-        seed: OMPL seed.
     """
 
     velocity: FloatArray
     acceleration: FloatArray
     control_rate: float = 100.0
-    algorithm: str = "RRTConnect"
-    time_limit: float = 5.0
-    seed: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +94,7 @@ def timed_free_motion(
     q_from: ArrayLike,
     q_to: ArrayLike,
     limits: MotionLimits,
+    options: SearchSettings,
     *,
     pos_lower: ArrayLike,
     pos_upper: ArrayLike,
@@ -112,7 +111,9 @@ def timed_free_motion(
     Args:
         checker: validity of configurations (limits, collision model).
         q_from, q_to: (7,) configurations [rad], both valid.
-        limits: timing limits and OMPL options.
+        limits: the timing limits.
+        options: the OMPL options: `algorithm` (RRTConnect when it is not one of
+            `JOINT_PLANNERS`), `time_limit` [s] of this motion, `seed`.
         pos_lower, pos_upper: (7,) hard joint limits for the timing spline [rad].
 
     Raises:
@@ -123,10 +124,10 @@ def timed_free_motion(
 
     qa = np.asarray(q_from, dtype=float)
     qb = np.asarray(q_to, dtype=float)
-    algorithm = limits.algorithm if limits.algorithm in JOINT_PLANNERS else "RRTConnect"
+    algorithm = options.algorithm if options.algorithm in JOINT_PLANNERS else "RRTConnect"
     t0 = time.perf_counter()
     motion = plan_joint_motion(
-        checker, qa, qb, algorithm=algorithm, time_limit=limits.time_limit, seed=limits.seed
+        checker, qa, qb, algorithm=algorithm, time_limit=options.time_limit, seed=options.seed
     )
     plan_time = time.perf_counter() - t0
     timing_time = 0.0

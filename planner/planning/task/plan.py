@@ -16,7 +16,6 @@ from planner.core.intervals import wrap_angle
 from planner.core.poses import pose_error
 from planner.core.types import FloatArray
 from planner.errors import NoPlanError, SceneError
-from planner.planning.motion.free_motion import MotionLimits
 from planner.planning.task.spec import (
     GoalSegment,
     JointsSegment,
@@ -125,15 +124,12 @@ class _Planner:
             self.q = q_to
             return
         self.where = (where, float("nan"))
-        m = self.settings.motion
-        limits = MotionLimits(
-            m.velocity, m.acceleration, m.control_rate, m.algorithm, m.time_limit,
-            m.seed + self.n_motions,
-        )  # fmt: skip
+        search = self.settings.search
+        options = replace(search, seed=search.seed + self.n_motions)
         self.n_motions += 1
         fm = timed_free_motion(
-            self.checker, q_from, q_to, limits, pos_lower=self.robot.lower,
-            pos_upper=self.robot.upper,
+            self.checker, q_from, q_to, self.settings.motion, options,
+            pos_lower=self.robot.lower, pos_upper=self.robot.upper,
         )  # fmt: skip
         self.times["motion"] += fm.plan_time
         self.times["timing"] += fm.timing_time

@@ -27,8 +27,9 @@ class TaskSettings:
     """How to plan a task.
 
     Attributes:
-        search: options of the (s, Ψ) search of path segments.
-        motion: limits of the timing and options of the free motions.
+        search: options of the (s, Ψ) search of path segments, and the OMPL options of the
+            free motions (planner, time limit; the seed plus the motion's index).
+        motion: the timing limits of every part.
         joint_margin: keep every joint this far inside its limits [rad] (paths and free
             motions).
         objective: what path segments optimise (planner.planning.objectives.objective.Objective;
