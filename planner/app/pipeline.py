@@ -24,11 +24,16 @@ from planner.robot.model import Robot
 
 log = logging.getLogger(__name__)
 
+#: The coarsest step in s of the motion checks [unit s]: a scene's coarser s_resolution is
+#: used as this.
+S_RESOLUTION_CAP = 0.01
+
 __all__ = [
     "JOINT_PATH_DS",
     "MAX_JOINT_STEP",
     "PLANNING_STAGES",
     "PlanResult",
+    "S_RESOLUTION_CAP",
     "plan_scene",
     "robot_for_scene",
     "task_settings",
@@ -54,14 +59,25 @@ def with_objective_type(scene: Scene, kind: str | None) -> Scene:
 
 
 def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSettings:
-    """The planning options of a scene (seed: override the scene's planner seed)."""
+    """The planning options of a scene (seed: override the scene's planner seed).
+
+    ``planner.s_resolution`` becomes `SearchSettings.s_resolution` (the motion checks, the
+    smoothing and the continuation; the feasibility maps never read it), capped at
+    `S_RESOLUTION_CAP`: a coarser step is refused by nothing but used as 0.01 (logged).
+    """
     seed = scene.planner.seed if seed is None else seed
+    if scene.planner.s_resolution > S_RESOLUTION_CAP:
+        log.info(
+            "planner.s_resolution %g is used as %g (the coarsest step of the motion checks)",
+            scene.planner.s_resolution,
+            S_RESOLUTION_CAP,
+        )
     search = SearchSettings(
         time_limit=scene.planner.time_limit,
         algorithm=scene.planner.algorithm,
         seed=seed,
         max_dpsi_ds=scene.planner.max_dpsi_ds,
-        s_resolution=min(scene.planner.s_resolution, 0.01),
+        s_resolution=min(scene.planner.s_resolution, S_RESOLUTION_CAP),
     )
     motion = MotionLimits(
         velocity=robot.velocity_limits * scene.limits.velocity_scale,
