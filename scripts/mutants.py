@@ -48,7 +48,7 @@ _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
 _CONT = "planner/planning/strategies/feasible/continuation.py"
 _FCONT = "planner/planning/strategies/feasible/plan.py"
-T_CONT = ("tests/planning/test_continuation.py",)
+T_CONT = ("tests/planning/strategies/test_continuation.py",)
 
 T_IK = (
     "tests/robot/test_ik.py",
@@ -76,7 +76,7 @@ S_SCAN = (
     "tests/sets/collision/test_scan.py::test_scene_boundaries_against_brute_force[tabletop]",
     "tests/sets/collision/test_scan.py::test_scene_against_brute_force[default]",
 )
-T_VER = ("tests/planning/test_verify.py", "tests/planning/test_verify_mutants.py")
+T_VER = ("tests/planning/timing/test_verify.py", "tests/planning/timing/test_verify_mutants.py")
 T_SCENE = ("tests/app/test_scene.py", "tests/app/test_hostile.py")
 
 

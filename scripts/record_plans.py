@@ -5,7 +5,7 @@ Run:  python scripts/record_plans.py [--out tests/data/reference_plans.npz] [--s
 Each run plans a shipped scene (configs/scenes/*.yaml) with `planner.plan_scene` (no files
 written), its objective type swapped by `planner.app.pipeline.with_objective_type`, and stores
 the configuration, the objective value, the duration and the trajectory (t, q, dq, ddq), or the
-refusal (the error's class and message) when it does not plan. `tests/planning/
+refusal (the error's class and message) when it does not plan. `tests/planning/strategies/
 test_reference_plans.py` re-plans and compares to 1e-12.
 """
 

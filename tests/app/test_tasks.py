@@ -25,7 +25,7 @@ from planner.app.scene import (
 )
 from planner.errors import SceneError
 from planner.planning.task.spec import GoalSegment, JointsSegment, PathSegment
-from tests.planning.task_checks import check_plan
+from tests.planning.task.task_checks import check_plan
 
 TASK_SCENES = ("pick_place", "tabletop_reach")
 

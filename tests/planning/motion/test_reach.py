@@ -19,7 +19,7 @@ from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
 from planner.sets.feasible import feasible_set
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 PI = math.pi
 DOWN = [PI, 0.0, 0.0]
 FORWARD = [0.0, PI / 2, 0.0]

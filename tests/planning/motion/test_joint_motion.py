@@ -25,7 +25,7 @@ from planner.planning.motion.joint_motion import (
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 DOWN = [math.pi, 0.0, 0.0]
 FLOOR = {"name": "floor", "type": "box", "size": [2.0, 2.0, 0.04], "pose": {"xyz": [0, 0, -0.05]}}
 #: A wall across the straight joint-space motion between POSE_A and POSE_B (both clear of it).

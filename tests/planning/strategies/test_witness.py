@@ -25,7 +25,7 @@ from planner.planning.strategies.margin.witness import WitnessGrid
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCENES = ROOT / "configs" / "scenes"
 PATH_SCENES = ["default", "mesh_bin", "paper_fig27", "shelf", "tabletop"]
 

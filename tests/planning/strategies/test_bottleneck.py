@@ -18,7 +18,7 @@ from planner.planning.strategies.margin.lazy_dp import Budget
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
-SCENES = Path(__file__).resolve().parents[2] / "configs" / "scenes"
+SCENES = Path(__file__).resolve().parents[3] / "configs" / "scenes"
 
 
 def _problem(robot, col, path, obj, L, start_psi=None):  # type: ignore[no-untyped-def]

@@ -20,7 +20,7 @@ from planner.planning.strategies.margin import candidate
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DRAKE = ROOT / "tests" / "data" / "drake_iiwa14.urdf"
 
 

@@ -28,7 +28,7 @@ from psi_maps import (
 from planner.errors import InputError, NoPlanError
 from planner.planning.search.psi_search import SearchSettings, search_psi
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.mark.parametrize("algorithm", ALGORITHMS)

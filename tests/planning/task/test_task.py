@@ -17,7 +17,7 @@ from planner.app.scene import Scene, parse_scene
 from planner.errors import InputError, NoPlanError, SceneError
 from planner.planning.task.spec import GoalSegment, JointsSegment, PathSegment, TaskSpec
 from planner.planning.timing.trajectory import Trajectory, concatenate
-from tests.planning.task_checks import check_plan
+from tests.planning.task.task_checks import check_plan
 
 PI = 3.141592653589793
 START = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0]
