@@ -20,7 +20,7 @@ from planner.sets.collision.pairs import Pair
 from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionModel
+    from planner.sets.collision.model import CollisionData
 
 #: Index tables of `bounds`: (obstacle columns, ...) and (self columns, ...), None if absent.
 BoundTables = tuple[Any, Any]
@@ -126,7 +126,7 @@ def sorted_bounds_of(X: FloatArray, tables: BoundTables, n: int) -> tuple[Any, A
     return sorted_bounds(C, oc, oa, lo, hi, orad, sc_, sa, sb, srad, int(n))  # type: ignore[no-any-return]
 
 
-def distances_at(model: CollisionModel, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
+def distances_at(model: CollisionData, pair_ids: Sequence[int], X: FloatArray) -> list[float]:
     """Distances [m] of the pairs pair_ids, every one queried, robot geometry at X (G, 4, 4)."""
     sc = model.scratch()
     for k in range(len(model.geometries)):
@@ -138,7 +138,7 @@ def distances_at(model: CollisionModel, pair_ids: Sequence[int], X: FloatArray) 
 
 
 def minima(
-    model: CollisionModel,
+    model: CollisionData,
     X: FloatArray,
     ids: Sequence[int],
     tables: BoundTables,
@@ -153,7 +153,7 @@ def minima(
     not below the best distance of its kind found so far cannot attain the minimum.
 
     Args:
-        model: the collision model.
+        model: the collision model's data (`CollisionModel.data`).
         X: (N, G, 4, 4) world placements of every robot geometry.
         ids: pair indices; tables: their lower-bound tables (`bound_tables`).
         seed_obs, seed_self: (distance [m], pair index) known beforehand (inf, -1 if none).
@@ -240,7 +240,7 @@ def minima(
 
 
 def summarise(
-    model: CollisionModel,
+    model: CollisionData,
     psi: FloatArray | None,
     obs: FloatArray,
     obs_i: NDArray[np.int64],
@@ -271,7 +271,7 @@ def check_joints(q: ArrayLike) -> FloatArray:
     return qa
 
 
-def placements_q(model: CollisionModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+def placements_q(model: CollisionData, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """(world frames (N, 8, 3|4, 4) of joints 0..7, world placements (N, G, 4, 4) of every
     robot geometry) at joint vectors q (N, 7) [rad]: compiled (`model.chain`) when the robot
     is a plain 7-R chain, else from `Robot.link_placements`."""
@@ -321,7 +321,7 @@ class ObstacleClearance(NamedTuple):
     n_queries: int = 0
 
 
-def obstacle_clearance_q(model: CollisionModel, q: ArrayLike) -> ObstacleClearance:
+def obstacle_clearance_q(model: CollisionData, q: ArrayLike) -> ObstacleClearance:
     """Exact obstacle clearance, its witness points and the free flag of joint vectors q (N, 7)
     [rad]; the self pairs are asked only until one is below the self margin (so no self
     distances: cheaper than `clearance_q` when only the obstacle clearance is wanted).
@@ -354,7 +354,7 @@ def obstacle_clearance_q(model: CollisionModel, q: ArrayLike) -> ObstacleClearan
     return ObstacleClearance(od, oi, free, Witness(joint, local, obstacle), n_queries)
 
 
-def clearance_q(model: CollisionModel, q: ArrayLike) -> Clearance:
+def clearance_q(model: CollisionData, q: ArrayLike) -> Clearance:
     """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
 
     Uses the true (Pinocchio-equivalent) placements of every geometry.

@@ -20,7 +20,7 @@ from planner.sets.collision.pose import PoseContext, placements
 from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionModel
+    from planner.sets.collision.model import CollisionData
 
 #: Sample status: free (every needed pair clear) or colliding.
 FREE, COLL = 1, 0
@@ -29,7 +29,7 @@ _F1, _NF = RADIUS_FRACTIONS[1], len(RADIUS_FRACTIONS)
 
 
 def evaluate_samples(
-    model: CollisionModel,
+    model: CollisionData,
     pose: PoseContext,
     psis: list[float],
     needs: list[list[int]],

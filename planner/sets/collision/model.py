@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,6 +87,34 @@ class PairTables:
     placement: FloatArray
     bounds_scan: BoundTables
     bounds_all: BoundTables
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionData:
+    """What the low-level queries (`checker`, `scan`, `pose`, `evaluate`) read of a collision
+    model: its static data, fixed when the model is built (`CollisionModel.data`).
+
+    Attributes:
+        robot: the `planner.robot.model.Robot` the geometry belongs to.
+        margin, self_margin: required clearance to obstacles and between links [m].
+        geometries: `GeometryInfo` of every robot geometry.
+        parts: obstacle pieces (`ObstaclePart`).
+        pairs: every checked `Pair` (obstacle pairs first, then self pairs).
+        tables: `PairTables` derived from the pairs.
+        data: the same, frozen (`CollisionData`): what the low-level queries take.
+        chain: the compiled placements' chain (`chain.Chain`) or None.
+        scratch: () -> the calling thread's coal objects (`world.QueryScratch`).
+    """
+
+    robot: Any
+    margin: float
+    self_margin: float
+    geometries: tuple[Any, ...]
+    parts: tuple[Any, ...]
+    pairs: tuple[Pair, ...]
+    tables: PairTables
+    chain: Chain | None
+    scratch: Callable[[], QueryScratch]
 
 
 class CollisionModel:
@@ -168,6 +196,17 @@ class CollisionModel:
         fixed: list[FloatArray | None] = [None] * G + [p.placement for p in self.parts]
         self._scratch = PerThread(shapes, fixed, [(p.a, p.b) for p in self.pairs])
         self._pin = PinWorld(robot, self.parts, self.pairs, self.margin, self.self_margin)
+        self.data = CollisionData(
+            robot=robot,
+            margin=self.margin,
+            self_margin=self.self_margin,
+            geometries=tuple(self.geometries),
+            parts=tuple(self.parts),
+            pairs=self.pairs,
+            tables=self.tables,
+            chain=self.chain,
+            scratch=self._scratch.get,
+        )
         log.debug(
             "collision model: %d geometries (%d moving, %d general), %d obstacle pieces, "
             "%d pairs (%d vary with psi)",
@@ -251,7 +290,7 @@ class CollisionModel:
         Raises:
             UnreachableError: the pose is out of reach.
         """
-        return _clearance(self, T, gc, psi)
+        return _clearance(self.data, T, gc, psi)
 
     def clearance_q(self, q: ArrayLike) -> Clearance:
         """Minimum signed distance over all checked pairs for joint vectors q (N, 7) [rad].
@@ -259,7 +298,7 @@ class CollisionModel:
         Uses the true (Pinocchio-equivalent) placements of every geometry
         (`checker.clearance_q`).
         """
-        return _clearance_q(self, q)
+        return _clearance_q(self.data, q)
 
     def obstacle_clearance_q(self, q: ArrayLike) -> ObstacleClearance:
         """Exact obstacle clearance of joint vectors q (N, 7) [rad], the free flag (as
@@ -270,7 +309,7 @@ class CollisionModel:
         Raises:
             InputError: q is not (N, 7) (or (7,)) finite joint angles.
         """
-        return _obstacle_clearance_q(self, q)
+        return _obstacle_clearance_q(self.data, q)
 
     def free_q(self, q: ArrayLike, *, margin: float | None = None) -> NDArray[np.bool_]:
         """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.
@@ -337,7 +376,7 @@ class CollisionModel:
         Raises:
             UnreachableError: the pose is out of reach.
         """
-        return _collision_free(self, T, gc, margin=margin, tol=tol, within=within).free
+        return _collision_free(self.data, T, gc, margin=margin, tol=tol, within=within).free
 
     def collision_free(
         self,
@@ -349,4 +388,4 @@ class CollisionModel:
         within: IntervalSet | None = None,
     ) -> CollisionFreeResult:
         """Like `collision_free_intervals`, with the scanned set, work counters and blocker."""
-        return _collision_free(self, T, gc, margin=margin, tol=tol, within=within)
+        return _collision_free(self.data, T, gc, margin=margin, tol=tol, within=within)

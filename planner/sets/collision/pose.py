@@ -38,7 +38,7 @@ from planner.sets.collision.radii import (
 )
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionModel
+    from planner.sets.collision.model import CollisionData
 
 
 class ScanForms(NamedTuple):
@@ -71,7 +71,7 @@ _FORMS: weakref.WeakKeyDictionary[Any, ScanForms] = weakref.WeakKeyDictionary()
 _FORMS_LOCK = threading.Lock()
 
 
-def scan_forms(model: CollisionModel) -> ScanForms:
+def scan_forms(model: CollisionData) -> ScanForms:
     """The model's `ScanForms` (computed on first use, kept while the model lives)."""
     with _FORMS_LOCK:
         got = _FORMS.get(model)
@@ -140,7 +140,7 @@ class PoseContext:
     n_queries: int
 
 
-def pose_context(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC) -> PoseContext:
+def pose_context(model: CollisionData, T: ArrayLike, gc: ArrayLike | GC) -> PoseContext:
     """The `PoseContext` of a tip pose (4, 4) [m, world frame] and configuration.
 
     Raises:
@@ -219,7 +219,7 @@ def _rodrigues(u: FloatArray, psi: FloatArray) -> FloatArray:
 
 
 def placements(
-    model: CollisionModel, pose: PoseContext, psi: FloatArray, *, compiled: bool = True
+    model: CollisionData, pose: PoseContext, psi: FloatArray, *, compiled: bool = True
 ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     """Set-equivalent world placements and singular angles at arm angles psi (M,) [rad].
 

@@ -52,7 +52,7 @@ from planner.sets.collision.pairs import Pair
 from planner.sets.collision.pose import PoseContext, placements, pose_context
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionModel
+    from planner.sets.collision.model import CollisionData
 
 #: Default boundary tolerance [rad] of `CollisionModel.collision_free_intervals`.
 DEFAULT_TOL = 1e-4
@@ -102,11 +102,11 @@ def _names(pair: Pair | None) -> tuple[str, str] | None:
     return None if pair is None else pair.names
 
 
-def clearance(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC, psi: ArrayLike) -> Clearance:
+def clearance(model: CollisionData, T: ArrayLike, gc: ArrayLike | GC, psi: ArrayLike) -> Clearance:
     """Minimum signed distance over all checked pairs at arm angles psi.
 
     Args:
-        model: the collision model.
+        model: the collision model's data (`CollisionModel.data`).
         T: (4, 4) tip pose in the world frame [m].
         gc: configuration (arm, elbow, wrist).
         psi: (N,) arm angles [rad] (a scalar is treated as (1,)).
@@ -135,7 +135,7 @@ def clearance(model: CollisionModel, T: ArrayLike, gc: ArrayLike | GC, psi: Arra
     return summarise(model, psi_arr, od, oi, sd, si, pose.n_queries + n)
 
 
-def required_clearances(model: CollisionModel, margin: float | None) -> list[float]:
+def required_clearances(model: CollisionData, margin: float | None) -> list[float]:
     """Per pair, the clearance [m] it needs: `margin` (None: the model's) or the self margin.
 
     Raises:
@@ -149,7 +149,7 @@ def required_clearances(model: CollisionModel, margin: float | None) -> list[flo
 
 
 def collision_free(
-    model: CollisionModel,
+    model: CollisionData,
     T: ArrayLike,
     gc: ArrayLike | GC,
     *,
@@ -162,7 +162,7 @@ def collision_free(
     See the module docstring for what is guaranteed.
 
     Args:
-        model: the collision model.
+        model: the collision model's data (`CollisionModel.data`).
         T: (4, 4) tip pose in the world frame [m].
         gc: configuration (arm, elbow, wrist).
         margin: obstacle clearance [m]; None for the model's.
@@ -201,7 +201,7 @@ def collision_free(
 
 
 def _scan(
-    model: CollisionModel,
+    model: CollisionData,
     pose: PoseContext,
     ranges: list[tuple[float, float]],
     tol: float,
