@@ -3,7 +3,10 @@
 Run:  python scripts/record_plans.py [--out tests/data/reference_plans.npz] [--scenes a b ...]
 
 Each run plans a shipped scene (configs/scenes/*.yaml) with `planner.plan_scene` (no files
-written), its objective type swapped by `planner.app.pipeline.with_objective_type`, and stores
+written), its objective type swapped by `planner.app.pipeline.with_objective_type` and its
+time limit raised to TIME_LIMIT (a search that finds its path in time finds the same one with
+more: the searches stop at their first path; a loaded machine then cannot turn a plan into a
+time-limit refusal), and stores
 the configuration, the objective value, the duration and the trajectory (t, q, dq, ddq), or the
 refusal (the error's class and message) when it does not plan. `tests/planning/strategies/
 test_reference_plans.py` re-plans and compares to 1e-12.
@@ -12,6 +15,7 @@ test_reference_plans.py` re-plans and compares to 1e-12.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -27,6 +31,8 @@ from planner.planning.search.types import OBJECTIVE_TYPES
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "configs" / "scenes"
 DEFAULT_OUT = ROOT / "tests" / "data" / "reference_plans.npz"
+#: The searches' time limit of the recorded runs [s] (the scenes say 5 s).
+TIME_LIMIT = 60.0
 
 
 def scene_names() -> list[str]:
@@ -38,6 +44,8 @@ def run(scene_name: str, kind: str) -> dict[str, Any]:
     """One plan: {"ok", "gc", "path_gcs", "values", "duration", "t", "q", "dq", "ddq"} (values:
     the objective value of each path followed, unrounded) or {"ok", "error"}."""
     scene = with_objective_type(load_scene(SCENES / f"{scene_name}.yaml"), kind)
+    planner = dataclasses.replace(scene.planner, time_limit=TIME_LIMIT)
+    scene = dataclasses.replace(scene, planner=planner)
     try:
         result = plan_scene(scene, plots=False)
     except PlannerError as exc:

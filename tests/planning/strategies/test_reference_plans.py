@@ -5,7 +5,9 @@ it only for an intended change of behaviour). The plans are re-made the same way
 in a fresh process: two such runs (different hash seeds) agree bit for bit, but a plan can
 depend on what the process planned before at the 1e-11 level (paper_fig27 with the length
 objective after test_follow's plan of the same scene), so the comparison does not re-plan inside
-the test process.
+the test process. The runs have a 60 s search time limit (`record_plans.TIME_LIMIT`): with the
+scenes' 5 s, the default scene's length objective ran out of time on a loaded machine (load 6 on
+two cores), and the same seed with more time gives the same plan.
 """
 
 from __future__ import annotations
