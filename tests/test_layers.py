@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "planner"
-#: Layer order of DESIGN.md ("Layout"); a module may import its own layer and those before it.
+#: Layer order of docs/how-it-works.md ("Layers"); a module imports its own layer and those before.
 LAYERS = ("errors", "core", "robot", "sets", "planning", "app")
 #: Order of the sub-packages inside a layer package (same rule: a sub-package imports only itself
 #: and those before it): the planning layer reads as the job, paths -> maps -> ... -> task.
@@ -110,7 +110,7 @@ def _layer(module: str) -> int | None:
 def test_every_module_is_in_a_layer() -> None:
     stray = [m for m in _graph() if m.count(".") >= 1 and _layer(m) is None]
     stray = [m for m in stray if m not in ("planner.__main__",)]
-    assert not stray, f"modules outside the layers of DESIGN.md: {stray}"
+    assert not stray, f"modules outside the layers of docs/how-it-works.md: {stray}"
 
 
 def test_no_upward_imports() -> None:

@@ -83,6 +83,7 @@ def task_settings(scene: Scene, robot: Robot, seed: int | None = None) -> TaskSe
         velocity=robot.velocity_limits * scene.limits.velocity_scale,
         acceleration=np.asarray(scene.limits.acceleration, dtype=float),
         control_rate=scene.limits.control_rate,
+        jerk=np.asarray(scene.limits.jerk, dtype=float),
     )
     return TaskSettings(
         search=search,
@@ -98,6 +99,7 @@ def plan_scene(
     out_dir: Path | None = None,
     plots: bool = True,
     view: bool = False,
+    bag: bool = True,
     progress: Progress | None = None,
     robot: Robot | None = None,
     collision: Any = None,
@@ -110,6 +112,7 @@ def plan_scene(
         out_dir: if given, write trajectory.csv, summary.json and plots there.
         plots: write PNG plots (with out_dir).
         view: write scene.html, the 3-D view (with out_dir; not part of planning_time_s).
+        bag: write trajectory_bag/ and trajectory.yaml, the ROS 2 message (with out_dir).
         progress: callback (stage label, fraction) for long stages.
         robot, collision: reuse already built models (benchmarks).
         seed: override the scene's planner seed.
@@ -153,5 +156,5 @@ def plan_scene(
         margin_grid=first.margin_grid if first is not None else None,
     )
     if out_dir is not None:
-        write_outputs(result, Path(out_dir), plots=plots, view=view)
+        write_outputs(result, Path(out_dir), plots=plots, view=view, bag=bag)
     return result

@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from planner.app.scene import Scene
 from planner.planning.maps.feasibility import FeasibilityMap
+from planner.planning.timing.jerk_profile import jerk_summary
 from planner.robot.ik import GC
 from planner.robot.model import Robot
 
@@ -28,8 +29,8 @@ class PlanResult:
             task follows no path).
         trajectory: the timed trajectory of the whole task (planner.planning.timing.trajectory.
             Trajectory; for a task of one part, that part's own, with its spline and time law).
-        psi_path: Ψ(s) of the first path followed (planner.planning.search.psi_search.PsiPath), or
-        None.
+        psi_path: Ψ(s) of the first path followed (planner.planning.search.types.PsiPath),
+            or None.
         fmap: the feasibility map of that path's configuration, or None.
         maps: maps built for every configuration tried on that path.
         tried: {gc: outcome} for each configuration considered on that path.
@@ -139,7 +140,7 @@ class PlanResult:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """The `plan` JSON of DESIGN.md, plus stage times, what was tried and the segments."""
+        """The `plan` JSON of docs/cli.md, plus stage times, what was tried and the segments."""
         return {
             "success": True,
             "gc": list(self.gc),
@@ -154,17 +155,18 @@ class PlanResult:
             "control_rate_hz": 1.0 / self.trajectory.dt,
             "samples": int(self.trajectory.t.size),
             "time_scale": float(getattr(self.trajectory, "time_scale", 1.0)),
+            **jerk_summary(self.trajectory, self.scene.limits.jerk, self.task.pieces),
             "planner": self.planner_name,
             "segments": self.segment_summaries(),
             "objective": self.objective,
         }
 
-    def report(self) -> str:
-        """A few lines for a person."""
+    def report(self, *, verbose: bool = False) -> str:
+        """A few lines for a person; ``verbose`` adds why each other configuration was not
+        planned."""
         t = self.stage_times
-        main = self.psi_path.planner_name if self.psi_path is not None else "joint space"
         lines = [
-            f"plan found with gc {tuple(self.gc)} ({main})",
+            f"plan found with gc {tuple(self.gc)} ({self.planner_name})",
             f"  planning time {self.planning_time_s:.3f} s ("
             + ", ".join(f"{k} {t.get(k, 0.0):.3f}" for k in PLANNING_STAGES if t.get(k))
             + ")",
@@ -186,7 +188,7 @@ class PlanResult:
                 lines.append(
                     f"  segment {e.index} ({e.name}, {e.kind.value}): {t0:.3f} - {t1:.3f} s"
                 )
-        for g, why in self.tried.items():
+        for g, why in self.tried.items() if verbose else ():
             if g != self.gc:
                 lines.append(f"  gc {tuple(g)}: {why}")
         for kind, path in self.files.items():

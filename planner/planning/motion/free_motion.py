@@ -46,11 +46,13 @@ class MotionLimits:
         velocity: (7,) joint velocity limits [rad/s].
         acceleration: (7,) joint acceleration limits [rad/s^2].
         control_rate: sampling rate [Hz].
+        jerk: (7,) joint jerk limits [rad/s^3], or None for none (toppra's law as it is).
     """
 
     velocity: FloatArray
     acceleration: FloatArray
     control_rate: float = 100.0
+    jerk: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,8 +134,14 @@ def timed_free_motion(
     plan_time = time.perf_counter() - t0
     timing_time = 0.0
     why = ""
-    for step in DENSIFY_STEPS:
+    # with a jerk limit, the polyline's corners rounded first (`smoothed_polyline`), if valid
+    smooth = (True, False) if limits.jerk is not None else (False,)
+    for step, rounded in ((st, r) for st in DENSIFY_STEPS for r in smooth):
         s, q = densify_joint_path(motion.q, step)
+        if rounded:
+            from planner.planning.timing.psi_smoothing import smoothed_polyline
+
+            q = smoothed_polyline(s, q)
         ok, why = _spline_valid(checker, s, q)
         if not ok:
             log.debug("free motion: spline at %.3g rad knots invalid (%s)", step, why)
@@ -148,6 +156,7 @@ def timed_free_motion(
                 control_rate=limits.control_rate,
                 pos_lower=pos_lower,
                 pos_upper=pos_upper,
+                jerk_limits=limits.jerk,
             )
         except NoPlanError as exc:
             timing_time += time.perf_counter() - t1

@@ -155,9 +155,15 @@ class _Planner:
         self.where = ("the path", float("nan"))
         m = self.settings.motion
         t0 = time.perf_counter()
+        if m.jerk is not None:  # the polyline's corners would be a sawtooth of the joints
+            from planner.planning.timing.psi_smoothing import smooth_follow
+
+            fol = smooth_follow(self.robot, self.collision, path, fol, self.settings.joint_margin)
+            q_path = np.array(fol.q)
+            q_path[0] = self.q if self.q is not None else q_path[0]
         traj = time_parameterize(
             fol.s, q_path, m.velocity, m.acceleration, control_rate=m.control_rate,
-            pos_lower=self.robot.lower, pos_upper=self.robot.upper,
+            pos_lower=self.robot.lower, pos_upper=self.robot.upper, jerk_limits=m.jerk,
         )  # fmt: skip
         self.times["timing"] += time.perf_counter() - t0
         psi = wrap_angle(fol.psi_path.psi_at(traj.s))
@@ -222,7 +228,7 @@ class _Planner:
         m = self.settings.motion
         t0 = time.perf_counter()
         clear, err = verify_trajectory(
-            self.robot, self.collision, path, traj, m.velocity, m.acceleration
+            self.robot, self.collision, path, traj, m.velocity, m.acceleration, m.jerk
         )
         self.times["check"] += time.perf_counter() - t0
         piece = Piece(segment, kind, traj, psi, path, fol, algorithm, clear, err)
@@ -393,8 +399,16 @@ def _in_segment(exc: NoPlanError, k: int, seg: Segment, planner: _Planner) -> No
         s = exc.s
     elif where.startswith("the free motion to the path"):
         s = 0.0
-    at = f" at s = {s:.3f}" if math.isfinite(s) else ""
-    msg = f"segment {k} ({seg.name}) fails{at}, in {where}: {exc}"
+    # s is the path parameter on a path only (a free motion's progress is no place to name)
+    at = f" at s = {s:.3f}," if where == "the path" and math.isfinite(s) else ""
+    msg = f"segment {k} ({seg.name}) fails{at} in {where}: {exc}"
     return NoPlanError(
-        msg, s=s, reason=exc.reason, gc=exc.gc, psi=exc.psi, blocker=exc.blocker, segment=k
+        msg,
+        s=s,
+        reason=exc.reason,
+        gc=exc.gc,
+        psi=exc.psi,
+        blocker=exc.blocker,
+        segment=k,
+        pose=exc.pose,
     )

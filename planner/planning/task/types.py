@@ -32,9 +32,9 @@ class TaskSettings:
         motion: the timing limits of every part.
         joint_margin: keep every joint this far inside its limits [rad] (paths and free
             motions).
-        objective: what path segments optimise (planner.planning.objectives.objective.Objective;
-        None:
-            the default margin objective).
+        objective: what path segments optimise
+            (planner.planning.objectives.objective.Objective; None: the default margin
+            objective).
     """
 
     search: SearchSettings

@@ -93,7 +93,7 @@ def by_continuation(
                 retry.append(g)
             continue
         psi_path, s_dense, q_dense = got
-        msg = "planned (continuation, no feasibility map needed)"
+        msg = "planned (continuation, without searching a feasibility map)"
         tried[g] = Outcome(OutcomeKind.PLANNED, msg)
         with timer("limits_map"):
             fmap = p.background_map(g)

@@ -249,7 +249,7 @@ def grid_candidate(
     if found is not None:
         for h in order + [h for h in ranking.gcs if h not in progs]:
             if h == g:
-                msg = "planned (grid candidate, no feasibility map needed)"
+                msg = "planned (grid candidate, without searching a feasibility map)"
                 tried[h] = Outcome(OutcomeKind.PLANNED, msg)
             elif h in dps:
                 msg = (
