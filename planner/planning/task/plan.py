@@ -311,12 +311,11 @@ def plan_task(
 
     - a goal segment moves freely to the goal configuration picked from the exact feasible set
       (`planner.planning.motion.reach.reach_goal`: the current GC where it is feasible, the arm
-      angle
-      nearest the current one); nothing moves if the tool is already at the goal;
+      angle nearest the current one); nothing moves if the tool is already at the goal;
     - a path segment plans Ψ(s) first (`planner.planning.strategies.follow.follow_path`),
-    preferring the
-      current GC and arm angle at s = 0 where they can follow the path, then moves freely to
-      the path's first configuration if the robot is not there, then follows the path;
+      preferring the current GC and arm angle at s = 0 where they can follow the path, then
+      moves freely to the path's first configuration if the robot is not there, then follows
+      the path;
     - a joints segment moves freely to the configuration.
 
     Free motions are planned by OMPL in joint space with the collision checker, smoothed and

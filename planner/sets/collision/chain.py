@@ -1,10 +1,9 @@
 """The robot's 7-R chain for the compiled forward kinematics of `chain_kernels`.
 
-`chain_of` reads the reduced Pinocchio model (joint placements, revolute axes) and the base,
-and checks the compiled frames against `Robot.link_placements` once, so that the clearance
-queries (`checker`) and the witness bounds built on them
-(planner.planning.strategies.margin.witness) place the
-geometry as Pinocchio does.
+`chain_of` reads the reduced Pinocchio model (joint placements, revolute axes) and the base, and
+checks the compiled frames against `Robot.link_placements` once, so that the clearance queries
+(`checker`) and the witness bounds built on them (planner.planning.strategies.margin.witness) place
+the geometry as Pinocchio does.
 """
 
 from __future__ import annotations

@@ -1,19 +1,18 @@
 """Exact bottleneck search over an (s, Ψ) grid: the path that maximises its worst margin.
 
-On a uniform grid (s_k = k h, Ψ cells of width c) with s increasing and at most
-w = floor(max_dpsi_ds h / c) cells of Ψ per step (so every grid path respects the bound), the
-best worst-margin to each cell is
+On a uniform grid (s_k = k h, Ψ cells of width c) with s increasing and at most w =
+floor(max_dpsi_ds h / c) cells of Ψ per step (so every grid path respects the bound), the best
+worst-margin to each cell is
 
     V_0(i) = m(s_0, Ψ_i),   V_{k+1}(i) = min(m(s_{k+1}, Ψ_i), max_{|j - i| <= w} V_k(j)),
 
-a dynamic programme solved exactly in O(K N w); the optimum is max_i V_K(i) and the path is
-read back from the argmax of each window (the compiled kernel of
-planner.planning.strategies.margin.lazy_dp).
-Margins are those of `objective.state_margins` at the grid states (inside the connectivity
-corridor for `bottleneck_dp`), evaluated lazily: the joint term bounds the margin from above,
-lowered around every evaluated state by its witness points
-(planner.planning.strategies.margin.witness), and the
-clearance is asked only at the states the programme needs to certify its optimum.
+a dynamic programme solved exactly in O(K N w); the optimum is max_i V_K(i) and the path is read
+back from the argmax of each window (the compiled kernel of
+planner.planning.strategies.margin.lazy_dp). Margins are those of `objective.state_margins` at the
+grid states (inside the connectivity corridor for `bottleneck_dp`), evaluated lazily: the joint
+term bounds the margin from above, lowered around every evaluated state by its witness points
+(planner.planning.strategies.margin.witness), and the clearance is asked only at the states the
+programme needs to certify its optimum.
 """
 
 from __future__ import annotations
@@ -292,8 +291,8 @@ def bottleneck_dp(
     """The exact grid optimum of the margin objective inside the corridor (module docstring).
 
     The margins are evaluated lazily (planner.planning.strategies.margin.lazy_dp): the result is
-    that of the
-    programme over every corridor state, with the clearance asked only where it matters.
+    that of the programme over every corridor state, with the clearance asked only where it
+    matters.
 
     Args:
         problem: the path: its objective (the margin scales), start Ψ (the start cell is the

@@ -1,13 +1,12 @@
 """The cheap candidate first: Ψ(s) of the margin objective with no feasibility map.
 
 `planner.planning.strategies.follow` tries this before it builds any map: the exact grid optimum of
-the
-margin over the whole (s, Ψ) grid of a configuration (`bottleneck.GridProgramme`, margins
-evaluated lazily), its grid path checked exactly state by state along every motion (the
-IK, the joint limits and coal, as the corridor search checks) with the margin at least
-HIGH x the optimum, then smoothed under the same threshold. No map means no certified sets
-and no connectivity sweep: when the candidate fails its check, the caller falls back to the
-maps, their connectivity analysis (which alone may refuse a path) and the corridor search.
+the margin over the whole (s, Ψ) grid of a configuration (`bottleneck.GridProgramme`, margins
+evaluated lazily), its grid path checked exactly state by state along every motion (the IK, the
+joint limits and coal, as the corridor search checks) with the margin at least HIGH x the optimum,
+then smoothed under the same threshold. No map means no certified sets and no connectivity sweep:
+when the candidate fails its check, the caller falls back to the maps, their connectivity analysis
+(which alone may refuse a path) and the corridor search.
 """
 
 from __future__ import annotations

@@ -1,18 +1,17 @@
 """The coarse-grid estimate that ranks configurations before any exact programme runs.
 
 `estimate_bottleneck` is the bottleneck programme (planner.planning.strategies.margin.bottleneck)
-on a coarse grid
-(5 deg x 5 % of s), solved exactly by the lazy programme
-(planner.planning.strategies.margin.lazy_dp: the joint
-term and the witness bounds as upper bounds, the clearance asked only where the optimum needs
-it; the same value as every margin evaluated): it ranks configurations and is no bound of the
-fine grid's optimum (a narrow obstacle between coarse states is missed).
+on a coarse grid (5 deg x 5 % of s), solved exactly by the lazy programme
+(planner.planning.strategies.margin.lazy_dp: the joint term and the witness bounds as upper bounds,
+the clearance asked only where the optimum needs it; the same value as every margin evaluated): it
+ranks configurations and is no bound of the fine grid's optimum (a narrow obstacle between coarse
+states is missed).
 
-`CoarseRanking` gives the configurations in the order of their estimates without computing
-every estimate: each lazy programme's value is an upper bound of its estimate at every round,
-so the programme with the highest bound is advanced until the highest one is complete (that
-configuration is next, exactly as a sort of all estimates would put it); a configuration
-whose bound falls to a floor the caller gives (the best optimum found) is never needed.
+`CoarseRanking` gives the configurations in the order of their estimates without computing every
+estimate: each lazy programme's value is an upper bound of its estimate at every round, so the
+programme with the highest bound is advanced until the highest one is complete (that configuration
+is next, exactly as a sort of all estimates would put it); a configuration whose bound falls to a
+floor the caller gives (the best optimum found) is never needed.
 """
 
 from __future__ import annotations

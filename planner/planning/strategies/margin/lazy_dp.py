@@ -1,20 +1,19 @@
 """The bottleneck programme on a grid with lazily evaluated state values: exact, fewer queries.
 
 The bottleneck programme (planner.planning.strategies.margin.bottleneck) needs the margin of every
-grid state, and
-the margin's clearance term costs a collision query. But the programme's optimum only depends on
-the states that can still lie on a better path. With a cheap upper bound U(x) >= m(x) at every
-state (the joint term of the margin: m = min(joint term, clearance term)), the optimum is found
-lazily (LazySP applied to the bottleneck objective):
+grid state, and the margin's clearance term costs a collision query. But the programme's optimum
+only depends on the states that can still lie on a better path. With a cheap upper bound U(x) >=
+m(x) at every state (the joint term of the margin: m = min(joint term, clearance term)), the
+optimum is found lazily (LazySP applied to the bottleneck objective):
 
     values = exact m where evaluated, U elsewhere
     repeat: solve the programme on `values`; if every state of its optimal path is evaluated,
             stop; else evaluate them (and their row neighbours where a state fell below the
             path's value), then solve again.
 
-When it stops, the path's value is exact and no grid path does better even with every unknown
-state at its upper bound, so it is the exact grid optimum (the same value as evaluating every
-state). Each round evaluates at least one new state, so it terminates.
+When it stops, the path's value is exact and no grid path does better even with every unknown state
+at its upper bound, so it is the exact grid optimum (the same value as evaluating every state).
+Each round evaluates at least one new state, so it terminates.
 """
 
 from __future__ import annotations

@@ -1,16 +1,14 @@
 """Witness-point upper bounds of the margin on an (s, Ψ) grid, for the lazy bottleneck programme.
 
-When a state's obstacle clearance d > 0 is evaluated, coal's nearest points of the attaining
-pair are two points of the two bodies: p (robot, fixed in its joint frame) and o (obstacle,
-world). The distance of two sets is at most the distance of any two of their points, so at
-any other joint vector x the obstacle clearance is at most |T_joint(x) p - o|, and the margin
-(min of the joint term and (clearance - margin) / clearance_scale,
-planner.planning.objectives.objective)
-at most (|T_joint(x) p - o| - margin) / clearance_scale; below the required clearance the
-state is infeasible. `WitnessGrid` applies that to the unevaluated states around each evaluated
-one (a few rows and cells), which the lazy programme (planner.planning.strategies.margin.lazy_dp)
-then need not
-ask. The joint frames come from a compiled forward kinematics of the reduced Pinocchio model,
+When a state's obstacle clearance d > 0 is evaluated, coal's nearest points of the attaining pair
+are two points of the two bodies: p (robot, fixed in its joint frame) and o (obstacle, world). The
+distance of two sets is at most the distance of any two of their points, so at any other joint
+vector x the obstacle clearance is at most |T_joint(x) p - o|, and the margin (min of the joint
+term and (clearance - margin) / clearance_scale, planner.planning.objectives.objective) at most
+(|T_joint(x) p - o| - margin) / clearance_scale; below the required clearance the state is
+infeasible. `WitnessGrid` applies that to the unevaluated states around each evaluated one (a few
+rows and cells), which the lazy programme (planner.planning.strategies.margin.lazy_dp) then need
+not ask. The joint frames come from a compiled forward kinematics of the reduced Pinocchio model,
 the collision model's (`sets.collision.chain`, the one its clearance queries use).
 """
 
