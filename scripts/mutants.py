@@ -43,12 +43,12 @@ _INT = "planner/core/intervals.py"
 _SCAN = "planner/sets/collision/scan.py"
 _EVAL = "planner/sets/collision/evaluate.py"
 _MOTION = "planner/sets/collision/motion.py"
-_VER = "planner/planning/verify.py"
+_VER = "planner/planning/timing/verify.py"
 _SCENE = "planner/app/scene.py"
 _OBST = "planner/app/scene_obstacles.py"
-_CONT = "planner/planning/continuation.py"
-_FCONT = "planner/planning/follow_continuation.py"
-T_CONT = ("tests/planning/test_continuation.py",)
+_CONT = "planner/planning/strategies/feasible/continuation.py"
+_FCONT = "planner/planning/strategies/feasible/plan.py"
+T_CONT = ("tests/planning/strategies/test_continuation.py",)
 
 T_IK = (
     "tests/robot/test_ik.py",
@@ -76,7 +76,7 @@ S_SCAN = (
     "tests/sets/collision/test_scan.py::test_scene_boundaries_against_brute_force[tabletop]",
     "tests/sets/collision/test_scan.py::test_scene_against_brute_force[default]",
 )
-T_VER = ("tests/planning/test_verify.py", "tests/planning/test_verify_mutants.py")
+T_VER = ("tests/planning/timing/test_verify.py", "tests/planning/timing/test_verify_mutants.py")
 T_SCENE = ("tests/app/test_scene.py", "tests/app/test_hostile.py")
 
 

@@ -20,7 +20,7 @@ from planner.app.atomic import AtomicFiles, prepare_folder
 from planner.errors import OutputError
 
 if TYPE_CHECKING:
-    from planner.app.pipeline import PlanResult
+    from planner.app.result import PlanResult
 
 __all__ = ["CSV_HEADER", "OUTPUT_NAMES", "prepare_out_dir", "write_outputs"]
 

@@ -113,8 +113,8 @@ def plot_joints(
 ) -> Path:
     """Joint positions, velocities and jerks against time, with their limits; write PNG.
 
-    The jerk is that of the control steps (`planner.planning.jerk_profile.sampled_jerk`), drawn
-    as a step per control period.
+    The jerk is that of the control steps
+    (`planner.planning.timing.jerk_profile.sampled_jerk`), drawn as a step per control period.
 
     Args:
         traj: the trajectory (t, q, dq).
@@ -125,7 +125,7 @@ def plot_joints(
         names: the segments' names.
         jerk_limits: (7,) jerk limits [rad/s^3] drawn dashed (None: none drawn).
     """
-    from planner.planning.jerk_profile import sampled_jerk
+    from planner.planning.timing.jerk_profile import sampled_jerk
 
     plt = _pyplot()
     fig, axes = plt.subplots(7, 3, figsize=(14, 11), dpi=100, sharex=True)

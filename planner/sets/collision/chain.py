@@ -1,9 +1,9 @@
 """The robot's 7-R chain for the compiled forward kinematics of `chain_kernels`.
 
-`chain_of` reads the reduced Pinocchio model (joint placements, revolute axes) and the base,
-and checks the compiled frames against `Robot.link_placements` once, so that the clearance
-queries (`checker`) and the witness bounds built on them (planner.planning.witness) place the
-geometry as Pinocchio does.
+`chain_of` reads the reduced Pinocchio model (joint placements, revolute axes) and the base, and
+checks the compiled frames against `Robot.link_placements` once, so that the clearance queries
+(`checker`) and the witness bounds built on them (planner.planning.strategies.margin.witness) place
+the geometry as Pinocchio does.
 """
 
 from __future__ import annotations
@@ -14,13 +14,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.errors import InternalError
 
 log = logging.getLogger(__name__)
 
 __all__ = ["Chain", "chain_of"]
-
-FloatArray = NDArray[np.float64]
 
 #: Largest difference [m] allowed between the compiled frames and `Robot.link_placements`.
 FK_TOL = 1e-9
