@@ -14,6 +14,7 @@ from typing import Any, Union, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.types import real_scalar
 from planner.errors import InputError
 
 __all__ = [
@@ -494,6 +495,8 @@ class IntervalSet:
             bool for scalar input, else a bool array of the shape of `psi`. nan is never
             contained.
         """
+        if type(psi) is not float:
+            psi = real_scalar(psi)  # type: ignore[assignment]  # NumPy scalars: the fast path too
         if type(psi) is float and tol == 0.0:  # fast scalar path
             x = psi if -PI <= psi < PI else wrap_angle(psi)
             for lo, hi in self._p:  # noqa: SIM110 (a loop beats any() here)

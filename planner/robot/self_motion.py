@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.core.intervals import IntervalSet
-from planner.core.types import FloatArray
+from planner.core.types import FloatArray, real_scalar
 from planner.errors import InputError, PlannerError, UnreachableError
 from planner.robot import kernels_layout as _lay
 from planner.robot.ik import GC, REACH_TOL, ChainGeometry
@@ -185,6 +185,8 @@ def gc_index(gc: Any) -> int:
 def one_shot_ik(robot: Robot, T: ArrayLike, psi: ArrayLike, gc: ArrayLike | GC) -> FloatArray:
     """`Robot.ik`: ``SelfMotion(robot, T).ik(psi, gc)``, fused into one kernel call for a
     scalar float psi on an exact SRS robot (same kernels, same result)."""
+    if type(psi) is not float:
+        psi = real_scalar(psi)  # type: ignore[assignment]  # a NumPy scalar: the fused kernel
     if type(psi) is float and robot.chain is None and math.isfinite(psi):
         try:
             gi = GC_INDEX[gc]
@@ -340,6 +342,8 @@ class SelfMotion:
             gi = GC_INDEX[gc]
         except (KeyError, TypeError):
             gi = gc_index(gc)
+        if type(psi) is not float:
+            psi = real_scalar(psi)  # type: ignore[assignment]  # a NumPy scalar: the hot path too
         if type(psi) is float and psi - psi == 0.0:  # a finite float (the hot path)
             q = _empty(7)
             self._one(self._P, gi, psi, q)

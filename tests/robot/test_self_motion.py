@@ -53,6 +53,24 @@ def test_psi_and_gc_spellings(iiwa: Robot) -> None:
     np.testing.assert_array_equal(sm.ik(1, (1, 1, 1)), sm.ik(1.0, (1, 1, 1)))
 
 
+def test_numpy_scalars_take_the_float_path(iiwa: Robot) -> None:
+    """A NumPy scalar (what a loop over an array yields) gives the float's joints bit for bit
+    (it takes the float's compiled path: scripts/bench_ik.py times it); NaN is still refused."""
+    T = iiwa.fk(np.array([0.2, 0.5, -0.3, -1.0, 0.4, 0.7, 0.1]))
+    sm = iiwa.self_motion(T)
+    import planner.robot.self_motion as smod
+
+    for psi in (np.float64(0.3), np.float32(0.3), np.int64(1), np.int32(-2)):
+        want = sm.ik(float(psi), (1, -1, 1))
+        np.testing.assert_array_equal(sm.ik(psi, (1, -1, 1)), want)
+        np.testing.assert_array_equal(smod.one_shot_ik(iiwa, T, psi, (1, -1, 1)), want)
+    with pytest.raises(InputError, match="psi"):
+        sm.ik(np.float64("nan"), (1, 1, 1))
+    S = iiwa.joint_limit_intervals(T, (1, -1, 1))
+    for psi in np.linspace(-4.0, 4.0, 33):  # np.float64 values, wrapped like floats
+        assert S.contains(psi) is S.contains(float(psi))
+
+
 def test_bad_psi_is_an_input_error(iiwa: Robot) -> None:
     sm = iiwa.self_motion(iiwa.fk(np.full(7, 0.3)))
     for psi in (math.nan, math.inf, np.array([0.0, math.nan]), np.zeros((2, 2))):
