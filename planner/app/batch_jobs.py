@@ -152,16 +152,19 @@ def plan_job(job: SceneJob) -> SceneRow:
     refusal's summary (``success: false``, the reason) with the failure's pictures, never a
     trajectory. An unexpected error (a bug) becomes a FAILED row with a summary saying so.
     """
-    from planner.app.outputs import prepare_out_dir
+    from planner.app.outputs import prepare_out_dir, release_out_dir
     from planner.app.plan_folder import plan_into_folder
     from planner.app.scene import load_scene
 
     folder = Path(job.out_dir)
     try:
-        prepare_out_dir(folder)  # the previous run's outputs go first, as in `plan`
-        scene = load_scene(job.path)
-        robot, collision = models_for(scene)
-        result = plan_into_folder(scene, folder, job.options, robot=robot, collision=collision)
+        prepare_out_dir(folder)  # checked and locked first, as in `plan`
+        try:
+            scene = load_scene(job.path)
+            robot, collision = models_for(scene)
+            result = plan_into_folder(scene, folder, job.options, robot=robot, collision=collision)
+        finally:
+            release_out_dir(folder)
     except PlannerError as exc:
         status = Status.NO_PLAN if isinstance(exc, NoPlanError) or exc.exit_code == 3 else None
         row = SceneRow(job.scene, folder.name, status or Status.BAD_INPUT, reason=_first(exc))
@@ -201,17 +204,20 @@ def row_of(job: SceneJob, folder: str, s: dict[str, Any]) -> SceneRow:
 def write_failure(row: SceneRow, folder: Path) -> None:
     """summary.json of a scene without a plan: ``success: false``, the status and the reason.
 
-    The previous run's outputs in the folder go first (no old trajectory beside the new
-    summary); a folder that cannot be written is logged, the row stays as it is.
+    It replaces the previous run's whole set (no old trajectory beside the new summary); a
+    folder that cannot be written is logged, the row stays as it is.
     """
     from planner.app.atomic import AtomicFiles
-    from planner.app.outputs import prepare_out_dir
+    from planner.app.outputs import output_names, prepare_out_dir, release_out_dir
 
     payload = {"success": False, "status": row.status.value, "reason": row.reason}
     try:
         prepare_out_dir(folder)
-        with AtomicFiles(folder) as files:
-            files.path("summary.json").write_text(json.dumps(payload, indent=2) + "\n")
-            files.commit()
+        try:
+            with AtomicFiles(folder, replaces=output_names(folder)) as files:
+                files.path("summary.json").write_text(json.dumps(payload, indent=2) + "\n")
+                files.commit()
+        finally:
+            release_out_dir(folder)
     except (OSError, PlannerError) as exc:
         log.warning("%s: cannot write its summary: %s", folder, exc)

@@ -226,16 +226,24 @@ def _seed(seed: int | None) -> int | None:
 
 
 def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
-    from planner.app.outputs import prepare_out_dir  # light: before numpy & co. are imported
+    from planner.app.outputs import prepare_out_dir, release_out_dir  # light: before numpy
 
-    # The old run's files go first, so that a run that fails or is interrupted from here on
-    # leaves none of them (and an unwritable --out is refused before any planning).
+    # --out is checked and locked first (an unwritable or busy --out is refused before any
+    # planning); its old files stay until the new set replaces them (planner.app.atomic).
     seed = _seed(args.seed)
     if args.scene == "":
         raise UsageError("scene: expected a scene file, got an empty name")
     if args.out == "":
         raise UsageError("--out: expected a folder, got an empty name")
     out_dir = prepare_out_dir(Path(args.out)) if args.out is not None else None
+    try:
+        return _plan(args, out, err, out_dir, seed)
+    finally:
+        if out_dir is not None:
+            release_out_dir(out_dir)
+
+
+def _plan(args: argparse.Namespace, out: Any, err: Any, out_dir: Path | None, seed: Any) -> int:
     from planner.app.plan_folder import FolderOptions, plan_into_folder
     from planner.app.scene import load_scene, packaged_scene_path
 

@@ -22,7 +22,8 @@ def write_failure(
     scene: Any = None,
 ) -> dict[str, Any]:
     """Write summary.json (and feasibility_map.png with the blocking point, and the 3-D view of
-    the blocking pose) for a failed plan, atomically, summary.json last.
+    the blocking pose) for a failed plan: a set that replaces the previous run's whole
+    (`planner.app.atomic`), summary.json last.
 
     Args:
         exc: the refusal; a `planner.planning.connectivity.BlockedPathError` also gives the
@@ -36,7 +37,7 @@ def write_failure(
     Returns:
         The summary written.
     """
-    from planner.app.atomic import AtomicFiles
+    from planner.app.outputs import prepare_out_dir, release_out_dir
 
     gc = getattr(exc, "gc", None)
     summary: dict[str, Any] = {
@@ -56,7 +57,29 @@ def write_failure(
         summary["configurations"] = furthest_json(components)
     maps = getattr(exc, "maps", None) or {}
     fmap = maps.get(gc) if gc is not None else None
-    with AtomicFiles(out) as files:
+    out = prepare_out_dir(out)
+    try:
+        _write_set(summary, exc, out, fmap, plots=plots, view=view, scene=scene)
+    finally:
+        release_out_dir(out)
+    return summary
+
+
+def _write_set(
+    summary: dict[str, Any],
+    exc: NoPlanError,
+    out: Path,
+    fmap: Any,
+    *,
+    plots: bool,
+    view: bool,
+    scene: Any,
+) -> None:
+    from planner.app.atomic import AtomicFiles
+    from planner.app.outputs import output_names
+
+    gc = getattr(exc, "gc", None)
+    with AtomicFiles(out, replaces=output_names(out)) as files:
         if plots and fmap is not None and gc is not None:
             from planner.app.plots import plot_feasibility_map
 
@@ -79,4 +102,3 @@ def write_failure(
         summary["files"]["summary"] = str(out / "summary.json")
         files.path("summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         files.commit()
-    return summary

@@ -3,10 +3,10 @@
 trajectory.csv writes every number in its shortest exact form (it reads back to the same
 float), so that its jerk and the ROS 2 bag's values are those of the plan.
 
-Files are written atomically (:mod:`planner.app.atomic`): under temporary names, renamed into
-place together at the end, ``summary.json`` last; a run that fails or is interrupted leaves
-none of them. :func:`prepare_out_dir` (the CLI calls it before planning) removes the previous
-run's files, so a failed run does not leave an old ``summary.json`` saying success either.
+The files are one set (:mod:`planner.app.atomic`): written under temporary names and swapped
+for the previous run's set at the end, ``summary.json`` last; a run that fails or is
+interrupted leaves the previous set as it was, never a mix. :func:`prepare_out_dir` (the CLI
+calls it before planning) checks and locks the folder; :func:`release_out_dir` unlocks it.
 """
 
 from __future__ import annotations
@@ -16,13 +16,20 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from planner.app.atomic import AtomicFiles, prepare_folder
+from planner.app.atomic import AtomicFiles, prepare_folder, release_folder
 from planner.errors import OutputError
 
 if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult
 
-__all__ = ["CSV_HEADER", "OUTPUT_NAMES", "prepare_out_dir", "write_outputs"]
+__all__ = [
+    "CSV_HEADER",
+    "OUTPUT_NAMES",
+    "output_names",
+    "prepare_out_dir",
+    "release_out_dir",
+    "write_outputs",
+]
 
 #: Columns of trajectory.csv: time [s], path parameter (progress in [0, 1] on free motions), arm
 #: angle of q [rad], joints [rad], their velocities [rad/s] and accelerations [rad/s^2], the
@@ -38,7 +45,7 @@ CSV_HEADER: tuple[str, ...] = (
 )
 
 
-#: Every file name a plan run writes into its output folder (removed at the start of a run).
+#: Every file name a plan run writes into its output folder (the old set a run replaces).
 OUTPUT_NAMES: tuple[str, ...] = (
     "trajectory.csv",
     "summary.json",
@@ -47,36 +54,48 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "scene.html",
     "trajectory.yaml",
 )
-#: The ROS 2 bag folder a plan run writes (removed at the start of a run, with its files only).
+#: The ROS 2 bag folder a plan run writes (replaced with the old set, with its files only).
 BAG_FOLDER = "trajectory_bag"
 
 
+def output_names(out: Path) -> tuple[str, ...]:
+    """The names of a run's set in ``out``: OUTPUT_NAMES, the bag folder and the later paths'
+    maps present (``feasibility_map_K.png``), for `AtomicFiles` ``replaces``."""
+    later = sorted(p.name for p in Path(out).glob("feasibility_map_*.png"))
+    return (*OUTPUT_NAMES, *later, BAG_FOLDER)
+
+
 def prepare_out_dir(out: Path) -> Path:
-    """Create ``out``, check it is writable and remove a previous run's files (OUTPUT_NAMES).
+    """Create ``out``, check it is writable and lock it (`planner.app.atomic.prepare_folder`).
+
+    The previous run's files stay until the new set replaces them. Call
+    :func:`release_out_dir` once done.
 
     Raises:
-        OutputError: ``out`` cannot be created or written (exit code 2).
+        OutputError: ``out`` cannot be created, written or locked, a file name of the set is
+            a folder, or trajectory_bag/ holds files a bag does not have (exit code 2).
     """
-    later_maps = [p.name for p in Path(out).glob("feasibility_map_*.png")]
-    _remove_old_bag(Path(out).expanduser().absolute() / BAG_FOLDER)
-    return prepare_folder(out, (*OUTPUT_NAMES, *later_maps))
+    _check_old_bag(Path(out).expanduser().absolute() / BAG_FOLDER)
+    return prepare_folder(out, (*output_names(out)[:-1], BAG_FOLDER + "/"))
 
 
-def _remove_old_bag(bag: Path) -> None:
-    """Remove a previous run's bag folder; refuse one holding files a bag does not have."""
-    import shutil
+def release_out_dir(out: Path) -> None:
+    """Unlock a folder locked by :func:`prepare_out_dir`."""
+    release_folder(out)
 
-    if not bag.is_dir() or bag.is_symlink():
-        return
-    ours = ("metadata.yaml",)
-    odd = [p.name for p in bag.iterdir()
-           if not (p.is_file() and (p.name in ours or p.suffix == ".mcap"))]  # fmt: skip
+
+def _check_old_bag(bag: Path) -> None:
+    """Refuse a bag folder holding files a bag does not have (the commit would remove it)."""
+    try:
+        if not bag.is_dir() or bag.is_symlink():
+            return
+        ours = ("metadata.yaml",)
+        odd = [p.name for p in bag.iterdir()
+               if not (p.is_file() and (p.name in ours or p.suffix == ".mcap"))]  # fmt: skip
+    except OSError as exc:
+        raise OutputError(f"--out: cannot read {bag}: {exc.strerror}", str(bag)) from None
     if odd:
         raise OutputError(f"--out: {bag} holds {odd[0]!r}, not a bag of a previous run", str(bag))
-    try:
-        shutil.rmtree(bag)
-    except OSError as exc:
-        raise OutputError(f"--out: cannot remove the old {bag}: {exc.strerror}", str(bag)) from None
 
 
 def write_outputs(
@@ -84,8 +103,8 @@ def write_outputs(
 ) -> None:
     """Write trajectory.csv, summary.json, the PNG plots, the 3-D view and the ROS 2 bag.
 
-    The previous run's files in ``out`` are removed first; the new ones appear together at the
-    end (atomically, see the module docstring), or not at all if this raises.
+    The new files replace the previous run's set in ``out`` together at the end (see the module
+    docstring), or not at all if this raises.
 
     The written paths are recorded in ``result.files`` by kind (``trajectory``, ``summary``,
     ``feasibility_map`` (the first path's; ``feasibility_map_K`` for a later path of segment K;
@@ -99,10 +118,17 @@ def write_outputs(
         bag: also write trajectory_bag/ (rosbag2, MCAP) and trajectory.yaml: the trajectory as
             one ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (`planner.app.ros_bag`).
     """
+    out = prepare_out_dir(out)
+    try:
+        _write_set(result, out, plots=plots, view=view, bag=bag)
+    finally:
+        release_out_dir(out)
+
+
+def _write_set(result: PlanResult, out: Path, *, plots: bool, view: bool, bag: bool) -> None:
     import numpy as np  # here: importing this module must stay light (the CLI's first step)
 
-    out = prepare_out_dir(out)
-    with AtomicFiles(out) as files:
+    with AtomicFiles(out, replaces=output_names(out)) as files:
         traj = result.trajectory
         psi = result.psi_wrapped()
         rows = np.column_stack([traj.t, traj.s, psi, traj.q, traj.dq, traj.ddq])

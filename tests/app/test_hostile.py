@@ -3,7 +3,7 @@ leaves no complete-looking output behind (signals and real processes: test_hosti
 
 Each case runs `main([...], out=, err=)` under a generous deadline (a guard against hangs, not a
 speed assertion) and, for `plan --out`, in a folder holding an old run's files, which must be
-gone afterwards.
+there afterwards, as they were (old set or new set, never less, never a mix).
 """
 
 from __future__ import annotations
@@ -24,7 +24,14 @@ import pytest
 import yaml
 
 from planner.app import cli
-from planner.app.atomic import TMP_PREFIX, AtomicFiles, prepare_folder
+from planner.app.atomic import (
+    LOCK_NAME,
+    OLD_PREFIX,
+    TMP_PREFIX,
+    AtomicFiles,
+    prepare_folder,
+    release_folder,
+)
 from planner.app.cli import main
 from planner.app.scene import load_scene
 from planner.app.yaml_loader import MAX_DEPTH, MAX_NODES, YamlLimitError, load_yaml_text
@@ -75,10 +82,12 @@ def assert_one_line(err: str, needle: str) -> None:
     assert "Traceback" not in err
 
 
-def assert_nothing_left(folder: Path) -> None:
-    """No trajectory, no summary and no temporary file in the folder."""
-    left = sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
-    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+def assert_old_run_intact(folder: Path, others: tuple[str, ...] = ()) -> None:
+    """The old run's files as they were and nothing else (no temporary file, no lock)."""
+    left = sorted(p.name for p in folder.iterdir())
+    assert left == sorted([*OLD_RUN, *others]), left
+    for name, text in OLD_RUN.items():
+        assert (folder / name).read_text() == text
 
 
 # --------------------------------------------------------------------------- scenes
@@ -147,7 +156,7 @@ def test_hostile_scene_is_one_line_and_leaves_no_output(
     assert got == code, err
     assert_one_line(err, needle)
     assert stdout == ""
-    assert_nothing_left(out)
+    assert_old_run_intact(out)
 
 
 def test_alias_bomb_and_deep_nesting_use_bounded_memory() -> None:
@@ -284,7 +293,7 @@ def test_degenerate_or_overflowing_mesh_is_refused(
     assert code == 2, err
     assert_one_line(err, "obstacles[0]")
     assert needle in err
-    assert_nothing_left(tmp_path / "out")
+    assert_old_run_intact(tmp_path / "out")
 
 
 def test_oversized_mesh_file_is_refused_unread(
@@ -421,22 +430,66 @@ def test_unwritable_out_is_refused_before_planning(
 
 
 def test_atomic_files_commit_and_discard(tmp_path: Path) -> None:
+    """Old set or new set: an exception before the commit keeps the old set; the commit
+    replaces it whole (an old file the new set lacks goes too)."""
     folder = prepare_folder(old_run(tmp_path / "o"), OLD_RUN)
-    assert sorted(p.name for p in folder.iterdir()) == []
-    with AtomicFiles(folder) as files:
+    assert sorted(p.name for p in folder.iterdir()) == [LOCK_NAME, *sorted(OLD_RUN)]
+    (folder / "joints.png").write_text("old picture")
+    with pytest.raises(KeyboardInterrupt), AtomicFiles(folder, ["joints.png"]) as files:
+        files.path("trajectory.csv").write_text("partial")
+        raise KeyboardInterrupt
+    assert_old_run_intact(folder, (LOCK_NAME, "joints.png"))
+    with AtomicFiles(folder, ["joints.png"]) as files:
         files.path("trajectory.csv").write_text("new\n")
-        assert not (folder / "trajectory.csv").exists()  # not before the commit
+        assert (folder / "trajectory.csv").read_text() == OLD_RUN["trajectory.csv"]
         files.path("summary.json").write_text("{}\n")
         final = files.commit()
     assert sorted(final) == ["summary.json", "trajectory.csv"]
-    assert sorted(p.name for p in folder.iterdir()) == ["summary.json", "trajectory.csv"]
-    # an exception (Ctrl-C included) before the commit leaves nothing of the set
+    assert sorted(p.name for p in folder.iterdir()) == [LOCK_NAME, "summary.json", "trajectory.csv"]
+    assert (folder / "trajectory.csv").read_text() == "new\n"
+    release_folder(folder)
+    assert not (folder / LOCK_NAME).exists()
+
+
+def test_second_run_into_a_locked_folder_is_refused(tmp_path: Path) -> None:
+    """Item 4: a second run into a folder being written is one line, and touches nothing of
+    the first run's (its temporary files stay)."""
+    folder = prepare_folder(old_run(tmp_path / "o"))
+    try:
+        with AtomicFiles(folder) as files:
+            files.path("trajectory.csv").write_text("first run")
+            script = (
+                "import sys; from planner.app.cli import main; "
+                f"sys.exit(main(['plan', '--out', {str(folder)!r}]))"
+            )
+            import subprocess
+            import sys
+
+            proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+            err = proc.stderr.decode()
+            assert proc.returncode == 2, err
+            assert_one_line(err, "is being written by another planner run (pid ")
+            assert files.path("trajectory.csv").read_text() == "first run"
+            files.path("summary.json").write_text("{}")
+            files.commit()
+    finally:
+        release_folder(folder)
+    assert (folder / "trajectory.csv").read_text() == "first run"
+
+
+def test_killed_commit_is_undone_by_the_next_run(tmp_path: Path) -> None:
+    """Item 2 under SIGKILL: a commit killed half way (the old set in its backup folder, part
+    of the new set in place) is rolled back by the next prepare: the old set, whole."""
+    folder = old_run(tmp_path / "o")
+    backup = folder / f"{OLD_PREFIX}dead"
+    backup.mkdir()
     for name in OLD_RUN:
-        (folder / name).unlink()
-    with pytest.raises(KeyboardInterrupt), AtomicFiles(folder) as files:
-        files.path("trajectory.csv").write_text("partial")
-        raise KeyboardInterrupt
-    assert list(folder.iterdir()) == []
+        (folder / name).rename(backup / name)
+    (folder / "joints.png").write_text("new, of the killed run")
+    (folder / f"{TMP_PREFIX}summary-dead.json").write_text("{}")
+    prepare_folder(folder, [*OLD_RUN, "joints.png"])
+    release_folder(folder)
+    assert_old_run_intact(folder)
 
 
 def test_failed_commit_removes_the_files_already_renamed(
@@ -531,11 +584,11 @@ def test_error_mapping(
     assert_one_line(err, needle)
     if code == 3:  # no plan: a failure summary (success false) and its view, no trajectory
         out = tmp_path / "out"
-        assert sorted(p.name for p in out.iterdir()) == ["scene.html", "summary.json"]
+        assert sorted(p.name for p in out.iterdir()) == ["scene.html", "summary.json"]  # no old
         summary = json.loads((out / "summary.json").read_text())
         assert summary["success"] is False and summary["reason"].startswith("no plan: multi")
     else:
-        assert_nothing_left(tmp_path / "out")
+        assert_old_run_intact(tmp_path / "out")
 
 
 def test_warnings_of_a_successful_command_are_one_line_each(

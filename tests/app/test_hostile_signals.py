@@ -1,11 +1,11 @@
 """Hostile input, in real processes: Ctrl-C (SIGINT) and SIGTERM at several moments of
 `python -m planner plan`, and the console entry, end with 128 + N, exactly one stderr line and
-no complete-looking output (an old run's files are removed, no temporary file stays).
+the old run's files as they were (no file of the interrupted run, no temporary file).
 
 Each case is one process (about 1-2 s of imports on an idle machine). The moment is found from
 the process itself, not from a clock, so the cases hold on a loaded machine: "installed" is when
 /proc/PID/status shows SIGTERM caught (the handler of planner.app.interrupts, the first thing
-the entry points do); "started" is when the run has removed the old run's files (right after
+the entry points do); "started" is when the run has locked its output folder (right after
 reading its arguments, before numpy is imported); "planning" is when the OMPL library is
 mapped into the process (the map and search stages). Timeouts are hang guards, not speed
 assertions.
@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 import planner
-from planner.app.atomic import TMP_PREFIX
+from planner.app.atomic import LOCK_NAME
 
 REPO = Path(planner.__file__).resolve().parents[1]
 GUARD_S = 120.0
@@ -72,8 +72,8 @@ def _installed(pid: int, out: Path) -> bool:
 
 
 def _started(pid: int, out: Path) -> bool:
-    """The run has started: it removed the old run's files (before importing numpy & co.)."""
-    return _installed(pid, out) and not (out / "summary.json").exists()
+    """The run has started: it locked the output folder (before importing numpy & co.)."""
+    return _installed(pid, out) and (out / LOCK_NAME).exists()
 
 
 def _planning(pid: int, out: Path) -> bool:
@@ -117,8 +117,9 @@ def _assert_clean_exit(code: int, err: str, out: Path, sig: int) -> None:
     word = word[sig]
     assert code == 128 + sig, err
     assert err == f"planner: {word}\n", err
-    left = sorted(p.name for p in out.iterdir())
-    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+    left = sorted(p.name for p in out.iterdir() if p.name != LOCK_NAME)  # killed: lock stays
+    assert left == sorted(OLD_RUN), left
+    assert all((out / n).read_text() == OLD_RUN[n] for n in left)
 
 
 PLAN = [sys.executable, "-m", "planner", "plan"]
@@ -159,18 +160,15 @@ def test_signal_ends_with_one_line_and_no_output(
 
 def test_signal_before_the_run_starts_leaves_the_folder_as_it_was(tmp_path: Path) -> None:
     """Ctrl-C while the interpreter starts, before the arguments are read: one line, exit
-    130, and the folder untouched (the run never started) or already cleared; never a file of
-    this run, never a temporary file."""
+    130, and the folder untouched."""
     code, err, out = _signal_run(tmp_path, PLAN, _installed, 0.0, signal.SIGINT)
-    assert code == 130 and err == "planner: interrupted\n", err
-    left = sorted(p.name for p in out.iterdir())
-    assert left in ([], sorted(OLD_RUN)), left
-    if left:
-        assert all((out / n).read_text() == OLD_RUN[n] for n in left)
+    _assert_clean_exit(code, err, out, signal.SIGINT)
 
 
 def test_signal_during_the_commit_removes_the_renamed_files(tmp_path: Path) -> None:
-    """SIGINT between two renames of the commit: the file already in place goes too."""
+    """SIGINT between two renames of the commit: the new file already in place goes, the old
+    set comes back whole."""
+    _old_run(tmp_path / "o")
     script = f"""
 import os, signal
 from planner.app.interrupts import install
@@ -181,7 +179,7 @@ def replace(a, b):
     real(a, b)
     os.kill(os.getpid(), signal.SIGINT)  # handled before the next rename
 atomic.os.replace = replace
-files = atomic.AtomicFiles({str(tmp_path)!r})
+files = atomic.AtomicFiles({str(tmp_path / "o")!r})
 files.path("trajectory.csv").write_text("t\\n")
 files.path("summary.json").write_text("{{}}")
 files.commit()
@@ -192,7 +190,8 @@ print("not reached")
     )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.decode() == "planner: interrupted\n" and proc.stdout == b""
-    assert list(tmp_path.iterdir()) == []
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == sorted(OLD_RUN)
+    assert all((tmp_path / "o" / n).read_text() == t for n, t in OLD_RUN.items())
 
 
 def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
@@ -216,7 +215,7 @@ def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
 
 
 def test_entry_modules_import_no_numpy() -> None:
-    """The handler is installed before numpy & co. and the old outputs removed before them:
+    """The handler is installed before numpy & co. and the output folder locked before them:
     only if the CLI module and the output module import nothing heavy at module level."""
     code = (
         "import sys, planner.app.cli, planner.app.outputs, planner.app.atomic; "
