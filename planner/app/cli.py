@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import os
 import sys
@@ -23,7 +24,7 @@ from planner.app.commands import (  # light: numpy & co. are imported by the com
     cmd_view,
 )
 from planner.app.held_warnings import HeldWarnings
-from planner.errors import InternalError, PlannerError
+from planner.errors import InternalError, OutputError, PlannerError
 
 log = logging.getLogger(__name__)
 
@@ -49,8 +50,22 @@ SEED_HELP = (
 )
 
 
+#: errno values of an OSError that is about the user's files or disk, not a bug (exit 2).
+_FILE_ERRNOS = frozenset(
+    getattr(errno, name)
+    for name in ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "ENAMETOOLONG", "EFBIG",
+                 "ENOENT", "ENOTDIR", "EISDIR", "EEXIST", "ELOOP", "EIO", "EMFILE", "ENFILE")
+    if hasattr(errno, name)
+)  # fmt: skip
+
+
 def _one_line(text: str) -> str:
-    return " ".join(text.split())
+    """The text on one line, whitespace runs as one space, anything unprintable escaped
+    (terminal escape sequences, lone surrogates: the text may quote the user's input)."""
+    flat = " ".join(text.split())
+    if flat.isprintable():
+        return flat
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in flat)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -163,8 +178,10 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
     floating-point ones included) are held back and printed, one line each, only when the
     command succeeds. ``--debug`` streams everything and re-raises errors with the traceback.
     """
-    out = sys.stdout if out is None else out
+    out = _Stdout(sys.stdout) if out is None else out
     err = sys.stderr if err is None else err
+    if err is None:  # stderr closed (`2>&-`): the refusals have nowhere to go
+        err = open(os.devnull, "w")  # noqa: SIM115 (the process's lifetime)
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     root = logging.getLogger()
@@ -190,17 +207,44 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
         root.setLevel(old_level)
 
 
+class _Stdout:
+    """The process's stdout for the commands: closed (``>&-``) reads as a stream that drops
+    what is written; a write or flush that fails (``>/dev/full``) is an `OutputError` naming
+    stdout (exit 2, one line). A reader that went away stays a BrokenPipeError."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        if self.stream is None:
+            return len(text)
+        try:
+            return int(self.stream.write(text))
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OutputError(f"stdout: cannot write: {exc.strerror or exc}") from None
+
+    def flush(self) -> None:
+        if self.stream is None:
+            return
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OutputError(f"stdout: cannot write: {exc.strerror or exc}") from None
+
+    def isatty(self) -> bool:
+        return bool(self.stream is not None and self.stream.isatty())
+
+
 def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
     try:
-        args = build_parser().parse_args(argv)
-        if args.command == "plan":
-            return cmd_plan(args, out, err)
-        if args.command == "intervals":
-            return cmd_intervals(args, out, err)
-        if args.command == "batch":
-            return cmd_batch(args, out, err)
-        cmd = {"ik": cmd_ik, "view": cmd_view}[args.command]
-        return cmd(args, out)
+        code = _command(argv, out, err)
+        if hasattr(out, "flush"):
+            out.flush()  # here: a full disk under stdout is a refusal, not a shutdown error
+        return code
     except UsageError as exc:
         msg = _one_line(f"planner: error: {exc}".replace("planner: error: planner", "planner"))
         print(msg, file=err)
@@ -232,6 +276,14 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
             raise
         print("planner: error: input nested too deeply to be read", file=err)
         return EXIT_INPUT
+    except OSError as exc:  # the system refused a file (a full disk, permissions, a name)
+        if debug:
+            raise
+        if exc.errno not in _FILE_ERRNOS:
+            return _bug(exc, err)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"planner: error: {_one_line(where + (exc.strerror or str(exc)))}", file=err)
+        return EXIT_INPUT
     except MemoryError:
         if debug:
             raise
@@ -240,12 +292,28 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
     except Exception as exc:  # a bug: one line, exit 1 (--debug shows the traceback)
         if debug:
             raise
-        print(
-            f"planner: internal error (a bug, please report it): {type(exc).__name__}: "
-            f"{_one_line(str(exc))[:300]}; rerun with --debug for the traceback",
-            file=err,
-        )
-        return EXIT_BUG
+        return _bug(exc, err)
+
+
+def _command(argv: list[str], out: Any, err: Any) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command == "plan":
+        return cmd_plan(args, out, err)
+    if args.command == "intervals":
+        return cmd_intervals(args, out, err)
+    if args.command == "batch":
+        return cmd_batch(args, out, err)
+    cmd = {"ik": cmd_ik, "view": cmd_view}[args.command]
+    return int(cmd(args, out))
+
+
+def _bug(exc: BaseException, err: Any) -> int:
+    print(
+        f"planner: internal error (a bug, please report it): {type(exc).__name__}: "
+        f"{_one_line(str(exc))[:300]}; rerun with --debug for the traceback",
+        file=err,
+    )
+    return EXIT_BUG
 
 
 def main_entry() -> None:
@@ -266,7 +334,8 @@ def main_entry() -> None:
             code = main()
             keep[0] = code == EXIT_OK
     try:
-        sys.stdout.flush()
-    except BrokenPipeError:  # the reader went away: do not let the shutdown print a traceback
+        if sys.stdout is not None:
+            sys.stdout.flush()
+    except OSError:  # the reader went away, or a full disk (reported already): no traceback
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     sys.exit(code)

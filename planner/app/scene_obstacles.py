@@ -25,7 +25,11 @@ from planner.core.schema import (
 from planner.errors import InputError
 from planner.sets.obstacles import OBSTACLE_TYPES, Obstacle, load_mesh
 
-__all__ = ["parse_obstacles"]
+__all__ = ["MIN_SIZE_M", "parse_obstacles"]
+
+#: Smallest accepted radius, length or box side [m] (1 µm, as for meshes: below it the
+#: collision library's tolerances, not the shape, decide the distance).
+MIN_SIZE_M = 1e-6
 
 _OBSTACLE_COMMON = ("name", "type", "pose")
 _OBSTACLE_FIELDS: dict[str, tuple[str, ...]] = {
@@ -71,14 +75,14 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
         else parse_pose(data["pose"], join_field(f, "pose"))
     )
     kw: dict[str, Any] = {}
-    big = MAX_COORDINATE_M
+    big, small = MAX_COORDINATE_M, MIN_SIZE_M
     if otype == "box":
-        sz = as_vector(data["size"], join_field(f, "size"), 3, gt=0.0, le=big)
+        sz = as_vector(data["size"], join_field(f, "size"), 3, ge=small, le=big)
         kw["size"] = (float(sz[0]), float(sz[1]), float(sz[2]))
     if otype in ("cylinder", "sphere", "capsule"):
-        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), gt=0.0, le=big)
+        kw["radius"] = as_number(data["radius"], join_field(f, "radius"), ge=small, le=big)
     if otype in ("cylinder", "capsule"):
-        kw["length"] = as_number(data["length"], join_field(f, "length"), gt=0.0, le=big)
+        kw["length"] = as_number(data["length"], join_field(f, "length"), ge=small, le=big)
     if otype == "mesh":
         path = resolve_file(data["file"], join_field(f, "file"), base_dir)
         raw = data.get("scale")

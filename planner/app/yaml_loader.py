@@ -5,8 +5,11 @@ PyYAML implements YAML 1.1, whose implicit typing surprises: ``1:30`` is the int
 :class:`SceneLoader` resolves plain scalars by the YAML 1.2 core schema instead: booleans are
 only ``true``/``false``, integers are decimal, ``0o`` octal or ``0x`` hexadecimal, floats
 include ``1e-3``, ``.inf`` and ``.nan``; everything else (``yes``, ``1:30``, ``1_000``,
-``2024-01-01``) is a string, which the schema then refuses where a number is expected. Explicit
-tags (``!!int 1:30``, ``!!bool yes``) follow the same rules.
+``2024-01-01``, and numbers with a leading zero such as ``010``, which YAML 1.1 reads as 8 and
+YAML 1.2 as 10) is a string, which the schema then refuses where a number is expected.
+Explicit tags (``!!int 1:30``, ``!!bool yes``) follow the same rules. An integer literal has at
+most :data:`MAX_INT_DIGITS` digits (Python refuses to convert more than 4,300, and a float
+field could not hold one of 309).
 
 Limits, checked before anything is built, so a hostile file fails fast in bounded memory:
 at most :data:`MAX_BYTES` of text, :data:`MAX_DEPTH` levels of nesting, and
@@ -27,6 +30,7 @@ from yaml.constructor import ConstructorError
 __all__ = [
     "MAX_BYTES",
     "MAX_DEPTH",
+    "MAX_INT_DIGITS",
     "MAX_NODES",
     "SceneLoader",
     "YamlLimitError",
@@ -41,6 +45,8 @@ MAX_BYTES = 16 * 1024 * 1024
 MAX_DEPTH = 64
 #: Most values (scalars, sequences, mappings) a document may expand to, aliases counted in full.
 MAX_NODES = 1_000_000
+#: Most digits of an integer literal (a seed needs 10; a float field holds up to 308).
+MAX_INT_DIGITS = 100
 
 
 class YamlLimitError(yaml.MarkedYAMLError):
@@ -51,9 +57,12 @@ class SceneLoader(yaml.SafeLoader):
     """Safe loader with YAML 1.2 core-schema scalars and duplicate-key detection."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        """Build a mapping node, rejecting a key seen twice in it."""
+        """Build a mapping node, rejecting a key seen twice in it (merge keys ``<<`` are
+        resolved as YAML 1.1 says: the mapping's own keys override the merged ones)."""
         seen: set[Any] = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
             key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
             try:
                 dup = key in seen
@@ -70,9 +79,9 @@ class SceneLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-_INT = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_INT = re.compile(r"^(?:[-+]?(?:0|[1-9][0-9]*)|0o[0-7]+|0x[0-9a-fA-F]+)$")
 _FLOAT = re.compile(
-    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"^(?:[-+]?(?:\.[0-9]+|(?:0|[1-9][0-9]*)(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
     r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
 )
 _BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
@@ -96,6 +105,10 @@ def _scalar(loader: SceneLoader, node: yaml.Node, pattern: re.Pattern[str], what
 
 def _construct_int(loader: SceneLoader, node: yaml.Node) -> int:
     text = _scalar(loader, node, _INT, "an integer")
+    digits = len(text.lstrip("+-"))
+    if digits > MAX_INT_DIGITS:
+        msg = f"an integer of {digits:,} digits (at most {MAX_INT_DIGITS})"
+        raise ConstructorError(None, None, msg, node.start_mark)
     if text.startswith(("0o", "0x")):
         return int(text[2:], 8 if text[1] == "o" else 16)
     return int(text, 10)
@@ -103,6 +116,9 @@ def _construct_int(loader: SceneLoader, node: yaml.Node) -> int:
 
 def _construct_float(loader: SceneLoader, node: yaml.Node) -> float:
     text = _scalar(loader, node, _FLOAT, "a number")
+    if len(text) > 400:  # float() is linear, but no float needs this many characters
+        msg = f"a number of {len(text):,} characters (at most 400)"
+        raise ConstructorError(None, None, msg, node.start_mark)
     low = text.lower()
     if low.endswith(".inf"):
         return float("-inf") if low.startswith("-") else float("inf")
@@ -115,9 +131,17 @@ def _construct_bool(loader: SceneLoader, node: yaml.Node) -> bool:
     return _scalar(loader, node, _BOOL, "true or false").lower() == "true"
 
 
+def _construct_null(loader: SceneLoader, node: yaml.Node) -> None:
+    value = str(loader.construct_scalar(node))  # type: ignore[arg-type]
+    if not _NULL.match(value):
+        raise ConstructorError(None, None, f"{value!r} is not null (YAML 1.2)", node.start_mark)
+    return None
+
+
 SceneLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 SceneLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
 SceneLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
+SceneLoader.add_constructor("tag:yaml.org,2002:null", _construct_null)
 
 
 def yaml_error_line(exc: yaml.YAMLError) -> str:
@@ -164,9 +188,13 @@ def _events(text: str) -> Iterator[yaml.Event]:
 
 
 def _check_depth(text: str) -> None:
-    """Walk the event stream (iterative, no tree built) and refuse nesting beyond MAX_DEPTH."""
+    """Walk the event stream (iterative, no tree built) and refuse nesting beyond MAX_DEPTH,
+    or more than MAX_NODES values written out (before the slow pure-Python tree is built)."""
     depth = 0
-    for event in _events(text):
+    for n, event in enumerate(_events(text)):
+        if n > MAX_NODES + 8:  # the stream's and document's start and end events
+            msg = f"the document holds more than {MAX_NODES:,} values"
+            raise YamlLimitError(None, None, msg, event.start_mark)  # type: ignore[arg-type]
         if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:
@@ -195,8 +223,8 @@ def _check_expansion(root: yaml.Node) -> None:
                     raise YamlLimitError(
                         None,
                         None,
-                        f"the document expands to more than {MAX_NODES:,} values through its "
-                        "aliases (an alias bomb?)",
+                        f"the document holds more than {MAX_NODES:,} values (aliases "
+                        "counted in full)",
                         node.start_mark,
                     )
             size[key] = n

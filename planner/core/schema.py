@@ -117,11 +117,11 @@ def as_number(
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
-        hint = ""
-        if isinstance(value, str) and (any(c in value for c in ":_") or value in ("yes", "no")):
-            hint = " (YAML 1.1 forms such as 1:30, 1_000 or yes are text in a scene)"
-        fail(field_, f"expected a number, got {show_value(value)}{hint}")
-    x = float(value)
+        fail(field_, f"expected a number, got {show_value(value)}{_number_hint(value)}")
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond the float range (YAML allows 100 digits)
+        fail(field_, f"must be finite, got an integer of {len(str(abs(int(value))))} digits")
     if not math.isfinite(x):
         fail(field_, f"must be finite, got {x}")
     if gt is not None and not x > gt:
@@ -133,10 +133,21 @@ def as_number(
     return x
 
 
+def _number_hint(value: Any) -> str:
+    """Why a text that looks like a number is text in a scene ("" if it does not)."""
+    if not isinstance(value, str):
+        return ""
+    if any(c in value for c in ":_") or value in ("yes", "no"):
+        return " (YAML 1.1 forms such as 1:30, 1_000 or yes are text in a scene)"
+    if value.lstrip("+-")[:1] == "0" and value.lstrip("+-")[1:2].isdigit():
+        return " (a leading zero is refused: YAML 1.1 reads 010 as 8, YAML 1.2 as 10)"
+    return ""
+
+
 def as_integer(value: Any, field_: str, *, ge: int | None = None, le: int | None = None) -> int:
     """An integer (not a bool), optionally ``>= ge`` and ``<= le``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        fail(field_, f"expected an integer, got {show_value(value)}")
+        fail(field_, f"expected an integer, got {show_value(value)}{_number_hint(value)}")
     n = int(value)
     if ge is not None and n < ge:
         fail(field_, f"must be >= {ge}, got {show_value(n)}")
@@ -159,6 +170,10 @@ def as_string(value: Any, field_: str) -> str:
     """A non-empty string."""
     if not isinstance(value, str) or not value.strip():
         fail(field_, f"expected a non-empty string, got {show_value(value)}")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        fail(field_, f"not valid Unicode text (a lone surrogate), got {show_value(value)}")
     return value
 
 

@@ -112,7 +112,7 @@ def _bomb(levels: int = 9) -> str:
 
 SCENE_CASES = [
     # (id, scene text, exit code, needle of the one stderr line)
-    ("alias-bomb", _bomb(), 2, "expands to more than 1,000,000 values"),
+    ("alias-bomb", _bomb(), 2, "holds more than 1,000,000 values (aliases counted in full)"),
     ("recursive-alias", "obstacles: &a [*a]\n", 2, "recursive alias"),
     ("deep-flow", "obstacles: " + "[" * 20000 + "]" * 20000 + "\n", 2, "nested deeper than 64"),
     ("deep-map", "task: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n", 2, "nested deeper than 64"),
@@ -139,6 +139,22 @@ SCENE_CASES = [
     ("s-resolution", scene_text(rest="planner: {s_resolution: 1e-12}\n"), 2, ">= 0.0001"),
     ("time-limit", scene_text(rest="planner: {time_limit: 1e300}\n"), 2, "must be <= 3600"),
     ("seed", scene_text(rest="planner: {seed: 99999999999999999999}\n"), 2, "<= 4294967295"),
+    # issue 30, items 9 and 11: numbers beyond what Python or a float converts, octal-looking
+    ("int-400-digits", "robot: {margin: " + "9" * 400 + "}\n", 2, "an integer of 400 digits"),
+    ("int-5000-digits", "planner: {seed: " + "9" * 5000 + "}\n", 2, "of 5,000 digits (at most"),
+    ("int-100-digits", "robot: {margin: " + "9" * 100 + "}\n", 2, "robot.margin: must be <= 1"),
+    ("float-long", "robot: {margin: 0." + "1" * 500 + "}\n", 2, "a number of 502 characters"),
+    ("seed-010", scene_text(rest="planner: {seed: 010}\n"), 2, "got '010' (a leading zero"),
+    ("time-010", scene_text(rest="planner: {time_limit: 010}\n"), 2, "got '010' (a leading"),
+    ("null-tag", "robot: {margin: !!null x}\n", 2, "'x' is not null (YAML 1.2)"),
+    ("radius-1e-200", "  - {name: dot, type: sphere, radius: 1e-200}", 2, "must be >= 1e-06"),
+    (
+        "surrogate-name",
+        '  - {name: "a\\udcffb", type: sphere, radius: 0.1}',
+        2,
+        "obstacles[0].name: not valid Unicode text (a lone surrogate)",
+    ),
+    ("escape-key", 'robot: {"\\e[31mred": 1}\n', 2, "robot.\\x1b[31mred: unknown key"),
 ]
 
 
@@ -216,6 +232,26 @@ def test_yaml_limits_are_exact() -> None:
     assert len(data["b"]) == 1000 and data["b"][0] is data["a"] and MAX_NODES > 10_000
 
 
+def test_merge_key_is_kept() -> None:
+    """Item 11: ``<<`` merges (the mapping's own keys win), as the loader's docstring says."""
+    data = load_yaml_text("base: &b {x: 1, y: 1}\nm: {<<: *b, y: 2}\nn: {<<: [*b], z: 3}")
+    assert data["m"] == {"x": 1, "y": 2} and data["n"] == {"x": 1, "y": 1, "z": 3}
+    with pytest.raises(yaml.YAMLError, match="duplicate key"):
+        load_yaml_text("m: {<<: {x: 1}, y: 2, y: 3}")
+
+
+def test_failed_run_keeps_the_old_set(tmp_path: Path) -> None:
+    """Item 2: `plan missing.yaml --out o`, o holding a finished run: exit 2, one line, o as
+    it was (and a scene that fails to load the same)."""
+    out = old_run(tmp_path / "o")
+    (out / "joints.png").write_bytes(b"old picture")
+    code, _, err = run("plan", str(tmp_path / "missing.yaml"), "--out", str(out))
+    assert code == 2
+    assert_one_line(err, "scene: file not found")
+    assert_old_run_intact(out, ("joints.png",))
+    assert (out / "joints.png").read_bytes() == b"old picture"
+
+
 def _nested(n: int) -> list[object]:
     v: list[object] = []
     for _ in range(n - 1):
@@ -229,7 +265,10 @@ def _nested(n: int) -> list[object]:
         ("x: 1e-3", 1e-3),
         ("x: 0o17", 15),
         ("x: 0x1F", 31),
-        ("x: 010", 10),  # YAML 1.1: 8
+        ("x: 010", "010"),  # YAML 1.1: 8, YAML 1.2: 10; refused where a number goes
+        ("x: 0", 0),
+        ("x: -0.5", -0.5),
+        ("x: 0.5", 0.5),
         ("x: 1:30", "1:30"),  # YAML 1.1: 90
         ("x: yes", "yes"),  # YAML 1.1: True
         ("x: off", "off"),

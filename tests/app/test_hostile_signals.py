@@ -226,3 +226,25 @@ def test_entry_modules_import_no_numpy() -> None:
         [sys.executable, "-c", code], capture_output=True, env=_env(), timeout=GUARD_S, check=True
     )
     assert proc.stdout.decode().strip() == "[]"
+
+
+IK = [sys.executable, "-m", "planner", "ik", "--pose", "0.5", "0", "0.5", "0", "0", "0",
+      "--psi", "0", "--gc", "1", "1", "1"]  # fmt: skip
+
+
+def test_closed_or_full_stdout_is_no_traceback() -> None:
+    """Item 9: stdout closed (``>&-``): the command runs, exit 0, nothing on stderr; stdout on
+    a full disk (/dev/full): exit 2 and one line naming stdout."""
+    import shlex
+
+    cmd = " ".join(map(shlex.quote, IK))
+    closed = subprocess.run(["sh", "-c", cmd + " >&-"], capture_output=True, env=_env(),
+                            timeout=GUARD_S)  # fmt: skip
+    assert closed.returncode == 0 and closed.stderr == b"", closed.stderr
+    if not Path("/dev/full").exists():
+        pytest.skip("no /dev/full")
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(IK, stdout=full, stderr=subprocess.PIPE, env=_env(), timeout=GUARD_S)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2, err
+    assert err == "planner: error: stdout: cannot write: No space left on device\n", err

@@ -292,7 +292,7 @@ ERROR_CASES = [
         "obstacles: [{name: a, type: sphere, radius: 0.1}, {name: b, type: box, size: [1, 1, 1]},"
         " {name: c, type: sphere, radius: -0.1}]",
         "obstacles[2].radius",
-        "must be > 0, got -0.1",
+        "must be >= 1e-06, got -0.1",
     ),
     (
         "obstacles: [{name: a, type: sphere, radius: 0.1, size: [1, 1, 1]}]",
@@ -300,9 +300,13 @@ ERROR_CASES = [
         "unknown key (expected one of: name, type, pose, radius)",
     ),
     ("obstacles: [{name: a, type: cylinder, radius: 0.1}]", "obstacles[0].length", "required"),
-    ("obstacles: [{name: a, type: box, size: [1, 0, 1]}]", "obstacles[0].size[1]", "must be > 0"),
+    ("obstacles: [{name: a, type: box, size: [1, 0, 1]}]", "obstacles[0].size[1]", ">= 1e-06"),
     ("obstacles: [{name: a, type: box, size: [1, 1]}]", "obstacles[0].size", "got 2 items"),
-    ("obstacles: [{name: a, type: capsule, radius: 0.1, length: 0}]", "obstacles[0].length", "> 0"),
+    (
+        "obstacles: [{name: a, type: capsule, radius: 0.1, length: 0}]",
+        "obstacles[0].length",
+        ">= 1e",
+    ),
     ("obstacles: [{name: a, type: mesh, file: nope.stl}]", "obstacles[0].file", "file not found"),
     (
         "obstacles: [{name: a, type: sphere, radius: 1}, {name: a, type: sphere, radius: 2}]",
