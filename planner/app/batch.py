@@ -6,14 +6,16 @@ import csv
 import json
 import logging
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from planner.app.atomic import AtomicFiles, prepare_folder, release_folder
 from planner.app.batch_jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
 from planner.app.batch_runner import ItemOutcome, check_ray_address, default_workers, run_items
-from planner.errors import PlannerError
+from planner.errors import OutputError, PlannerError
 
 log = logging.getLogger(__name__)
 
@@ -68,12 +70,36 @@ class BatchResult:
         return 3
 
 
+#: Longest scene folder name [characters] (file systems allow 255 bytes; room for ``-N``).
+MAX_FOLDER_NAME = 64
+#: Names of the batch folder's own files, never a scene folder's (case-insensitive).
+_RESERVED = ("results.csv", "results.json")
+
+
+def _safe_stem(scene: str | Path) -> str:
+    """The scene file's stem as a plain folder name: letters, digits, ``-``, ``_`` and inner
+    ``.`` kept, anything else (separators, control characters, lone surrogates) ``_``, no
+    leading dot (never ``.``, ``..`` or hidden), at most MAX_FOLDER_NAME characters."""
+    stem = Path(str(scene)).stem
+    chars = [c if (c.isascii() and c.isalnum()) or c in "-_." else "_" for c in stem]
+    text = "".join(chars).lstrip(".").rstrip(". ")[:MAX_FOLDER_NAME].rstrip(". ")
+    if not text.strip("_") or text.lower() in _RESERVED or text.lower().startswith(".planner"):
+        text = f"scene_{text}" if text.strip("_") else "scene"
+    return text
+
+
 def folder_names(scenes: Sequence[str | Path]) -> list[str]:
-    """One folder name per scene: the file's stem, ``-2``, ``-3``... on repeats (unique)."""
+    """One folder name per scene: the file's stem made safe, ``-2``, ``-3``... on repeats.
+
+    The names are unique (case-insensitively: also on case-insensitive file systems), plain
+    (no path separator, never ``.``, ``..``, hidden or the batch's own ``results.csv``), so
+    every scene folder is a distinct child of the batch folder; two scenes of the same stem
+    from different folders get ``stem`` and ``stem-2``.
+    """
     used: set[str] = set()
     names = []
     for s in scenes:
-        stem = Path(s).stem or "scene"
+        stem = _safe_stem(s)
         name, k = stem, 1
         while name.lower() in used:
             k += 1
@@ -81,6 +107,16 @@ def folder_names(scenes: Sequence[str | Path]) -> list[str]:
         used.add(name.lower())
         names.append(name)
     return names
+
+
+def _batch_folder(out: Path) -> Path:
+    """The batch folder, created, checked writable and locked (`release_folder` after).
+
+    Raises:
+        OutputError: it cannot be created, written or locked (another batch writes there),
+            or results.csv/.json is a folder.
+    """
+    return prepare_folder(out, _RESERVED)
 
 
 def _check_input(job: SceneJob) -> SceneRow | None:
@@ -91,11 +127,23 @@ def _check_input(job: SceneJob) -> SceneRow | None:
     path = Path(job.path)
     if not path.is_file():
         return SceneRow(job.scene, folder, Status.BAD_INPUT, reason=f"file not found: {job.scene}")
+    if Path(job.out_dir).exists() and not Path(job.out_dir).is_dir():
+        reason = f"--out: {job.out_dir} exists and is not a folder"
+        return SceneRow(job.scene, folder, Status.BAD_INPUT, reason=reason)
     try:
         load_scene(path)
     except PlannerError as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         return SceneRow(job.scene, folder, Status.BAD_INPUT, reason=reason)
+    except RecursionError:
+        return SceneRow(job.scene, folder, Status.BAD_INPUT, reason="nested too deeply to read")
+    except MemoryError:
+        return SceneRow(job.scene, folder, Status.BAD_INPUT, reason="out of memory reading it")
+    except Exception as exc:  # a bug on this scene: its row says so, the others still run
+        detail = traceback.format_exc() if job.debug else ""
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        reason = f"{type(exc).__name__}: {first}"[:300]
+        return SceneRow(job.scene, folder, Status.FAILED, reason=reason, traceback=detail)
     return None
 
 
@@ -142,8 +190,42 @@ def run_batch(
         raise PlannerError(f"--workers: expected at least 1, got {workers}")
     if ray_address is not None:
         check_ray_address(ray_address)
-    out = Path(out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
+    out = _batch_folder(out)  # locked: one batch at a time in a folder
+    try:
+        _remove_old_results(out)
+        result = _run(out, scenes, workers, ray_address, seed, plots, view, objective, debug,
+                      bag, on_done, plan)  # fmt: skip
+    finally:
+        release_folder(out)
+    return result
+
+
+def _remove_old_results(out: Path) -> None:
+    """Remove an earlier batch's results.csv and results.json: from here on the folder holds
+    this batch's scene folders, and a results table only once every scene is done."""
+    for name in _RESERVED:
+        try:
+            (out / name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise OutputError(
+                f"--out: cannot remove the old {out / name}: {exc.strerror}", str(out / name)
+            ) from None
+
+
+def _run(
+    out: Path,
+    scenes: Sequence[str | Path],
+    workers: int | None,
+    ray_address: str | None,
+    seed: int | None,
+    plots: bool,
+    view: bool,
+    objective: str | None,
+    debug: bool,
+    bag: bool,
+    on_done: Callable[[SceneRow, int, int], None] | None,
+    plan: Callable[[SceneJob], SceneRow],
+) -> BatchResult:
     jobs = [
         SceneJob(
             i,
@@ -215,8 +297,19 @@ def _cell(value: Any) -> Any:
 
 
 def write_results(result: BatchResult, out: Path) -> None:
-    """Write ``out/results.csv`` (CSV_COLUMNS; gc as ``1 1 -1``) and ``out/results.json``."""
-    with (out / "results.csv").open("w", newline="") as fh:
+    """Write ``out/results.csv`` (CSV_COLUMNS; gc as ``1 1 -1``) and ``out/results.json``,
+    together or not at all (`planner.app.atomic.AtomicFiles`).
+
+    Raises:
+        OutputError: they cannot be written (a full disk): neither is left.
+    """
+    with AtomicFiles(out, replaces=_RESERVED) as files:
+        _write_tables(result, files.path("results.csv"), files.path("results.json"))
+        files.commit()
+
+
+def _write_tables(result: BatchResult, csv_path: Path, json_path: Path) -> None:
+    with csv_path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(CSV_COLUMNS)
         for row in result.rows:
@@ -232,4 +325,4 @@ def write_results(result: BatchResult, out: Path) -> None:
         "workers": result.workers,
         "wall_time_s": round(result.wall_time_s, 3),
     }
-    (out / "results.json").write_text(json.dumps(payload, indent=2) + "\n")
+    json_path.write_text(json.dumps(payload, indent=2) + "\n")

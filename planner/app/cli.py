@@ -22,6 +22,7 @@ from planner.app.commands import (  # light: numpy & co. are imported by the com
     cmd_intervals,
     cmd_plan,
     cmd_view,
+    one_line,
 )
 from planner.app.held_warnings import HeldWarnings
 from planner.errors import InternalError, OutputError, PlannerError
@@ -57,15 +58,6 @@ _FILE_ERRNOS = frozenset(
                  "ENOENT", "ENOTDIR", "EISDIR", "EEXIST", "ELOOP", "EIO", "EMFILE", "ENFILE")
     if hasattr(errno, name)
 )  # fmt: skip
-
-
-def _one_line(text: str) -> str:
-    """The text on one line, whitespace runs as one space, anything unprintable escaped
-    (terminal escape sequences, lone surrogates: the text may quote the user's input)."""
-    flat = " ".join(text.split())
-    if flat.isprintable():
-        return flat
-    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in flat)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -246,14 +238,14 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
             out.flush()  # here: a full disk under stdout is a refusal, not a shutdown error
         return code
     except UsageError as exc:
-        msg = _one_line(f"planner: error: {exc}".replace("planner: error: planner", "planner"))
+        msg = one_line(f"planner: error: {exc}".replace("planner: error: planner", "planner"))
         print(msg, file=err)
         return EXIT_INPUT
     except InternalError as exc:
         if debug:
             raise
         print(
-            f"planner: internal error (a bug, please report it): {_one_line(str(exc))}; "
+            f"planner: internal error (a bug, please report it): {one_line(str(exc))}; "
             "rerun with --debug for the traceback",
             file=err,
         )
@@ -262,7 +254,7 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
         if debug:
             raise
         first = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
-        print(f"planner: error: {_one_line(first)}", file=err)
+        print(f"planner: error: {one_line(first)}", file=err)
         return exc.exit_code
     except SystemExit as exc:  # --help
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_INPUT
@@ -282,7 +274,7 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
         if exc.errno not in _FILE_ERRNOS:
             return _bug(exc, err)
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"planner: error: {_one_line(where + (exc.strerror or str(exc)))}", file=err)
+        print(f"planner: error: {one_line(where + (exc.strerror or str(exc)))}", file=err)
         return EXIT_INPUT
     except MemoryError:
         if debug:
@@ -310,7 +302,7 @@ def _command(argv: list[str], out: Any, err: Any) -> int:
 def _bug(exc: BaseException, err: Any) -> int:
     print(
         f"planner: internal error (a bug, please report it): {type(exc).__name__}: "
-        f"{_one_line(str(exc))[:300]}; rerun with --debug for the traceback",
+        f"{one_line(str(exc))[:300]}; rerun with --debug for the traceback",
         file=err,
     )
     return EXIT_BUG

@@ -25,6 +25,15 @@ EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_NO_SOLUTION = 0, 1, 2, 3
 _MAX_ANGLE_RAD = 1e3
 
 
+def one_line(text: str) -> str:
+    """The text on one line, whitespace runs as one space, anything unprintable escaped
+    (terminal escape sequences, lone surrogates: the text may quote the user's input)."""
+    flat = " ".join(text.split())
+    if flat.isprintable():
+        return flat
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in flat)
+
+
 class UsageError(Exception):
     """The command line is wrong (exit 2, one line)."""
 
@@ -289,6 +298,8 @@ def cmd_view(args: argparse.Namespace, out: Any) -> int:
 def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
     from planner.app.batch import run_batch
 
+    if args.out == "":
+        raise UsageError("--out: expected a folder, got an empty name")
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
 
@@ -317,12 +328,13 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
         print((Path(args.out) / "results.json").read_text().strip(), file=out)
     else:
         for r in result.rows:
-            what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else r.reason
+            what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else one_line(r.reason)
             print(f"{r.folder}: {r.status.value} ({what})", file=out)
         if args.debug:
             for r in result.rows:
                 if r.traceback:
                     print(f"{r.folder}: {r.traceback.rstrip()}", file=err)
         n_ok = sum(r.success for r in result.rows)
-        print(f"{n_ok}/{len(result.rows)} planned -> {Path(args.out) / 'results.csv'}", file=out)
+        table = one_line(str(Path(args.out) / "results.csv"))
+        print(f"{n_ok}/{len(result.rows)} planned -> {table}", file=out)
     return result.exit_code
