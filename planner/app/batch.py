@@ -14,7 +14,14 @@ from typing import Any
 
 from planner.app.atomic import AtomicFiles, prepare_folder, release_folder
 from planner.app.batch_jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
-from planner.app.batch_runner import ItemOutcome, check_ray_address, default_workers, run_items
+from planner.app.batch_runner import (
+    ItemOutcome,
+    _import_ray,
+    check_ray_address,
+    default_workers,
+    reach_ray_address,
+    run_items,
+)
 from planner.errors import OutputError, PlannerError
 
 log = logging.getLogger(__name__)
@@ -190,6 +197,8 @@ def run_batch(
         raise PlannerError(f"--workers: expected at least 1, got {workers}")
     if ray_address is not None:
         check_ray_address(ray_address)
+        _import_ray()  # a missing Ray, then an unreachable head: refused before any scene
+        reach_ray_address(ray_address)
     out = _batch_folder(out)  # locked: one batch at a time in a folder
     try:
         _remove_old_results(out)

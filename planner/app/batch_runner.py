@@ -9,6 +9,7 @@ silently re-run). Each worker runs ``initializer(*initargs)`` once before its fi
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
@@ -19,11 +20,19 @@ from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from planner.app.interrupts import add_cleanup, remove_cleanup
 from planner.errors import PlannerError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ItemOutcome", "check_ray_address", "default_workers", "run_items"]
+__all__ = [
+    "RAY_CONNECT_TIMEOUT_S",
+    "ItemOutcome",
+    "check_ray_address",
+    "default_workers",
+    "reach_ray_address",
+    "run_items",
+]
 
 #: `--ray` addresses: ``auto``, a Ray Client ``ray://HOST:PORT``, or a head's ``HOST:PORT``.
 _RAY_ADDRESS = re.compile(r"^(auto|ray://[^\s:/]+:\d{1,5}|[^\s:/]+:\d{1,5})$")
@@ -60,11 +69,60 @@ def check_ray_address(address: str) -> str:
     """Return `address` if it is a `--ray` address, else raise.
 
     Raises:
-        PlannerError: not ``auto``, ``ray://HOST:PORT`` or ``HOST:PORT`` (exit code 2).
+        PlannerError: not ``auto``, ``ray://HOST:PORT`` or ``HOST:PORT`` with a port in
+            1-65535 (exit code 2).
     """
     if not _RAY_ADDRESS.match(address):
         raise PlannerError(f"--ray: expected auto, ray://HOST:PORT or HOST:PORT, got {address!r}")
+    if address != "auto":
+        port = int(address.rsplit(":", 1)[1])
+        if not 1 <= port <= 65535:
+            raise PlannerError(f"--ray {address}: the port must be in 1-65535, got {port}")
     return address
+
+
+#: Longest wait [s] for a `--ray` HOST:PORT to resolve and accept a TCP connection.
+RAY_CONNECT_TIMEOUT_S = 5.0
+
+
+def reach_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """Refuse a `--ray` HOST:PORT that does not resolve or accept a connection within
+    ``timeout`` seconds (Ray itself retries an unreachable head for minutes, deaf to
+    Ctrl-C). ``auto`` is left to Ray, which fails at once without a local cluster.
+
+    Raises:
+        PlannerError: the host is unknown or the port refuses, or neither within ``timeout``
+            (exit code 2).
+    """
+    import socket
+    import threading
+
+    if address == "auto":
+        return
+    host, port = address.removeprefix("ray://").rsplit(":", 1)
+    outcome: list[BaseException | None] = []
+
+    def probe() -> None:  # in a thread: getaddrinfo has no timeout of its own
+        try:
+            with socket.create_connection((host, int(port)), timeout=timeout):
+                pass
+            outcome.append(None)
+        except (OSError, UnicodeError) as exc:
+            outcome.append(exc)
+
+    worker = threading.Thread(target=probe, name="ray-probe", daemon=True)
+    worker.start()
+    worker.join(timeout + 0.5)
+    if not outcome:
+        raise PlannerError(f"--ray {address}: cannot connect (no answer within {timeout:g} s)")
+    exc = outcome[0]
+    if exc is not None:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc) or "error"
+        if isinstance(exc, socket.gaierror):
+            why = f"unknown host {host!r}"
+        elif isinstance(exc, TimeoutError):
+            why = f"no answer within {timeout:g} s"
+        raise PlannerError(f"--ray {address}: cannot connect ({why})")
 
 
 def run_items(
@@ -135,6 +193,7 @@ def _run_local(
         initializer=initializer,
         initargs=initargs,
     )
+    add_cleanup(_kill_workers)  # a signal ends this process at once: the workers with it
     try:
         futures: dict[Any, int] = {
             pool.schedule(fn, args=(item,)): i for i, item in enumerate(items)
@@ -151,9 +210,21 @@ def _run_local(
             if on_done is not None:
                 on_done(out)
     finally:
+        remove_cleanup(_kill_workers)
         pool.stop()  # workers still running (only after an interrupt) are ended
         pool.join()
     return outcomes
+
+
+def _kill_workers() -> None:
+    """Signal cleanup (`planner.app.interrupts`): end this process's worker processes now,
+    rather than leave them to notice, seconds later, that their parent is gone."""
+    import signal
+
+    for child in multiprocessing.active_children():
+        if child.pid is not None:
+            with contextlib.suppress(OSError):
+                os.kill(child.pid, signal.SIGKILL)
 
 
 # ------------------------------------------------------------------------------------- Ray
@@ -191,6 +262,7 @@ def _run_ray(
     pythonpath: Sequence[str],
 ) -> list[ItemOutcome]:
     ray = _import_ray()
+    reach_ray_address(address)
     env = {var: "1" for var in _THREAD_VARS}
     if pythonpath:
         env["PYTHONPATH"] = os.pathsep.join(

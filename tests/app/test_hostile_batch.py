@@ -258,3 +258,65 @@ def test_a_file_where_a_scene_folder_goes_is_its_row(tmp_path: Path) -> None:
     assert [r.status for r in res.rows] == [Status.BAD_INPUT, Status.PLANNED]
     assert "exists and is not a folder" in res.rows[0].reason
     assert (tmp_path / "out" / "a").read_text() == "not a folder"
+
+
+def _closed_port() -> int:
+    """A local port nothing listens on (bound, then released)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.mark.parametrize(
+    ("address", "needle"),
+    [
+        ("127.0.0.1:{port}", "cannot connect (Connection refused)"),
+        ("ray://127.0.0.1:{port}", "cannot connect (Connection refused)"),
+        ("127.0.0.1:0", "the port must be in 1-65535, got 0"),
+        ("127.0.0.1:99999", "the port must be in 1-65535, got 99999"),
+        ("nohost.invalid:6379", "cannot connect (unknown host 'nohost.invalid')"),
+    ],
+)
+def test_unreachable_ray_is_refused_before_any_scene(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, address: str, needle: str
+) -> None:
+    """Item 7: exit 2, one line, no scene folder; Ray itself is never asked (a stand-in
+    replaces it: Ray retries an unreachable head for minutes)."""
+    monkeypatch.setattr(batch_mod, "_import_ray", lambda: None)
+    (tmp_path / "a.yaml").write_text(GOOD)
+    address = address.format(port=_closed_port())
+    err = io.StringIO()
+    argv = ["batch", str(tmp_path / "a.yaml"), "--out", str(tmp_path / "b"), "--ray", address]
+    code = main(argv, out=io.StringIO(), err=err)
+    assert code == 2, err.getvalue()
+    assert err.getvalue() == f"planner: error: --ray {address}: {needle}\n"
+    assert not (tmp_path / "b").exists()
+
+
+def test_silent_ray_head_is_refused_within_the_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Item 7: a head that never answers: the wait is bounded by RAY_CONNECT_TIMEOUT_S (the
+    connection attempt is given that timeout; a resolver that hangs is abandoned after it)."""
+    import socket
+    import threading
+
+    from planner.app import batch_runner
+    from planner.errors import PlannerError
+
+    seen: list[float] = []
+    release = threading.Event()
+
+    def silent(addr: object, timeout: float) -> None:
+        seen.append(timeout)
+        release.wait(30)  # a resolver or SYN that never answers
+        raise TimeoutError("timed out")
+
+    monkeypatch.setattr(socket, "create_connection", silent)
+    try:
+        with pytest.raises(PlannerError, match=r"no answer within 0.2 s"):
+            batch_runner.reach_ray_address("10.0.0.1:6379", timeout=0.2)
+    finally:
+        release.set()
+    assert seen == [0.2]
+    assert batch_runner.RAY_CONNECT_TIMEOUT_S <= 5.0
