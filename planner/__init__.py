@@ -7,7 +7,6 @@ Pinocchio, coal, OMPL nor matplotlib.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from planner.errors import (
@@ -97,13 +96,22 @@ __all__ = [
     "time_parameterize",
 ]
 
-try:
-    __version__ = version("planner")  # written once, in pyproject.toml
-except PackageNotFoundError:  # pragma: no cover - running from a checkout that is not installed
-    __version__ = "0+unknown"
+
+def _version() -> str:
+    """The installed version (written once, in pyproject.toml); looked up on first use:
+    importlib.metadata takes tens of milliseconds to import, before the CLI's signal handler."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("planner")
+    except PackageNotFoundError:  # pragma: no cover - a checkout that is not installed
+        return "0+unknown"
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value = globals()["__version__"] = _version()
+        return value
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'planner' has no attribute {name!r}")

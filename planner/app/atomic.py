@@ -315,18 +315,22 @@ class AtomicFiles:
             for name, tmp in self._temps.items():
                 self._placed.append(final[name])  # before the rename: a signal between the two
                 os.replace(tmp, final[name])  # must still find it to remove
+            done = None
             if self._backup is not None:
                 done = self._backup.with_name(DONE_PREFIX + self._backup.name[len(OLD_PREFIX) :])
                 os.replace(self._backup, done)  # the new set is the folder's from here on
-                self._backup = None
-                with contextlib.suppress(OSError):
-                    shutil.rmtree(done)
         except OSError as exc:
             self.discard()
             where = str(exc.filename or self.folder)
             raise OutputError(f"--out: cannot write {where}: {_why(exc)}", where) from None
-        self._temps.clear()
+        # Committed. In this order: a signal from here on must find nothing to remove (see
+        # discard: a missing backup folder means committed, until it is forgotten last).
         self._placed.clear()
+        self._temps.clear()
+        self._backup = None
+        if done is not None:
+            with contextlib.suppress(OSError):
+                shutil.rmtree(done)
         for parent in self._parents:
             with contextlib.suppress(OSError):
                 parent.rmdir()
@@ -337,7 +341,17 @@ class AtomicFiles:
         return final
 
     def discard(self) -> None:
-        """Remove every file of the new set (in place already or not); put the old set back."""
+        """Remove every file of the new set (in place already or not); put the old set back.
+
+        Once the backup folder is renamed (the commit's last step) the new set stays: a signal
+        between that rename and the end of :meth:`commit` removes nothing of it.
+        """
+        if self._backup is not None and not self._backup.is_dir():
+            self._placed.clear()  # committed: the backup is the done folder now
+            self._backup = None
+            for done in self.folder.glob(DONE_PREFIX + "*"):
+                with contextlib.suppress(OSError):
+                    _remove(done)
         for p in [*self._temps.values(), *self._placed, *self._parents]:
             with contextlib.suppress(OSError):
                 _remove(p)

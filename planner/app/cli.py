@@ -309,7 +309,8 @@ def _bug(exc: BaseException, err: Any) -> int:
 
 
 def main_entry() -> None:
-    """Console-script entry point: signal handling first (before numpy is imported), then run.
+    """Console-script entry point (`planner._entry` installs the signal handler before it is
+    imported): run the command, flush, end the process with its exit code.
 
     Native libraries' writes to stderr are held back and dropped on a refusal
     (`planner.app.native_stderr`), so that a refusal is exactly one line.
@@ -325,9 +326,13 @@ def main_entry() -> None:
         with hold_native_stderr() as keep:  # C++ libraries' own prints: see that module
             code = main()
             keep[0] = code == EXIT_OK
-    try:
-        if sys.stdout is not None:
-            sys.stdout.flush()
-    except OSError:  # the reader went away, or a full disk (reported already): no traceback
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    sys.exit(code)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):  # the reader went away, a full disk (reported): quiet
+            pass
+    # No interpreter shutdown: it restores the default signal handlers first (a Ctrl-C in
+    # its ~0.5 s of C++ destructors would be lost or kill without the line), then runs the
+    # destructors of OMPL, coal and Pinocchio objects. The outputs are committed already.
+    os._exit(code)

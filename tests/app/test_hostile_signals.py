@@ -134,8 +134,8 @@ task:
   gc: [1, 1, 1]
 planner: {time_limit: 2.0, objective: {type: length}}  # OMPL runs (the margin DP may not)
 """
-# The console script runs `from planner.app.cli import main_entry; main_entry()`.
-ENTRY = [sys.executable, "-c", "import sys; from planner.app.cli import main_entry; main_entry()"]
+# The console script runs `from planner._entry import main; sys.exit(main())`.
+ENTRY = [sys.executable, "-c", "import sys; from planner._entry import main; sys.exit(main())"]
 
 
 @pytest.mark.parametrize(
@@ -248,3 +248,97 @@ def test_closed_or_full_stdout_is_no_traceback() -> None:
     err = proc.stderr.decode()
     assert proc.returncode == 2, err
     assert err == "planner: error: stdout: cannot write: No space left on device\n", err
+
+
+def test_entry_module_installs_the_handler_before_anything_else() -> None:
+    """Item 10: the console script's module installs the handler on import, having imported
+    only the interrupts module: no argparse, logging or importlib.metadata before it (their
+    50-150 ms were a window in which Ctrl-C printed a KeyboardInterrupt traceback)."""
+    import tomllib
+
+    scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["planner"] == "planner._entry:main"
+    code = (
+        "import sys, signal; import planner._entry; "
+        "h = signal.getsignal(signal.SIGINT); "
+        "print(h.__module__, [m for m in ('argparse', 'logging', 'importlib.metadata', "
+        "'planner.app.cli', 'numpy') if m in sys.modules])"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, env=_env(), timeout=GUARD_S, check=True
+    )
+    assert proc.stdout.decode().split() == ["planner.app.interrupts", "[]"], proc.stdout
+
+
+def _committed(pid: int, out: Path) -> bool:
+    """The run has committed its outputs (a new summary.json): its last moments."""
+    try:
+        return (out / "summary.json").read_text() != OLD_RUN["summary.json"]
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_in_the_last_moments_is_handled(tmp_path: Path, sig: int) -> None:
+    """Item 10: a signal right after the commit (what was the interpreter's shutdown, with
+    the default handlers back) ends the run as planned (0) or with its one line (128 + N),
+    never killed by the default action, never a traceback; the new set complete either way."""
+    code, err, out = _signal_run(tmp_path, PLAN, _committed, 0.0, sig)
+    assert code in (0, 128 + sig), (code, err)
+    word = "terminated" if sig == signal.SIGTERM else "interrupted"
+    assert err in ("", f"planner: {word}\n"), err
+    names = sorted(p.name for p in out.iterdir())
+    assert "summary.json" in names, (code, err, names)
+    assert "success" in (out / "summary.json").read_text()
+    assert (out / "trajectory.csv").read_text() != OLD_RUN["trajectory.csv"]
+
+
+_SLEEPY = """
+import os, time
+from pathlib import Path
+
+def plan(job):
+    Path(job.out_dir + ".started-" + str(os.getpid())).write_text("")
+    time.sleep(120)
+"""
+
+
+def test_interrupted_batch_leaves_no_worker(tmp_path: Path) -> None:
+    """Item 10: SIGTERM to a batch whose two workers are planning: the batch ends with its
+    line, and its workers are gone with it (they outlived it by up to 10 s)."""
+    (tmp_path / "sleepy.py").write_text(_SLEEPY)
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text("robot: {self_collision: false}\n")
+    argv = ["planner", "batch", str(tmp_path / "a.yaml"), str(tmp_path / "b.yaml"), "--out",
+            str(tmp_path / "out"), "--workers", "2"]  # fmt: skip
+    script = (  # the console entry, with the stand-in planner
+        "import sys; import planner._entry\n"
+        "import sleepy, planner.app.batch as batch\n"
+        "batch.run_batch.__kwdefaults__['plan'] = sleepy.plan\n"
+        f"sys.argv = {argv!r}; planner._entry.main()\n"
+    )
+    env = _env()
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, env=env)
+    t0 = time.monotonic()
+    while len(list((tmp_path / "out").glob("*.started-*"))) < 2:
+        if proc.poll() is not None or time.monotonic() - t0 > GUARD_S:
+            proc.kill()
+            pytest.fail(f"the workers did not start: {proc.communicate()[1].decode()[-500:]}")
+        time.sleep(0.05)
+    workers = [int(p.name.rsplit("-", 1)[1]) for p in (tmp_path / "out").glob("*.started-*")]
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=GUARD_S)
+    assert proc.returncode == 143 and err.decode() == "planner: terminated\n", err
+    t1 = time.monotonic()
+    while any(_alive(p) for p in workers) and time.monotonic() - t1 < 2.0:  # being reaped
+        time.sleep(0.05)
+    assert not [p for p in workers if _alive(p)]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
