@@ -2,7 +2,9 @@
 
 The runner is the toolkit's only parallel executor: `planner batch` and the benchmarks use it.
 It schedules nothing itself: the local executor is Pebble's process pool (spawned workers; a
-worker that dies fails only the item it was running, and Pebble starts a new one), the
+worker that dies fails only the item it was running, and Pebble starts a new one; a pool
+that breaks because a worker died while starting, before any item ran in it, is replaced and
+its items run again, up to MAX_POOL_RESTARTS times), the
 distributed one is Ray (tasks with ``max_retries=0``, so a crashed item is reported, not
 silently re-run). Each worker runs ``initializer(*initargs)`` once before its first item.
 """
@@ -26,6 +28,7 @@ from planner.errors import PlannerError
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "MAX_POOL_RESTARTS",
     "RAY_CONNECT_TIMEOUT_S",
     "ItemOutcome",
     "check_ray_address",
@@ -173,6 +176,11 @@ def _error_line(exc: BaseException) -> str:
 
 
 # ------------------------------------------------------------------------- local processes
+#: Fresh pools started when a pool breaks (a worker killed while it starts, before any
+#: item ran in it: Pebble then fails every item "BrokenProcessPool"); its items run again.
+MAX_POOL_RESTARTS = 3
+
+
 def _run_local(
     fn: Callable[[Any], Any],
     items: Sequence[Any],
@@ -181,29 +189,57 @@ def _run_local(
     initargs: tuple[Any, ...],
     on_done: Callable[[ItemOutcome], None] | None,
 ) -> list[ItemOutcome]:
-    from pebble import ProcessExpired, ProcessPool
-
     for var in _THREAD_VARS:
         os.environ.setdefault(var, "1")
-    ctx = multiprocessing.get_context("spawn")
     outcomes: list[ItemOutcome] = []
+    todo = list(range(len(items)))
+    for attempt in range(MAX_POOL_RESTARTS + 1):
+        last = attempt == MAX_POOL_RESTARTS
+        todo = _run_pool(fn, items, todo, workers, initializer, initargs, outcomes, on_done, last)
+        if not todo:
+            break
+        log.warning("the worker pool broke (a worker died starting): %d items run again", len(todo))
+    return outcomes
+
+
+def _run_pool(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    todo: list[int],
+    workers: int,
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+    outcomes: list[ItemOutcome],
+    on_done: Callable[[ItemOutcome], None] | None,
+    last: bool,
+) -> list[int]:
+    """Run the items ``todo`` on one pool; return those to run again (the pool broke)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from pebble import ProcessExpired, ProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+    again: list[int] = []
     pool = ProcessPool(
-        max_workers=min(workers, len(items)),
+        max_workers=min(workers, len(todo)),
         context=ctx,
         initializer=initializer,
         initargs=initargs,
     )
     add_cleanup(_kill_workers)  # a signal ends this process at once: the workers with it
     try:
-        futures: dict[Any, int] = {
-            pool.schedule(fn, args=(item,)): i for i, item in enumerate(items)
-        }
+        futures: dict[Any, int] = {pool.schedule(fn, args=(items[i],)): i for i in todo}
         for fut in as_completed(futures):
             i = futures[fut]
             try:
                 out = ItemOutcome(i, value=fut.result())
-            except ProcessExpired as exc:
+            except ProcessExpired as exc:  # the worker died running this item: its outcome
                 out = ItemOutcome(i, error=f"worker process died (exit code {exc.exitcode})")
+            except BrokenProcessPool as exc:  # not this item's doing: run it again
+                if not last:
+                    again.append(i)
+                    continue
+                out = ItemOutcome(i, error=f"worker processes keep dying ({_error_line(exc)})")
             except Exception as exc:
                 out = ItemOutcome(i, error=_error_line(exc))
             outcomes.append(out)
@@ -213,7 +249,7 @@ def _run_local(
         remove_cleanup(_kill_workers)
         pool.stop()  # workers still running (only after an interrupt) are ended
         pool.join()
-    return outcomes
+    return sorted(again)
 
 
 def _kill_workers() -> None:

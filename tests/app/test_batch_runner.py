@@ -53,3 +53,28 @@ def test_bad_arguments() -> None:
     for bad in ("", "ray://host", "host", "http://h:1", "h:port"):
         with pytest.raises(PlannerError, match="--ray: expected auto"):
             check_ray_address(bad)
+
+
+def _die_once(marker: str) -> None:
+    """Initializer: the first worker to start is killed (SIGKILL) while starting."""
+    import signal
+
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        return
+    os.close(fd)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _square(x: int) -> int:
+    return x * x
+
+
+def test_a_worker_killed_while_starting_loses_no_item(tmp_path: object) -> None:
+    """Issue 30, item 6: Pebble fails every item "BrokenProcessPool" when a worker dies in
+    its initializer; the runner starts a fresh pool and runs them all."""
+    marker = os.path.join(str(tmp_path), "died")
+    out = run_items(_square, list(range(8)), workers=2, initializer=_die_once, initargs=(marker,))
+    assert os.path.exists(marker)  # a worker did die while starting
+    assert out == [ItemOutcome(i, value=i * i) for i in range(8)]
