@@ -25,7 +25,11 @@ from planner.core.schema import (
 from planner.errors import InputError
 from planner.sets.obstacles import OBSTACLE_TYPES, Obstacle, load_mesh
 
-__all__ = ["MIN_SIZE_M", "parse_obstacles"]
+__all__ = ["MAX_OBSTACLES", "MIN_SIZE_M", "parse_obstacles"]
+
+#: Most obstacles in a scene (each is checked at every sample of the scans: 20,000 spheres,
+#: even far from the arm, took more than 300 s to plan).
+MAX_OBSTACLES = 1_000
 
 #: Smallest accepted radius, length or box side [m] (1 µm, as for meshes: below it the
 #: collision library's tolerances, not the shape, decide the distance).
@@ -111,6 +115,8 @@ def parse_obstacles(value: Any, base_dir: Path) -> tuple[Obstacle, ...]:
     if value is None:
         return ()
     items = as_list(value, "obstacles", "obstacles")
+    if len(items) > MAX_OBSTACLES:
+        fail("obstacles", f"at most {MAX_OBSTACLES:,} obstacles, got {len(items):,}")
     out: list[Obstacle] = []
     seen: dict[str, int] = {}
     for i, item in enumerate(items):

@@ -656,3 +656,57 @@ def test_scene_text_helper_is_a_valid_scene(tmp_path: Path) -> None:
     scene = load_scene(p)
     assert scene.task is not None and scene.obstacles[0].name == "b"
     assert textwrap.dedent(scene_text()) == scene_text()
+
+
+def test_yaml_file_over_the_cap_is_refused_unread_past_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Test gap: a file one byte over MAX_BYTES is refused, never parsed truncated (its first
+    MAX_BYTES bytes are valid YAML); one at the cap loads."""
+    import planner.app.yaml_loader as loader
+
+    monkeypatch.setattr(loader, "MAX_BYTES", 64)
+    at_cap = tmp_path / "at.yaml"
+    at_cap.write_text("a: " + "1" * 60 + "\n")  # 64 bytes
+    assert loader.load_yaml_file(at_cap) == {"a": int("1" * 60)}
+    over = tmp_path / "over.yaml"
+    over.write_text("a: " + "1" * 60 + "\n#")  # 65 bytes, the first 64 the file above
+    with pytest.raises(YamlLimitError, match="file larger than 64 bytes"):
+        loader.load_yaml_file(over)
+
+
+def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Item 8: a long list (no alias) over MAX_NODES is refused by the fast event pass: the
+    pure-Python tree (42-115 s and 945 MB for 1.1M values) is never built; the message says
+    what it is, not "an alias bomb"."""
+    import planner.app.yaml_loader as loader
+
+    monkeypatch.setattr(loader, "MAX_NODES", 1000)
+
+    def never(self: object) -> None:
+        raise AssertionError("the node tree was built")
+
+    monkeypatch.setattr(loader.SceneLoader, "get_single_node", never)
+    with pytest.raises(YamlLimitError, match=r"^the document holds more than 1,000 values$"):
+        try:
+            load_yaml_text("obstacles: [" + ", ".join(["1"] * 1100) + "]\n")
+        except YamlLimitError as exc:
+            raise YamlLimitError(None, None, exc.problem, None) from None
+
+
+def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
+    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2."""
+    from planner.app.scene_obstacles import MAX_OBSTACLES
+
+    n = MAX_OBSTACLES + 1
+    spheres = "".join(
+        f"  - {{name: s{i}, type: sphere, radius: 0.01, pose: {{xyz: [5, 0, {i * 1e-3}]}}}}\n"
+        for i in range(n)
+    )
+    scene = tmp_path / "many.yaml"
+    scene.write_text(scene_text(obstacles=spheres.rstrip("\n")))
+    out = old_run(tmp_path / "out")
+    code, _, err = run("plan", str(scene), "--out", str(out))
+    assert code == 2
+    assert_one_line(err, f"obstacles: at most {MAX_OBSTACLES:,} obstacles, got {n:,}")
+    assert_old_run_intact(out)
