@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -88,7 +89,13 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
     if otype in ("cylinder", "capsule"):
         kw["length"] = as_number(data["length"], join_field(f, "length"), ge=small, le=big)
     if otype == "mesh":
-        path = resolve_file(data["file"], join_field(f, "file"), base_dir)
+        raw_file = data["file"]
+        if isinstance(raw_file, str) and re.match(r"^[A-Za-z][A-Za-z0-9+.-]+://", raw_file):
+            fail(
+                join_field(f, "file"),
+                f"expected a file path, not a URL, got {show_value(raw_file)}",
+            )
+        path = resolve_file(raw_file, join_field(f, "file"), base_dir)
         raw = data.get("scale")
         if raw is None:
             scale = (1.0, 1.0, 1.0)

@@ -52,6 +52,14 @@ def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[n
         raise InputError(f"mesh {path} is {size:,} bytes, more than {MESH_MAX_BYTES:,}")
     try:
         mesh = trimesh.load(str(path), force="mesh")
+    except ImportError as exc:  # a format whose reader needs an optional package (.3mf)
+        import re
+
+        named = exc.name or next(iter(re.findall(r"No module named '([^'.]+)", str(exc))), None)
+        what = f"the Python package {named}" if named else "a Python package that is missing"
+        raise InputError(
+            f"cannot load mesh {path}: reading {Path(path).suffix or 'this'} files needs {what}"
+        ) from None
     except Exception as exc:  # trimesh raises many exception types for unreadable files
         raise InputError(
             f"cannot load mesh {path}: {str(exc).splitlines()[0] if str(exc) else exc!r}"

@@ -710,3 +710,35 @@ def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
     assert code == 2
     assert_one_line(err, f"obstacles: at most {MAX_OBSTACLES:,} obstacles, got {n:,}")
     assert_old_run_intact(out)
+
+
+@pytest.mark.parametrize(
+    ("file", "content", "needle"),
+    [
+        ("file:///etc/passwd", None, "obstacles[0].file: expected a file path, not a URL"),
+        ("junk.3mf", b"PK\x03\x04 not a 3mf", "files needs the Python package networkx"),
+    ],
+)
+def test_mesh_url_or_junk_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, file: str, content: bytes | None, needle: str
+) -> None:
+    """Item 11: a URL as a mesh file is refused as such (no library's source path); a format
+    whose reader needs a missing package says which package, naming the file."""
+    if content is not None:
+        (tmp_path / file).write_bytes(content)
+        import builtins
+
+        real_import = builtins.__import__
+
+        def no_networkx(name: str, *args: object, **kw: object) -> object:
+            if name.split(".")[0] == "networkx":
+                raise ModuleNotFoundError("No module named 'networkx'", name="networkx")
+            return real_import(name, *args, **kw)  # type: ignore[arg-type]
+
+        monkeypatch.setattr(builtins, "__import__", no_networkx)
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=f"  - {{name: m, type: mesh, file: {file!r}}}"))
+    code, _, err = run("plan", str(scene), "--no-plots")
+    assert code == 2, err
+    assert_one_line(err, needle)
+    assert "No module named" not in err and "assimp" not in err.lower()
