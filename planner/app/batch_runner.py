@@ -2,13 +2,16 @@
 
 The runner is the toolkit's only parallel executor: `planner batch` and the benchmarks use it.
 It schedules nothing itself: the local executor is Pebble's process pool (spawned workers; a
-worker that dies fails only the item it was running, and Pebble starts a new one), the
+worker that dies fails only the item it was running, and Pebble starts a new one; a pool
+that breaks because a worker died while starting, before any item ran in it, is replaced and
+its items run again, up to MAX_POOL_RESTARTS times), the
 distributed one is Ray (tasks with ``max_retries=0``, so a crashed item is reported, not
 silently re-run). Each worker runs ``initializer(*initargs)`` once before its first item.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
@@ -19,11 +22,20 @@ from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from planner.app.interrupts import add_cleanup, remove_cleanup
 from planner.errors import PlannerError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ItemOutcome", "check_ray_address", "default_workers", "run_items"]
+__all__ = [
+    "MAX_POOL_RESTARTS",
+    "RAY_CONNECT_TIMEOUT_S",
+    "ItemOutcome",
+    "check_ray_address",
+    "default_workers",
+    "reach_ray_address",
+    "run_items",
+]
 
 #: `--ray` addresses: ``auto``, a Ray Client ``ray://HOST:PORT``, or a head's ``HOST:PORT``.
 _RAY_ADDRESS = re.compile(r"^(auto|ray://[^\s:/]+:\d{1,5}|[^\s:/]+:\d{1,5})$")
@@ -60,11 +72,60 @@ def check_ray_address(address: str) -> str:
     """Return `address` if it is a `--ray` address, else raise.
 
     Raises:
-        PlannerError: not ``auto``, ``ray://HOST:PORT`` or ``HOST:PORT`` (exit code 2).
+        PlannerError: not ``auto``, ``ray://HOST:PORT`` or ``HOST:PORT`` with a port in
+            1-65535 (exit code 2).
     """
     if not _RAY_ADDRESS.match(address):
         raise PlannerError(f"--ray: expected auto, ray://HOST:PORT or HOST:PORT, got {address!r}")
+    if address != "auto":
+        port = int(address.rsplit(":", 1)[1])
+        if not 1 <= port <= 65535:
+            raise PlannerError(f"--ray {address}: the port must be in 1-65535, got {port}")
     return address
+
+
+#: Longest wait [s] for a `--ray` HOST:PORT to resolve and accept a TCP connection.
+RAY_CONNECT_TIMEOUT_S = 5.0
+
+
+def reach_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """Refuse a `--ray` HOST:PORT that does not resolve or accept a connection within
+    ``timeout`` seconds (Ray itself retries an unreachable head for minutes, deaf to
+    Ctrl-C). ``auto`` is left to Ray, which fails at once without a local cluster.
+
+    Raises:
+        PlannerError: the host is unknown or the port refuses, or neither within ``timeout``
+            (exit code 2).
+    """
+    import socket
+    import threading
+
+    if address == "auto":
+        return
+    host, port = address.removeprefix("ray://").rsplit(":", 1)
+    outcome: list[BaseException | None] = []
+
+    def probe() -> None:  # in a thread: getaddrinfo has no timeout of its own
+        try:
+            with socket.create_connection((host, int(port)), timeout=timeout):
+                pass
+            outcome.append(None)
+        except (OSError, UnicodeError) as exc:
+            outcome.append(exc)
+
+    worker = threading.Thread(target=probe, name="ray-probe", daemon=True)
+    worker.start()
+    worker.join(timeout + 0.5)
+    if not outcome:
+        raise PlannerError(f"--ray {address}: cannot connect (no answer within {timeout:g} s)")
+    exc = outcome[0]
+    if exc is not None:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc) or "error"
+        if isinstance(exc, socket.gaierror):
+            why = f"unknown host {host!r}"
+        elif isinstance(exc, TimeoutError):
+            why = f"no answer within {timeout:g} s"
+        raise PlannerError(f"--ray {address}: cannot connect ({why})")
 
 
 def run_items(
@@ -115,6 +176,11 @@ def _error_line(exc: BaseException) -> str:
 
 
 # ------------------------------------------------------------------------- local processes
+#: Fresh pools started when a pool breaks (a worker killed while it starts, before any
+#: item ran in it: Pebble then fails every item "BrokenProcessPool"); its items run again.
+MAX_POOL_RESTARTS = 3
+
+
 def _run_local(
     fn: Callable[[Any], Any],
     items: Sequence[Any],
@@ -123,37 +189,78 @@ def _run_local(
     initargs: tuple[Any, ...],
     on_done: Callable[[ItemOutcome], None] | None,
 ) -> list[ItemOutcome]:
-    from pebble import ProcessExpired, ProcessPool
-
     for var in _THREAD_VARS:
         os.environ.setdefault(var, "1")
-    ctx = multiprocessing.get_context("spawn")
     outcomes: list[ItemOutcome] = []
+    todo = list(range(len(items)))
+    for attempt in range(MAX_POOL_RESTARTS + 1):
+        last = attempt == MAX_POOL_RESTARTS
+        todo = _run_pool(fn, items, todo, workers, initializer, initargs, outcomes, on_done, last)
+        if not todo:
+            break
+        log.warning("the worker pool broke (a worker died starting): %d items run again", len(todo))
+    return outcomes
+
+
+def _run_pool(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    todo: list[int],
+    workers: int,
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+    outcomes: list[ItemOutcome],
+    on_done: Callable[[ItemOutcome], None] | None,
+    last: bool,
+) -> list[int]:
+    """Run the items ``todo`` on one pool; return those to run again (the pool broke)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from pebble import ProcessExpired, ProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+    again: list[int] = []
     pool = ProcessPool(
-        max_workers=min(workers, len(items)),
+        max_workers=min(workers, len(todo)),
         context=ctx,
         initializer=initializer,
         initargs=initargs,
     )
+    add_cleanup(_kill_workers)  # a signal ends this process at once: the workers with it
     try:
-        futures: dict[Any, int] = {
-            pool.schedule(fn, args=(item,)): i for i, item in enumerate(items)
-        }
+        futures: dict[Any, int] = {pool.schedule(fn, args=(items[i],)): i for i in todo}
         for fut in as_completed(futures):
             i = futures[fut]
             try:
                 out = ItemOutcome(i, value=fut.result())
-            except ProcessExpired as exc:
+            except ProcessExpired as exc:  # the worker died running this item: its outcome
                 out = ItemOutcome(i, error=f"worker process died (exit code {exc.exitcode})")
+            except BrokenProcessPool as exc:  # not this item's doing: run it again
+                if not last:
+                    again.append(i)
+                    continue
+                out = ItemOutcome(i, error=f"worker processes keep dying ({_error_line(exc)})")
             except Exception as exc:
                 out = ItemOutcome(i, error=_error_line(exc))
             outcomes.append(out)
             if on_done is not None:
                 on_done(out)
     finally:
+        remove_cleanup(_kill_workers)
         pool.stop()  # workers still running (only after an interrupt) are ended
         pool.join()
-    return outcomes
+    return sorted(again)
+
+
+def _kill_workers() -> None:
+    """Signal cleanup (`planner.app.interrupts`): end this process's worker processes now,
+    rather than leave them to notice, seconds later, that their parent is gone."""
+    import signal
+
+    for child in multiprocessing.active_children():
+        if child.pid is not None:
+            with contextlib.suppress(OSError):
+                os.kill(child.pid, signal.SIGKILL)
 
 
 # ------------------------------------------------------------------------------------- Ray
@@ -191,6 +298,7 @@ def _run_ray(
     pythonpath: Sequence[str],
 ) -> list[ItemOutcome]:
     ray = _import_ray()
+    reach_ray_address(address)
     env = {var: "1" for var in _THREAD_VARS}
     if pythonpath:
         env["PYTHONPATH"] = os.pathsep.join(

@@ -25,6 +25,15 @@ EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_NO_SOLUTION = 0, 1, 2, 3
 _MAX_ANGLE_RAD = 1e3
 
 
+def one_line(text: str) -> str:
+    """The text on one line, whitespace runs as one space, anything unprintable escaped
+    (terminal escape sequences, lone surrogates: the text may quote the user's input)."""
+    flat = " ".join(text.split())
+    if flat.isprintable():
+        return flat
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in flat)
+
+
 class UsageError(Exception):
     """The command line is wrong (exit 2, one line)."""
 
@@ -226,16 +235,24 @@ def _seed(seed: int | None) -> int | None:
 
 
 def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
-    from planner.app.outputs import prepare_out_dir  # light: before numpy & co. are imported
+    from planner.app.outputs import prepare_out_dir, release_out_dir  # light: before numpy
 
-    # The old run's files go first, so that a run that fails or is interrupted from here on
-    # leaves none of them (and an unwritable --out is refused before any planning).
+    # --out is checked and locked first (an unwritable or busy --out is refused before any
+    # planning); its old files stay until the new set replaces them (planner.app.atomic).
     seed = _seed(args.seed)
     if args.scene == "":
         raise UsageError("scene: expected a scene file, got an empty name")
     if args.out == "":
         raise UsageError("--out: expected a folder, got an empty name")
     out_dir = prepare_out_dir(Path(args.out)) if args.out is not None else None
+    try:
+        return _plan(args, out, err, out_dir, seed)
+    finally:
+        if out_dir is not None:
+            release_out_dir(out_dir)
+
+
+def _plan(args: argparse.Namespace, out: Any, err: Any, out_dir: Path | None, seed: Any) -> int:
     from planner.app.plan_folder import FolderOptions, plan_into_folder
     from planner.app.scene import load_scene, packaged_scene_path
 
@@ -281,6 +298,8 @@ def cmd_view(args: argparse.Namespace, out: Any) -> int:
 def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
     from planner.app.batch import run_batch
 
+    if args.out == "":
+        raise UsageError("--out: expected a folder, got an empty name")
     show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
     bar = _ProgressBar(err) if show else None
 
@@ -309,12 +328,13 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
         print((Path(args.out) / "results.json").read_text().strip(), file=out)
     else:
         for r in result.rows:
-            what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else r.reason
+            what = f"gc {r.gc}, {r.planning_time_s:.2f} s" if r.success else one_line(r.reason)
             print(f"{r.folder}: {r.status.value} ({what})", file=out)
         if args.debug:
             for r in result.rows:
                 if r.traceback:
                     print(f"{r.folder}: {r.traceback.rstrip()}", file=err)
         n_ok = sum(r.success for r in result.rows)
-        print(f"{n_ok}/{len(result.rows)} planned -> {Path(args.out) / 'results.csv'}", file=out)
+        table = one_line(str(Path(args.out) / "results.csv"))
+        print(f"{n_ok}/{len(result.rows)} planned -> {table}", file=out)
     return result.exit_code

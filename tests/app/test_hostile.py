@@ -3,7 +3,7 @@ leaves no complete-looking output behind (signals and real processes: test_hosti
 
 Each case runs `main([...], out=, err=)` under a generous deadline (a guard against hangs, not a
 speed assertion) and, for `plan --out`, in a folder holding an old run's files, which must be
-gone afterwards.
+there afterwards, as they were (old set or new set, never less, never a mix).
 """
 
 from __future__ import annotations
@@ -24,7 +24,14 @@ import pytest
 import yaml
 
 from planner.app import cli
-from planner.app.atomic import TMP_PREFIX, AtomicFiles, prepare_folder
+from planner.app.atomic import (
+    LOCK_NAME,
+    OLD_PREFIX,
+    TMP_PREFIX,
+    AtomicFiles,
+    prepare_folder,
+    release_folder,
+)
 from planner.app.cli import main
 from planner.app.scene import load_scene
 from planner.app.yaml_loader import MAX_DEPTH, MAX_NODES, YamlLimitError, load_yaml_text
@@ -75,10 +82,12 @@ def assert_one_line(err: str, needle: str) -> None:
     assert "Traceback" not in err
 
 
-def assert_nothing_left(folder: Path) -> None:
-    """No trajectory, no summary and no temporary file in the folder."""
-    left = sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
-    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+def assert_old_run_intact(folder: Path, others: tuple[str, ...] = ()) -> None:
+    """The old run's files as they were and nothing else (no temporary file, no lock)."""
+    left = sorted(p.name for p in folder.iterdir())
+    assert left == sorted([*OLD_RUN, *others]), left
+    for name, text in OLD_RUN.items():
+        assert (folder / name).read_text() == text
 
 
 # --------------------------------------------------------------------------- scenes
@@ -103,7 +112,7 @@ def _bomb(levels: int = 9) -> str:
 
 SCENE_CASES = [
     # (id, scene text, exit code, needle of the one stderr line)
-    ("alias-bomb", _bomb(), 2, "expands to more than 1,000,000 values"),
+    ("alias-bomb", _bomb(), 2, "holds more than 1,000,000 values (aliases counted in full)"),
     ("recursive-alias", "obstacles: &a [*a]\n", 2, "recursive alias"),
     ("deep-flow", "obstacles: " + "[" * 20000 + "]" * 20000 + "\n", 2, "nested deeper than 64"),
     ("deep-map", "task: " + "{a: " * 5000 + "1" + "}" * 5000 + "\n", 2, "nested deeper than 64"),
@@ -130,6 +139,22 @@ SCENE_CASES = [
     ("s-resolution", scene_text(rest="planner: {s_resolution: 1e-12}\n"), 2, ">= 0.0001"),
     ("time-limit", scene_text(rest="planner: {time_limit: 1e300}\n"), 2, "must be <= 3600"),
     ("seed", scene_text(rest="planner: {seed: 99999999999999999999}\n"), 2, "<= 4294967295"),
+    # issue 30, items 9 and 11: numbers beyond what Python or a float converts, octal-looking
+    ("int-400-digits", "robot: {margin: " + "9" * 400 + "}\n", 2, "an integer of 400 digits"),
+    ("int-5000-digits", "planner: {seed: " + "9" * 5000 + "}\n", 2, "of 5,000 digits (at most"),
+    ("int-100-digits", "robot: {margin: " + "9" * 100 + "}\n", 2, "robot.margin: must be <= 1"),
+    ("float-long", "robot: {margin: 0." + "1" * 500 + "}\n", 2, "a number of 502 characters"),
+    ("seed-010", scene_text(rest="planner: {seed: 010}\n"), 2, "got '010' (a leading zero"),
+    ("time-010", scene_text(rest="planner: {time_limit: 010}\n"), 2, "got '010' (a leading"),
+    ("null-tag", "robot: {margin: !!null x}\n", 2, "'x' is not null (YAML 1.2)"),
+    ("radius-1e-200", "  - {name: dot, type: sphere, radius: 1e-200}", 2, "must be >= 1e-06"),
+    (
+        "surrogate-name",
+        '  - {name: "a\\udcffb", type: sphere, radius: 0.1}',
+        2,
+        "obstacles[0].name: not valid Unicode text (a lone surrogate)",
+    ),
+    ("escape-key", 'robot: {"\\e[31mred": 1}\n', 2, "robot.\\x1b[31mred: unknown key"),
 ]
 
 
@@ -147,7 +172,7 @@ def test_hostile_scene_is_one_line_and_leaves_no_output(
     assert got == code, err
     assert_one_line(err, needle)
     assert stdout == ""
-    assert_nothing_left(out)
+    assert_old_run_intact(out)
 
 
 def test_alias_bomb_and_deep_nesting_use_bounded_memory() -> None:
@@ -207,6 +232,26 @@ def test_yaml_limits_are_exact() -> None:
     assert len(data["b"]) == 1000 and data["b"][0] is data["a"] and MAX_NODES > 10_000
 
 
+def test_merge_key_is_kept() -> None:
+    """Item 11: ``<<`` merges (the mapping's own keys win), as the loader's docstring says."""
+    data = load_yaml_text("base: &b {x: 1, y: 1}\nm: {<<: *b, y: 2}\nn: {<<: [*b], z: 3}")
+    assert data["m"] == {"x": 1, "y": 2} and data["n"] == {"x": 1, "y": 1, "z": 3}
+    with pytest.raises(yaml.YAMLError, match="duplicate key"):
+        load_yaml_text("m: {<<: {x: 1}, y: 2, y: 3}")
+
+
+def test_failed_run_keeps_the_old_set(tmp_path: Path) -> None:
+    """Item 2: `plan missing.yaml --out o`, o holding a finished run: exit 2, one line, o as
+    it was (and a scene that fails to load the same)."""
+    out = old_run(tmp_path / "o")
+    (out / "joints.png").write_bytes(b"old picture")
+    code, _, err = run("plan", str(tmp_path / "missing.yaml"), "--out", str(out))
+    assert code == 2
+    assert_one_line(err, "scene: file not found")
+    assert_old_run_intact(out, ("joints.png",))
+    assert (out / "joints.png").read_bytes() == b"old picture"
+
+
 def _nested(n: int) -> list[object]:
     v: list[object] = []
     for _ in range(n - 1):
@@ -220,7 +265,10 @@ def _nested(n: int) -> list[object]:
         ("x: 1e-3", 1e-3),
         ("x: 0o17", 15),
         ("x: 0x1F", 31),
-        ("x: 010", 10),  # YAML 1.1: 8
+        ("x: 010", "010"),  # YAML 1.1: 8, YAML 1.2: 10; refused where a number goes
+        ("x: 0", 0),
+        ("x: -0.5", -0.5),
+        ("x: 0.5", 0.5),
         ("x: 1:30", "1:30"),  # YAML 1.1: 90
         ("x: yes", "yes"),  # YAML 1.1: True
         ("x: off", "off"),
@@ -284,7 +332,7 @@ def test_degenerate_or_overflowing_mesh_is_refused(
     assert code == 2, err
     assert_one_line(err, "obstacles[0]")
     assert needle in err
-    assert_nothing_left(tmp_path / "out")
+    assert_old_run_intact(tmp_path / "out")
 
 
 def test_oversized_mesh_file_is_refused_unread(
@@ -421,22 +469,66 @@ def test_unwritable_out_is_refused_before_planning(
 
 
 def test_atomic_files_commit_and_discard(tmp_path: Path) -> None:
+    """Old set or new set: an exception before the commit keeps the old set; the commit
+    replaces it whole (an old file the new set lacks goes too)."""
     folder = prepare_folder(old_run(tmp_path / "o"), OLD_RUN)
-    assert sorted(p.name for p in folder.iterdir()) == []
-    with AtomicFiles(folder) as files:
+    assert sorted(p.name for p in folder.iterdir()) == [LOCK_NAME, *sorted(OLD_RUN)]
+    (folder / "joints.png").write_text("old picture")
+    with pytest.raises(KeyboardInterrupt), AtomicFiles(folder, ["joints.png"]) as files:
+        files.path("trajectory.csv").write_text("partial")
+        raise KeyboardInterrupt
+    assert_old_run_intact(folder, (LOCK_NAME, "joints.png"))
+    with AtomicFiles(folder, ["joints.png"]) as files:
         files.path("trajectory.csv").write_text("new\n")
-        assert not (folder / "trajectory.csv").exists()  # not before the commit
+        assert (folder / "trajectory.csv").read_text() == OLD_RUN["trajectory.csv"]
         files.path("summary.json").write_text("{}\n")
         final = files.commit()
     assert sorted(final) == ["summary.json", "trajectory.csv"]
-    assert sorted(p.name for p in folder.iterdir()) == ["summary.json", "trajectory.csv"]
-    # an exception (Ctrl-C included) before the commit leaves nothing of the set
+    assert sorted(p.name for p in folder.iterdir()) == [LOCK_NAME, "summary.json", "trajectory.csv"]
+    assert (folder / "trajectory.csv").read_text() == "new\n"
+    release_folder(folder)
+    assert not (folder / LOCK_NAME).exists()
+
+
+def test_second_run_into_a_locked_folder_is_refused(tmp_path: Path) -> None:
+    """Item 4: a second run into a folder being written is one line, and touches nothing of
+    the first run's (its temporary files stay)."""
+    folder = prepare_folder(old_run(tmp_path / "o"))
+    try:
+        with AtomicFiles(folder) as files:
+            files.path("trajectory.csv").write_text("first run")
+            script = (
+                "import sys; from planner.app.cli import main; "
+                f"sys.exit(main(['plan', '--out', {str(folder)!r}]))"
+            )
+            import subprocess
+            import sys
+
+            proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+            err = proc.stderr.decode()
+            assert proc.returncode == 2, err
+            assert_one_line(err, "is being written by another planner run (pid ")
+            assert files.path("trajectory.csv").read_text() == "first run"
+            files.path("summary.json").write_text("{}")
+            files.commit()
+    finally:
+        release_folder(folder)
+    assert (folder / "trajectory.csv").read_text() == "first run"
+
+
+def test_killed_commit_is_undone_by_the_next_run(tmp_path: Path) -> None:
+    """Item 2 under SIGKILL: a commit killed half way (the old set in its backup folder, part
+    of the new set in place) is rolled back by the next prepare: the old set, whole."""
+    folder = old_run(tmp_path / "o")
+    backup = folder / f"{OLD_PREFIX}dead"
+    backup.mkdir()
     for name in OLD_RUN:
-        (folder / name).unlink()
-    with pytest.raises(KeyboardInterrupt), AtomicFiles(folder) as files:
-        files.path("trajectory.csv").write_text("partial")
-        raise KeyboardInterrupt
-    assert list(folder.iterdir()) == []
+        (folder / name).rename(backup / name)
+    (folder / "joints.png").write_text("new, of the killed run")
+    (folder / f"{TMP_PREFIX}summary-dead.json").write_text("{}")
+    prepare_folder(folder, [*OLD_RUN, "joints.png"])
+    release_folder(folder)
+    assert_old_run_intact(folder)
 
 
 def test_failed_commit_removes_the_files_already_renamed(
@@ -531,11 +623,11 @@ def test_error_mapping(
     assert_one_line(err, needle)
     if code == 3:  # no plan: a failure summary (success false) and its view, no trajectory
         out = tmp_path / "out"
-        assert sorted(p.name for p in out.iterdir()) == ["scene.html", "summary.json"]
+        assert sorted(p.name for p in out.iterdir()) == ["scene.html", "summary.json"]  # no old
         summary = json.loads((out / "summary.json").read_text())
         assert summary["success"] is False and summary["reason"].startswith("no plan: multi")
     else:
-        assert_nothing_left(tmp_path / "out")
+        assert_old_run_intact(tmp_path / "out")
 
 
 def test_warnings_of_a_successful_command_are_one_line_each(
@@ -564,3 +656,89 @@ def test_scene_text_helper_is_a_valid_scene(tmp_path: Path) -> None:
     scene = load_scene(p)
     assert scene.task is not None and scene.obstacles[0].name == "b"
     assert textwrap.dedent(scene_text()) == scene_text()
+
+
+def test_yaml_file_over_the_cap_is_refused_unread_past_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Test gap: a file one byte over MAX_BYTES is refused, never parsed truncated (its first
+    MAX_BYTES bytes are valid YAML); one at the cap loads."""
+    import planner.app.yaml_loader as loader
+
+    monkeypatch.setattr(loader, "MAX_BYTES", 64)
+    at_cap = tmp_path / "at.yaml"
+    at_cap.write_text("a: " + "1" * 60 + "\n")  # 64 bytes
+    assert loader.load_yaml_file(at_cap) == {"a": int("1" * 60)}
+    over = tmp_path / "over.yaml"
+    over.write_text("a: " + "1" * 60 + "\n#")  # 65 bytes, the first 64 the file above
+    with pytest.raises(YamlLimitError, match="file larger than 64 bytes"):
+        loader.load_yaml_file(over)
+
+
+def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Item 8: a long list (no alias) over MAX_NODES is refused by the fast event pass: the
+    pure-Python tree (42-115 s and 945 MB for 1.1M values) is never built; the message says
+    what it is, not "an alias bomb"."""
+    import planner.app.yaml_loader as loader
+
+    monkeypatch.setattr(loader, "MAX_NODES", 1000)
+
+    def never(self: object) -> None:
+        raise AssertionError("the node tree was built")
+
+    monkeypatch.setattr(loader.SceneLoader, "get_single_node", never)
+    with pytest.raises(YamlLimitError, match=r"^the document holds more than 1,000 values$"):
+        try:
+            load_yaml_text("obstacles: [" + ", ".join(["1"] * 1100) + "]\n")
+        except YamlLimitError as exc:
+            raise YamlLimitError(None, None, exc.problem, None) from None
+
+
+def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
+    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2."""
+    from planner.app.scene_obstacles import MAX_OBSTACLES
+
+    n = MAX_OBSTACLES + 1
+    spheres = "".join(
+        f"  - {{name: s{i}, type: sphere, radius: 0.01, pose: {{xyz: [5, 0, {i * 1e-3}]}}}}\n"
+        for i in range(n)
+    )
+    scene = tmp_path / "many.yaml"
+    scene.write_text(scene_text(obstacles=spheres.rstrip("\n")))
+    out = old_run(tmp_path / "out")
+    code, _, err = run("plan", str(scene), "--out", str(out))
+    assert code == 2
+    assert_one_line(err, f"obstacles: at most {MAX_OBSTACLES:,} obstacles, got {n:,}")
+    assert_old_run_intact(out)
+
+
+@pytest.mark.parametrize(
+    ("file", "content", "needle"),
+    [
+        ("file:///etc/passwd", None, "obstacles[0].file: expected a file path, not a URL"),
+        ("junk.3mf", b"PK\x03\x04 not a 3mf", "files needs the Python package networkx"),
+    ],
+)
+def test_mesh_url_or_junk_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, file: str, content: bytes | None, needle: str
+) -> None:
+    """Item 11: a URL as a mesh file is refused as such (no library's source path); a format
+    whose reader needs a missing package says which package, naming the file."""
+    if content is not None:
+        (tmp_path / file).write_bytes(content)
+        import builtins
+
+        real_import = builtins.__import__
+
+        def no_networkx(name: str, *args: object, **kw: object) -> object:
+            if name.split(".")[0] == "networkx":
+                raise ModuleNotFoundError("No module named 'networkx'", name="networkx")
+            return real_import(name, *args, **kw)  # type: ignore[arg-type]
+
+        monkeypatch.setattr(builtins, "__import__", no_networkx)
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=f"  - {{name: m, type: mesh, file: {file!r}}}"))
+    code, _, err = run("plan", str(scene), "--no-plots")
+    assert code == 2, err
+    assert_one_line(err, needle)
+    assert "No module named" not in err and "assimp" not in err.lower()

@@ -1,11 +1,11 @@
 """Hostile input, in real processes: Ctrl-C (SIGINT) and SIGTERM at several moments of
 `python -m planner plan`, and the console entry, end with 128 + N, exactly one stderr line and
-no complete-looking output (an old run's files are removed, no temporary file stays).
+the old run's files as they were (no file of the interrupted run, no temporary file).
 
 Each case is one process (about 1-2 s of imports on an idle machine). The moment is found from
 the process itself, not from a clock, so the cases hold on a loaded machine: "installed" is when
 /proc/PID/status shows SIGTERM caught (the handler of planner.app.interrupts, the first thing
-the entry points do); "started" is when the run has removed the old run's files (right after
+the entry points do); "started" is when the run has locked its output folder (right after
 reading its arguments, before numpy is imported); "planning" is when the OMPL library is
 mapped into the process (the map and search stages). Timeouts are hang guards, not speed
 assertions.
@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 import planner
-from planner.app.atomic import TMP_PREFIX
+from planner.app.atomic import LOCK_NAME
 
 REPO = Path(planner.__file__).resolve().parents[1]
 GUARD_S = 120.0
@@ -72,8 +72,8 @@ def _installed(pid: int, out: Path) -> bool:
 
 
 def _started(pid: int, out: Path) -> bool:
-    """The run has started: it removed the old run's files (before importing numpy & co.)."""
-    return _installed(pid, out) and not (out / "summary.json").exists()
+    """The run has started: it locked the output folder (before importing numpy & co.)."""
+    return _installed(pid, out) and (out / LOCK_NAME).exists()
 
 
 def _planning(pid: int, out: Path) -> bool:
@@ -117,8 +117,9 @@ def _assert_clean_exit(code: int, err: str, out: Path, sig: int) -> None:
     word = word[sig]
     assert code == 128 + sig, err
     assert err == f"planner: {word}\n", err
-    left = sorted(p.name for p in out.iterdir())
-    assert not [n for n in left if n in OLD_RUN or n.startswith(TMP_PREFIX)], left
+    left = sorted(p.name for p in out.iterdir() if p.name != LOCK_NAME)  # killed: lock stays
+    assert left == sorted(OLD_RUN), left
+    assert all((out / n).read_text() == OLD_RUN[n] for n in left)
 
 
 PLAN = [sys.executable, "-m", "planner", "plan"]
@@ -133,8 +134,8 @@ task:
   gc: [1, 1, 1]
 planner: {time_limit: 2.0, objective: {type: length}}  # OMPL runs (the margin DP may not)
 """
-# The console script runs `from planner.app.cli import main_entry; main_entry()`.
-ENTRY = [sys.executable, "-c", "import sys; from planner.app.cli import main_entry; main_entry()"]
+# The console script runs `from planner._entry import main; sys.exit(main())`.
+ENTRY = [sys.executable, "-c", "import sys; from planner._entry import main; sys.exit(main())"]
 
 
 @pytest.mark.parametrize(
@@ -159,18 +160,15 @@ def test_signal_ends_with_one_line_and_no_output(
 
 def test_signal_before_the_run_starts_leaves_the_folder_as_it_was(tmp_path: Path) -> None:
     """Ctrl-C while the interpreter starts, before the arguments are read: one line, exit
-    130, and the folder untouched (the run never started) or already cleared; never a file of
-    this run, never a temporary file."""
+    130, and the folder untouched."""
     code, err, out = _signal_run(tmp_path, PLAN, _installed, 0.0, signal.SIGINT)
-    assert code == 130 and err == "planner: interrupted\n", err
-    left = sorted(p.name for p in out.iterdir())
-    assert left in ([], sorted(OLD_RUN)), left
-    if left:
-        assert all((out / n).read_text() == OLD_RUN[n] for n in left)
+    _assert_clean_exit(code, err, out, signal.SIGINT)
 
 
 def test_signal_during_the_commit_removes_the_renamed_files(tmp_path: Path) -> None:
-    """SIGINT between two renames of the commit: the file already in place goes too."""
+    """SIGINT between two renames of the commit: the new file already in place goes, the old
+    set comes back whole."""
+    _old_run(tmp_path / "o")
     script = f"""
 import os, signal
 from planner.app.interrupts import install
@@ -181,7 +179,7 @@ def replace(a, b):
     real(a, b)
     os.kill(os.getpid(), signal.SIGINT)  # handled before the next rename
 atomic.os.replace = replace
-files = atomic.AtomicFiles({str(tmp_path)!r})
+files = atomic.AtomicFiles({str(tmp_path / "o")!r})
 files.path("trajectory.csv").write_text("t\\n")
 files.path("summary.json").write_text("{{}}")
 files.commit()
@@ -192,7 +190,8 @@ print("not reached")
     )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.decode() == "planner: interrupted\n" and proc.stdout == b""
-    assert list(tmp_path.iterdir()) == []
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == sorted(OLD_RUN)
+    assert all((tmp_path / "o" / n).read_text() == t for n, t in OLD_RUN.items())
 
 
 def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
@@ -216,7 +215,7 @@ def test_unwritable_out_in_a_process_is_one_line(tmp_path: Path) -> None:
 
 
 def test_entry_modules_import_no_numpy() -> None:
-    """The handler is installed before numpy & co. and the old outputs removed before them:
+    """The handler is installed before numpy & co. and the output folder locked before them:
     only if the CLI module and the output module import nothing heavy at module level."""
     code = (
         "import sys, planner.app.cli, planner.app.outputs, planner.app.atomic; "
@@ -227,3 +226,119 @@ def test_entry_modules_import_no_numpy() -> None:
         [sys.executable, "-c", code], capture_output=True, env=_env(), timeout=GUARD_S, check=True
     )
     assert proc.stdout.decode().strip() == "[]"
+
+
+IK = [sys.executable, "-m", "planner", "ik", "--pose", "0.5", "0", "0.5", "0", "0", "0",
+      "--psi", "0", "--gc", "1", "1", "1"]  # fmt: skip
+
+
+def test_closed_or_full_stdout_is_no_traceback() -> None:
+    """Item 9: stdout closed (``>&-``): the command runs, exit 0, nothing on stderr; stdout on
+    a full disk (/dev/full): exit 2 and one line naming stdout."""
+    import shlex
+
+    cmd = " ".join(map(shlex.quote, IK))
+    closed = subprocess.run(["sh", "-c", cmd + " >&-"], capture_output=True, env=_env(),
+                            timeout=GUARD_S)  # fmt: skip
+    assert closed.returncode == 0 and closed.stderr == b"", closed.stderr
+    if not Path("/dev/full").exists():
+        pytest.skip("no /dev/full")
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(IK, stdout=full, stderr=subprocess.PIPE, env=_env(), timeout=GUARD_S)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2, err
+    assert err == "planner: error: stdout: cannot write: No space left on device\n", err
+
+
+def test_entry_module_installs_the_handler_before_anything_else() -> None:
+    """Item 10: the console script's module installs the handler on import, having imported
+    only the interrupts module: no argparse, logging or importlib.metadata before it (their
+    50-150 ms were a window in which Ctrl-C printed a KeyboardInterrupt traceback)."""
+    import tomllib
+
+    scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["planner"] == "planner._entry:main"
+    code = (
+        "import sys, signal; import planner._entry; "
+        "h = signal.getsignal(signal.SIGINT); "
+        "print(h.__module__, [m for m in ('argparse', 'logging', 'importlib.metadata', "
+        "'planner.app.cli', 'numpy') if m in sys.modules])"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, env=_env(), timeout=GUARD_S, check=True
+    )
+    assert proc.stdout.decode().split() == ["planner.app.interrupts", "[]"], proc.stdout
+
+
+def _committed(pid: int, out: Path) -> bool:
+    """The run has committed its outputs (a new summary.json): its last moments."""
+    try:
+        return (out / "summary.json").read_text() != OLD_RUN["summary.json"]
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_in_the_last_moments_is_handled(tmp_path: Path, sig: int) -> None:
+    """Item 10: a signal right after the commit (what was the interpreter's shutdown, with
+    the default handlers back) ends the run as planned (0) or with its one line (128 + N),
+    never killed by the default action, never a traceback; the new set complete either way."""
+    code, err, out = _signal_run(tmp_path, PLAN, _committed, 0.0, sig)
+    assert code in (0, 128 + sig), (code, err)
+    word = "terminated" if sig == signal.SIGTERM else "interrupted"
+    assert err in ("", f"planner: {word}\n"), err
+    names = sorted(p.name for p in out.iterdir())
+    assert "summary.json" in names, (code, err, names)
+    assert "success" in (out / "summary.json").read_text()
+    assert (out / "trajectory.csv").read_text() != OLD_RUN["trajectory.csv"]
+
+
+_SLEEPY = """
+import os, time
+from pathlib import Path
+
+def plan(job):
+    Path(job.out_dir + ".started-" + str(os.getpid())).write_text("")
+    time.sleep(120)
+"""
+
+
+def test_interrupted_batch_leaves_no_worker(tmp_path: Path) -> None:
+    """Item 10: SIGTERM to a batch whose two workers are planning: the batch ends with its
+    line, and its workers are gone with it (they outlived it by up to 10 s)."""
+    (tmp_path / "sleepy.py").write_text(_SLEEPY)
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text("robot: {self_collision: false}\n")
+    argv = ["planner", "batch", str(tmp_path / "a.yaml"), str(tmp_path / "b.yaml"), "--out",
+            str(tmp_path / "out"), "--workers", "2"]  # fmt: skip
+    script = (  # the console entry, with the stand-in planner
+        "import sys; import planner._entry\n"
+        "import sleepy, planner.app.batch as batch\n"
+        "batch.run_batch.__kwdefaults__['plan'] = sleepy.plan\n"
+        f"sys.argv = {argv!r}; planner._entry.main()\n"
+    )
+    env = _env()
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, env=env)
+    t0 = time.monotonic()
+    while len(list((tmp_path / "out").glob("*.started-*"))) < 2:
+        if proc.poll() is not None or time.monotonic() - t0 > GUARD_S:
+            proc.kill()
+            pytest.fail(f"the workers did not start: {proc.communicate()[1].decode()[-500:]}")
+        time.sleep(0.05)
+    workers = [int(p.name.rsplit("-", 1)[1]) for p in (tmp_path / "out").glob("*.started-*")]
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=GUARD_S)
+    assert proc.returncode == 143 and err.decode() == "planner: terminated\n", err
+    t1 = time.monotonic()
+    while any(_alive(p) for p in workers) and time.monotonic() - t1 < 2.0:  # being reaped
+        time.sleep(0.05)
+    assert not [p for p in workers if _alive(p)]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
