@@ -188,6 +188,11 @@ def main(argv: Sequence[str] | None = None, *, out: Any = None, err: Any = None)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            # other packages' deprecations (matplotlib calling pyparsing's old names) are
+            # their business, not the user's: only the planner's own are shown
+            warnings.filterwarnings("ignore", category=DeprecationWarning)
+            warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+            warnings.filterwarnings("default", category=DeprecationWarning, module="planner")
             code = _run(argv, out, err, debug)
         if code == EXIT_OK:
             for line in held.lines:

@@ -226,3 +226,24 @@ def test_usage_refusals(argv: list[str], needle: str) -> None:
 def test_ik_usage_shows_gc_or_all_as_required() -> None:
     usage = build_parser()._subparsers._group_actions[0].choices["ik"].format_usage()  # type: ignore[union-attr]
     assert "(--gc ARM ELBOW WRIST | --all)" in " ".join(usage.split()), usage
+
+
+def test_other_packages_deprecations_are_not_the_users(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A library's DeprecationWarning (matplotlib 3.9 calling pyparsing 3.3's old names) is
+    not printed; a warning about the plan is (one line, after the result)."""
+    import warnings
+
+    import planner.app.plan_folder as plan_folder
+
+    real = plan_folder.plan_into_folder
+
+    def noisy(*args: object, **kw: object) -> object:
+        warnings.warn_explicit("'oneOf' deprecated", DeprecationWarning, "mpl.py", 1,
+                               module="matplotlib._fontconfig_pattern")  # fmt: skip
+        warnings.warn_explicit("the plan is close", UserWarning, "x.py", 1, module="planner.x")
+        return real(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(plan_folder, "plan_into_folder", noisy)
+    code, _, err = _plan_text()
+    assert code == 0
+    assert "deprecated" not in err and err.count("\n") == 1 and "the plan is close" in err, err
