@@ -60,6 +60,7 @@ from numpy.typing import NDArray
 
 from planner.app.packaged import packaged_scene_path, packaged_scenes
 from planner.app.scene_obstacles import parse_obstacles
+from planner.app.scene_placement import PlacementSpec, parse_placement
 from planner.app.scene_task import parse_task
 from planner.app.yaml_loader import YamlLimitError, load_yaml_file, yaml_error_line
 from planner.core.schema import (
@@ -220,6 +221,7 @@ class Scene:
         planner: search settings.
         limits: timing limits.
         source: the YAML file it came from (absolute), None if parsed from a mapping.
+        placement: the region `planner place` searches for the base, or None.
     """
 
     robot: RobotSpec = field(default_factory=RobotSpec)
@@ -228,6 +230,7 @@ class Scene:
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     limits: LimitSettings = field(default_factory=LimitSettings)
     source: Path | None = None
+    placement: PlacementSpec | None = None
 
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``.
@@ -423,7 +426,7 @@ def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> 
     if not isinstance(data, Mapping):
         raise SceneError(f"top level of a scene must be a mapping, got {show_value(data)}")
     top: Mapping[str, Any] = data
-    check_keys(top, "", ("robot", "obstacles", "task", "planner", "limits"))
+    check_keys(top, "", ("robot", "obstacles", "task", "planner", "limits", "placement"))
     base = Path(base_dir).expanduser().resolve()
     return Scene(
         robot=_parse_robot(top.get("robot"), base),
@@ -432,6 +435,7 @@ def parse_scene(data: Any, base_dir: Path | str, source: Path | None = None) -> 
         planner=_parse_planner(top.get("planner")),
         limits=_parse_limits(top.get("limits")),
         source=source,
+        placement=parse_placement(top.get("placement")),
     )
 
 

@@ -127,6 +127,9 @@ def _scenes(tmp: Path) -> Iterator[tuple[str, dict[str, Any]]]:
     for kind in ("margin", "length", "feasible"):
         objective = {"type": kind, "joint_scale": 0.1, "clearance_scale": 0.02}
         yield f"objective {kind}", {"planner": {"objective": objective}}
+    placement = {"x": [-0.2, 0.2], "y": [-0.2, 0.2], "yaw": [-0.5, 0.5], "evaluate": 4,
+                 "refine": 1, "resolution": {"xy": 0.1, "yaw": 0.25}}  # fmt: skip
+    yield "placement", {"task": {"path": paths["line"]}, "placement": placement}
 
 
 def _field_pattern(field: str) -> str:
