@@ -22,6 +22,7 @@ from planner.errors import (
 if TYPE_CHECKING:
     from planner.app.batch import BatchResult, run_batch
     from planner.app.pipeline import PlanResult, plan_scene
+    from planner.app.placement import PlacementResult, place_base
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
     from planner.planning.feasibility import FeasibilityMap, build_feasibility_map
@@ -46,6 +47,7 @@ _LAZY: dict[str, str] = {
     "GC": "planner.robot.ik",
     "IntervalSet": "planner.core.intervals",
     "LinePath": "planner.planning.path_curves",
+    "PlacementResult": "planner.app.placement",
     "PlanResult": "planner.app.pipeline",
     "PsiPath": "planner.planning.search_types",
     "Robot": "planner.robot.model",
@@ -58,6 +60,7 @@ _LAZY: dict[str, str] = {
     "build_feasibility_map": "planner.planning.feasibility",
     "load_robot": "planner.robot.model",
     "load_scene": "planner.app.scene",
+    "place_base": "planner.app.placement",
     "plan_scene": "planner.app.pipeline",
     "run_batch": "planner.app.batch",
     "search_psi": "planner.planning.search",
@@ -76,6 +79,7 @@ __all__ = [
     "LinePath",
     "NoPlanError",
     "NotSRSError",
+    "PlacementResult",
     "PlanResult",
     "PlannerError",
     "PsiPath",
@@ -91,6 +95,7 @@ __all__ = [
     "build_feasibility_map",
     "load_robot",
     "load_scene",
+    "place_base",
     "plan_scene",
     "run_batch",
     "search_psi",

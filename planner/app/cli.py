@@ -19,6 +19,7 @@ from planner.app.commands import (  # light: numpy & co. are imported by the com
     cmd_batch,
     cmd_ik,
     cmd_intervals,
+    cmd_place,
     cmd_plan,
     cmd_view,
 )
@@ -153,6 +154,22 @@ def build_parser() -> argparse.ArgumentParser:
                     help="skip the ROS 2 bags (trajectory_bag/) and trajectory.yaml")  # fmt: skip
     ba.add_argument("--json", action="store_true", help="results.json's content on stdout")
     ba.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    pc = sub.add_parser("place", help="find the base pose in the scene's placement region "
+                        "that maximises the exact margin optimum, and plan from it")  # fmt: skip
+    pc.add_argument("scene", help="scene YAML with a placement key (docs/placement.md)")
+    pc.add_argument("--out", required=True, help="folder: placement.json, placement.png, "
+                    "scene.yaml and the plan's outputs")  # fmt: skip
+    where = pc.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
+    where.add_argument("--ray", metavar="ADDRESS",
+                       help="evaluate on Ray: auto, ray://HOST:PORT, HOST:PORT")  # fmt: skip
+    pc.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    pc.add_argument("--no-view", action="store_true", help="skip the 3-D view (scene.html)")
+    pc.add_argument("--no-bag", action="store_true",
+                    help="skip the ROS 2 bag (trajectory_bag/) and trajectory.yaml")  # fmt: skip
+    pc.add_argument("--json", action="store_true", help="placement.json's content on stdout")
+    pc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return ap
 
 
@@ -199,6 +216,8 @@ def _run(argv: list[str], out: Any, err: Any, debug: bool) -> int:
             return cmd_intervals(args, out, err)
         if args.command == "batch":
             return cmd_batch(args, out, err)
+        if args.command == "place":
+            return cmd_place(args, out, err)
         cmd = {"ik": cmd_ik, "view": cmd_view}[args.command]
         return cmd(args, out)
     except UsageError as exc:

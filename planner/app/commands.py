@@ -318,3 +318,33 @@ def cmd_batch(args: argparse.Namespace, out: Any, err: Any) -> int:
         n_ok = sum(r.success for r in result.rows)
         print(f"{n_ok}/{len(result.rows)} planned -> {Path(args.out) / 'results.csv'}", file=out)
     return result.exit_code
+
+
+def cmd_place(args: argparse.Namespace, out: Any, err: Any) -> int:
+    """`planner place`: the base in the scene's placement region, then the plan from it."""
+    if args.out == "":
+        raise UsageError("--out: expected a folder, got an empty name")
+    path = Path(args.scene)
+    if not path.is_file():
+        raise UsageError(f"scene: file not found: {path}")
+    from planner.app.placement import place_base
+    from planner.app.scene import load_scene
+
+    scene = load_scene(path)
+    show = not args.quiet and bool(getattr(err, "isatty", lambda: False)())
+    bar = _ProgressBar(err) if show else None
+    try:
+        result = place_base(scene, workers=args.workers, ray_address=args.ray, progress=bar,
+                            out_dir=Path(args.out), plots=not args.no_plots,
+                            view=not args.no_view, bag=not args.no_bag)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        print((Path(args.out) / "placement.json").read_text().strip(), file=out)
+    else:
+        print(result.report(), file=out)
+        if result.plan is not None:
+            print(result.plan.report(), file=out)
+        print(f"  placement: {Path(args.out) / 'placement.json'}", file=out)
+    return EXIT_OK

@@ -494,8 +494,13 @@ def _no_base_message(candidates: Sequence[Candidate], cells: int) -> str:
 
 
 def _short(reason: str) -> str:
-    """A reason without its numbers' detail, for counting (the first clause)."""
-    return reason.split(" (")[0].split(": at s")[0][:120]
+    """A reason without its detail (parentheses, where on the path), for counting: its first
+    clause, e.g. ``no plan: no arm angle is feasible, closed by collision with wall``."""
+    import re
+
+    text = re.sub(r"\s*\([^()]*\)", "", reason)
+    text = re.sub(r" at s = [-+0-9.e]+", "", text)
+    return text.split(";")[0].strip()[:160]
 
 
 # ------------------------------------------------------------------------------ outputs
