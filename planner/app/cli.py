@@ -1,4 +1,4 @@
-"""The `planner` command: ik, intervals, plan, view and batch (docs/cli.md)."""
+"""The `planner` command: ik, intervals, plan, view, batch and place (docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -33,8 +33,9 @@ def plot_placement(
     """Heat map over the coarse (x, y) grid of the best exact value over yaw and stage.
 
     Each candidate planned exactly counts in its nearest coarse cell; cells without one are
-    left blank (pruned or not planned). Bases planned without a plan are crosses; the chosen
-    base is a star with its x axis drawn; the task's paths are drawn in (x, y).
+    left blank (pruned or not planned). Pruned bases are grey dots, bases planned without a
+    plan red crosses; the chosen base is a star with its x axis drawn; the task's paths are
+    drawn in (x, y).
 
     Args:
         scene: the scene searched (its ``placement`` gives the grid).
@@ -68,6 +69,10 @@ def plot_placement(
         im = ax.imshow(grid, origin="lower", extent=extent, cmap="viridis", aspect="equal",
                        interpolation="nearest")  # fmt: skip
         fig.colorbar(im, ax=ax, label="margin optimum (best over yaw)")
+    pruned = [c for c in candidates if c.status == "pruned"]
+    if pruned:
+        ax.plot([c.x for c in pruned], [c.y for c in pruned], ".", color="0.55", ms=3,
+                label="pruned (no plan can exist)")  # fmt: skip
     failed = [c for c in candidates if c.status in ("no plan", "failed")]
     if failed:
         ax.plot([c.x for c in failed], [c.y for c in failed], "x", color="tab:red", ms=5,
