@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.app.scene_placement import PlacementSpec
-from planner.errors import NoPlanError, PlannerError, SceneError, UnreachableError
+from planner.errors import InternalError, NoPlanError, PlannerError, SceneError, UnreachableError
 
 if TYPE_CHECKING:
     from planner.app.pipeline import PlanResult
@@ -296,6 +296,8 @@ def evaluate_base(item: tuple[int, tuple[float, ...]]) -> dict[str, Any]:
             value = float(opt)
     except NoPlanError as exc:
         reason = _first(exc)
+    except InternalError:  # a bug (a failed final check): the candidate is "failed", not "no plan"
+        raise
     except PlannerError as exc:  # the base inside an obstacle, a start in collision, ...
         reason = _first(exc)
     return {"index": index, "value": value, "reason": reason,

@@ -174,3 +174,31 @@ def test_ray_and_local_agree(tmp_path: Path) -> None:
         local.candidate.y,
         local.candidate.value,
     )
+
+
+def test_place_without_a_region_is_bad_input(tmp_path: Path) -> None:
+    err = io.StringIO()
+    scene = str(packaged_scene_path("tabletop"))
+    code = main(["place", scene, "--out", str(tmp_path)], out=io.StringIO(), err=err)
+    assert code == 2
+    assert err.getvalue().startswith("planner: error: placement: `place` needs a placement")
+
+
+def test_the_placed_scene_works_from_any_folder(tmp_path: Path) -> None:
+    """scene.yaml of a mesh scene: the base set, placement gone, the mesh file made absolute."""
+    from planner.app.placement_scene import write_placed_scene
+
+    data = yaml.safe_load(packaged_scene_path("mesh_bin").read_text())
+    data["placement"] = {"x": [0, 0.1], "y": [0, 0], "yaw": [0, 0]}
+    (tmp_path / "meshes").mkdir()
+    src = packaged_scene_path("mesh_bin").parent / "meshes" / "bin.stl"
+    (tmp_path / "meshes" / "bin.stl").write_bytes(src.read_bytes())
+    (tmp_path / "in.yaml").write_text(yaml.safe_dump(data))
+    scene = load_scene(tmp_path / "in.yaml")
+    (tmp_path / "out").mkdir()
+    write_placed_scene(scene, base_pose(scene, 0.1, -0.2, 0.3), tmp_path / "out" / "scene.yaml")
+    placed = load_scene(tmp_path / "out" / "scene.yaml")
+    assert placed.placement is None
+    assert placed.robot.base[:3, 3] == pytest.approx([0.1, -0.2, 0.0])
+    assert math.atan2(placed.robot.base[1, 0], placed.robot.base[0, 0]) == pytest.approx(0.3)
+    assert [o.name for o in placed.obstacles] == [o.name for o in scene.obstacles]
