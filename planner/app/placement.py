@@ -408,12 +408,17 @@ def place_base(
                 candidates.append(Candidate(*p, stage, "value", value=o.value["value"],
                                             rank=rank, time_s=o.value["time_s"]))  # fmt: skip
 
-    first = [(p, r) for r, _, p in ranked[: spec.evaluate]]
-    seen.update(_key(*p, spec) for p, _ in first)
-    evaluate(first, "coarse")
+    # batches of `evaluate` cells (then twice as many, ...), distinct (x, y) first, until one
+    # has a value: every cell not pruned is planned before "no base" is said
+    todo = [(p, r) for r, _, p in ranked]
+    size = spec.evaluate
+    while todo and not any(c.value is not None for c in candidates):
+        batch, todo = _diverse(todo, size)
+        seen.update(_key(*p, spec) for p, _ in batch)
+        evaluate(batch, "coarse")
+        size *= 2  # each further batch twice as large: few pool starts for a region that fails
     for r in range(1, spec.refine + 1):
-        centres = sorted((c for c in candidates if c.value is not None),
-                         key=lambda c: -c.value)[:REFINE_CENTRES]  # type: ignore[operator]  # fmt: skip
+        centres = _centres(candidates)
         batch = []
         for c in centres:
             for p in _neighbours(c, spec.xy_step / 2**r, spec.yaw_step / 2**r, spec):
@@ -463,6 +468,41 @@ def place_base(
     return result
 
 
+def _centres(candidates: Sequence[Candidate]) -> list[Candidate]:
+    """The `REFINE_CENTRES` best exact candidates of distinct (x, y) (best first)."""
+    out: list[Candidate] = []
+    for c in sorted((c for c in candidates if c.value is not None), key=lambda c: -c.value):  # type: ignore[arg-type,operator]
+        if all((round(c.x, 9), round(c.y, 9)) != (round(o.x, 9), round(o.y, 9)) for o in out):
+            out.append(c)
+        if len(out) == REFINE_CENTRES:
+            break
+    return out
+
+
+def _diverse(
+    ranked: list[tuple[tuple[float, float, float], float]], n: int
+) -> tuple[
+    list[tuple[tuple[float, float, float], float]], list[tuple[tuple[float, float, float], float]]
+]:
+    """The first `n` of the ranked cells, the best of each distinct (x, y) first (turning an
+    iiwa about its first joint's axis changes only q1, so cells differing in yaw alone mostly
+    rank alike), and the rest in rank order."""
+    picked: set[int] = set()
+    xy: set[tuple[float, float]] = set()
+    for i, ((x, y, _), _) in enumerate(ranked):
+        if len(picked) == n:
+            break
+        if (round(x, 9), round(y, 9)) not in xy:
+            xy.add((round(x, 9), round(y, 9)))
+            picked.add(i)
+    for i in range(len(ranked)):
+        if len(picked) == n:
+            break
+        picked.add(i)
+    batch = [ranked[i] for i in sorted(picked)]
+    return batch, [r for i, r in enumerate(ranked) if i not in picked]
+
+
 def _key(x: float, y: float, yaw: float, spec: PlacementSpec) -> tuple[float, float, float]:
     if spec.full_turn:
         yaw = spec.yaw[0] + (yaw - spec.yaw[0]) % (2 * math.pi)
@@ -491,8 +531,8 @@ def _no_base_message(candidates: Sequence[Candidate], cells: int) -> str:
     reasons = Counter(_short(c.reason) for c in candidates)
     top = "; ".join(f"{n} x {why}" for why, n in reasons.most_common(3))
     planned = sum(c.status != "pruned" for c in candidates)
-    return (f"placement: no base in the region gives a plan ({cells} coarse cells, {planned} "
-            f"planned exactly): {top or 'no candidate'}")  # fmt: skip
+    return (f"placement: no base in the region gives a plan ({cells} coarse cells, the "
+            f"{planned} not pruned planned exactly): {top or 'no candidate'}")  # fmt: skip
 
 
 def _short(reason: str) -> str:
