@@ -86,6 +86,14 @@ def plot_placement(
         tip = (chosen.x + r * math.cos(chosen.yaw), chosen.y + r * math.sin(chosen.yaw))
         ax.annotate("", xy=tip, xytext=(chosen.x, chosen.y),
                     arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})  # fmt: skip
+    pts = [np.array([[extent[0], extent[2]], [extent[1], extent[3]]]), *_path_xy(scene)]
+    lo, hi = (
+        np.min([p.min(axis=0) for p in pts], axis=0),
+        np.max([p.max(axis=0) for p in pts], axis=0),
+    )
+    pad = 0.05 * float(max(hi - lo)) + 0.02
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
     ax.set_xlabel("base x [m] (world)")
     ax.set_ylabel("base y [m] (world)")
     ax.set_title("base placement: exact margin optimum" + ("" if chosen else " (no base works)"))
