@@ -58,6 +58,7 @@ nav:
   - Python API: api.md
   - Outputs: outputs.md
   - Trajectories and ROS 2: trajectories.md
+  - Base placement: placement.md
   - How it works: how-it-works.md
   - Robot descriptions: robots.md
   - Reliability and testing: reliability.md
