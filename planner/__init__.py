@@ -21,6 +21,7 @@ from planner.errors import (
 if TYPE_CHECKING:
     from planner.app.batch import BatchResult, run_batch
     from planner.app.pipeline import plan_scene
+    from planner.app.placement import PlacementResult, place_base
     from planner.app.result import PlanResult
     from planner.app.scene import Scene, load_scene
     from planner.core.intervals import IntervalSet
@@ -46,6 +47,7 @@ _LAZY: dict[str, str] = {
     "GC": "planner.robot.ik",
     "IntervalSet": "planner.core.intervals",
     "LinePath": "planner.planning.paths.curves",
+    "PlacementResult": "planner.app.placement",
     "PlanResult": "planner.app.result",
     "PsiPath": "planner.planning.search.types",
     "Robot": "planner.robot.model",
@@ -58,6 +60,7 @@ _LAZY: dict[str, str] = {
     "build_feasibility_map": "planner.planning.maps.feasibility",
     "load_robot": "planner.robot.model",
     "load_scene": "planner.app.scene",
+    "place_base": "planner.app.placement",
     "plan_scene": "planner.app.pipeline",
     "run_batch": "planner.app.batch",
     "search_psi": "planner.planning.search.psi_search",
@@ -76,6 +79,7 @@ __all__ = [
     "LinePath",
     "NoPlanError",
     "NotSRSError",
+    "PlacementResult",
     "PlanResult",
     "PlannerError",
     "PsiPath",
@@ -91,6 +95,7 @@ __all__ = [
     "build_feasibility_map",
     "load_robot",
     "load_scene",
+    "place_base",
     "plan_scene",
     "run_batch",
     "search_psi",
