@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.app.batch import run_batch
-from planner.app.batch_jobs import SceneJob, SceneRow, Status
+from planner.app.batch.jobs import SceneJob, SceneRow, Status
 from planner.errors import PlannerError
 
 REPO = Path(__file__).resolve().parents[1]

@@ -78,7 +78,7 @@ from bench.suite import (
     suite_error,
 )
 
-from planner.app.batch_runner import check_ray_address
+from planner.app.batch.runner import check_ray_address
 from planner.errors import PlannerError
 
 __all__ = [

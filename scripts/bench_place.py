@@ -27,8 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench.machine import machine_info
 
-from planner.app.batch_runner import run_items
-from planner.app.packaged import packaged_scene_path
+from planner.app.batch.runner import run_items
 from planner.app.pipeline import plan_scene, with_objective_type
 from planner.app.placement import (
     base_pose,
@@ -38,6 +37,7 @@ from planner.app.placement import (
     place_base,
 )
 from planner.app.scene import load_scene
+from planner.app.scene.packaged import packaged_scene_path
 
 SCENES = ("default", "tabletop", "shelf", "mesh_bin", "paper_fig27", "pick_place")
 REGION = {"x": [-0.25, 0.35], "y": [-0.3, 0.3], "yaw": [-0.6, 0.6],

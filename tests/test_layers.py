@@ -109,7 +109,7 @@ def _layer(module: str) -> int | None:
 
 def test_every_module_is_in_a_layer() -> None:
     stray = [m for m in _graph() if m.count(".") >= 1 and _layer(m) is None]
-    stray = [m for m in stray if m not in ("planner.__main__",)]
+    stray = [m for m in stray if m not in ("planner.__main__", "planner._entry")]  # entry points
     assert not stray, f"modules outside the layers of docs/how-it-works.md: {stray}"
 
 

@@ -238,7 +238,7 @@ def cmd_plan(args: argparse.Namespace, out: Any, err: Any) -> int:
     from planner.app.outputs import prepare_out_dir, release_out_dir  # light: before numpy
 
     # --out is checked and locked first (an unwritable or busy --out is refused before any
-    # planning); its old files stay until the new set replaces them (planner.app.atomic).
+    # planning); its old files stay until the new set replaces them (planner.app.outputs.atomic).
     seed = _seed(args.seed)
     if args.scene == "":
         raise UsageError("scene: expected a scene file, got an empty name")

@@ -79,7 +79,7 @@ def plan_into_folder(
         )
     except NoPlanError as exc:
         if out_dir is not None:
-            from planner.app.failed import write_failure
+            from planner.app.outputs.failed import write_failure
 
             write_failure(exc, out_dir, plots=options.plots, view=options.view, scene=scene)
         raise

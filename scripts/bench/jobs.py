@@ -1,4 +1,4 @@
-"""Running the benchmark jobs here or on `planner.app.batch_runner` (processes or Ray)."""
+"""Running the benchmark jobs here or on `planner.app.batch.runner` (processes or Ray)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 
 from bench.runners import failed_row, init_worker, run_job
 from bench.suite import Suite
-from planner.app.batch_runner import ItemOutcome, run_items
+from planner.app.batch.runner import ItemOutcome, run_items
 
 #: The folder holding the `bench` package: Ray workers need it on their path.
 SCRIPTS = str(Path(__file__).resolve().parents[1])

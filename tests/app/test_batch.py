@@ -23,7 +23,7 @@ import pytest
 import yaml
 
 from planner.app.batch import CSV_COLUMNS, folder_names, run_batch
-from planner.app.batch_jobs import SceneJob, SceneRow, Status, models_for, plan_job
+from planner.app.batch.jobs import SceneJob, SceneRow, Status, models_for, plan_job
 from planner.app.cli import main
 from planner.app.pipeline import plan_scene
 from planner.app.scene import load_scene

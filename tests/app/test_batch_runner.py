@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from planner.app.batch_runner import ItemOutcome, check_ray_address, run_items
+from planner.app.batch.runner import ItemOutcome, check_ray_address, run_items
 from planner.errors import PlannerError
 
 _STATE: dict[str, int] = {}

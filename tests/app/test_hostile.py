@@ -24,7 +24,8 @@ import pytest
 import yaml
 
 from planner.app import cli
-from planner.app.atomic import (
+from planner.app.cli import main
+from planner.app.outputs.atomic import (
     LOCK_NAME,
     OLD_PREFIX,
     TMP_PREFIX,
@@ -32,9 +33,8 @@ from planner.app.atomic import (
     prepare_folder,
     release_folder,
 )
-from planner.app.cli import main
 from planner.app.scene import load_scene
-from planner.app.yaml_loader import MAX_DEPTH, MAX_NODES, YamlLimitError, load_yaml_text
+from planner.app.scene.yaml_loader import MAX_DEPTH, MAX_NODES, YamlLimitError, load_yaml_text
 from planner.errors import NoPlanError, OutputError, SceneError, TrajectoryCheck, VerificationError
 
 GUARD_S = 60  # deadline of one in-process case (a hang guard; the cases take well under 1 s)
@@ -534,7 +534,7 @@ def test_killed_commit_is_undone_by_the_next_run(tmp_path: Path) -> None:
 def test_failed_commit_removes_the_files_already_renamed(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import planner.app.atomic as atomic
+    import planner.app.outputs.atomic as atomic
 
     real = atomic.os.replace
     calls: list[object] = []
@@ -663,7 +663,7 @@ def test_yaml_file_over_the_cap_is_refused_unread_past_it(
 ) -> None:
     """Test gap: a file one byte over MAX_BYTES is refused, never parsed truncated (its first
     MAX_BYTES bytes are valid YAML); one at the cap loads."""
-    import planner.app.yaml_loader as loader
+    import planner.app.scene.yaml_loader as loader
 
     monkeypatch.setattr(loader, "MAX_BYTES", 64)
     at_cap = tmp_path / "at.yaml"
@@ -679,7 +679,7 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
     """Item 8: a long list (no alias) over MAX_NODES is refused by the fast event pass: the
     pure-Python tree (42-115 s and 945 MB for 1.1M values) is never built; the message says
     what it is, not "an alias bomb"."""
-    import planner.app.yaml_loader as loader
+    import planner.app.scene.yaml_loader as loader
 
     monkeypatch.setattr(loader, "MAX_NODES", 1000)
 
@@ -696,7 +696,7 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
 
 def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
     """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2."""
-    from planner.app.scene_obstacles import MAX_OBSTACLES
+    from planner.app.scene.obstacles import MAX_OBSTACLES
 
     n = MAX_OBSTACLES + 1
     spheres = "".join(

@@ -17,10 +17,10 @@ from pathlib import Path
 import pytest
 
 from planner.app import batch as batch_mod
-from planner.app.atomic import LOCK_NAME, TMP_PREFIX, AtomicFiles
 from planner.app.batch import MAX_FOLDER_NAME, folder_names, run_batch
-from planner.app.batch_jobs import SceneJob, SceneRow, Status
+from planner.app.batch.jobs import SceneJob, SceneRow, Status
 from planner.app.cli import main
+from planner.app.outputs.atomic import LOCK_NAME, TMP_PREFIX, AtomicFiles
 from planner.errors import OutputError
 
 GOOD = "robot: {self_collision: false}\n"  # loads; `_fake_plan` plans it
@@ -301,7 +301,7 @@ def test_silent_ray_head_is_refused_within_the_bound(monkeypatch: pytest.MonkeyP
     import socket
     import threading
 
-    from planner.app import batch_runner
+    from planner.app.batch import runner as batch_runner
     from planner.errors import PlannerError
 
     seen: list[float] = []

@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 import planner
-from planner.app.atomic import LOCK_NAME
+from planner.app.outputs.atomic import LOCK_NAME
 
 REPO = Path(planner.__file__).resolve().parents[1]
 GUARD_S = 120.0
@@ -173,7 +173,7 @@ def test_signal_during_the_commit_removes_the_renamed_files(tmp_path: Path) -> N
 import os, signal
 from planner.app.interrupts import install
 install()
-from planner.app import atomic
+from planner.app.outputs import atomic
 real = os.replace
 def replace(a, b):
     real(a, b)
@@ -218,7 +218,7 @@ def test_entry_modules_import_no_numpy() -> None:
     """The handler is installed before numpy & co. and the output folder locked before them:
     only if the CLI module and the output module import nothing heavy at module level."""
     code = (
-        "import sys, planner.app.cli, planner.app.outputs, planner.app.atomic; "
+        "import sys, planner.app.cli, planner.app.outputs, planner.app.outputs.atomic; "
         "heavy = [m for m in ('numpy', 'pinocchio', 'coal', 'ompl', 'scipy') if m in sys.modules]; "
         "print(heavy)"
     )

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.app.map_display import feasible_grid
 from planner.app.outputs import write_outputs
+from planner.app.outputs.map_display import feasible_grid
 from planner.app.pipeline import plan_scene
 from planner.app.scene import load_scene, packaged_scene_path
 from planner.sets.collision import CollisionModel

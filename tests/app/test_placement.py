@@ -23,7 +23,7 @@ from planner.app.cli import main
 from planner.app.pipeline import plan_scene
 from planner.app.placement import base_pose, dump_scene, evaluate_base, init_placement_worker
 from planner.app.scene import load_scene, packaged_scene_path, robot_for_scene
-from planner.app.scene_placement import parse_placement
+from planner.app.scene.placement import parse_placement
 from planner.errors import SceneError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -186,7 +186,7 @@ def test_place_without_a_region_is_bad_input(tmp_path: Path) -> None:
 
 def test_the_placed_scene_works_from_any_folder(tmp_path: Path) -> None:
     """scene.yaml of a mesh scene: the base set, placement gone, the mesh file made absolute."""
-    from planner.app.placement_scene import write_placed_scene
+    from planner.app.placement.scene import write_placed_scene
 
     data = yaml.safe_load(packaged_scene_path("mesh_bin").read_text())
     data["placement"] = {"x": [0, 0.1], "y": [0, 0], "yaw": [0, 0]}

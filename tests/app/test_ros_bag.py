@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from planner.app.cli import main
-from planner.app.ros_bag import MSGTYPE, TOPIC, duration_parts, read_bag
+from planner.app.outputs.ros_bag import MSGTYPE, TOPIC, duration_parts, read_bag
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -105,7 +105,7 @@ def test_a_foreign_trajectory_bag_folder_is_refused(tmp_path: Path) -> None:
 
 
 def test_atomic_directory_is_removed_on_failure(tmp_path: Path) -> None:
-    from planner.app.atomic import AtomicFiles
+    from planner.app.outputs.atomic import AtomicFiles
 
     with pytest.raises(RuntimeError), AtomicFiles(tmp_path) as files:
         d = files.directory("bag")

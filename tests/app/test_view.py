@@ -19,10 +19,16 @@ import numpy as np
 import pytest
 
 from planner.app.cli import main
+from planner.app.outputs.view import (
+    _Builder,
+    _segments,
+    failure_page,
+    plan_page,
+    write_failure_view,
+)
+from planner.app.outputs.view_html import PageInfo, SceneRecorder, render_page
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path, parse_scene
-from planner.app.view import _Builder, _segments, failure_page, plan_page, write_failure_view
-from planner.app.view_html import PageInfo, SceneRecorder, render_page
 from planner.errors import NoPlanError
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionModel

@@ -70,7 +70,7 @@ def test_toppra_and_meshcat_without_their_notebook_and_plot_modules() -> None:
     code = textwrap.dedent("""
         import sys
         from planner.planning.timing.toppra_import import import_toppra
-        from planner.app.view_html import meshcat_visualizer_class
+        from planner.app.outputs.view_html import meshcat_visualizer_class
         tp = import_toppra()
         cls = meshcat_visualizer_class()
         print(sorted(m for m in ("matplotlib.pyplot", "IPython", "trimesh") if m in sys.modules))

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from planner.app.atomic import AtomicFiles, prepare_folder, release_folder
-from planner.app.batch_jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
-from planner.app.batch_runner import (
+from planner.app.batch.jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
+from planner.app.batch.runner import (
     ItemOutcome,
     _import_ray,
     check_ray_address,
@@ -22,6 +21,7 @@ from planner.app.batch_runner import (
     reach_ray_address,
     run_items,
 )
+from planner.app.outputs.atomic import AtomicFiles, prepare_folder, release_folder
 from planner.errors import OutputError, PlannerError
 
 log = logging.getLogger(__name__)
@@ -307,7 +307,7 @@ def _cell(value: Any) -> Any:
 
 def write_results(result: BatchResult, out: Path) -> None:
     """Write ``out/results.csv`` (CSV_COLUMNS; gc as ``1 1 -1``) and ``out/results.json``,
-    together or not at all (`planner.app.atomic.AtomicFiles`).
+    together or not at all (`planner.app.outputs.atomic.AtomicFiles`).
 
     Raises:
         OutputError: they cannot be written (a full disk): neither is left.

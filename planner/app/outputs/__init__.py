@@ -3,7 +3,7 @@
 trajectory.csv writes every number in its shortest exact form (it reads back to the same
 float), so that its jerk and the ROS 2 bag's values are those of the plan.
 
-The files are one set (:mod:`planner.app.atomic`): written under temporary names and swapped
+The files are one set (:mod:`planner.app.outputs.atomic`): written under temporary names and swapped
 for the previous run's set at the end, ``summary.json`` last; a run that fails or is
 interrupted leaves the previous set as it was, never a mix. :func:`prepare_out_dir` (the CLI
 calls it before planning) checks and locks the folder; :func:`release_out_dir` unlocks it.
@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from planner.app.atomic import AtomicFiles, prepare_folder, release_folder
+from planner.app.outputs.atomic import AtomicFiles, prepare_folder, release_folder
 from planner.errors import OutputError
 
 if TYPE_CHECKING:
@@ -66,7 +66,7 @@ def output_names(out: Path) -> tuple[str, ...]:
 
 
 def prepare_out_dir(out: Path) -> Path:
-    """Create ``out``, check it is writable and lock it (`planner.app.atomic.prepare_folder`).
+    """Create ``out``, check it is writable and lock it (`atomic.prepare_folder`).
 
     The previous run's files stay until the new set replaces them. Call
     :func:`release_out_dir` once done.
@@ -116,7 +116,7 @@ def write_outputs(
         plots: also draw the PNG plots (imports matplotlib).
         view: also write scene.html, the 3-D view (imports meshcat).
         bag: also write trajectory_bag/ (rosbag2, MCAP) and trajectory.yaml: the trajectory as
-            one ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (`planner.app.ros_bag`).
+            one ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (`planner.app.outputs.ros_bag`).
     """
     out = prepare_out_dir(out)
     try:
@@ -144,8 +144,8 @@ def _write_set(result: PlanResult, out: Path, *, plots: bool, view: bool, bag: b
             )
         result.files["trajectory"] = str(out / "trajectory.csv")
         if plots:
-            from planner.app.map_display import feasible_grid
-            from planner.app.plots import plot_feasibility_map, plot_joints
+            from planner.app.outputs.map_display import feasible_grid
+            from planner.app.outputs.plots import plot_feasibility_map, plot_joints
 
             paths = [p for p in result.task.pieces if p.kind == "path"]
             for i, piece in enumerate(paths):
@@ -162,7 +162,7 @@ def _write_set(result: PlanResult, out: Path, *, plots: bool, view: bool, bag: b
                         jerk_limits=result.scene.limits.jerk)  # fmt: skip
             result.files["joints"] = str(out / "joints.png")
         if bag:
-            from planner.app.ros_bag import trajectory_yaml, write_bag
+            from planner.app.outputs.ros_bag import trajectory_yaml, write_bag
 
             names = result.robot.joint_names
             write_bag(files.directory(BAG_FOLDER), names, traj)
@@ -170,7 +170,7 @@ def _write_set(result: PlanResult, out: Path, *, plots: bool, view: bool, bag: b
             result.files["bag"] = str(out / BAG_FOLDER)
             result.files["trajectory_yaml"] = str(out / "trajectory.yaml")
         if view:
-            from planner.app.view import write_view
+            from planner.app.outputs.view import write_view
 
             write_view(result, files.path("scene.html"))
             result.files["view"] = str(out / "scene.html")

@@ -3,7 +3,7 @@
 The scene is built with Pinocchio's MeshcatVisualizer (the robot's collision geometry, the
 geometry the planner checks; obstacles as Pinocchio geometry objects of their coal shapes) and
 meshcat's animation (one keyframe per control step, at most `MAX_FPS` a second, played in real
-time), recorded by `planner.app.view_html.SceneRecorder` and written with meshcat's viewer
+time), recorded by `planner.app.outputs.view_html.SceneRecorder` and written with meshcat's viewer
 inlined. Shown: the obstacles, the tool path (orange line), the robot moving, its start and end
 configurations as transparent ghosts (green, blue). A failed plan shows the blocking pose at the
 failing s, with the colliding robot link and obstacle (or self-colliding links) in red.
@@ -21,8 +21,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.app.failure_pose import shown_pose
-from planner.app.view_html import PageInfo, SceneRecorder, import_meshcat, meshcat_visualizer_class
+from planner.app.outputs.failure_pose import shown_pose
+from planner.app.outputs.view_html import (
+    PageInfo,
+    SceneRecorder,
+    import_meshcat,
+    meshcat_visualizer_class,
+)
 
 if TYPE_CHECKING:
     from planner.app.result import PlanResult

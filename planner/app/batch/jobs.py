@@ -207,8 +207,8 @@ def write_failure(row: SceneRow, folder: Path) -> None:
     It replaces the previous run's whole set (no old trajectory beside the new summary); a
     folder that cannot be written is logged, the row stays as it is.
     """
-    from planner.app.atomic import AtomicFiles
     from planner.app.outputs import output_names, prepare_out_dir, release_out_dir
+    from planner.app.outputs.atomic import AtomicFiles
 
     payload = {"success": False, "status": row.status.value, "reason": row.reason}
     try:

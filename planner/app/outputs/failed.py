@@ -23,7 +23,7 @@ def write_failure(
 ) -> dict[str, Any]:
     """Write summary.json (and feasibility_map.png with the blocking point, and the 3-D view of
     the blocking pose) for a failed plan: a set that replaces the previous run's whole
-    (`planner.app.atomic`), summary.json last.
+    (`planner.app.outputs.atomic`), summary.json last.
 
     Args:
         exc: the refusal; a `planner.planning.maps.connectivity.BlockedPathError` also gives the
@@ -75,13 +75,13 @@ def _write_set(
     view: bool,
     scene: Any,
 ) -> None:
-    from planner.app.atomic import AtomicFiles
     from planner.app.outputs import output_names
+    from planner.app.outputs.atomic import AtomicFiles
 
     gc = getattr(exc, "gc", None)
     with AtomicFiles(out, replaces=output_names(out)) as files:
         if plots and fmap is not None and gc is not None:
-            from planner.app.plots import plot_feasibility_map
+            from planner.app.outputs.plots import plot_feasibility_map
 
             label = f"blocked: {exc.blocker}" if exc.blocker is not None else "blocked"
             plot_feasibility_map(
@@ -92,7 +92,7 @@ def _write_set(
             )
             summary["files"]["feasibility_map"] = str(out / "feasibility_map.png")
         if view and scene is not None:
-            from planner.app.view import write_failure_view
+            from planner.app.outputs.view import write_failure_view
 
             try:
                 write_failure_view(scene, exc, files.path("scene.html"))

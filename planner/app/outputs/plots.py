@@ -54,8 +54,8 @@ def plot_feasibility_map(
         blocked: optional ``(s, psi or None, label)``: the point where the plan is blocked,
             marked with a red cross (a red line at s when psi is None).
         free_grid: optional ``(s (K,), psi (N,), free (K, N))``: collision-free cells of a map
-            without collision sets (`planner.app.map_display.feasible_grid`), drawn light green
-            under the margin shading.
+            without collision sets (`planner.app.outputs.map_display.feasible_grid`), drawn
+            light green under the margin shading.
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)

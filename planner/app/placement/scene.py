@@ -43,7 +43,7 @@ def placed_scene_mapping(scene: Scene, base: NDArray[np.float64]) -> dict[str, A
     Raises:
         OutputError: the scene has no source file.
     """
-    from planner.app.yaml_loader import load_yaml_file
+    from planner.app.scene.yaml_loader import load_yaml_file
     from planner.core.poses import matrix_to_rpy
 
     if scene.source is None:

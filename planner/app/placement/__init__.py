@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.app.scene_placement import PlacementSpec
+from planner.app.scene.placement import PlacementSpec
 from planner.errors import InternalError, NoPlanError, PlannerError, SceneError, UnreachableError
 
 if TYPE_CHECKING:
@@ -263,7 +263,7 @@ def init_placement_worker(scene: bytes) -> None:
     """
     import pickle
 
-    from planner.app.batch_jobs import init_worker
+    from planner.app.batch.jobs import init_worker
 
     init_worker()
     _SCENE[:] = [pickle.loads(scene)]
@@ -347,7 +347,7 @@ def place_base(
             written with out_dir).
         PlannerError: a bad worker count or Ray address, an unwritable out_dir.
     """
-    from planner.app.batch_runner import default_workers, run_items
+    from planner.app.batch.runner import default_workers, run_items
     from planner.app.pipeline import with_objective_type
 
     spec = scene.placement
@@ -617,11 +617,11 @@ def _write_placement(
 ) -> None:
     _write_json(out / "placement.json", payload)
     if plots:
-        from planner.app.placement_plot import plot_placement
+        from planner.app.placement.plot import plot_placement
 
         chosen = None if result is None else result.candidate
         plot_placement(scene, candidates, chosen, out / "placement.png")
     if result is not None:
-        from planner.app.placement_scene import write_placed_scene
+        from planner.app.placement.scene import write_placed_scene
 
         write_placed_scene(scene, result.base, out / "scene.yaml")

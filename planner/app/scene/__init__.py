@@ -24,7 +24,7 @@ Keys beyond the basic schema (all optional, defaults in brackets):
 - ``robot.self_collision: bool`` [true]: check self-collisions at all.
 - ``robot.package_paths: [DIR, ...]`` [[]]: folders holding ROS packages, for a xacro
   ``robot.urdf``'s ``$(find pkg)`` and ``package://`` (relative to the YAML file, must exist).
-- ``task``: parsed by `planner.app.scene_task` (``path``, ``goal`` or ``segments``; ``start``).
+- ``task``: parsed by `planner.app.scene.task` (``path``, ``goal`` or ``segments``; ``start``).
 - ``planner.max_dpsi_ds`` [20.0]: largest allowed |dΨ/ds| [rad per unit s] of a plan.
 - ``planner.s_resolution`` [0.01]: step in ``s`` for feasibility maps and motion checks, in (0, 1].
 - ``planner.seed`` must be an integer >= 0.
@@ -58,11 +58,11 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from planner.app.packaged import packaged_scene_path, packaged_scenes
-from planner.app.scene_obstacles import parse_obstacles
-from planner.app.scene_placement import PlacementSpec, parse_placement
-from planner.app.scene_task import parse_task
-from planner.app.yaml_loader import YamlLimitError, load_yaml_file, yaml_error_line
+from planner.app.scene.obstacles import parse_obstacles
+from planner.app.scene.packaged import packaged_scene_path, packaged_scenes
+from planner.app.scene.placement import PlacementSpec, parse_placement
+from planner.app.scene.task import parse_task
+from planner.app.scene.yaml_loader import YamlLimitError, load_yaml_file, yaml_error_line
 from planner.core.schema import (
     as_bool,
     as_integer,
