@@ -14,13 +14,13 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 import yaml
+from ray_head import LOOPBACK  # type: ignore[import-not-found]
+from ray_head import ray_head as start_ray_head
 
 from planner.app.batch import CSV_COLUMNS, folder_names, run_batch
 from planner.app.batch.jobs import SceneJob, SceneRow, Status, models_for, plan_job
@@ -82,97 +82,17 @@ def local(scenes: list[Path], tmp_path_factory: pytest.TempPathFactory) -> tuple
 
 
 # ----------------------------------------------------------------------------- the Ray head
-_LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
-_HEAD = textwrap.dedent(
-    """
-    import json, logging, sys
-    import ray
-    ray.init(address="local", num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1",
-             logging_level=logging.ERROR, log_to_driver=False)
-    node = ray._private.worker._global_node
-    print(json.dumps({"address": node.gcs_address}), flush=True)
-    sys.stdin.read()
-    ray.shutdown()
-    """
-)
-
-
-def _descendants(pid: int) -> set[int]:
-    """Pids of every live descendant of `pid` (from /proc)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = set(), [pid]
-    while todo:
-        for c in children.get(todo.pop(), []):
-            out.add(c)
-            todo.append(c)
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
-
-
 @pytest.fixture(scope="module")
 def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    # Ray turns 127.0.0.1 into the machine's routable address unless told it is not a
-    # cluster node: this variable, read when Ray is first imported (the driver, this
-    # process, needs it too, or it looks for its node at the other address and waits).
-    saved = os.environ.get(_LOOPBACK)
-    os.environ[_LOOPBACK] = "0"
-    if "ray" in sys.modules and sys.modules["ray"] is not None:
+    if "ray" in sys.modules and sys.modules["ray"] is not None and os.environ.get(LOOPBACK) != "0":
         raise RuntimeError("Ray was imported before the test could keep it on 127.0.0.1")
-    pytest.importorskip("ray", reason="the cluster extra (pip install '.[cluster]') is required")
-    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
-    env["PYTHONPATH"] = os.pathsep.join([HERE, str(REPO), env.get("PYTHONPATH", "")])
     log = tmp_path_factory.mktemp("ray") / "head.log"
-    with log.open("w") as err:
-        head = subprocess.Popen(
-            [sys.executable, "-c", _HEAD],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=err,
-            env=env,
-            text=True,
+    with start_ray_head(log, os.pathsep.join([HERE, str(REPO)])) as address:
+        pytest.importorskip(
+            "ray", reason="the cluster extra (pip install '.[cluster]') is required"
         )
-    assert head.stdout is not None and head.stdin is not None
-    try:
-        line = head.stdout.readline()
-        if not line:
-            code = head.wait(60)
-            raise RuntimeError(f"the Ray head did not start ({code}): {log.read_text()[-800:]}")
-        address = json.loads(line)["address"]
         assert address.startswith("127.0.0.1:"), address
         yield address
-    finally:
-        if saved is None:
-            os.environ.pop(_LOOPBACK, None)
-        else:
-            os.environ[_LOOPBACK] = saved
-        started = _descendants(head.pid)
-        head.stdin.close()
-        try:
-            head.wait(60)
-        except subprocess.TimeoutExpired:
-            head.kill()
-            head.wait(10)
-        deadline = time.monotonic() + 30
-        while any(_alive(p) for p in started) and time.monotonic() < deadline:
-            time.sleep(0.2)
-        left = sorted(p for p in started if _alive(p))
-        for p in left:  # never leave them running, but fail the test
-            os.kill(p, signal.SIGKILL)
-        assert not left, f"Ray processes left running after shutdown: {left}"
 
 
 # -------------------------------------------------------------------------------- the tests

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import pytest
+from ray_head import alive  # type: ignore[import-not-found]
 
 import planner
 from planner.app.outputs.atomic import LOCK_NAME
@@ -331,14 +332,6 @@ def test_interrupted_batch_leaves_no_worker(tmp_path: Path) -> None:
     _, err = proc.communicate(timeout=GUARD_S)
     assert proc.returncode == 143 and err.decode() == "planner: terminated\n", err
     t1 = time.monotonic()
-    while any(_alive(p) for p in workers) and time.monotonic() - t1 < 2.0:  # being reaped
+    while any(alive(p) for p in workers) and time.monotonic() - t1 < 2.0:  # being reaped
         time.sleep(0.05)
-    assert not [p for p in workers if _alive(p)]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
+    assert not [p for p in workers if alive(p)]

@@ -153,7 +153,7 @@ def test_ray_and_local_agree(tmp_path: Path) -> None:
 
     if importlib.util.find_spec("ray") is None:  # not importorskip: that would import Ray here
         pytest.skip("the cluster extra (pip install '.[cluster]') is required")
-    from placement_ray import ray_head  # type: ignore[import-not-found]
+    from ray_head import ray_head  # type: ignore[import-not-found]
 
     from planner.app.placement import place_base
 

@@ -1,4 +1,4 @@
-"""A Ray head on 127.0.0.1 for the placement tests (the approach of tests/app/test_batch.py)."""
+"""A Ray head on 127.0.0.1 for the tests, and the /proc helpers that check its processes end."""
 
 from __future__ import annotations
 
@@ -13,7 +13,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-_LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+#: Ray turns 127.0.0.1 into the machine's routable address unless told it is not a cluster
+#: node: this variable, read when Ray is first imported (by the head and by the driver).
+LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 _HEAD = textwrap.dedent(
     """
     import json, logging, sys
@@ -28,7 +30,8 @@ _HEAD = textwrap.dedent(
 )
 
 
-def _descendants(pid: int) -> set[int]:
+def descendants(pid: int) -> set[int]:
+    """Pids of every live descendant of `pid` (from /proc)."""
     children: dict[int, list[int]] = {}
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
@@ -45,7 +48,8 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
-def _alive(pid: int) -> bool:
+def alive(pid: int) -> bool:
+    """Whether `pid` runs (not gone, not a zombie)."""
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
     except (OSError, IndexError):
@@ -56,10 +60,10 @@ def _alive(pid: int) -> bool:
 @contextmanager
 def ray_head(log: Path, pythonpath: str) -> Iterator[str]:
     """Start a Ray head (2 CPUs) in a subprocess; yield its address; stop every process of it."""
-    saved = os.environ.get(_LOOPBACK)
-    os.environ[_LOOPBACK] = "0"
-    # Ray reads the variable when first imported; imported earlier in the session (by
-    # tests/app/test_batch.py's fixture), it was imported with the variable set the same way.
+    saved = os.environ.get(LOOPBACK)
+    os.environ[LOOPBACK] = "0"
+    # Ray reads the variable when first imported: a driver that imported Ray before this
+    # call must have had it set the same way (the callers import Ray only inside the block).
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     env["PYTHONPATH"] = os.pathsep.join([pythonpath, env.get("PYTHONPATH", "")])
     with log.open("w") as err:
@@ -75,10 +79,10 @@ def ray_head(log: Path, pythonpath: str) -> Iterator[str]:
         yield json.loads(line)["address"]
     finally:
         if saved is None:
-            os.environ.pop(_LOOPBACK, None)
+            os.environ.pop(LOOPBACK, None)
         else:
-            os.environ[_LOOPBACK] = saved
-        started = _descendants(head.pid)
+            os.environ[LOOPBACK] = saved
+        started = descendants(head.pid)
         head.stdin.close()
         try:
             head.wait(60)
@@ -86,9 +90,9 @@ def ray_head(log: Path, pythonpath: str) -> Iterator[str]:
             head.kill()
             head.wait(10)
         deadline = time.monotonic() + 30
-        while any(_alive(p) for p in started) and time.monotonic() < deadline:
+        while any(alive(p) for p in started) and time.monotonic() < deadline:
             time.sleep(0.2)
-        left = sorted(p for p in started if _alive(p))
+        left = sorted(p for p in started if alive(p))
         for p in left:
             os.kill(p, signal.SIGKILL)
         if left:
