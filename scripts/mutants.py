@@ -40,9 +40,9 @@ _IKS = "planner/robot/ik_scalar.py"
 _LIM = "planner/robot/limits.py"
 _SIN = "planner/core/sinusoid.py"
 _INT = "planner/core/intervals.py"
-_SCAN = "planner/sets/collision/scan.py"
-_EVAL = "planner/sets/collision/evaluate.py"
-_MOTION = "planner/sets/collision/motion.py"
+_SCAN = "planner/sets/collision/scan/__init__.py"
+_EVAL = "planner/sets/collision/scan/evaluate.py"
+_MOTION = "planner/sets/collision/scan/motion.py"
 _VER = "planner/planning/timing/verify.py"
 _SCENE = "planner/app/scene/__init__.py"
 _OBST = "planner/app/scene/obstacles.py"
@@ -545,7 +545,7 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "scene-box-zero",
         _OBST,
-        'as_vector(data["size"], join_field(f, "size"), 3, gt=0.0',
+        'as_vector(data["size"], join_field(f, "size"), 3, ge=small',
         'as_vector(data["size"], join_field(f, "size"), 3, ge=0.0',
         T_SCENE,
         "a box of zero size accepted",
