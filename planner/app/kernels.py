@@ -8,7 +8,7 @@ better paid up front, e.g. a container build step::
     python -m planner.app.kernels
 
 The wheel build does the same (``hatch_build.py``) and ships the cache it writes. Not covered:
-the scan kernels of `planner.sets.collision.kernels`, used only by robot models with geometry
+the scan kernels of `planner.sets.collision.scan.kernels`, used only by robot models with geometry
 on a general carrier (never by the packaged iiwa); they compile on first use.
 """
 

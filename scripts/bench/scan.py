@@ -13,8 +13,8 @@ from planner.core.intervals import IntervalSet
 from planner.robot.ik import GC
 from planner.sets.collision import CollisionFreeResult, CollisionModel, ScanStats
 from planner.sets.collision.checker import distances_at
-from planner.sets.collision.pose import placements, pose_context
 from planner.sets.collision.scan import required_clearances
+from planner.sets.collision.scan.pose import placements, pose_context
 
 
 def uniform_scan(

@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 from planner.core.poses import pose_from_xyz_rpy
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
-from planner.sets.collision.motion import HUGE, LINES, pair_speeds, rate_table, relative_terms
-from planner.sets.collision.pose import PoseContext, placements, pose_context, scan_forms
-from planner.sets.collision.radii import (
+from planner.sets.collision.scan.motion import HUGE, LINES, pair_speeds, rate_table, relative_terms
+from planner.sets.collision.scan.pose import PoseContext, placements, pose_context, scan_forms
+from planner.sets.collision.scan.radii import (
     radius_table,
     radius_table_reference,
     shape_info,
@@ -245,7 +245,7 @@ def test_rate_bounds_hold(which: str, iiwa: Robot, drake_robot: Robot) -> None:
 def test_compiled_speed_table_equals_reference(drake_robot: Robot) -> None:
     """`kernels.speed_table` equals `rate_table` + `pair_speeds` (numpy) to 1e-12 relative,
     including windows next to the singularities (fast joint rates)."""
-    from planner.sets.collision.kernels import speed_table
+    from planner.sets.collision.scan.kernels import speed_table
 
     robot = drake_robot
     obstacles = _obstacles_near(robot, np.zeros(7), np.random.default_rng(2))
@@ -331,7 +331,7 @@ def test_radius_table_equals_reference(which: str, iiwa: Robot, drake_robot: Rob
 
 def test_radius_table_box_and_hull_kinds() -> None:
     """Box ("points") shapes go through the same vectorised path as the reference."""
-    from planner.sets.collision.radii import shape_arrays
+    from planner.sets.collision.scan.radii import shape_arrays
 
     shapes = [
         coal.Box(0.1, 0.2, 0.3),

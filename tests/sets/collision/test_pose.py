@@ -10,7 +10,7 @@ import pytest
 from planner.robot.ik import ArmAngleTerms
 from planner.robot.model import Robot
 from planner.sets.collision import CollisionModel
-from planner.sets.collision.pose import placements, pose_context
+from planner.sets.collision.scan.pose import placements, pose_context
 
 
 @pytest.mark.parametrize("which", ["iiwa", "drake"])

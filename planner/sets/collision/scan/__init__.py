@@ -3,7 +3,7 @@
 Lipschitz bound and what `collision_free_intervals` guarantees
 --------------------------------------------------------------
 Every pair distance d_p(Ψ) is Lipschitz in Ψ with a per-pair constant s_p [m/rad]: the speed
-of either member's set under the members' relative motion (`planner.sets.collision.motion`:
+of either member's set under the members' relative motion (`planner.sets.collision.scan.motion`:
 relative twists about S and W, shape radii from `radii`, joint-rate bounds from the fixed angles
 of the pose). For geometry that only swings about the S-W line (all of the packaged iiwa's
 moving geometry) s_p holds on the whole circle; with general carriers (links 1, 2, 5, 6 off
@@ -47,9 +47,9 @@ from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 from planner.robot.ik import GC
 from planner.sets.collision.checker import Clearance, minima, summarise
-from planner.sets.collision.evaluate import FREE, evaluate_samples
 from planner.sets.collision.pairs import Pair
-from planner.sets.collision.pose import PoseContext, placements, pose_context
+from planner.sets.collision.scan.evaluate import FREE, evaluate_samples
+from planner.sets.collision.scan.pose import PoseContext, placements, pose_context
 
 if TYPE_CHECKING:
     from planner.sets.collision.model import CollisionData

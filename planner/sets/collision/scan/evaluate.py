@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planner.sets.collision.checker import bounds
-from planner.sets.collision.motion import RADIUS_FRACTIONS
-from planner.sets.collision.pose import PoseContext, placements
+from planner.sets.collision.scan.motion import RADIUS_FRACTIONS
+from planner.sets.collision.scan.pose import PoseContext, placements
 from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
@@ -63,7 +63,7 @@ def evaluate_samples(
     table = None
     if pspeed is None and th_s is not None and th_w is not None:
         # Ψ-dependent speed bounds of every scanned pair at the window and its fractions.
-        from planner.sets.collision.kernels import speed_table
+        from planner.sets.collision.scan.kernels import speed_table
 
         hs = np.asarray(halves)[:, None] * _FRACTIONS[None, :]
         ang = pose.angles.flat()

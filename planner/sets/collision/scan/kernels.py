@@ -15,7 +15,7 @@ import numpy as np
 
 from planner.core.types import FloatArray
 from planner.robot.ik import ALIGN_TOL
-from planner.sets.collision.motion import COS2_MARGIN, HUGE
+from planner.sets.collision.scan.motion import COS2_MARGIN, HUGE
 
 _TWO_PI = 2.0 * math.pi
 

@@ -2,7 +2,7 @@
 
 For the swing geometries a placement at Ψ is one rotation of the Ψ = 0 placement about the
 shoulder-wrist line (eqs. 10-11); geometries on a general carrier go through the IK. The pose
-also fixes the weights of the per-pair speed bounds (`planner.sets.collision.motion`).
+also fixes the weights of the per-pair speed bounds (`planner.sets.collision.scan.motion`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from planner.robot.ik import GC
 from planner.robot.ik_scalar import terms_scalar
 from planner.sets.collision.checker import distances_at
 from planner.sets.collision.geometry import world_frames
-from planner.sets.collision.motion import (
+from planner.sets.collision.scan.motion import (
     GROUP,
     PairForms,
     RateAngles,
@@ -29,7 +29,7 @@ from planner.sets.collision.motion import (
     pair_forms,
     rate_angles,
 )
-from planner.sets.collision.radii import (
+from planner.sets.collision.scan.radii import (
     ShapeArrays,
     ShapeInfo,
     radius_table,
@@ -246,7 +246,7 @@ def placements(
     th_s = th_w = None
     kern = scan_forms(model).kernel if compiled else None
     if tables.general and kern is not None and pose.kernel_terms is not None:
-        from planner.sets.collision.kernels import general_placements
+        from planner.sets.collision.scan.kernels import general_placements
 
         Xg, th_s, th_w = general_placements(
             pose.kernel_terms, pose.q4, pose.gc.arm, pose.gc.wrist, kern[0],

@@ -1,6 +1,6 @@
 """Set speeds of robot shapes under unit rotations about the lines of the Ψ twists (radii).
 
-A term c·L of a twist (`planner.sets.collision.motion`) moves the set of a shape at most at
+A term c·L of a twist (`planner.sets.collision.scan.motion`) moves the set of a shape at most at
 |c| times the shape's *radius* about L: the largest distance of its points from L, or less for
 shapes symmetric about an axis near L (`shape_line_radius`). `radius_table` gives these radii
 for every robot geometry and line of one pose, in one vectorised pass; `radius_table_reference`
@@ -17,7 +17,14 @@ import coal
 import numpy as np
 
 from planner.core.types import FloatArray
-from planner.sets.collision.motion import FIXED_LINES, HAS_S, HAS_W, LINES, THROUGH_S, THROUGH_W
+from planner.sets.collision.scan.motion import (
+    FIXED_LINES,
+    HAS_S,
+    HAS_W,
+    LINES,
+    THROUGH_S,
+    THROUGH_W,
+)
 
 
 class ShapeInfo(NamedTuple):
