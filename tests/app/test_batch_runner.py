@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+from collections.abc import Iterator
 
 import pytest
 
@@ -67,6 +70,22 @@ def _die_once(marker: str) -> None:
     os.kill(os.getpid(), signal.SIGKILL)
 
 
+@contextlib.contextmanager
+def _deadline(seconds: int) -> Iterator[None]:
+    """Raise TimeoutError in this (the main) thread if the block runs longer than `seconds`."""
+
+    def expired(signum: int, frame: object) -> None:
+        raise TimeoutError(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
 def _square(x: int) -> int:
     return x * x
 
@@ -75,6 +94,8 @@ def test_a_worker_killed_while_starting_loses_no_item(tmp_path: object) -> None:
     """Issue 30, item 6: Pebble fails every item "BrokenProcessPool" when a worker dies in
     its initializer; the runner starts a fresh pool and runs them all."""
     marker = os.path.join(str(tmp_path), "died")
-    out = run_items(_square, list(range(8)), workers=2, initializer=_die_once, initargs=(marker,))
+    with _deadline(120):  # a hang in the pool's restart fails the test instead of CI
+        out = run_items(_square, list(range(8)), workers=2, initializer=_die_once,
+                        initargs=(marker,))  # fmt: skip
     assert os.path.exists(marker)  # a worker did die while starting
     assert out == [ItemOutcome(i, value=i * i) for i in range(8)]
