@@ -56,3 +56,21 @@ def random_in_limits(robot: Robot, n: int, seed: int, margin: float = 0.0) -> np
     """n joint vectors uniform within the limits shrunk by margin [rad]."""
     rng = np.random.default_rng(seed)
     return rng.uniform(robot.lower + margin, robot.upper - margin, size=(n, 7))
+
+
+@pytest.fixture(scope="session")
+def built_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The project's wheel, built once per session as `pip install .` builds it (the kernel
+    cache compiled in; no PYTHONPATH, no NUMBA_ settings of the caller), for the install tests."""
+    import os
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = {k: v for k, v in env.items() if not k.startswith("NUMBA_")}
+    wheels = tmp_path_factory.mktemp("wheels")
+    cmd = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO)]
+    built = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if built.returncode != 0:
+        pytest.fail(f"pip wheel failed: {built.stderr[-2000:]}")
+    (wheel,) = wheels.glob("planner-*.whl")
+    return wheel

@@ -23,13 +23,8 @@ def _run(cmd: list[str], **kw: object) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.slow
-def test_wheel_installs_without_extras_and_plans(tmp_path: Path) -> None:
-    wheels = tmp_path / "wheels"
-    built = _run(
-        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(wheels), str(REPO)]
-    )
-    assert built.returncode == 0, built.stderr
-    (wheel,) = wheels.glob("planner-*.whl")
+def test_wheel_installs_without_extras_and_plans(tmp_path: Path, built_wheel: Path) -> None:
+    wheel = built_wheel
     venv = tmp_path / "venv"
     assert _run([sys.executable, "-m", "venv", str(venv)]).returncode == 0
     py = venv / "bin" / "python"

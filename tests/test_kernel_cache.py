@@ -59,14 +59,10 @@ def _plan(venv: Path, cwd: Path, **env: str) -> tuple[str, list[str], list[str]]
 
 
 @pytest.mark.slow
-def test_wheel_ships_a_cache_that_is_used_only_where_valid(tmp_path: Path) -> None:
-    wheels = tmp_path / "wheels"
-    built = _run(
-        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO)],
-        env=_env(),
-    )
-    assert built.returncode == 0, built.stderr
-    (wheel,) = wheels.glob("planner-*.whl")
+def test_wheel_ships_a_cache_that_is_used_only_where_valid(
+    tmp_path: Path, built_wheel: Path
+) -> None:
+    wheel = built_wheel  # built once for this and tests/test_install.py
     names = zipfile.ZipFile(wheel).namelist()
     tag = f".py{sys.version_info[0]}{sys.version_info[1]}"
     for prefix in KERNELS:

@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -76,7 +77,7 @@ def _key(rows: list[dict[str, str]]) -> list[tuple[str, str, str, str]]:
 @pytest.fixture(scope="module")
 def local(scenes: list[Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[int, Path, str]:
     out = tmp_path_factory.mktemp("local")
-    argv = [*map(str, scenes), "--out", str(out), "--workers", "2", "--no-plots"]
+    argv = [*map(str, scenes), "--out", str(out), "--workers", "2", "--no-plots", "--no-view"]
     code, stdout, err = _batch(argv, tty=True)
     return code, out, stdout + err
 
@@ -133,7 +134,7 @@ def test_ray_batch_gives_the_local_results(
     local: tuple[int, Path, str], scenes: list[Path], ray_head: str, tmp_path: Path
 ) -> None:
     code, stdout, err = _batch(
-        [*map(str, scenes), "--out", str(tmp_path), "--ray", ray_head, "--no-plots"]
+        [*map(str, scenes), "--out", str(tmp_path), "--ray", ray_head, "--no-plots", "--no-view"]
     )
     assert code == 3, stdout + err
     assert err == ""  # no progress bar when stderr is not a terminal, and no Ray chatter
@@ -163,7 +164,7 @@ def test_a_killed_worker_loses_only_its_scene(
         kw = {"ray_address": request.getfixturevalue("ray_head")}
         # The Ray workers import this module (for _plan_or_die) through the job's PYTHONPATH.
         monkeypatch.setenv("PYTHONPATH", os.pathsep.join([HERE, os.environ.get("PYTHONPATH", "")]))
-    res = run_batch(scenes, tmp_path / "out", plots=False, plan=_plan_or_die, **kw)  # type: ignore[arg-type]
+    res = run_batch(scenes, tmp_path / "out", plots=False, view=False, plan=_plan_or_die, **kw)  # type: ignore[arg-type]
     rows = res.rows
     assert [r.folder for r in rows] == ["paper_fig27", "victim", "paper_fig27-2"][: len(scenes)]
     assert rows[1].status is Status.FAILED and "worker process died" in rows[1].reason
@@ -267,12 +268,19 @@ def test_batch_of_every_shipped_scene_equals_plan(tmp_path: Path) -> None:
     assert every.returncode == 0, every.stdout + every.stderr
     assert f"{len(shipped)}/{len(shipped)} planned" in every.stdout
     rows = {r["folder"]: r for r in _csv_rows(tmp_path / "all")}
-    for scene in shipped:
+
+    def both(scene: Path) -> tuple[Path, Path, subprocess.CompletedProcess[str], ...]:
         one, b = tmp_path / "plan" / scene.stem, tmp_path / "b" / scene.stem
-        got = _cli("plan", str(scene), "--out", str(one), *extra, cwd=tmp_path)
-        assert got.returncode == 0, got.stderr
-        got = _cli("batch", str(scene), "--out", str(b), "--workers", "1", *extra, cwd=tmp_path)
-        assert got.returncode == 0, got.stderr
+        return (one, b,
+                _cli("plan", str(scene), "--out", str(one), *extra, cwd=tmp_path),
+                _cli("batch", str(scene), "--out", str(b), "--workers", "1", *extra,
+                     cwd=tmp_path))  # fmt: skip
+
+    with ThreadPoolExecutor(2) as pool:  # each process alone, two at a time (2 cores)
+        runs = list(pool.map(both, shipped))
+    for scene, (one, b, planned, batched) in zip(shipped, runs, strict=True):
+        assert planned.returncode == 0, planned.stderr
+        assert batched.returncode == 0, batched.stderr
         folder = b / scene.stem
         assert sorted(p.name for p in folder.iterdir()) == sorted(p.name for p in one.iterdir())
         assert "scene.html" in {p.name for p in folder.iterdir()}
