@@ -13,9 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.app.scene.placement import PlacementSpec
+from planner.core.types import FloatArray
 from planner.errors import InternalError, NoPlanError, PlannerError, SceneError, UnreachableError
 
 if TYPE_CHECKING:
@@ -36,7 +36,6 @@ __all__ = [
     "rank_base",
 ]
 
-FloatArray = NDArray[np.float64]
 Progress = Callable[[str, float], None]
 
 #: Files `place` writes beside the plan's own outputs.

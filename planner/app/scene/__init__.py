@@ -54,9 +54,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import yaml
-from numpy.typing import NDArray
 
 from planner.app.scene.obstacles import parse_obstacles
 from planner.app.scene.packaged import packaged_scene_path, packaged_scenes
@@ -80,6 +78,7 @@ from planner.core.schema import (
     resolve_file,
     show_value,
 )
+from planner.core.types import FloatArray
 from planner.errors import SceneError
 from planner.planning.paths.spec import parse_path_spec
 from planner.planning.search.types import OBJECTIVE_TYPES, SUPPORTED_ALGORITHMS
@@ -111,7 +110,6 @@ __all__ = [
     "robot_for_scene",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: OMPL geometric planners accepted by ``planner.algorithm``: those `planning.search.psi_search`
 #: drives (a

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from planner.core.schema import (
     MAX_COORDINATE_M,
@@ -19,6 +18,7 @@ from planner.core.schema import (
     fail,
     show_value,
 )
+from planner.core.types import FloatArray
 
 __all__ = [
     "DEFAULT_EVALUATE",
@@ -30,7 +30,6 @@ __all__ = [
     "parse_placement",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Default coarse grid steps: 0.1 m in x and y, pi/8 rad (22.5 deg) in yaw.
 DEFAULT_XY_STEP, DEFAULT_YAW_STEP = 0.1, math.pi / 8

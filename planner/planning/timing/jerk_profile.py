@@ -9,9 +9,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline, PPoly
 
+from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.planning.timing.trajectory import TimeLaw
 
@@ -27,7 +28,6 @@ __all__ = [
 
 _LOG = logging.getLogger(__name__)
 
-FloatArray = NDArray[np.float64]
 
 #: Ramp time [s] of the default jerk limit: each joint may go from rest to its full acceleration
 #: limit in this time (jerk = acceleration / ramp; see docs/trajectories.md).

@@ -7,8 +7,8 @@ import logging
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from planner.core.types import FloatArray
 from planner.planning.timing.joint_path import JOINT_PATH_DS, MAX_JOINT_STEP
 
 __all__ = [
@@ -21,7 +21,6 @@ __all__ = [
 
 _LOG = logging.getLogger(__name__)
 
-FloatArray = NDArray[np.float64]
 
 #: Width in s of the first of the two moving averages applied to the Ψ(s) polyline (the second
 #: is half as wide): two vertices of the search's 0.01 grid, enough to round each corner.
