@@ -3,25 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
-import logging
 import re
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from planner.app.placement.files import PLACEMENT_NAMES, prepare_folder, write_json, write_placement
-from planner.app.placement.grid import best_centres, cell_key, diverse_first, neighbours
-from planner.app.placement.rank import base_pose, rank_base, rank_model, with_base
+from planner.app.placement.rank import base_pose, rank_base, with_base
 from planner.app.placement.result import Candidate, PlacementResult, placement_summary
+from planner.app.placement.search import PlacementSearch, Progress
 from planner.app.placement.workers import dump_scene, evaluate_base, init_placement_worker
 from planner.errors import NoPlanError, SceneError
 
 if TYPE_CHECKING:
     from planner.app.scene import Scene
 
-log = logging.getLogger(__name__)
 
 __all__ = [
     "PLACEMENT_NAMES",
@@ -34,8 +32,6 @@ __all__ = [
     "place_base",
     "rank_base",
 ]
-
-Progress = Callable[[str, float], None]
 
 
 def place_base(
@@ -75,105 +71,34 @@ def place_base(
             written with out_dir).
         PlannerError: a bad worker count or Ray address, an unwritable out_dir.
     """
-    from planner.app.batch.runner import default_workers, run_items
-    from planner.app.pipeline import with_objective_type
+    from planner.app.batch.runner import default_workers
 
-    spec = scene.placement
-    if spec is None:
+    if scene.placement is None:
         raise SceneError("`place` needs a placement region: placement: {x: [lo, hi], y: "
                          "[lo, hi], yaw: [lo, hi]}", "placement")  # fmt: skip
     out = prepare_folder(Path(out_dir)) if out_dir is not None else None
     t_start = time.perf_counter()
-    model = rank_model(scene)
-    eval_scene = with_objective_type(scene, "margin")
     executor = (
         f"ray {ray_address}" if ray_address else f"local {workers or default_workers()} workers"
     )
-
-    # 1. the coarse grid, ranked cheaply
-    xs, ys, yaws = spec.axes()
-    grid = [(float(x), float(y), float(w)) for x in xs for y in ys for w in yaws]
-    candidates: list[Candidate] = []
-    ranked: list[tuple[float, int, tuple[float, float, float]]] = []
-    for i, (x, y, w) in enumerate(grid):
-        rank, why = rank_base(model, base_pose(scene, x, y, w))
-        if rank is None:
-            candidates.append(Candidate(x, y, w, "coarse", "pruned", reason=why))
-        else:
-            ranked.append((rank, i, (x, y, w)))
-        if progress is not None and (i % 64 == 0 or i == len(grid) - 1):
-            progress(f"rank {i + 1}/{len(grid)}", (i + 1) / len(grid))
-    ranked.sort(key=lambda r: (-r[0], r[1]))
+    search = PlacementSearch(scene, workers, ray_address, progress)
+    search.rank_coarse()
     t_rank = time.perf_counter() - t_start
-    log.info("placement: %d coarse cells, %d pruned", len(grid), len(grid) - len(ranked))
+    search.plan_coarse()
+    search.refine()
 
-    # 2. the best cells planned exactly, then refined around the best exact bases
-    seen = {cell_key(c.x, c.y, c.yaw, spec) for c in candidates}
-    t_eval = 0.0
-
-    def evaluate(batch: Sequence[tuple[tuple[float, float, float], float]], stage: str) -> None:
-        nonlocal t_eval
-        items = [(k, tuple(base_pose(scene, *p).ravel())) for k, (p, _) in enumerate(batch)]
-        done = [0]
-
-        def on_done(_: Any) -> None:
-            done[0] += 1
-            if progress is not None:
-                progress(f"{stage} {done[0]}/{len(items)}", done[0] / len(items))
-
-        t0 = time.perf_counter()
-        outcomes = run_items(evaluate_base, items, workers=workers, ray_address=ray_address,
-                             initializer=init_placement_worker, initargs=(dump_scene(eval_scene),),
-                             on_done=on_done)  # fmt: skip
-        t_eval += time.perf_counter() - t0
-        for (p, rank), o in zip(batch, outcomes, strict=True):
-            if o.error is not None:
-                candidates.append(Candidate(*p, stage, "failed", reason=o.error, rank=rank))
-            elif o.value["value"] is None:
-                candidates.append(Candidate(*p, stage, "no plan", reason=o.value["reason"],
-                                            rank=rank, time_s=o.value["time_s"]))  # fmt: skip
-            else:
-                candidates.append(Candidate(*p, stage, "value", value=o.value["value"],
-                                            rank=rank, time_s=o.value["time_s"]))  # fmt: skip
-
-    # batches of `evaluate` cells (then twice as many, ...), distinct (x, y) first, until one
-    # has a value: every cell not pruned is planned before "no base" is said
-    todo = [(p, r) for r, _, p in ranked]
-    size = spec.evaluate
-    while todo and not any(c.value is not None for c in candidates):
-        batch, todo = diverse_first(todo, size)
-        seen.update(cell_key(*p, spec) for p, _ in batch)
-        evaluate(batch, "coarse")
-        size *= 2  # each further batch twice as large: few pool starts for a region that fails
-    for r in range(1, spec.refine + 1):
-        centres = best_centres(candidates)
-        batch = []
-        for c in centres:
-            for p in neighbours(c, spec.xy_step / 2**r, spec.yaw_step / 2**r, spec):
-                k = cell_key(*p, spec)
-                if k in seen:
-                    continue
-                seen.add(k)
-                rank, why = rank_base(model, base_pose(scene, *p))
-                if rank is None:
-                    candidates.append(Candidate(*p, f"refine {r}", "pruned", reason=why))
-                else:
-                    batch.append((p, rank))
-        if batch:
-            evaluate(batch, f"refine {r}")
-
-    valued = [c for c in candidates if c.value is not None]
     objective = {"maximised": "margin", "scene": scene.planner.objective[0],
                  "joint_scale": scene.planner.objective[1],
                  "clearance_scale": scene.planner.objective[2]}  # fmt: skip
-    times = {"rank": t_rank, "evaluate": t_eval}
+    times = {"rank": t_rank, "evaluate": search.t_eval}
+    cells, candidates = len(search.grid), search.candidates
+    valued = [c for c in candidates if c.value is not None]
     if not valued:
         times["total"] = time.perf_counter() - t_start
-        message = _no_base_message(candidates, len(grid))
+        message = _no_base_message(candidates, cells)
         if out is not None:
-            payload = placement_summary(
-                scene, candidates, len(grid), times, executor, objective, None, None
-            )
+            payload = placement_summary(scene, candidates, cells, times, executor, objective,
+                                        None, None)  # fmt: skip
             payload["reason"] = message
             write_placement(out, payload, scene, None, candidates, plots)
         raise NoPlanError(message, reason="no base in the placement region")
@@ -181,7 +106,7 @@ def place_base(
     base = base_pose(scene, best.x, best.y, best.yaw)
     chosen = with_base(scene, base)
     times["total"] = time.perf_counter() - t_start
-    result = PlacementResult(chosen, base, best, tuple(candidates), len(grid), times, executor,
+    result = PlacementResult(chosen, base, best, tuple(candidates), cells, times, executor,
                              None, objective)  # fmt: skip
     if out is not None:
         write_placement(out, result.summary(), scene, result, candidates, plots)
