@@ -22,6 +22,7 @@ from planner.app.batch.runner import (
     run_items,
 )
 from planner.app.outputs.atomic import AtomicFiles, prepare_folder, release_folder
+from planner.app.outputs.folder import remove_stale_lock
 from planner.errors import OutputError, PlannerError
 
 log = logging.getLogger(__name__)
@@ -205,8 +206,17 @@ def run_batch(
         result = _run(out, scenes, workers, ray_address, seed, plots, view, objective, debug,
                       bag, on_done, plan)  # fmt: skip
     finally:
+        for folder in _scene_folders(out):  # a worker stopped by Ctrl-C leaves its lock file
+            remove_stale_lock(folder)
         release_folder(out)
     return result
+
+
+def _scene_folders(out: Path) -> list[Path]:
+    try:
+        return [p for p in out.iterdir() if p.is_dir() and not p.is_symlink()]
+    except OSError:
+        return []
 
 
 def _remove_old_results(out: Path) -> None:

@@ -32,6 +32,7 @@ __all__ = [
     "prepare_folder",
     "release_folder",
     "remove_path",
+    "remove_stale_lock",
 ]
 
 #: Name prefix of temporary files (hidden on POSIX; removed by :func:`prepare_folder`).
@@ -112,6 +113,37 @@ def release_folder(folder: Path | str) -> None:
         with contextlib.suppress(OSError):
             os.unlink(Path(key) / LOCK_NAME)  # still locked by us: nobody else has it
         os.close(held[0])
+
+
+def remove_stale_lock(folder: Path | str) -> bool:
+    """Remove the lock file a killed run left in `folder` (a batch worker stopped by the
+    batch's Ctrl-C): only if no process holds its lock. Returns whether a file was removed."""
+    path = Path(folder).expanduser().absolute()
+    if str(path) in _LOCKS:
+        return False  # ours: released by release_folder
+    try:
+        import fcntl
+    except ImportError:
+        return False
+    lock = path / LOCK_NAME
+    try:
+        fd = os.open(lock, os.O_RDWR)
+    except OSError:
+        return False  # none (or not ours to open)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return False  # held by a live run
+        try:
+            if os.fstat(fd).st_ino != os.stat(lock).st_ino:
+                return False  # replaced since we opened it
+            os.unlink(lock)
+        except OSError:
+            return False
+        return True
+    finally:
+        os.close(fd)
 
 
 @contextlib.contextmanager
