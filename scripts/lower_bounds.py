@@ -28,7 +28,7 @@ TESTS = [
     "tests/app/test_scene.py", "tests/app/test_hostile.py", "tests/app/test_ros_bag.py",
     "tests/app/test_jerk_scenes.py", "tests/app/test_view.py",
 ]  # fmt: skip
-TOOLS = ["pytest", "hypothesis", "example-robot-data", "xacrodoc"]
+TOOLS = ["pytest", "pytest-xdist", "hypothesis", "example-robot-data", "xacrodoc"]
 
 
 def lowest(requirements: list[str]) -> list[str]:

@@ -62,15 +62,28 @@ def random_in_limits(robot: Robot, n: int, seed: int, margin: float = 0.0) -> np
 def built_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The project's wheel, built once per session as `pip install .` builds it (the kernel
     cache compiled in; no PYTHONPATH, no NUMBA_ settings of the caller), for the install tests."""
+    import fcntl
     import os
     import subprocess
 
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     env = {k: v for k, v in env.items() if not k.startswith("NUMBA_")}
-    wheels = tmp_path_factory.mktemp("wheels")
-    cmd = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO)]
-    built = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if built.returncode != 0:
-        pytest.fail(f"pip wheel failed: {built.stderr[-2000:]}")
-    (wheel,) = wheels.glob("planner-*.whl")
+    # one wheel for every pytest-xdist worker: built by the first, under a lock, in the
+    # session's shared temporary folder (the parent of each worker's own)
+    shared = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = shared.parent
+    wheels = shared / "wheels"
+    with (shared / "wheels.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        found = sorted(wheels.glob("planner-*.whl"))
+        if not found:
+            wheels.mkdir(exist_ok=True)
+            cmd = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels),
+                   str(REPO)]  # fmt: skip
+            built = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            if built.returncode != 0:
+                pytest.fail(f"pip wheel failed: {built.stderr[-2000:]}")
+            found = sorted(wheels.glob("planner-*.whl"))
+    (wheel,) = found
     return wheel
