@@ -284,7 +284,7 @@ def test_unreachable_ray_is_refused_before_any_scene(
 ) -> None:
     """Item 7: exit 2, one line, no scene folder; Ray itself is never asked (a stand-in
     replaces it: Ray retries an unreachable head for minutes)."""
-    monkeypatch.setattr(batch_mod, "_import_ray", lambda: None)
+    monkeypatch.setattr(batch_mod, "import_ray", lambda: None)
     (tmp_path / "a.yaml").write_text(GOOD)
     address = address.format(port=_closed_port())
     err = io.StringIO()

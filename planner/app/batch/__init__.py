@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import logging
 import time
@@ -15,9 +16,9 @@ from typing import Any
 from planner.app.batch.jobs import SceneJob, SceneRow, Status, init_worker, plan_job, write_failure
 from planner.app.batch.runner import (
     ItemOutcome,
-    _import_ray,
     check_ray_address,
     default_workers,
+    import_ray,
     reach_ray_address,
     run_items,
 )
@@ -198,13 +199,13 @@ def run_batch(
         raise PlannerError(f"--workers: expected at least 1, got {workers}")
     if ray_address is not None:
         check_ray_address(ray_address)
-        _import_ray()  # a missing Ray, then an unreachable head: refused before any scene
+        import_ray()  # a missing Ray, then an unreachable head: refused before any scene
         reach_ray_address(ray_address)
     out = _batch_folder(out)  # locked: one batch at a time in a folder
     try:
         _remove_old_results(out)
-        result = _run(out, scenes, workers, ray_address, seed, plots, view, objective, debug,
-                      bag, on_done, plan)  # fmt: skip
+        options = SceneJob(-1, "", "", "", seed, plots, view, objective, debug, bag)
+        result = _run(out, scenes, workers, ray_address, options, on_done, plan)
     finally:
         for folder in _scene_folders(out):  # a worker stopped by Ctrl-C leaves its lock file
             remove_stale_lock(folder)
@@ -236,27 +237,14 @@ def _run(
     scenes: Sequence[str | Path],
     workers: int | None,
     ray_address: str | None,
-    seed: int | None,
-    plots: bool,
-    view: bool,
-    objective: str | None,
-    debug: bool,
-    bag: bool,
+    options: SceneJob,
     on_done: Callable[[SceneRow, int, int], None] | None,
     plan: Callable[[SceneJob], SceneRow],
 ) -> BatchResult:
+    """Plan the scenes; `options` holds the options of every job (its other fields unused)."""
     jobs = [
-        SceneJob(
-            i,
-            str(s),
-            str(Path(s).resolve()),
-            str(out / name),
-            seed,
-            plots,
-            view,
-            objective,
-            debug,
-            bag,
+        dataclasses.replace(
+            options, index=i, scene=str(s), path=str(Path(s).resolve()), out_dir=str(out / name)
         )
         for i, (s, name) in enumerate(zip(scenes, folder_names(scenes), strict=True))
     ]

@@ -195,7 +195,8 @@ def _run_local(
     todo = list(range(len(items)))
     for attempt in range(MAX_POOL_RESTARTS + 1):
         last = attempt == MAX_POOL_RESTARTS
-        todo = _run_pool(fn, items, todo, workers, initializer, initargs, outcomes, on_done, last)
+        done, todo = _run_pool(fn, items, todo, workers, initializer, initargs, on_done, last)
+        outcomes.extend(done)
         if not todo:
             break
         log.warning("the worker pool broke (a worker died starting): %d items run again", len(todo))
@@ -209,16 +210,17 @@ def _run_pool(
     workers: int,
     initializer: Callable[..., None] | None,
     initargs: tuple[Any, ...],
-    outcomes: list[ItemOutcome],
     on_done: Callable[[ItemOutcome], None] | None,
     last: bool,
-) -> list[int]:
-    """Run the items ``todo`` on one pool; return those to run again (the pool broke)."""
+) -> tuple[list[ItemOutcome], list[int]]:
+    """Run the items ``todo`` on one pool; their outcomes and the items to run again (the pool
+    broke; none if `last`)."""
     from concurrent.futures.process import BrokenProcessPool
 
     from pebble import ProcessExpired, ProcessPool
 
     ctx = multiprocessing.get_context("spawn")
+    outcomes: list[ItemOutcome] = []
     again: list[int] = []
     pool = ProcessPool(
         max_workers=min(workers, len(todo)),
@@ -249,7 +251,7 @@ def _run_pool(
         remove_cleanup(_kill_workers)
         pool.stop()  # workers still running (only after an interrupt) are ended
         pool.join()
-    return sorted(again)
+    return outcomes, sorted(again)
 
 
 def _kill_workers() -> None:
@@ -278,7 +280,7 @@ def _ray_call(
     return fn(item)
 
 
-def _import_ray() -> Any:
+def import_ray() -> Any:
     try:
         import ray
     except ImportError:
@@ -297,7 +299,7 @@ def _run_ray(
     on_done: Callable[[ItemOutcome], None] | None,
     pythonpath: Sequence[str],
 ) -> list[ItemOutcome]:
-    ray = _import_ray()
+    ray = import_ray()
     reach_ray_address(address)
     env = {var: "1" for var in _THREAD_VARS}
     if pythonpath:
