@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     import coal
 
 #: Obstacle types a scene may use.
-OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh")
+OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh", "pointcloud")
 
 #: Smallest accepted extent [m] of a mesh once scaled, and largest |coordinate| [m] of a vertex.
 MESH_MIN_EXTENT_M, MESH_MAX_COORDINATE_M = 1e-6, 1e4
@@ -104,7 +104,7 @@ class Obstacle:
 
     Attributes:
         name: unique name.
-        type: ``box``, ``cylinder``, ``sphere``, ``capsule`` or ``mesh``.
+        type: ``box``, ``cylinder``, ``sphere``, ``capsule``, ``mesh`` or ``pointcloud``.
         pose: placement of the shape's local frame in the world (4, 4).
         size: box full side lengths [m].
         radius: cylinder / sphere / capsule radius [m].
@@ -113,6 +113,11 @@ class Obstacle:
         scale: mesh scale per local axis.
         vertices: mesh vertices after scaling, local frame [m], (V, 3) (loaded when parsing).
         faces: mesh triangles as vertex indices, (F, 3).
+        file: also the point-cloud file (absolute).
+        resolution: point-cloud voxel side [m].
+        points: point-cloud voxel centres, local frame [m], (M, 3) (`planner.sets.collision.
+            cloud`: every point of the file lies within resolution * sqrt(3) / 2 of one).
+        cloud_counts: point cloud: (points in the file, non-finite points dropped).
     """
 
     name: str
@@ -125,6 +130,9 @@ class Obstacle:
     scale: tuple[float, float, float] | None = None
     vertices: FloatArray | None = field(default=None, repr=False)
     faces: NDArray[np.int64] | None = field(default=None, repr=False)
+    resolution: float | None = None
+    points: FloatArray | None = field(default=None, repr=False)
+    cloud_counts: tuple[int, int] | None = None
 
     @property
     def placement(self) -> FloatArray:
@@ -169,4 +177,6 @@ class Obstacle:
             model.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
             model.endModel()
             return model
+        if t == "pointcloud" and self.points is not None and self.resolution is not None:
+            return coal.makeOctree(np.ascontiguousarray(self.points, float), self.resolution)
         raise SceneError(f"obstacle of type {t!r} lacks the fields it needs", field=self.name)

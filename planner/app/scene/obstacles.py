@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.app.scene.pointcloud import parse_pointcloud
 from planner.core.schema import (
     MAX_COORDINATE_M,
     as_list,
@@ -43,6 +44,7 @@ _OBSTACLE_FIELDS: dict[str, tuple[str, ...]] = {
     "sphere": ("radius",),
     "capsule": ("radius", "length"),
     "mesh": ("file", "scale"),
+    "pointcloud": ("file", "resolution"),
 }
 _OBSTACLE_REQUIRED: dict[str, tuple[str, ...]] = {
     "box": ("size",),
@@ -50,6 +52,7 @@ _OBSTACLE_REQUIRED: dict[str, tuple[str, ...]] = {
     "sphere": ("radius",),
     "capsule": ("radius", "length"),
     "mesh": ("file",),
+    "pointcloud": ("file",),
 }
 
 
@@ -110,6 +113,8 @@ def _parse_obstacle(value: Any, f: str, base_dir: Path) -> Obstacle:
         except InputError as exc:
             fail(join_field(f, "file"), str(exc))
         kw.update(file=path, scale=scale, vertices=vertices, faces=faces)
+    if otype == "pointcloud":
+        kw.update(parse_pointcloud(data, f, base_dir))
     return Obstacle(name=name, type=otype, pose=pose, **kw)
 
 

@@ -31,6 +31,7 @@ from planner.sets.collision.checker import (
 )
 from planner.sets.collision.checker import clearance_q as _clearance_q
 from planner.sets.collision.checker import obstacle_clearance_q as _obstacle_clearance_q
+from planner.sets.collision.cloud import reach_ball
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
 from planner.sets.collision.pin_world import PinWorld
@@ -182,7 +183,8 @@ class CollisionModel:
         self.margin = float(margin)
         self.self_margin = float(self_margin)
         self.geometries = classify_geometry(robot)
-        self.parts = [p for ob in obstacles for p in obstacle_parts(ob)]
+        keep = reach_ball(robot)
+        self.parts = [p for ob in obstacles for p in obstacle_parts(ob, keep)]
 
         G = len(self.geometries)
         gobj = robot.collision_model.geometryObjects

@@ -68,6 +68,11 @@ MARGINS_KEPT = 8
 _Pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager
 
 
+def _coal_geometry(geometry: Any) -> Any:
+    """The coal geometry of an obstacle piece: a point cloud's octree (`cloud.CloudShape`)."""
+    return getattr(geometry, "octree", geometry)
+
+
 class PinWorld:
     """A Pinocchio GeometryModel of a collision model's robot, obstacle pieces and pairs.
 
@@ -104,7 +109,9 @@ class PinWorld:
             X = root_from_world @ np.asarray(part.placement, dtype=float)
             placement = pin.SE3(np.array(X[:3, :3]), np.array(X[:3, 3]))
             gm.addGeometryObject(
-                pin.GeometryObject(f"obstacle{k}:{part.name}", 0, 0, placement, part.geometry)
+                pin.GeometryObject(
+                    f"obstacle{k}:{part.name}", 0, 0, placement, _coal_geometry(part.geometry)
+                )
             )
         for go in gm.geometryObjects:
             go.geometry.computeLocalAABB()  # the broad phase reads the local boxes
@@ -118,6 +125,12 @@ class PinWorld:
         self.self_margin = float(self_margin)
         self.obstacle = [p.kind == "obstacle" for p in pairs]
         self.required = [self.margin if o else self.self_margin for o in self.obstacle]
+        G = len(robot.collision_model.geometryObjects)
+        # a point cloud's octree needs more margin than its balls (`cloud` module docstring)
+        self.inflation = [
+            float(getattr(parts[p.b - G].geometry, "margin_inflation", 0.0)) if o else 0.0
+            for p, o in zip(pairs, self.obstacle, strict=True)
+        ]
         # Pinocchio's default request (no contact, one contact at most) without the cached guess
         req = coal.CollisionRequest(coal.CollisionRequestFlag.NO_REQUEST, 1)
         req.gjk_tolerance = GJK_TOLERANCE
@@ -141,8 +154,10 @@ class PinWorld:
         for i, need in enumerate(self.required):
             reqs[i] = self._request  # copied
             reqs[i].security_margin = (
-                margin if margin is not None and self.obstacle[i] else need
-            ) + FREE_SLACK
+                (margin if margin is not None and self.obstacle[i] else need)
+                + FREE_SLACK
+                + self.inflation[i]
+            )
         return gd
 
     def _pool(self, margin: float | None = None) -> Any:

@@ -88,7 +88,8 @@ def static_pairs(
         for k, p in enumerate(parts):
             args = (gobj[g.index].geometry, transform(X), p.geometry, transform(p.placement))
             d = query(args, req, res, p.surface_only)
-            if d < -CONTACT_TOLERANCE_M and not p.surface_only:  # a mesh surface: contact only
+            allowed = CONTACT_TOLERANCE_M + getattr(p.geometry, "contact_allowance", 0.0)
+            if d < -allowed and not p.surface_only:  # a mesh surface: contact only
                 raise StaticCollisionError(g.link, p.name, -d)
             out.append(StaticClearance(g.index, k, g.link, p.name, d))
     return tuple(out)

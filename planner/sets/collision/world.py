@@ -26,6 +26,7 @@ import coal
 import numpy as np
 
 from planner.core.types import FloatArray
+from planner.sets.collision.cloud import CloudShape, cloud_shape
 
 log = logging.getLogger(__name__)
 
@@ -96,13 +97,22 @@ def is_bvh(shape: Any) -> bool:
     return isinstance(shape, _BVH_TYPES)
 
 
-def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
-    """Split an obstacle into coal pieces: one per primitive, one per mesh component.
+def obstacle_parts(
+    obstacle: Any, keep: tuple[FloatArray, float] | None = None
+) -> list[ObstaclePart]:
+    """Split an obstacle into coal pieces: one per primitive, one per mesh component, one
+    (or none) per point cloud (`cloud.cloud_shape`).
 
     Args:
         obstacle: has ``name``, ``placement`` (4, 4) and ``geometry()``; a mesh obstacle may
             also carry ``vertices`` (V, 3) and ``faces`` (F, 3) (as `sets.obstacles.Obstacle`).
+        keep: the robot's reach ball (`cloud.reach_ball`): a cloud's points beyond it are
+            dropped; None keeps them all.
     """
+    if getattr(obstacle, "type", None) == "pointcloud":
+        shape = cloud_shape(obstacle, keep)
+        placement = np.asarray(obstacle.placement, dtype=float)
+        return [] if shape is None else [ObstaclePart(obstacle.name, shape, placement, False)]
     name = str(obstacle.name)
     placement = np.asarray(obstacle.placement, dtype=float)
     vertices = getattr(obstacle, "vertices", None)
@@ -145,6 +155,8 @@ def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
 def query(args: tuple[Any, ...], req: Any, res: Any, surface_only: bool) -> float:
     """One coal distance query [m], signed; contact with a surface-only mesh or an EPA failure
     (penetration of unknown depth) counts as -CONTACT_EPS."""
+    if type(args[2]) is CloudShape:  # a point cloud (robot shape first in every pair)
+        return args[2].distance(args[0], args[1], req, res)
     res.clear()  # coal keeps the minimum of earlier queries otherwise
     d = coal.distance(*args, req, res)
     if surface_only and d <= 0.0:
