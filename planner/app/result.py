@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.app.scene import Scene
+from planner.app.scene.pointcloud import cloud_summary
 from planner.planning.maps.feasibility import FeasibilityMap
 from planner.planning.timing.jerk_profile import jerk_summary
 from planner.robot.ik import GC
@@ -159,6 +160,7 @@ class PlanResult:
             "planner": self.planner_name,
             "segments": self.segment_summaries(),
             "objective": self.objective,
+            **({"point_clouds": c} if (c := cloud_summary(self.scene.obstacles)) else {}),
         }
 
     def report(self, *, verbose: bool = False) -> str:

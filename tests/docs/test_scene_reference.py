@@ -53,6 +53,7 @@ def _pose(x: float, y: float, z: float, **rot: Any) -> dict[str, Any]:
 def _scenes(tmp: Path) -> Iterator[tuple[str, dict[str, Any]]]:
     """Scenes that reach every branch of the validator (every type, kind and form)."""
     (tmp / "ws").mkdir(exist_ok=True)
+    (tmp / "cloud.xyz").write_text("1.5 0 0.2\n1.5 0.1 0.2\n")
     mesh = ROOT / "configs" / "scenes" / "meshes" / "bin.stl"
     robot = {
         "urdf": "iiwa14",
@@ -69,6 +70,7 @@ def _scenes(tmp: Path) -> Iterator[tuple[str, dict[str, Any]]]:
         {"name": "s", "type": "sphere", "radius": 0.1, "pose": {"quat": [0, 0, 0, 1]}},
         {"name": "k", "type": "capsule", "radius": 0.03, "length": 0.4},
         {"name": "m", "type": "mesh", "file": str(mesh), "scale": [1, 1, 1]},
+        {"name": "p", "type": "pointcloud", "file": "cloud.xyz", "resolution": 0.02},
     ]
     paths = {
         "line": {"type": "line", "from": _pose(0.5, -0.2, 0.5), "to": _pose(0.5, 0.2, 0.5)},

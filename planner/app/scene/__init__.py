@@ -15,7 +15,9 @@ everywhere:
 - Obstacle shapes (coal conventions): ``box.size`` = full side lengths; ``cylinder`` and
   ``capsule`` are centred and along the local z axis, ``length`` = length of the cylindrical part
   (a capsule extends ``length / 2 + radius`` either side of its centre); ``mesh.file`` is read
-  with trimesh (any format it knows: STL, OBJ, PLY, ...) and scaled by ``scale`` in its own frame.
+  with trimesh (any format it knows: STL, OBJ, PLY, ...) and scaled by ``scale`` in its own frame;
+  ``pointcloud.file`` (PLY, PCD, XYZ / CSV, ``.npy``) is downsampled to cubes of ``resolution``
+  (`planner.app.scene.pointcloud`, `planner.sets.collision.cloud`).
 
 Keys beyond the basic schema (all optional, defaults in brackets):
 

@@ -60,3 +60,19 @@ def parse_pointcloud(data: Any, f: str, base_dir: Path) -> dict[str, Any]:
     centres = voxel_centres(pts, res)
     log.debug("%s: %d points -> %d voxels of %g m", path.name, n, len(centres), res)
     return {"file": path, "resolution": res, "points": centres, "cloud_counts": (n, bad)}
+
+
+def cloud_summary(obstacles: Any) -> dict[str, dict[str, Any]]:
+    """summary.json's ``point_clouds``: per point-cloud obstacle, the points in its file, the
+    non-finite ones dropped, the voxels kept and the resolution [m] (empty without clouds)."""
+    out: dict[str, dict[str, Any]] = {}
+    for ob in obstacles:
+        if ob.type == "pointcloud" and ob.points is not None:
+            n, bad = ob.cloud_counts or (len(ob.points), 0)
+            out[ob.name] = {
+                "points": int(n),
+                "non_finite_dropped": int(bad),
+                "voxels": len(ob.points),
+                "resolution_m": ob.resolution,
+            }
+    return out

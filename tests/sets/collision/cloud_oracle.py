@@ -34,20 +34,41 @@ def _shape_distance(shape: object, X: np.ndarray, pts: np.ndarray) -> np.ndarray
     raise TypeError(f"oracle: no distance for {type(shape).__name__}")
 
 
+def _bounding_radius(shape: object) -> float:
+    if isinstance(shape, coal.Sphere):
+        return float(shape.radius)
+    if isinstance(shape, coal.Cylinder):
+        return float(np.hypot(shape.radius, shape.halfLength))
+    if isinstance(shape, coal.Capsule):
+        return float(shape.radius + shape.halfLength)
+    return float(np.linalg.norm(shape.halfSide))
+
+
 def min_point_distance(
-    robot: Robot, q: np.ndarray, pts: np.ndarray, skip: frozenset[int] = frozenset()
+    robot: Robot,
+    q: np.ndarray,
+    pts: np.ndarray,
+    skip: frozenset[int] = frozenset(),
+    cap: float = 0.25,
 ) -> np.ndarray:
     """(M,) smallest distance [m] from any point (N, 3, world) to any robot collision shape
     but those fixed to the base and those of `skip` (indices), at each joint vector of q
-    (M, 7)."""
+    (M, 7); exact below `cap` [m], `cap` where every point is farther (a k-d tree finds the
+    points within the shape's bounding ball plus cap; all of them are measured)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(pts)
     model, gm = robot.model, robot.collision_model
     data, gd = model.createData(), gm.createData()
-    out = np.full(len(q), np.inf)
+    out = np.full(len(q), cap)
     for m, qm in enumerate(np.atleast_2d(q)):
         pin.updateGeometryPlacements(model, data, gm, gd, qm)
         for k, go in enumerate(gm.geometryObjects):
             if go.parentJoint == 0 or k in skip:
                 continue
             X = robot.base @ gd.oMg[k].homogeneous
-            out[m] = min(out[m], float(_shape_distance(go.geometry, X, pts).min()))
+            near = tree.query_ball_point(X[:3, 3], _bounding_radius(go.geometry) + cap)
+            if near:
+                d = float(_shape_distance(go.geometry, X, pts[near]).min())
+                out[m] = min(out[m], d)
     return out

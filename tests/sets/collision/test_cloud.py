@@ -117,7 +117,7 @@ def test_clearance_q_and_cpp_check_are_conservative(iiwa, wall) -> None:
     q = random_configs(iiwa, 150, seed=3)
     c = model.clearance_q(q)
     truth = min_point_distance(iiwa, q, pts, static)
-    assert np.all(c.obstacle_distance <= truth + 1e-9)
+    assert np.all(np.minimum(c.obstacle_distance, 0.25) <= truth + 1e-9)  # truth capped
     # balls: at most a ball radius and half a voxel diagonal below the points' distance
     near = truth < 0.2
     assert np.all(c.obstacle_distance[near] >= truth[near] - 2 * BALL_FACTOR * RES - 1e-9)
