@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.app.outputs.failure_pose import shown_pose
+from planner.app.outputs.view_cloud import draw_cloud
 from planner.app.outputs.view_html import (
     PageInfo,
     SceneRecorder,
@@ -167,6 +168,10 @@ class _Builder:
         import pinocchio as pin
 
         obstacles = list(obstacles)
+        for ob in obstacles:
+            if getattr(ob, "type", None) == "pointcloud":
+                draw_cloud(self.vis, ob, HIT_RGBA if ob.name in hit else OBSTACLE_RGBA)
+        obstacles = [ob for ob in obstacles if getattr(ob, "type", None) != "pointcloud"]
         if not obstacles:
             return
         gm = pin.GeometryModel()
