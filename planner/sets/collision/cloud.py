@@ -17,10 +17,8 @@ The distance is the minimum of point-to-shape signed distances, each Lipschitz i
 placement with the speed of the shape's points, so the certified Ψ scan's speed bounds (which
 bound the robot shape, `scan.radii`) hold unchanged.
 
-The C++ yes/no checks (`pin_world`) see the same cubes as a coal octree, whose leaves are the
-cubes themselves; a ball B(c, r) lies within ``resolution * (sqrt(3) - 1) / 2`` of its cube, so
-the octree's pairs get that much more security margin (`CloudShape.margin_inflation`): a
-configuration they call free clears the balls, hence every point.
+The yes/no checks of joint vectors (`CollisionModel.free_q`) decide robot-cloud pairs over the
+same balls, compiled (`cloud_check`); the C++ checks (`pin_world`) decide the other pairs.
 """
 
 from __future__ import annotations
@@ -35,7 +33,7 @@ import numpy as np
 
 from planner.core.types import FloatArray
 from planner.sets.collision.cloud_kernels import BOX, CAPSULE, CYLINDER, SPHERE, build_tree
-from planner.sets.collision.cloud_kernels import nearest_ball as _nearest_ball
+from planner.sets.collision.cloud_kernels import nearest_world as _nearest_world
 from planner.sets.voxels import BALL_FACTOR
 
 log = logging.getLogger(__name__)
@@ -67,7 +65,7 @@ def reach_ball(robot: Any) -> tuple[FloatArray, float]:
     return np.asarray(robot.base, dtype=float)[:3, 3].copy(), radius
 
 
-def _shape_params(shape: Any) -> tuple[int, FloatArray, float, FloatArray]:
+def shape_params(shape: Any) -> tuple[int, FloatArray, float, FloatArray]:
     """(kind, dims (5,), bounding radius [m], centre offset (3,) in the shape frame) of a robot
     shape for `nearest_ball`; shapes other than sphere, cylinder, cone, capsule and box are
     replaced by their local axis-aligned box (which contains them)."""
@@ -115,8 +113,6 @@ class CloudShape:
     Attributes:
         centres, resolution, placement: as given.
         ball: radius of every ball [m] (resolution * sqrt(3) / 2).
-        margin_inflation: extra security margin [m] of the octree's C++ checks (module
-            docstring).
         contact_allowance: how far [m] a never-moving robot link may reach into the balls and
             still count as resting on the cloud (`static`): a voxel centre up to one voxel inside
             it, so a scanned floor under the base is accepted, points deeper inside are not.
@@ -125,9 +121,8 @@ class CloudShape:
     def __init__(self, centres: FloatArray, resolution: float, placement: FloatArray) -> None:
         self.centres = np.asarray(centres, dtype=float)
         self.resolution = float(resolution)
-        self.placement = np.asarray(placement, dtype=float)
+        self.placement = np.ascontiguousarray(placement, dtype=float)
         self.ball = BALL_FACTOR * self.resolution
-        self.margin_inflation = (math.sqrt(3.0) - 1.0) / 2.0 * self.resolution
         self.contact_allowance = self.resolution + self.ball
         self._pts, self._lo, self._hi = build_tree(self.centres)
         lo = self.centres.min(axis=0) - self.ball
@@ -140,12 +135,23 @@ class CloudShape:
         self._local = threading.local()
         self._octree: Any = None
 
+    @property
+    def tree(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The balls' tree (`cloud_kernels.build_tree`): centres, node box lows and highs."""
+        return self._pts, self._lo, self._hi
+
+    @property
+    def world_to_cloud(self) -> tuple[FloatArray, FloatArray]:
+        """(rotation (3, 3), translation (3,)) taking world points to the cloud frame."""
+        return self._R_inv, self._t_inv
+
     def computeLocalAABB(self) -> None:
         """Nothing to do: the box (``aabb_local``) is computed at construction."""
 
     @property
     def octree(self) -> Any:
-        """A coal octree of the voxels (the C++ checks' geometry), made on first use."""
+        """A coal octree of the voxels (the cubes, which hold the points), made on first use:
+        the cloud's object in the C++ checks' geometry model (`pin_world`; unpaired)."""
         if self._octree is None:
             self._octree = coal.makeOctree(np.ascontiguousarray(self.centres), self.resolution)
         return self._octree
@@ -153,30 +159,31 @@ class CloudShape:
     def _shape(self, shape: Any) -> tuple[int, FloatArray, float, FloatArray]:
         got = self._params.get(id(shape))
         if got is None or got[0] is not shape:
-            got = (shape, _shape_params(shape))
+            got = (shape, shape_params(shape))
             self._params[id(shape)] = got  # keeps the shape alive: ids are not reused
         return got[1]
 
-    def nearest(self, shape: Any, R: FloatArray, t: FloatArray) -> tuple[float, int]:
+    def nearest(self, shape: Any, R: FloatArray, t: FloatArray) -> tuple[float, FloatArray]:
         """(signed distance [m] of the shape at world rotation R, translation t to the
-        balls, index of the nearest centre)."""
+        balls, world centre (3,) of the nearest ball)."""
         kind, dims, rho, off = self._shape(shape)
-        Rl = self._R_inv @ R
-        tl = self._R_inv @ (t + R @ off) + self._t_inv
-        d, i = _nearest_ball(self._pts, self._lo, self._hi, self.ball, Rl, tl, kind, dims, rho)
-        return float(d), int(i)
+        where = np.empty(3)
+        d = _nearest_world(
+            self._pts, self._lo, self._hi, self.ball, self.placement, self._R_inv, self._t_inv,
+            R, t, off, kind, dims, rho, where,
+        )  # fmt: skip
+        return float(d), where
 
     def distance(self, shape: Any, tf: Any, req: Any, res: Any) -> float:
         """Signed distance [m] from a robot shape placed at the coal transform tf (world) to
         the balls; ``res`` gets coal's nearest points of the shape and the nearest ball."""
-        R, t = tf.getRotation(), tf.getTranslation()
-        d, i = self.nearest(shape, R, t)
+        d, where = self.nearest(shape, tf.getRotation(), tf.getTranslation())
         loc = self._local
         try:
             tf_ball = loc.tf
         except AttributeError:
             tf_ball = loc.tf = coal.Transform3s()
-        tf_ball.setTranslation(self.placement[:3, :3] @ self._pts[i] + self.placement[:3, 3])
+        tf_ball.setTranslation(where)
         res.clear()
         coal.distance(shape, tf, self._sphere, tf_ball, req, res)
         return d

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from planner.core.types import FloatArray
 
@@ -89,7 +90,7 @@ def _point_sd(kind: int, v0: float, v1: float, v2: float, a: float, b: float, hx
 
 
 @njit(cache=True)
-def nearest_ball(
+def _search(
     pts: FloatArray,
     node_lo: FloatArray,
     node_hi: FloatArray,
@@ -99,22 +100,15 @@ def nearest_ball(
     kind: int,
     dims: FloatArray,
     rho: float,
+    best: float,
+    stop: bool,
 ) -> tuple[float, int]:  # pragma: no cover - compiled
-    """(min over balls of the shape's signed distance to the ball [m], index of that ball).
-
-    Args:
-        pts, node_lo, node_hi: the tree of `build_tree` (cloud frame).
-        ball: radius of every ball [m].
-        R, t: the shape's rotation (3, 3) and centre (3,) in the cloud frame.
-        kind: `SPHERE`, `CYLINDER`, `CAPSULE` or `BOX`.
-        dims: (radius, half length, half x, half y, half z) of the shape [m] (unused ones 0).
-        rho: radius of a ball about t containing the shape [m].
-    """
+    """Branch and bound below `best`; with `stop`, return at the first ball below it."""
     a, b = dims[0], dims[1]
     hx, hy, hz = dims[2], dims[3], dims[4]
     n_leaf = (node_lo.shape[0] + 1) // 2
     leaf_size = pts.shape[0] // n_leaf
-    best, arg = np.inf, -1
+    arg = -1
     stack = np.empty(128, dtype=np.int64)
     stack[0] = 0
     top = 1
@@ -138,6 +132,8 @@ def nearest_ball(
                 d = _point_sd(kind, v0, v1, v2, a, b, hx, hy, hz) - ball
                 if d < best:
                     best, arg = d, i
+                    if stop:
+                        return best, arg
             continue
         left, right = 2 * k + 1, 2 * k + 2
         # the nearer child (box distance from t) is visited first: pushed last
@@ -154,3 +150,127 @@ def nearest_ball(
             stack[top], stack[top + 1] = left, right
         top += 2
     return best, arg
+
+
+@njit(cache=True)
+def nearest_ball(
+    pts: FloatArray,
+    node_lo: FloatArray,
+    node_hi: FloatArray,
+    ball: float,
+    R: FloatArray,
+    t: FloatArray,
+    kind: int,
+    dims: FloatArray,
+    rho: float,
+) -> tuple[float, int]:  # pragma: no cover - compiled
+    """(min over balls of the shape's signed distance to the ball [m], index of that ball).
+
+    Args:
+        pts, node_lo, node_hi: the tree of `build_tree` (cloud frame).
+        ball: radius of every ball [m].
+        R, t: the shape's rotation (3, 3) and centre (3,) in the cloud frame.
+        kind: `SPHERE`, `CYLINDER`, `CAPSULE` or `BOX`.
+        dims: (radius, half length, half x, half y, half z) of the shape [m] (unused ones 0).
+        rho: radius of a ball about t containing the shape [m].
+    """
+    return _search(pts, node_lo, node_hi, ball, R, t, kind, dims, rho, np.inf, False)
+
+
+@njit(cache=True)
+def rows_clear(
+    pts: FloatArray,
+    node_lo: FloatArray,
+    node_hi: FloatArray,
+    ball: float,
+    R_inv: FloatArray,
+    t_inv: FloatArray,
+    X: FloatArray,
+    geo: NDArray[np.int64],
+    kind: NDArray[np.int64],
+    dims: FloatArray,
+    rho: FloatArray,
+    off: FloatArray,
+    need: float,
+    rows: NDArray[np.int64],
+    first_only: bool,
+) -> NDArray[np.bool_]:  # pragma: no cover - compiled
+    """Per row of `rows` (in order), whether every listed robot shape is more than `need` [m]
+    from every ball; with `first_only`, rows after the first that is not are left True.
+
+    Args:
+        pts, node_lo, node_hi, ball: the cloud's tree and ball radius (cloud frame).
+        R_inv, t_inv: the world -> cloud frame rotation (3, 3) and translation (3,).
+        X: (N, G, 4, 4) world placements of the robot geometries.
+        geo, kind, dims, rho, off: per checked shape, its geometry index, `nearest_ball`'s
+            kind, dims (5,) and bounding radius, and its centre offset (3,) in its frame.
+    """
+    out = np.ones(rows.size, dtype=np.bool_)
+    Rl = np.empty((3, 3))
+    tl = np.empty(3)
+    c = np.empty(3)
+    for r in range(rows.size):
+        n = rows[r]
+        for p in range(geo.size):
+            g = geo[p]
+            for i in range(3):
+                c[i] = X[n, g, i, 3]
+                for j in range(3):
+                    c[i] += X[n, g, i, j] * off[p, j]
+            for i in range(3):
+                tl[i] = t_inv[i]
+                for j in range(3):
+                    tl[i] += R_inv[i, j] * c[j]
+                    s = 0.0
+                    for m in range(3):
+                        s += R_inv[i, m] * X[n, g, m, j]
+                    Rl[i, j] = s
+            d, _ = _search(
+                pts, node_lo, node_hi, ball, Rl, tl, kind[p], dims[p], rho[p], need, True
+            )
+            if d < need:
+                out[r] = False
+                break
+        if first_only and not out[r]:
+            return out
+    return out
+
+
+@njit(cache=True)
+def nearest_world(
+    pts: FloatArray,
+    node_lo: FloatArray,
+    node_hi: FloatArray,
+    ball: float,
+    T_cloud: FloatArray,
+    R_inv: FloatArray,
+    t_inv: FloatArray,
+    R: FloatArray,
+    t: FloatArray,
+    off: FloatArray,
+    kind: int,
+    dims: FloatArray,
+    rho: float,
+    where: FloatArray,
+) -> float:  # pragma: no cover - compiled
+    """`nearest_ball` of a shape at world rotation R (3, 3), translation t (3,) with its
+    centre at `off` (3,) in its frame; `where` (3,) gets the nearest ball's world centre.
+
+    Args:
+        T_cloud: (4, 4) the cloud frame in the world; R_inv, t_inv: its inverse.
+    """
+    Rl = np.empty((3, 3))
+    tl = np.empty(3)
+    c = np.empty(3)
+    for i in range(3):
+        c[i] = t[i] + R[i, 0] * off[0] + R[i, 1] * off[1] + R[i, 2] * off[2]
+    for i in range(3):
+        tl[i] = t_inv[i] + R_inv[i, 0] * c[0] + R_inv[i, 1] * c[1] + R_inv[i, 2] * c[2]
+        for j in range(3):
+            Rl[i, j] = R_inv[i, 0] * R[0, j] + R_inv[i, 1] * R[1, j] + R_inv[i, 2] * R[2, j]
+    d, k = _search(pts, node_lo, node_hi, ball, Rl, tl, kind, dims, rho, np.inf, False)
+    for i in range(3):
+        where[i] = T_cloud[i, 3]
+        for j in range(3):
+            where[i] += T_cloud[i, j] * pts[k, j]
+    return d

@@ -28,10 +28,12 @@ from planner.sets.collision.checker import (
     ObstacleClearance,
     bound_tables,
     check_joints,
+    placements_q,
 )
 from planner.sets.collision.checker import clearance_q as _clearance_q
 from planner.sets.collision.checker import obstacle_clearance_q as _obstacle_clearance_q
 from planner.sets.collision.cloud import reach_ball
+from planner.sets.collision.cloud_check import CloudCheck
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
 from planner.sets.collision.pin_world import PinWorld
@@ -206,7 +208,10 @@ class CollisionModel:
         self.chain: Chain | None = chain_of(robot)
         fixed: list[FloatArray | None] = [None] * G + [p.placement for p in self.parts]
         self._scratch = PerThread(shapes, fixed, [(p.a, p.b) for p in self.pairs])
-        self._pin = PinWorld(robot, self.parts, self.pairs, self.margin, self.self_margin)
+        self._cloud = CloudCheck(shapes[:G], self.parts, self.pairs)
+        in_cloud = set(self._cloud.pairs)
+        pin_pairs = [p for i, p in enumerate(self.pairs) if i not in in_cloud]
+        self._pin = PinWorld(robot, self.parts, pin_pairs, self.margin, self.self_margin)
         self.data = CollisionData(
             robot=robot,
             margin=self.margin,
@@ -346,7 +351,14 @@ class CollisionModel:
         """
         if margin is not None and not (math.isfinite(margin) and margin >= 0.0):
             raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
-        return self._pin.free(check_joints(q), margin)
+        qa = check_joints(q)
+        free = self._pin.free(qa, margin)
+        if self._cloud:  # robot-cloud pairs, compiled (`cloud_check`)
+            rows = np.flatnonzero(free)
+            if rows.size:
+                X = placements_q(self.data, qa[rows])[1]
+                free[rows] = self._cloud.free(X, self.margin if margin is None else margin)
+        return free
 
     def first_collision_q(self, q: ArrayLike) -> int:
         """Index of the first row of q (N, 7) [rad] that is not collision-free (as `free_q`), or
@@ -359,7 +371,15 @@ class CollisionModel:
         Raises:
             InputError: q is not (N, 7) (or (7,)) finite joint angles.
         """
-        return self._pin.first_collision(check_joints(q))
+        qa = check_joints(q)
+        k = self._pin.first_collision(qa)
+        if self._cloud:  # robot-cloud pairs, compiled, up to the first C++ collision
+            upto = qa if k < 0 else qa[:k]
+            if len(upto):
+                ok = self._cloud.free(placements_q(self.data, upto)[1], self.margin, True)
+                if not ok.all():
+                    return int(np.argmin(ok))
+        return k
 
     def all_free_q(self, q: ArrayLike) -> bool:
         """Whether every row of q (N, 7) [rad] is collision-free (``first_collision_q(q) < 0``).

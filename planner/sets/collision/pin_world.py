@@ -69,7 +69,8 @@ _Pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager
 
 
 def _coal_geometry(geometry: Any) -> Any:
-    """The coal geometry of an obstacle piece: a point cloud's octree (`cloud.CloudShape`)."""
+    """The coal geometry of an obstacle piece: a point cloud's octree (`cloud.CloudShape`; its
+    pairs are left to `cloud_check`, the model passes none here)."""
     return getattr(geometry, "octree", geometry)
 
 
@@ -125,12 +126,6 @@ class PinWorld:
         self.self_margin = float(self_margin)
         self.obstacle = [p.kind == "obstacle" for p in pairs]
         self.required = [self.margin if o else self.self_margin for o in self.obstacle]
-        G = len(robot.collision_model.geometryObjects)
-        # a point cloud's octree needs more margin than its balls (`cloud` module docstring)
-        self.inflation = [
-            float(getattr(parts[p.b - G].geometry, "margin_inflation", 0.0)) if o else 0.0
-            for p, o in zip(pairs, self.obstacle, strict=True)
-        ]
         # Pinocchio's default request (no contact, one contact at most) without the cached guess
         req = coal.CollisionRequest(coal.CollisionRequestFlag.NO_REQUEST, 1)
         req.gjk_tolerance = GJK_TOLERANCE
@@ -154,10 +149,8 @@ class PinWorld:
         for i, need in enumerate(self.required):
             reqs[i] = self._request  # copied
             reqs[i].security_margin = (
-                (margin if margin is not None and self.obstacle[i] else need)
-                + FREE_SLACK
-                + self.inflation[i]
-            )
+                margin if margin is not None and self.obstacle[i] else need
+            ) + FREE_SLACK
         return gd
 
     def _pool(self, margin: float | None = None) -> Any:

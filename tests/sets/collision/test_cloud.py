@@ -154,3 +154,13 @@ def test_far_points_are_cropped_and_a_swallowed_base_is_refused(iiwa) -> None:
     rng = np.random.default_rng(2)
     floor = np.c_[rng.uniform(-0.5, 0.5, (20_000, 2)), rng.normal(0, 0.002, 20_000)]
     CollisionModel(iiwa, [_cloud(floor, 0.01)], self_collision=False)
+
+
+def test_first_collision_sees_the_cloud(iiwa, wall) -> None:
+    _, model, _ = wall
+    q = random_configs(iiwa, 80, seed=11)
+    free = model.free_q(q)
+    assert not free.all() and free.any()
+    assert model.first_collision_q(q) == int(np.argmin(free))
+    assert model.first_collision_q(q[free]) == -1
+    assert not model.all_free_q(q[~free][:1])
