@@ -25,8 +25,23 @@ def voxel_centres(points: FloatArray, resolution: float) -> FloatArray:
     """
     if not (math.isfinite(resolution) and resolution > 0.0):
         raise InputError(f"resolution: expected a positive size [m], got {resolution!r}")
-    keys = np.floor(np.asarray(points, dtype=float) / resolution).astype(np.int64)
-    keys = np.unique(keys, axis=0)
+    pts = np.asarray(points, dtype=float)
+    if len(pts) == 0:
+        keys = np.zeros((0, 3), dtype=np.int64)
+    else:
+        keys = np.floor(pts / resolution).astype(np.int64)
+        lo = keys.min(axis=0)
+        span = keys.max(axis=0) - lo + 1
+        if float(span[0]) * float(span[1]) * float(span[2]) < 2.0**62:
+            # one integer per cube: a 1-D unique (fast) instead of a row-wise one
+            flat = ((keys[:, 0] - lo[0]) * span[1] + (keys[:, 1] - lo[1])) * span[2] + (
+                keys[:, 2] - lo[2]
+            )
+            u = np.unique(flat)
+            keys = np.stack([u // (span[1] * span[2]), (u // span[2]) % span[1], u % span[2]], 1)
+            keys += lo
+        else:
+            keys = np.unique(keys, axis=0)
     out = (keys.astype(float) + 0.5) * resolution
     out.flags.writeable = False
     return out
