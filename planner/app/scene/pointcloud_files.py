@@ -12,6 +12,7 @@ Formats (chosen by the file's suffix, case-insensitive):
 - ``.pcd``: the Point Cloud Library's format, ``DATA ascii`` or ``DATA binary`` (fields
   ``x y z`` of any size and type; ``binary_compressed`` is refused). Read here: a small reader
   (the maintained Python PCD readers need Open3D or PCL, heavy for one header and one array).
+  ``VIEWPOINT`` is not applied: the scene's ``pose`` places the cloud.
 - ``.xyz``, ``.txt``, ``.csv``: one point per line, x y z first (more columns are ignored),
   separated by spaces, tabs or commas; ``#`` starts a comment; one header line of names is
   skipped.
