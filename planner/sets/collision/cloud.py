@@ -133,7 +133,6 @@ class CloudShape:
         self._sphere = coal.Sphere(self.ball)
         self._params: dict[int, tuple[Any, tuple[int, FloatArray, float, FloatArray]]] = {}
         self._local = threading.local()
-        self._octree: Any = None
 
     @property
     def tree(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -149,12 +148,11 @@ class CloudShape:
         """Nothing to do: the box (``aabb_local``) is computed at construction."""
 
     @property
-    def octree(self) -> Any:
-        """A coal octree of the voxels (the cubes, which hold the points), made on first use:
-        the cloud's object in the C++ checks' geometry model (`pin_world`; unpaired)."""
-        if self._octree is None:
-            self._octree = coal.makeOctree(np.ascontiguousarray(self.centres), self.resolution)
-        return self._octree
+    def stand_in(self) -> Any:
+        """A coal sphere (radius `ball`, at the cloud frame's origin) holding the cloud's place
+        in the C++ checks' geometry model (`pin_world`): no pair uses it, `cloud_check`
+        decides the cloud's pairs."""
+        return self._sphere
 
     def _shape(self, shape: Any) -> tuple[int, FloatArray, float, FloatArray]:
         got = self._params.get(id(shape))
