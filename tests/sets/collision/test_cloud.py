@@ -164,3 +164,51 @@ def test_first_collision_sees_the_cloud(iiwa, wall) -> None:
     assert model.first_collision_q(q) == int(np.argmin(free))
     assert model.first_collision_q(q[free]) == -1
     assert not model.all_free_q(q[~free][:1])
+
+
+def test_other_robot_shapes_count_as_their_box() -> None:
+    """A shape the kernel has no formula for (an ellipsoid) is measured through its local box:
+    never above coal's distance to the balls."""
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-0.15, 0.15, (2000, 3)) + [0.4, 0, 0.4]
+    centres = voxel_centres(pts, 0.02)
+    cloud = CloudShape(centres, 0.02, np.eye(4))
+    ell = coal.Ellipsoid(0.05, 0.08, 0.03)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    ball = coal.Sphere(cloud.ball)
+    n_close = 0
+    for k in range(20):
+        R = Rotation.random(random_state=40 + k).as_matrix()
+        t = np.array([0.4, 0, 0.4]) + rng.uniform(-0.4, 0.4, 3)
+        tf = coal.Transform3s(R, t)
+        d = cloud.distance(ell, tf, req, res)
+        exact = min(
+            coal.distance(ell, tf, ball, coal.Transform3s(np.eye(3), c), req, coal.DistanceResult())
+            for c in centres
+        )
+        assert d <= exact + 1e-9
+        if exact > 0:
+            n_close += int(exact - d < 0.05)  # the box is near the ellipsoid's size
+    assert n_close >= 5
+
+
+def test_certified_sets_on_general_carriers(drake_robot) -> None:
+    """Drake's iiwa (cylinders on general carriers: Ψ-window speed bounds) against a cloud."""
+    rng = np.random.default_rng(8)
+    pts = _wall_points(rng, 8000)
+    model = CollisionModel(drake_robot, [_cloud(pts)], margin=0.02, self_collision=False)
+    static = frozenset(g.index for g in model.geometries if g.carrier == 0)
+    n_free = n_blocked = 0
+    for y in (-0.1, 0.1):
+        T = pose_from_xyz_rpy([0.3, y, 0.55], [math.pi, 0, 0])
+        for gc in (GC(1, 1, 1), GC(1, -1, -1)):
+            free = model.collision_free_intervals(T, gc)
+            grid = np.linspace(-math.pi, math.pi, 121)
+            inside = np.array([free.contains(p) for p in grid])
+            n_free += int(inside.sum())
+            n_blocked += int((~inside).sum())
+            if inside.any():
+                q = drake_robot.ik(T, grid[inside], gc)
+                d = min_point_distance(drake_robot, q, pts, static)
+                assert d.min() >= model.margin - 1e-6
+    assert n_free > 20 and n_blocked > 20
