@@ -41,7 +41,8 @@ log = logging.getLogger(__name__)
 __all__ = ["CROP_SLACK_M", "CloudShape", "cloud_shape", "reach_ball"]
 
 #: Points farther than this [m] beyond the robot's reach ball are dropped (>= the largest
-#: margin a scene may ask, 1 m).
+#: margin a scene may ask, 1 m; clearances beyond it, which only the margin objective could
+#: tell apart, are not seen).
 CROP_SLACK_M = 1.0
 
 
