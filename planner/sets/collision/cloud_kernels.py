@@ -108,6 +108,24 @@ def _search(
     hx, hy, hz = dims[2], dims[3], dims[4]
     n_leaf = (node_lo.shape[0] + 1) // 2
     leaf_size = pts.shape[0] // n_leaf
+    # two balls about the halves of the shape along its longest axis (radius rho2 each): a
+    # tighter bound of the distance of points outside the shape, used while best > 0 (inside
+    # points have a bound <= 0 either way; below 0 only the one ball bounds depths)
+    ax, half, rho2 = 2, b, 0.0
+    if kind == CYLINDER:
+        rho2 = math.sqrt(a * a + 0.25 * b * b)
+    elif kind == CAPSULE:
+        rho2 = a + 0.5 * b
+    elif kind == BOX:
+        ax, half = (0, hx) if hx >= max(hy, hz) else ((1, hy) if hy >= hz else (2, hz))
+        o1, o2 = (hy, hz) if ax == 0 else ((hx, hz) if ax == 1 else (hx, hy))
+        rho2 = math.sqrt(0.25 * half * half + o1 * o1 + o2 * o2)
+    two = kind != SPHERE and rho2 < rho
+    c1 = np.empty(3)
+    c2 = np.empty(3)
+    for j in range(3):
+        c1[j] = t[j] + 0.5 * half * R[j, ax]
+        c2[j] = t[j] - 0.5 * half * R[j, ax]
     arg = -1
     stack = np.empty(128, dtype=np.int64)
     stack[0] = 0
@@ -120,8 +138,18 @@ def _search(
             x = t[j]
             y = min(max(x, node_lo[k, j]), node_hi[k, j])
             s += (x - y) * (x - y)
-        if math.sqrt(s) - rho - ball >= best:
+        lb = math.sqrt(s) - rho - ball
+        if lb >= best:
             continue
+        if two and best > 0.0:
+            s1 = s2 = 0.0
+            for j in range(3):
+                y = min(max(c1[j], node_lo[k, j]), node_hi[k, j])
+                s1 += (c1[j] - y) * (c1[j] - y)
+                y = min(max(c2[j], node_lo[k, j]), node_hi[k, j])
+                s2 += (c2[j] - y) * (c2[j] - y)
+            if math.sqrt(min(s1, s2)) - rho2 - ball >= best:
+                continue
         if k >= n_leaf - 1:
             first = (k - (n_leaf - 1)) * leaf_size
             for i in range(first, first + leaf_size):

@@ -65,6 +65,7 @@ def test_distance_matches_brute_force_over_balls_and_bounds_points(seed: int) ->
     req, res = coal.DistanceRequest(), coal.DistanceResult()
     shapes = [coal.Sphere(0.05), coal.Cylinder(0.05, 0.2), coal.Capsule(0.04, 0.1),
               coal.Box(0.1, 0.05, 0.2), coal.Cone(0.05, 0.2)]  # fmt: skip
+    signs = set()
     for k in range(60):
         s = shapes[k % len(shapes)]
         R = Rotation.random(random_state=seed * 100 + k).as_matrix()
@@ -75,10 +76,12 @@ def test_distance_matches_brute_force_over_balls_and_bounds_points(seed: int) ->
         kind = coal.Cylinder(s.radius, 2 * s.halfLength) if isinstance(s, coal.Cone) else s
         brute = float(_shape_distance(kind, X, centres_w).min()) - shape.ball
         assert d == pytest.approx(brute, abs=1e-9)
+        signs.add(d > 0)
         # never above the distance to a point of the cloud
         assert d <= float(_shape_distance(kind, X, pts_w).min()) + 1e-9
         if d > 1e-4 and not isinstance(s, coal.Cone):  # coal agrees (and gives the witness)
             assert res.min_distance == pytest.approx(d, abs=1e-6)
+    assert signs == {True, False}  # clear and penetrating placements both checked
 
 
 @pytest.fixture(scope="module")
