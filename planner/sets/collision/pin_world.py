@@ -68,6 +68,12 @@ MARGINS_KEPT = 8
 _Pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager
 
 
+def _coal_geometry(geometry: Any) -> Any:
+    """The coal geometry of an obstacle piece; a point cloud (`cloud.CloudShape`) is held by a
+    stand-in: its pairs are left to `cloud_check` (the model passes none here)."""
+    return getattr(geometry, "stand_in", geometry)
+
+
 class PinWorld:
     """A Pinocchio GeometryModel of a collision model's robot, obstacle pieces and pairs.
 
@@ -104,7 +110,9 @@ class PinWorld:
             X = root_from_world @ np.asarray(part.placement, dtype=float)
             placement = pin.SE3(np.array(X[:3, :3]), np.array(X[:3, 3]))
             gm.addGeometryObject(
-                pin.GeometryObject(f"obstacle{k}:{part.name}", 0, 0, placement, part.geometry)
+                pin.GeometryObject(
+                    f"obstacle{k}:{part.name}", 0, 0, placement, _coal_geometry(part.geometry)
+                )
             )
         for go in gm.geometryObjects:
             go.geometry.computeLocalAABB()  # the broad phase reads the local boxes
