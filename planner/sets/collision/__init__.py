@@ -9,8 +9,9 @@ bounds: relative twists, joint-rate windows), `radii` (set speeds of shapes abou
 (per-pose context, placements at any Ψ), `kernels` (compiled placements and speed tables for
 general carriers, loaded only for them), `evaluate` (one level of samples of the scan), `scan`
 (the certified Ψ scan), `cloud_check` (yes/no checks of the cloud pairs, compiled), `pin_world`
-(the scene as a Pinocchio GeometryModel: yes/no checks of joint vectors in C++), `model`
-(`CollisionModel`, the static data of a scene).
+(the scene as a Pinocchio GeometryModel: yes/no checks of joint vectors in C++), `tables`
+(the pairs' index tables and the frozen data the queries read), `model` (`CollisionModel`, the
+static data of a scene).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from planner.sets.collision.pairs import Pair
 from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionData
+    from planner.sets.collision.tables import CollisionData
 
 #: Index tables of `bounds`: (obstacle columns, ...) and (self columns, ...), None if absent.
 BoundTables = tuple[Any, Any]

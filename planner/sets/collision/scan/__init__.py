@@ -52,7 +52,7 @@ from planner.sets.collision.scan.evaluate import FREE, evaluate_samples
 from planner.sets.collision.scan.pose import PoseContext, placements, pose_context
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionData
+    from planner.sets.collision.tables import CollisionData
 
 #: Default boundary tolerance [rad] of `CollisionModel.collision_free_intervals`.
 DEFAULT_TOL = 1e-4

@@ -20,7 +20,7 @@ from planner.sets.collision.scan.pose import PoseContext, placements
 from planner.sets.collision.world import query
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionData
+    from planner.sets.collision.tables import CollisionData
 
 #: Sample status: free (every needed pair clear) or colliding.
 FREE, COLL = 1, 0

@@ -38,7 +38,7 @@ from planner.sets.collision.scan.radii import (
 )
 
 if TYPE_CHECKING:
-    from planner.sets.collision.model import CollisionData
+    from planner.sets.collision.tables import CollisionData
 
 
 class ScanForms(NamedTuple):
