@@ -10,8 +10,15 @@ compiles the kernels and ships numba's cache), installs it into a scratch venv (
 environment's packages visible, the wheel without dependencies) and times the very first
 `planner plan` there and ``--repeat`` more: the first run after installing, JIT included.
 
+``--imports`` measures each library `planner plan` may import, alone: a fresh process imports
+numpy, then the library, and reports the wall time of the second import (the median of
+``--repeat`` processes), beside whether a `planner plan --no-view` of the scene loads it at
+all (its ``sys.modules`` at exit). ``--checkout DIR`` (repeatable) times the same commands with
+another checkout's package first on PYTHONPATH, interleaved run by run with this one (before
+and after a change, under the same load).
+
 Run:  python scripts/bench_startup.py [--repeat 5] [--cold] [--wheel] [--scene default]
-                                      [--json PATH]
+                                      [--imports] [--checkout DIR ...] [--json PATH]
 """
 
 from __future__ import annotations
@@ -51,6 +58,44 @@ print(json.dumps(marks))
 
 _REPO = Path(__file__).resolve().parents[1]
 
+#: Libraries timed by --imports: label -> the statement that imports it (after numpy).
+IMPORTS = {
+    "numpy": "import numpy",
+    "yaml": "import yaml",
+    "scipy.interpolate": "import scipy.interpolate",
+    "pinocchio (with coal)": "import pinocchio",
+    "coal": "import coal",
+    "numba": "import numba",
+    "toppra (import_toppra)": "from planner.planning.timing.toppra_import import import_toppra; "
+    "import_toppra()",
+    "OMPL": "import ompl.base, ompl.geometric",
+    "matplotlib.pyplot": "import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot",
+    "meshcat": "import meshcat",
+    "trimesh": "import trimesh",
+    "rosbags": "import rosbags.rosbag2",
+}
+
+#: Top-level modules whose presence in a `planner plan` process --imports reports.
+LOADED = ("numpy", "yaml", "scipy", "pinocchio", "coal", "numba", "toppra", "ompl",
+          "matplotlib", "meshcat", "trimesh", "rosbags", "IPython", "PIL")  # fmt: skip
+
+_TIME_IMPORT = """
+import sys, time
+import numpy
+t0 = time.perf_counter()
+exec(sys.argv[1])
+print(time.perf_counter() - t0)
+"""
+
+_LOADED_BY_PLAN = """
+import json, os, sys
+from planner.app.cli import main
+code = main(["plan", *sys.argv[2:]])
+print(json.dumps([m for m in json.loads(sys.argv[1]) if m in sys.modules]), file=sys.stderr)
+sys.stderr.flush()
+os._exit(code)
+"""
+
 
 def run_plan(
     scene: str,
@@ -58,9 +103,10 @@ def run_plan(
     env: dict[str, str],
     python: str = sys.executable,
     cwd: Path | None = None,
+    extra: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """One `planner plan` in a fresh process: wall time [s] and the reported planning time."""
-    cmd = [python, "-m", "planner", "plan", "--json", "--seed", "0"]
+    cmd = [python, "-m", "planner", "plan", "--json", "--seed", "0", *extra]
     if scene != "default":
         cmd.insert(4, _scene_path(scene))
     if out is not None:
@@ -78,6 +124,36 @@ def _scene_path(name: str) -> str:
     from planner.app.scene import packaged_scene_path
 
     return str(packaged_scene_path(name))
+
+
+def with_checkout(env: dict[str, str], checkout: Path | None) -> dict[str, str]:
+    """The environment with ``checkout`` first on PYTHONPATH (None: unchanged)."""
+    if checkout is None:
+        return env
+    path = [str(checkout), env.get("PYTHONPATH", "")]
+    return {**env, "PYTHONPATH": os.pathsep.join(p for p in path if p)}
+
+
+def time_imports(env: dict[str, str], repeat: int, scene: str) -> dict[str, Any]:
+    """Each of `IMPORTS` alone (median wall [s] over ``repeat`` fresh processes, after numpy),
+    and which of `LOADED` a `planner plan --no-view` of the scene loads."""
+    out: dict[str, Any] = {"alone": {}}
+    for label, statement in IMPORTS.items():
+        code = _TIME_IMPORT if label != "numpy" else _TIME_IMPORT.replace("import numpy\n", "", 1)
+        runs = []
+        for _ in range(repeat):
+            proc = subprocess.run([sys.executable, "-c", code, statement], capture_output=True,
+                                  text=True, env=env, check=False)  # fmt: skip
+            if proc.returncode != 0:
+                runs = []
+                break
+            runs.append(float(proc.stdout.strip().splitlines()[-1]))
+        out["alone"][label] = statistics.median(runs) if runs else None
+    args = [json.dumps(LOADED), *([] if scene == "default" else [_scene_path(scene)])]
+    proc = subprocess.run([sys.executable, "-c", _LOADED_BY_PLAN, *args, "--no-view", "--json"],
+                          capture_output=True, text=True, env=env, check=False)  # fmt: skip
+    out["loaded_by_plan_no_view"] = json.loads(proc.stderr.strip().splitlines()[-1])
+    return out
 
 
 def install_wheel(tmp: Path, repo: Path = _REPO) -> tuple[str, dict[str, float]]:
@@ -116,6 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cold", action="store_true", help="first run with an empty numba cache")
     ap.add_argument("--wheel", action="store_true", help="first runs after installing the wheel")
     ap.add_argument("--repo", type=Path, default=_REPO, help="checkout whose wheel --wheel builds")
+    ap.add_argument("--imports", action="store_true", help="time each library's import alone")
+    ap.add_argument("--checkout", type=Path, action="append", default=[],
+                    help="also time this checkout's package (interleaved); repeatable")  # fmt: skip
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)
     info = machine_info()
@@ -143,14 +222,41 @@ def main(argv: list[str] | None = None) -> int:
             print(f"first run after installing the wheel: wall {runs[0]['wall']:.2f} s "
                   f"(planning {runs[0]['planning']:.2f} s); then {again:.2f} s "
                   f"(median of {args.repeat})")  # fmt: skip
-        run_plan(args.scene, None, env)  # warm the caches (bytecode, numba, disk)
-        for label, out in (("plan", None), ("plan --out DIR", Path(tmp) / "out")):
-            runs = [run_plan(args.scene, out, env) for _ in range(args.repeat)]
-            wall = statistics.median(r["wall"] for r in runs)
-            planning = statistics.median(r["planning"] for r in runs)
-            results[label] = {"wall": wall, "planning": planning, "runs": runs}
-            print(f"planner {label:15s} wall {wall:6.2f} s   planning {planning:6.2f} s   "
-                  f"rest {wall - planning:5.2f} s   (median of {args.repeat})")  # fmt: skip
+        checkouts: list[Path | None] = [None, *args.checkout]
+        names = {c: "this checkout" if c is None else str(c) for c in checkouts}
+        variants = (
+            ("plan --no-view", None, ("--no-view",)),  # nothing is written without --out
+            ("plan --out DIR", Path(tmp) / "out", ()),
+        )
+        for c in checkouts:
+            run_plan(args.scene, None, with_checkout(env, c))  # warm the caches (bytecode, numba)
+        for label, out, extra in variants:
+            runs: dict[Path | None, list[dict[str, Any]]] = {c: [] for c in checkouts}
+            for _ in range(args.repeat):  # interleaved: checkout by checkout, run by run
+                for c in checkouts:
+                    runs[c].append(run_plan(args.scene, out, with_checkout(env, c), extra=extra))
+            for c in checkouts:
+                wall = statistics.median(r["wall"] for r in runs[c])
+                planning = statistics.median(r["planning"] for r in runs[c])
+                key = label if c is None else f"{label} [{c}]"
+                results[key] = {"wall": wall, "planning": planning, "runs": runs[c]}
+                where = "" if len(checkouts) == 1 else f"  {names[c]}"
+                print(
+                    f"planner {label:15s} wall {wall:6.2f} s   planning {planning:6.2f} s   "
+                    f"rest {wall - planning:5.2f} s   (median of {args.repeat}){where}"
+                )
+        if args.imports:
+            for c in checkouts:
+                imports = time_imports(with_checkout(env, c), args.repeat, args.scene)
+                results["imports" if c is None else f"imports [{c}]"] = imports
+                print(f"\nimports, each alone after numpy (median of {args.repeat}), "
+                      f"{names[c]}:")  # fmt: skip
+                loaded = set(imports["loaded_by_plan_no_view"])
+                for lib, seconds in imports["alone"].items():
+                    top = lib.split()[0].split(".")[0].replace("OMPL", "ompl")
+                    mark = "loaded" if top in loaded else "not loaded"
+                    shown = "not installed" if seconds is None else f"{seconds:5.2f} s"
+                    print(f"  {lib:24s} {shown:>13s}   by `planner plan --no-view`: {mark}")
         proc = subprocess.run([sys.executable, "-c", _PHASES, args.scene], capture_output=True,
                               text=True, env=env, check=True)  # fmt: skip
     marks = json.loads(proc.stdout)

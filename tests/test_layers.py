@@ -8,6 +8,7 @@ dependency or a cycle.
 from __future__ import annotations
 
 import ast
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -205,7 +206,13 @@ def test_the_test_sees_lazy_imports(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     "statement",
-    ["import planner", "import planner.core.intervals", "import planner.app.scene"],
+    [
+        "import planner",
+        "import planner.core.intervals",
+        "import planner.app.scene",
+        "import planner._entry",
+        "import planner.app.cli",
+    ],
 )
 def test_light_imports(statement: str) -> None:
     """`import planner` and the scene parser load none of the heavy libraries."""
@@ -214,3 +221,23 @@ def test_light_imports(statement: str) -> None:
     loaded = ast.literal_eval(out.stdout.strip())  # a list literal printed by the child
     allowed = {"import planner.app.scene": {"yaml"}}.get(statement, set())
     assert set(loaded) <= allowed, f"{statement} loads {loaded}"
+
+
+#: What a `planner plan --no-view` that writes nothing needs none of: plots, the 3-D view, the
+#: bag, meshes, the notebook display (and OMPL on a scene the grid programme settles).
+NOT_FOR_A_PLAN = ("matplotlib", "PIL", "meshcat", "trimesh", "IPython", "rosbags", "ompl")
+
+
+def test_plan_without_outputs_imports_no_output_library() -> None:
+    """`planner plan --no-view` on the default scene (a fresh process, the command's own
+    `main`) plans without importing matplotlib, meshcat, trimesh, rosbags or OMPL."""
+    code = (
+        "import json, sys\n"
+        "from planner.app.cli import main\n"
+        "code = main(['plan', '--no-view', '--json'])\n"
+        f"print(json.dumps([code, [m for m in {NOT_FOR_A_PLAN!r} if m in sys.modules]]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    code, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert code == 0 and json.loads(out.stdout.strip().splitlines()[0])["success"]
+    assert loaded == [], f"planner plan --no-view loads {loaded}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from types import ModuleType
 from typing import Any
 
@@ -42,17 +42,23 @@ def deferred(name: str, callables: tuple[str, ...] = ()) -> Iterator[None]:
     never calls (toppra imports matplotlib.pyplot for its plots, meshcat IPython.display for
     its notebook cells). ``callables`` are names the dependency takes from the module at
     import time (``from name import f``): they become functions that call the real one.
-    A module already imported is left alone.
+    A module already imported is left alone. A submodule's package that is not imported yet
+    (``matplotlib`` for ``matplotlib.pyplot``) gets a stand-in too, holding the submodule's:
+    ``import matplotlib.pyplot as plt`` would otherwise import the package for real.
     """
     if name in sys.modules:
         yield
         return
-    stand_in = _Deferred(name)
-    for attr in callables:
-        setattr(stand_in, attr, _forward(name, stand_in, attr))
-    sys.modules[name] = stand_in
-    try:
-        yield
-    finally:
-        if sys.modules.get(name) is stand_in:
-            del sys.modules[name]
+    parent, _, child = name.rpartition(".")
+    with deferred(parent) if parent else nullcontext():
+        stand_in = _Deferred(name)
+        for attr in callables:
+            setattr(stand_in, attr, _forward(name, stand_in, attr))
+        if parent and isinstance(sys.modules.get(parent), _Deferred):
+            setattr(sys.modules[parent], child, stand_in)
+        sys.modules[name] = stand_in
+        try:
+            yield
+        finally:
+            if sys.modules.get(name) is stand_in:
+                del sys.modules[name]

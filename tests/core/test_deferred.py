@@ -64,16 +64,42 @@ def test_an_imported_module_is_left_alone(modules: Path) -> None:
     assert modules.read_text() == "x"
 
 
+def test_a_submodule_defers_its_package_too(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``import pkg.sub as s`` inside the block imports neither pkg nor pkg.sub."""
+    log = tmp_path / "imports.txt"
+    pkg = tmp_path / "slowpkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text(f"open({str(log)!r}, 'a').write('p')\n")
+    (pkg / "sub.py").write_text(f"open({str(log)!r}, 'a').write('s')\nVALUE = 7\n")
+    (tmp_path / "user.py").write_text("import slowpkg.sub as s\n\ndef use():\n    return s.VALUE\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name in ("slowpkg", "slowpkg.sub", "user"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    with deferred("slowpkg.sub"):
+        import user
+    assert not log.exists()
+    assert "slowpkg" not in sys.modules and "slowpkg.sub" not in sys.modules
+    assert user.use() == 7
+    assert log.read_text() == "ps"
+    import slowpkg.sub
+
+    assert slowpkg.sub.VALUE == 7 and log.read_text() == "ps"  # imported once
+
+
 def test_toppra_and_meshcat_without_their_notebook_and_plot_modules() -> None:
     """In a fresh interpreter: importing toppra and meshcat through the helpers imports neither
-    matplotlib.pyplot, IPython nor trimesh; each still imports and works afterwards."""
+    matplotlib (not even the package), IPython nor trimesh; each still imports and works
+    afterwards."""
     code = textwrap.dedent("""
         import sys
         from planner.planning.timing.toppra_import import import_toppra
         from planner.app.outputs.view_html import meshcat_visualizer_class
         tp = import_toppra()
         cls = meshcat_visualizer_class()
-        print(sorted(m for m in ("matplotlib.pyplot", "IPython", "trimesh") if m in sys.modules))
+        heavy = ("matplotlib", "matplotlib.pyplot", "IPython", "IPython.display", "trimesh")
+        print(sorted(m for m in heavy if m in sys.modules))
         import trimesh, IPython.display, matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
