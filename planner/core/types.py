@@ -16,11 +16,16 @@ REAL_SCALARS = (float, int, np.floating, np.integer)
 
 
 def real_scalar(x: object) -> object:
-    """``float(x)`` when x is a real scalar (`REAL_SCALARS`, not a bool), else x unchanged.
+    """``float(x)`` when x is a real scalar (`REAL_SCALARS`, not a bool, or a 0-d array of
+    one), else x unchanged.
 
     Lets the scalar fast paths (``type(x) is float``) take NumPy scalars too: call it only when
     ``type(x) is not float``, so that a Python float pays nothing.
     """
+    if type(x) is np.float64:  # what iterating over a float array gives: tested first
+        return float(x)
     if isinstance(x, REAL_SCALARS) and not isinstance(x, bool):
         return float(x)  # type: ignore[arg-type]
+    if type(x) is np.ndarray and x.ndim == 0 and x.dtype.kind in "fiu":
+        return float(x)
     return x

@@ -14,7 +14,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import invert_pose
-from planner.core.types import FloatArray
+from planner.core.types import FloatArray, real_scalar
 from planner.errors import InputError, PlannerError
 from planner.robot import ik as _ik
 from planner.robot.description import read_description
@@ -272,6 +272,8 @@ class Robot:
 
         Solutions that coincide (e.g. both elbow signs with the arm stretched) are all listed.
         """
+        if type(psi) is not float:
+            psi = real_scalar(psi)  # type: ignore[assignment]  # once, not per configuration
         return [(g, self.ik(T, psi, g)) for g in GC.all()]
 
     def arm_angle(self, q: ArrayLike) -> tuple[Any, Any]:

@@ -60,12 +60,16 @@ def test_numpy_scalars_take_the_float_path(iiwa: Robot) -> None:
     sm = iiwa.self_motion(T)
     import planner.robot.self_motion as smod
 
-    for psi in (np.float64(0.3), np.float32(0.3), np.int64(1), np.int32(-2)):
+    for psi in (np.float64(0.3), np.float32(0.3), np.int64(1), np.int32(-2), np.array(0.3)):
         want = sm.ik(float(psi), (1, -1, 1))
         np.testing.assert_array_equal(sm.ik(psi, (1, -1, 1)), want)
         np.testing.assert_array_equal(smod.one_shot_ik(iiwa, T, psi, (1, -1, 1)), want)
-    with pytest.raises(InputError, match="psi"):
-        sm.ik(np.float64("nan"), (1, 1, 1))
+        for (g, q), (g_f, q_f) in zip(iiwa.ik_all(T, psi), iiwa.ik_all(T, float(psi)), strict=True):
+            assert g == g_f
+            np.testing.assert_array_equal(q, q_f)
+    for bad in (np.float64("nan"), np.array(np.nan)):
+        with pytest.raises(InputError, match="psi"):
+            sm.ik(bad, (1, 1, 1))
     S = iiwa.joint_limit_intervals(T, (1, -1, 1))
     for psi in np.linspace(-4.0, 4.0, 33):  # np.float64 values, wrapped like floats
         assert S.contains(psi) is S.contains(float(psi))
