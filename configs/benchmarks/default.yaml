@@ -25,8 +25,9 @@ baselines:
   greedy: {jump_threshold: 0.3, start_attempts: 5, step_m: 0.01, step_rad: 0.05}
 
 methods:
-  path: [armangle, armangle-feasible, ladder, greedy, tracik, mplib-screw]
-  reach: [armangle+RRTConnect, numik+RRTConnect, numik+BKPIECE1, numik-random+RRTConnect, mplib]
+  path: [armangle, armangle-feasible, ladder, greedy, tracik, mplib-screw, pyroboplan-cartesian]
+  reach: [armangle+RRTConnect, numik+RRTConnect, numik+BKPIECE1, numik-random+RRTConnect, mplib,
+          pyroboplan-rrtconnect]      # pyroboplan runs with --peers mplib,pyroboplan
 
 tasks:
   # ---------------------------------------------------------------- path tasks

@@ -36,20 +36,23 @@ class PeerError(PlannerError):
 
 
 class MplibPeer:
-    """A running mplib worker.
+    """A running mplib worker (or another peer's JSON-lines worker: ``worker``, ``label``).
 
     Args:
         python: the mplib venv's interpreter.
+        worker: the worker script.
+        label: the peer's name in messages.
     """
 
-    def __init__(self, python: Path | str) -> None:
+    def __init__(self, python: Path | str, worker: Path = WORKER, label: str = "mplib") -> None:
         self.python = Path(python)
+        self.label = label
         # the worker's stderr: kept open for the worker's life, closed by close()
         self._log: IO[bytes] = tempfile.NamedTemporaryFile(  # noqa: SIM115
-            prefix="mplib-worker-", suffix=".log"
+            prefix=f"{label}-worker-", suffix=".log"
         )
         self.proc = subprocess.Popen(
-            [str(self.python), "-u", str(WORKER)],
+            [str(self.python), "-u", str(worker)],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._log,
@@ -67,22 +70,26 @@ class MplibPeer:
         """
         stdin, stdout = self.proc.stdin, self.proc.stdout
         if stdin is None or stdout is None or self.proc.poll() is not None:
-            raise PeerError(f"mplib worker: not running ({self._tail()})")
+            raise PeerError(f"{self.label} worker: not running ({self._tail()})")
         try:
             stdin.write(json.dumps(dict(fields, op=op)) + "\n")
             stdin.flush()
             line = stdout.readline()
         except (BrokenPipeError, OSError) as exc:
-            raise PeerError(f"mplib worker: {op}: {exc} ({self._tail()})") from None
+            raise PeerError(f"{self.label} worker: {op}: {exc} ({self._tail()})") from None
         if not line:
-            raise PeerError(f"mplib worker: {op}: no answer, the worker ended ({self._tail()})")
+            raise PeerError(
+                f"{self.label} worker: {op}: no answer, the worker ended ({self._tail()})"
+            )
         try:
             answer = json.loads(line)
         except json.JSONDecodeError:
-            raise PeerError(f"mplib worker: {op}: not a JSON answer: {line[:200]!r}") from None
+            raise PeerError(
+                f"{self.label} worker: {op}: not a JSON answer: {line[:200]!r}"
+            ) from None
         if not isinstance(answer, dict) or not answer.get("ok"):
             err = answer.get("error") if isinstance(answer, dict) else answer
-            raise PeerError(f"mplib worker: {op}: {err}")
+            raise PeerError(f"{self.label} worker: {op}: {err}")
         return answer
 
     def close(self) -> None:
@@ -156,8 +163,9 @@ def prepare_peers(
 
     Args:
         suite, jobs: as `bench.suite.select` returned them.
-        peers: ``none`` or a comma-separated list of peer names (``mplib``).
-        venv: the mplib venv directory (None: `bench.mplib_venv.default_venv`).
+        peers: ``none`` or a comma-separated list of peer names (``mplib``, ``pyroboplan``).
+        venv: the mplib venv directory (None: `bench.mplib_venv.default_venv`); pyroboplan's
+            is `bench.pyroboplan_peer.VENV_NAME` beside it.
         notice: prints a one-line message (a skipped peer, a venv being created).
         keep: keep the worker started here as this process's (the jobs run in this process);
             False: stop it after the check (the jobs run in other processes).
@@ -193,15 +201,22 @@ def prepare_peers(
                 reach_methods=tuple(m for m in suite.reach_methods if m not in methods),
             )
             continue
-        python = ensure_venv(venv, notice)
-        os.environ[PYTHON_ENV] = str(python)
+        if name == "pyroboplan":
+            from bench import pyroboplan_peer as pp
+
+            python = pp.ensure_venv(None if venv is None else venv.with_name(pp.VENV_NAME), notice)
+            env, start, stop = pp.PYTHON_ENV, pp.peer, pp.close_peer
+        else:
+            python = ensure_venv(venv, notice)
+            env, start, stop = PYTHON_ENV, peer, close_peer
+        os.environ[env] = str(python)
         try:
-            peer()  # starts the worker, which imports mplib: a broken venv fails here
+            start()  # starts the worker, which imports the peer: a broken venv fails here
         except PeerError as exc:
             raise PeerSetupError(
-                f"mplib venv {python.parent.parent}: the worker does not start ({exc}); delete "
+                f"{name} venv {python.parent.parent}: the worker does not start ({exc}); delete "
                 "the venv to have it made again, or run with --peers none"
             ) from None
         if not keep:
-            close_peer()
+            stop()
     return suite, jobs

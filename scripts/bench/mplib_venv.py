@@ -19,7 +19,14 @@ from pathlib import Path
 
 from planner.errors import PlannerError
 
-__all__ = ["MPLIB_VERSION", "PeerSetupError", "default_venv", "ensure_venv", "venv_python"]
+__all__ = [
+    "MPLIB_VERSION",
+    "PeerSetupError",
+    "default_venv",
+    "ensure_peer_venv",
+    "ensure_venv",
+    "venv_python",
+]
 
 #: The mplib release the benchmark installs (pinned: its results are part of the README).
 MPLIB_VERSION = "0.2.1"
@@ -34,12 +41,13 @@ class PeerSetupError(PlannerError):
     """The mplib venv could not be created or does not work (names the venv and the log)."""
 
 
-def default_venv() -> Path:
-    """The venv directory: ``$PLANNER_BENCH_MPLIB_VENV``, else under the user's cache folder."""
-    if os.environ.get(VENV_ENV):
-        return Path(os.environ[VENV_ENV]).expanduser()
+def default_venv(env: str = VENV_ENV, name: str = "mplib-venv") -> Path:
+    """The venv directory: ``$PLANNER_BENCH_MPLIB_VENV`` (``env``), else ``name`` under the
+    user's cache folder."""
+    if os.environ.get(env):
+        return Path(os.environ[env]).expanduser()
     cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return cache / "planner-bench" / "mplib-venv"
+    return cache / "planner-bench" / name
 
 
 def venv_python(venv: Path) -> Path:
@@ -47,17 +55,17 @@ def venv_python(venv: Path) -> Path:
     return Path(venv) / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
 
 
-def _ready(venv: Path) -> bool:
+def _ready(venv: Path, requirement: str = f"mplib=={MPLIB_VERSION}") -> bool:
     marker = Path(venv) / _MARKER
     return (
         venv_python(venv).is_file()
         and marker.is_file()
-        and marker.read_text().strip() == f"mplib=={MPLIB_VERSION}"
+        and marker.read_text().strip() == requirement
     )
 
 
 def ensure_venv(venv: Path | None = None, notice: Callable[[str], None] | None = None) -> Path:
-    """Return the venv's interpreter, creating the venv first if it is not ready.
+    """Return the mplib venv's interpreter, creating the venv first if it is not ready.
 
     Args:
         venv: the venv directory (default: `default_venv`).
@@ -66,25 +74,35 @@ def ensure_venv(venv: Path | None = None, notice: Callable[[str], None] | None =
     Raises:
         PeerSetupError: venv creation or the pip install failed (the message names the log).
     """
+    venv = Path(venv) if venv is not None else default_venv()
+    return ensure_peer_venv(venv, f"mplib=={MPLIB_VERSION}", "2-3 min and 410 MB", notice)
+
+
+def ensure_peer_venv(
+    venv: Path, requirement: str, cost: str, notice: Callable[[str], None] | None = None
+) -> Path:
+    """Return a peer's venv interpreter, creating the venv (``pip install requirement``) first
+    if it is not ready; ``cost`` (time and size) is named in the notice."""
     import fcntl
 
-    venv = Path(venv) if venv is not None else default_venv()
-    if _ready(venv):
+    venv = Path(venv)
+    if _ready(venv, requirement):
         return venv_python(venv)
     venv.parent.mkdir(parents=True, exist_ok=True)
     with open(venv.parent / f"{venv.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # another process may be creating it right now
-        if _ready(venv):
+        if _ready(venv, requirement):
             return venv_python(venv)
+        label = requirement.split("=")[0]
         if notice is not None:
             notice(
-                f"mplib peer: creating its venv at {venv} (pip install mplib=={MPLIB_VERSION}, "
-                "2-3 min and 410 MB, once)"
+                f"{label} peer: creating its venv at {venv} (pip install {requirement}, "
+                f"{cost}, once)"
             )
         log_path = venv.parent / f"{venv.name}-install.log"
         steps = (
             [sys.executable, "-m", "venv", "--clear", str(venv)],
-            [str(venv_python(venv)), "-m", "pip", "install", f"mplib=={MPLIB_VERSION}"],
+            [str(venv_python(venv)), "-m", "pip", "install", requirement],
         )
         for i, cmd in enumerate(steps):
             with open(log_path, "a" if i else "w") as log:
@@ -92,10 +110,10 @@ def ensure_venv(venv: Path | None = None, notice: Callable[[str], None] | None =
             if proc.returncode != 0:
                 tail = _last_line(log_path)
                 raise PeerSetupError(
-                    f"mplib venv {venv}: `{' '.join(cmd[-3:])}` failed ({tail}); see {log_path}, "
-                    "or run with --peers none"
+                    f"{label} venv {venv}: `{' '.join(cmd[-3:])}` failed ({tail}); see "
+                    f"{log_path}, or run with --peers none"
                 )
-        (venv / _MARKER).write_text(f"mplib=={MPLIB_VERSION}\n")
+        (venv / _MARKER).write_text(f"{requirement}\n")
     return venv_python(venv)
 
 

@@ -237,6 +237,7 @@ def write_markdown(
         f"- greedy: {_params('GreedyParams', b.greedy)}.",
         *_tracik_params(suite),
         *_mplib_params(suite),
+        *_pyroboplan_params(suite),
         "",
     ]
     path.write_text("\n".join(parts))
@@ -291,4 +292,29 @@ def _mplib_params(suite: Suite) -> list[str]:
         f"pose; the tool within {1e3 * SCREW.tol_m:g} mm / {SCREW.tol_rad} rad of the path at "
         "every mplib waypoint. Its counts: mplib's IK attempts and the collision checks made "
         "from Python (OMPL's own state checks are not visible)."
+    ]
+
+
+def _pyroboplan_params(suite: Suite) -> list[str]:
+    """The pyroboplan methods' parameters (when they ran)."""
+    if (
+        "pyroboplan-rrtconnect" not in suite.reach_methods
+        and "pyroboplan-cartesian" not in suite.path_methods
+    ):
+        return []
+    from bench import pyroboplan_peer as pp
+    from bench.mplib_runners import SCREW
+
+    return [
+        f"- pyroboplan {pp.PYROBOPLAN_VERSION} (its own venv, Pinocchio + coal binary checks): "
+        "the obstacles grown by the margin as for mplib; checked, timed and verified like every "
+        "other method's paths. `pyroboplan-rrtconnect`: DifferentialIk for the goal from the "
+        f"start ({pp.IK_RETRIES} random restarts), RRTPlanner with RRT-Connect (bidirectional, "
+        f"connection distance {pp.MAX_CONNECTION} rad, edge check step {pp.MAX_STEP} rad, "
+        f"{suite.time_limit:g} s), no shortcutting (its shortcut_path does not check the "
+        "segments). `pyroboplan-cartesian`: CartesianPlanner through path poses at most "
+        f"{pp.STEP_M} m / {pp.STEP_RAD} rad apart, sampled every {pp.DT} s at "
+        f"{pp.LINEAR_VELOCITY} m/s / {pp.ANGULAR_VELOCITY} rad/s (one collision-checked "
+        "differential-IK solve per sample, no restarts), from the project's start; the tool "
+        f"within {1e3 * SCREW.tol_m:g} mm / {SCREW.tol_rad} rad of the path at every sample."
     ]

@@ -310,6 +310,10 @@ def _reach_runner(goal: str, planner: str) -> Callable[[TaskContext, Suite, int]
 
 def _peer_runner(method: str) -> Callable[[TaskContext, Suite, int], Outcome]:
     def run(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
+        if method.startswith("pyroboplan"):
+            from bench.pyroboplan_peer import PYROBOPLAN_RUNNERS
+
+            return PYROBOPLAN_RUNNERS[method](ctx, suite, seed)
         return MPLIB_RUNNERS[method](ctx, suite, seed)
 
     return run
@@ -327,6 +331,8 @@ RUNNERS: dict[str, Callable[[TaskContext, Suite, int], Outcome]] = {
     "numik-random+RRTConnect": _reach_runner("numik-random", "RRTConnect"),
     "mplib-screw": _peer_runner("mplib-screw"),
     "mplib": _peer_runner("mplib"),
+    "pyroboplan-cartesian": _peer_runner("pyroboplan-cartesian"),
+    "pyroboplan-rrtconnect": _peer_runner("pyroboplan-rrtconnect"),
 }
 
 

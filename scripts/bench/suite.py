@@ -12,7 +12,15 @@ import yaml
 
 from planner.errors import SceneError
 
-PATH_METHODS = ("armangle", "armangle-feasible", "ladder", "greedy", "tracik", "mplib-screw")
+PATH_METHODS = (
+    "armangle",
+    "armangle-feasible",
+    "ladder",
+    "greedy",
+    "tracik",
+    "mplib-screw",
+    "pyroboplan-cartesian",
+)
 
 REACH_METHODS = (
     "armangle+RRTConnect",
@@ -20,10 +28,14 @@ REACH_METHODS = (
     "numik+BKPIECE1",
     "numik-random+RRTConnect",
     "mplib",
+    "pyroboplan-rrtconnect",
 )
 
 #: Methods run by a peer planner in an environment of its own (``--peers``), by peer.
-PEER_METHODS = {"mplib": ("mplib-screw", "mplib")}
+PEER_METHODS = {
+    "mplib": ("mplib-screw", "mplib"),
+    "pyroboplan": ("pyroboplan-cartesian", "pyroboplan-rrtconnect"),
+}
 
 DEFAULT_SUITE = ("configs", "benchmarks", "default.yaml")
 

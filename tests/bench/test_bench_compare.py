@@ -13,6 +13,7 @@ from types import ModuleType
 from typing import Any
 
 import pytest
+from bench.suite import PEER_METHODS
 
 from planner.errors import SceneError
 
@@ -93,6 +94,9 @@ def test_quick_csv_columns_coverage_and_numbers(
     assert list(header) == list(bc.COLUMNS)
     assert set(REQUIRED) <= set(header)
     suite, jobs = bc.select(bc.load_suite(SUITE), quick=True)
+    skipped = set(PEER_METHODS["pyroboplan"])  # not among the default --peers (a notice says so)
+    jobs = [j for j in jobs if j[1] not in skipped]
+    assert "pyroboplan peer skipped" in proc.stderr
     # every method attempted every task and seed, exactly once
     got = sorted((r["task"], r["method"], int(r["seed"])) for r in rows)
     assert got == sorted(jobs)
