@@ -1,10 +1,11 @@
 """Benchmark the wall time of the `planner plan` command on the packaged default scene.
 
-Runs the command as a user does, in fresh processes, and reports the median wall time, the
-planning time the command reports (``planning_time_s``) and the rest (start-up: imports, scene,
-robot and collision model; output: CSV, JSON, plots, 3-D view), plus a breakdown of the start-up
-in one more process. ``--cold`` runs the first repetition with an empty numba cache (a fresh
-NUMBA_CACHE_DIR): every kernel is compiled, as on a first run without a shipped kernel cache.
+Runs the command as a user does, in fresh processes, and reports the median wall time, its CPU
+time (user + system: what a loaded machine changes least), the planning time the command
+reports (``planning_time_s``) and the rest (start-up: imports, scene, robot and collision model;
+output: CSV, JSON, plots, 3-D view), plus a breakdown of the start-up in one more process.
+``--cold`` runs the first repetition with an empty numba cache (a fresh NUMBA_CACHE_DIR): every
+kernel is compiled, as on a first run without a shipped kernel cache.
 ``--wheel`` builds the wheel as ``pip install .`` does (pip, build isolation: the build hook
 compiles the kernels and ships numba's cache), installs it into a scratch venv (this
 environment's packages visible, the wheel without dependencies) and times the very first
@@ -111,13 +112,22 @@ def run_plan(
         cmd.insert(4, _scene_path(scene))
     if out is not None:
         cmd += ["--out", str(out)]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _children_cpu()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd, check=False)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
     if proc.returncode != 0:
         raise SystemExit(f"planner plan failed (exit {proc.returncode}): {proc.stderr.strip()}")
     summary = json.loads(proc.stdout)
-    return {"wall": wall, "planning": float(summary["planning_time_s"])}
+    return {"wall": wall, "cpu": cpu, "planning": float(summary["planning_time_s"])}
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes so far: less sensitive to
+    the machine's load than the wall time."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def _scene_path(name: str) -> str:
@@ -237,13 +247,15 @@ def main(argv: list[str] | None = None) -> int:
                     runs[c].append(run_plan(args.scene, out, with_checkout(env, c), extra=extra))
             for c in checkouts:
                 wall = statistics.median(r["wall"] for r in runs[c])
+                cpu = statistics.median(r["cpu"] for r in runs[c])
                 planning = statistics.median(r["planning"] for r in runs[c])
                 key = label if c is None else f"{label} [{c}]"
-                results[key] = {"wall": wall, "planning": planning, "runs": runs[c]}
+                results[key] = {"wall": wall, "cpu": cpu, "planning": planning, "runs": runs[c]}
                 where = "" if len(checkouts) == 1 else f"  {names[c]}"
                 print(
-                    f"planner {label:15s} wall {wall:6.2f} s   planning {planning:6.2f} s   "
-                    f"rest {wall - planning:5.2f} s   (median of {args.repeat}){where}"
+                    f"planner {label:15s} wall {wall:6.2f} s   cpu {cpu:6.2f} s   planning "
+                    f"{planning:6.2f} s   rest {wall - planning:5.2f} s   (median of "
+                    f"{args.repeat}){where}"
                 )
         if args.imports:
             for c in checkouts:

@@ -9,7 +9,9 @@ folded per function (file and name, every line of it together) into two tables p
 
 - own: the samples whose innermost Python frame is the function (its own code, and the C/C++
   it calls directly: coal, Pinocchio, numba kernels, OMPL appear as their Python caller);
-- cumulative: the samples with the function anywhere on the stack (each sample counted once).
+- cumulative: the samples with the function anywhere on the stack (each sample counted once);
+- own time by package: the own samples summed per package (``planner/sets/collision``,
+  ``planner/planning/strategies``, ... for the project; numpy, scipy, toppra, importlib ...).
 
 Rows: default_margin, tabletop_margin, fig27_margin (the scene's margin objective);
 default_feasible, tabletop_feasible, fig27_feasible (``objective: feasible``); reach (the
@@ -148,6 +150,18 @@ def _short(frame: str) -> str:
     return f"{file}:{m['name']}"
 
 
+def by_package(own: collections.Counter[str]) -> collections.Counter[str]:
+    """Own time per package: ``planner/<layer>/<sub-package>`` for the project, else the
+    top-level package (``numpy``, ``scipy``, ``toppra``, ``<frozen importlib...>`` ...)."""
+    out: collections.Counter[str] = collections.Counter()
+    for name, n in own.items():
+        file = name.rsplit(":", 1)[0]
+        parts = file.split("/")
+        key = "/".join(parts[:3]) if parts[0] == "planner" and len(parts) > 3 else parts[0]
+        out[key.removesuffix(".py")] += n
+    return out
+
+
 def table(
     counter: collections.Counter[str], total: int, top: int, skip_all: bool = False
 ) -> list[str]:
@@ -248,8 +262,9 @@ def main(argv: list[str] | None = None) -> int:
                     f"{total} samples over {wall:.1f} s wall at {args.rate} Hz; load average "
                     f"(1 min) {load0:.2f} before, {load1:.2f} after.", "",
                     "Own time:", "", *table(own, total, args.top), "",
-                    "Cumulative:", "", *table(cum, total, args.top, skip_all=True), ""]  # fmt: skip
-            print("\n".join(out[-(2 * args.top + 14) :]), flush=True)
+                    "Cumulative:", "", *table(cum, total, args.top, skip_all=True), "",
+                    "Own time by package:", "", *table(by_package(own), total, 10), ""]  # fmt: skip
+            print("\n".join(out[-(2 * args.top + 30) :]), flush=True)
     if args.markdown:
         with open(args.markdown, "a") as f:
             f.write("\n".join(out) + "\n")
