@@ -20,19 +20,22 @@ Methods:
     from the previous one, collision-checked, no restarts. The start configuration is the one
     mplib-screw starts from (`bench.mplib_runners.screw_start`).
 
-Both plan among the obstacles grown by the margin (`bench.mplib_shapes.grown_shapes`: like
-mplib, pyroboplan's checks are binary). Nothing pyroboplan returns counts until the project has
-checked it: a reach path is read by `bench.mplib_runners.reach_outcome` (starts at the start,
-in the limits, densified, timed), a Cartesian path keeps the tool within ``tol_m`` / ``tol_rad``
-of the path at every sample, in order; `bench.metrics.measure` then checks every control step
-(limits, velocity, acceleration, clearance by coal with the true margin, self-collision, the
-goal pose) as for every method.
+Their times are pyroboplan's calls plus the project's toppra timing of the path they return
+(pyroboplan's RRT returns an untimed path; its Cartesian timing is not the project's limits), as
+the 7-D baselines' times include it. Both plan among the obstacles grown by the margin
+(`bench.mplib_shapes.grown_shapes`: like mplib, pyroboplan's checks are binary). Nothing
+pyroboplan returns counts until the project has checked it: a reach path is read by
+`bench.mplib_runners.reach_outcome` (starts at the start, in the limits, densified, timed), a
+Cartesian path keeps the tool within ``tol_m`` / ``tol_rad`` of the path at every sample, in
+order; `bench.metrics.measure` then checks every control step (limits, velocity, acceleration,
+clearance by coal with the true margin, self-collision, the goal pose) as for every method.
 """
 
 from __future__ import annotations
 
 import atexit
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -148,7 +151,9 @@ def run_rrtconnect(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
         ik_retries=IK_RETRIES,
         ik_tol=list(GOAL_TOL),
     )
+    t0 = time.perf_counter()
     out = reach_outcome(ctx, answer)
+    out.time_s += time.perf_counter() - t0  # pyroboplan does not time its paths: toppra's time
     out.reason = out.reason.replace("mplib", "pyroboplan")
     return out
 
@@ -203,6 +208,7 @@ def run_cartesian(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     for i in range(1, q.shape[0]):
         k = int(np.clip(segment[i], 0, len(goals_s) - 2))
         s[i] = _nearest_s(ctx.path, fk[i], float(goals_s[k]), float(goals_s[k + 1]), SCREW)
+    t0 = time.perf_counter()
     s[-1] = 1.0  # the last sample is judged against the path's end
     pe, re = pose_error(fk, ctx.path.pose(s))
     off = np.flatnonzero((pe > SCREW.tol_m) | (re > SCREW.tol_rad))
@@ -221,6 +227,8 @@ def run_cartesian(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     except (NoPlanError, PlannerError) as exc:
         out.reason = f"timing: {exc}"
         return out
+    finally:  # pyroboplan's own timing is not used: the project's toppra (and s) count instead
+        out.time_s += time.perf_counter() - t0
     out.success, out.fraction = True, 1.0
     return out
 

@@ -182,17 +182,33 @@ def _plan_cartesian(req: dict[str, Any]) -> dict[str, Any]:
     planner = CartesianPlanner(model, sc["tip"], tforms, ik, options=options)
     ok, t_vec, q = planner.generate(q0.copy(), float(req["dt"]))
     dt = time.perf_counter() - t0
+    why = "" if ok else _why_ik_failed(ik, sc["tip"], planner, q)
     ends = np.array([seg[1] for seg in planner.segments])
     segment = np.minimum(np.searchsorted(ends, t_vec, side="left"), len(ends) - 1)
     segment[0] = -1
     return {
         "ok": True,
         "success": bool(ok),
-        "status": "Success" if ok else "differential IK failed along the path",
+        "status": "Success" if ok else f"differential IK failed along the path{why}",
         "time_s": dt,
         "path": np.asarray(q).T.tolist() if ok else [],
         "segment": segment.tolist() if ok else [],
     }
+
+
+def _why_ik_failed(ik: Any, tip: str, planner: Any, q: Any) -> str:
+    """ " at sample k of n (what the solver said)": the failing solve again, verbosely."""
+    import contextlib
+    import io
+
+    q = np.asarray(q)
+    done = [k for k in range(1, q.shape[1]) if not np.any(q[:, k])]
+    k = done[0] if done else q.shape[1] - 1
+    said = io.StringIO()
+    with contextlib.redirect_stdout(said):
+        ik.solve(tip, planner.generated_tforms[-1], init_state=q[:, k - 1].copy(), verbose=True)
+    lines = sorted({ln.strip() for ln in said.getvalue().splitlines() if ln.strip()})
+    return f" at sample {k} of {q.shape[1]}" + (f" ({'; '.join(lines)[:200]})" if lines else "")
 
 
 def _hello(req: dict[str, Any]) -> dict[str, Any]:

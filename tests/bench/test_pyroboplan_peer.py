@@ -22,6 +22,7 @@ SUITE = REPO / "configs" / "benchmarks" / "default.yaml"
 
 #: What the worker may import: the standard library, numpy, pinocchio, coal and pyroboplan.
 ALLOWED = {"__future__", "json", "os", "sys", "time", "typing", "platform", "importlib"}
+ALLOWED |= {"contextlib", "io"}
 ALLOWED |= {"numpy", "pinocchio", "coal", "pyroboplan"}
 
 
