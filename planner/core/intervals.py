@@ -637,6 +637,8 @@ class IntervalSet:
         """
         if not 0.0 <= inner <= 1.0:
             raise InputError(f"inner: expected a fraction in [0, 1], got {inner!r}")
+        if type(near) is not float:
+            near = real_scalar(near)  # type: ignore[assignment]  # float arithmetic below
         arcs = self.arcs()
         if not arcs:
             raise InputError("central_point: the interval set is empty, it has no arcs")
