@@ -64,4 +64,5 @@ nav:
   - Reliability and testing: reliability.md
   - Results:
       - Measurements: results/index.md
+      - "Speed: profiles and peers (2026-12-22)": results/speed.md
       - Default suite report (2026-12-13): results/results.md

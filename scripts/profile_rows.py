@@ -151,13 +151,13 @@ def _short(frame: str) -> str:
 
 
 def by_package(own: collections.Counter[str]) -> collections.Counter[str]:
-    """Own time per package: ``planner/<layer>/<sub-package>`` for the project, else the
+    """Own time per package: ``planner/<layer>[/<sub-package>]`` for the project, else the
     top-level package (``numpy``, ``scipy``, ``toppra``, ``<frozen importlib...>`` ...)."""
     out: collections.Counter[str] = collections.Counter()
     for name, n in own.items():
         file = name.rsplit(":", 1)[0]
         parts = file.split("/")
-        key = "/".join(parts[:3]) if parts[0] == "planner" and len(parts) > 3 else parts[0]
+        key = "/".join(parts[:-1][:3]) if parts[0] == "planner" and len(parts) > 1 else parts[0]
         out[key.removesuffix(".py")] += n
     return out
 
