@@ -43,6 +43,7 @@ SUBLAYERS: dict[str, tuple[str, ...]] = {
     ),
 }
 HEAVY = ("ompl", "coal", "matplotlib", "pinocchio", "toppra", "scipy", "trimesh", "yaml")
+HEAVY += ("meshcat", "numba", "rosbags", "IPython", "PIL")
 
 
 def _module_name(path: Path) -> str:
