@@ -23,6 +23,9 @@ OBSTACLE_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "capsule", "mesh
 MESH_MIN_EXTENT_M, MESH_MAX_COORDINATE_M = 1e-6, 1e4
 #: Largest accepted mesh file [bytes].
 MESH_MAX_BYTES = 256 * 1024 * 1024
+#: Most separate pieces (connected components) of one mesh: each becomes its own collision
+#: object, checked like an obstacle (200,000 loose triangles took more than 400 s and 2.4 GB).
+MESH_MAX_PIECES = 1_000
 
 
 def _identity_pose() -> FloatArray:
@@ -39,7 +42,8 @@ def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[n
     Raises:
         InputError: the file cannot be read or is larger than MESH_MAX_BYTES, has no
             triangles, non-finite coordinates, is smaller than MESH_MIN_EXTENT_M across or
-            reaches beyond MESH_MAX_COORDINATE_M once scaled, or has no triangle of nonzero area.
+            reaches beyond MESH_MAX_COORDINATE_M once scaled, has no triangle of nonzero area,
+            or more than MESH_MAX_PIECES separate pieces.
     """
     import trimesh
 
@@ -93,9 +97,25 @@ def load_mesh(path: Path, scale: Sequence[float]) -> tuple[FloatArray, NDArray[n
     if not np.any(keep):
         raise InputError(f"mesh {path} is degenerate: every triangle has zero area")
     faces = np.ascontiguousarray(faces[keep])
+    pieces = mesh_pieces(vertices, faces)
+    if pieces > MESH_MAX_PIECES:
+        raise InputError(
+            f"mesh {path} has {pieces:,} separate pieces (at most {MESH_MAX_PIECES:,}: each is "
+            "checked as an obstacle)"
+        )
     vertices.flags.writeable = False
     faces.flags.writeable = False
     return vertices, faces
+
+
+def mesh_pieces(vertices: FloatArray, faces: NDArray[np.int64]) -> int:
+    """How many pieces `sets.collision.world.obstacle_parts` splits a mesh into (its connected
+    components: triangles sharing an edge once duplicate vertices are merged)."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces, np.int64), process=True)
+    nodes = np.arange(len(mesh.faces))
+    return len(trimesh.graph.connected_components(mesh.face_adjacency, nodes=nodes, min_len=1))
 
 
 @dataclass(frozen=True, eq=False)

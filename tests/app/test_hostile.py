@@ -742,3 +742,66 @@ def test_mesh_url_or_junk_is_one_line(
     assert code == 2, err
     assert_one_line(err, needle)
     assert "No module named" not in err and "assimp" not in err.lower()
+
+
+def _triangle_soup_stl(path: Path, n: int, seed: int = 0) -> Path:
+    """A binary STL of `n` small triangles at random places (no two share an edge), 50 n bytes."""
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(-0.1, 0.1, (n, 1, 3))
+    tri = centres + rng.normal(0.0, 0.002, (n, 3, 3))
+    rec = np.zeros(n, dtype=[("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["v"] = tri
+    path.write_bytes(b"\0" * 80 + np.uint32(n).tobytes() + rec.tobytes())
+    return path
+
+
+def test_mesh_of_many_pieces_is_refused_in_bounded_memory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Item 8: 200,000 loose triangles (10 MB) were 200,000 collision objects (> 400 s, 2.4 GB);
+    now one line naming the count and the bound, exit 2, before the mesh is split into pieces,
+    in bounded memory (tracemalloc: numpy's and Python's allocations)."""
+    import planner.sets.collision.world as world
+    from planner.sets.obstacles import MESH_MAX_PIECES
+
+    def never(obstacle: object) -> None:
+        raise AssertionError("the mesh was split into its pieces")
+
+    monkeypatch.setattr(world, "obstacle_parts", never)
+    mesh = _triangle_soup_stl(tmp_path / "soup.stl", 200_000)
+    assert mesh.stat().st_size == 10_000_084
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=f"  - {{name: m, type: mesh, file: {mesh}}}"))
+    out = old_run(tmp_path / "out")
+    tracemalloc.start()
+    try:
+        code, _, err = run("plan", str(scene), "--out", str(out))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert code == 2, err
+    assert_one_line(err, f"has 200,000 separate pieces (at most {MESH_MAX_PIECES:,}")
+    assert peak < 400e6, peak  # measured ~190 MB
+    assert_old_run_intact(out)
+
+
+def test_obstacle_pieces_are_bounded_in_all(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Item 8: meshes under the per-mesh bound still count their pieces toward the world's bound
+    (many copies of one mesh of many pieces); one piece under the bound plans."""
+    import planner.sets.collision.world as world
+
+    monkeypatch.setattr(world, "MAX_PIECES", 5)
+    mesh = _triangle_soup_stl(tmp_path / "three.stl", 3)
+    far = "pose: {xyz: [3, 0, 0]}"
+    obs = "\n".join(f"  - {{name: m{i}, type: mesh, file: {mesh}, {far}}}" for i in range(2))
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=obs))
+    code, _, err = run("intervals", *POSE, *GC1, "--scene", str(scene))
+    assert code == 2, err
+    assert_one_line(err, "obstacles: more than 5 obstacle pieces in all")
+    assert "6 up to obstacle 'm1'" in err
+    monkeypatch.setattr(world, "MAX_PIECES", 6)
+    code, _, err = run("intervals", *POSE, *GC1, "--scene", str(scene))
+    assert code == 0, err

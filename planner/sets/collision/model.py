@@ -42,8 +42,8 @@ from planner.sets.collision.world import (
     PerThread,
     QueryScratch,
     is_bvh,
-    obstacle_parts,
     world_aabb,
+    world_parts,
 )
 
 log = logging.getLogger(__name__)
@@ -182,7 +182,7 @@ class CollisionModel:
         self.margin = float(margin)
         self.self_margin = float(self_margin)
         self.geometries = classify_geometry(robot)
-        self.parts = [p for ob in obstacles for p in obstacle_parts(ob)]
+        self.parts = world_parts(obstacles)
 
         G = len(self.geometries)
         gobj = robot.collision_model.geometryObjects

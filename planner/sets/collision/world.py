@@ -19,13 +19,14 @@ from __future__ import annotations
 import logging
 import math
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any, NamedTuple
 
 import coal
 import numpy as np
 
 from planner.core.types import FloatArray
+from planner.errors import SceneError
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +36,9 @@ CONTACT_EPS = 1e-9
 GJK_TOLERANCE = 1e-9
 #: coal signals an EPA failure with -DBL_MAX; anything below -1e6 m is treated as one.
 _EPA_FAIL = 1e6
+#: Most obstacle pieces of a world (each is checked at every sample of the scans, as an
+#: obstacle: a mesh counts one per separate piece).
+MAX_PIECES = 1_000
 _BVH_TYPES = tuple(
     getattr(coal, n)
     for n in (
@@ -94,6 +98,24 @@ def world_aabb(shape: Any, placement: FloatArray) -> tuple[FloatArray, FloatArra
 def is_bvh(shape: Any) -> bool:
     """Whether the coal shape is a BVH mesh (distances to its surface only)."""
     return isinstance(shape, _BVH_TYPES)
+
+
+def world_parts(obstacles: Iterable[Any]) -> list[ObstaclePart]:
+    """The pieces of all `obstacles` (`obstacle_parts` of each), at most :data:`MAX_PIECES`.
+
+    Raises:
+        SceneError: the obstacles make more than MAX_PIECES pieces (field ``obstacles``).
+    """
+    parts: list[ObstaclePart] = []
+    for ob in obstacles:
+        parts += obstacle_parts(ob)
+        if len(parts) > MAX_PIECES:
+            raise SceneError(
+                f"more than {MAX_PIECES:,} obstacle pieces in all (a mesh counts one per "
+                f"separate piece; {len(parts):,} up to obstacle {str(ob.name)!r})",
+                field="obstacles",
+            )
+    return parts
 
 
 def obstacle_parts(obstacle: Any) -> list[ObstaclePart]:
