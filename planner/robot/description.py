@@ -5,8 +5,9 @@ What vendors ship is not always what a URDF parser takes: xacro macro packages (
 reads such a file into URDF text that Pinocchio parses without surprises:
 
 * ``.xacro`` files are expanded by xacrodoc (ROS-free; the ``xacro`` extra), with xacro
-  arguments; ``$(find pkg)`` and ``package://pkg/...`` are looked up in the given package
-  paths, then ``ROS_PACKAGE_PATH``, then the folders above the file;
+  arguments, in a child process with CPU-time and memory limits; ``$(find pkg)`` and
+  ``package://pkg/...`` are looked up in the given package paths, then ``ROS_PACKAGE_PATH``,
+  then the folders above the file;
 * mesh file names are made absolute; a collision mesh whose file is missing is dropped, and its
   link listed in `Description.missing_meshes` (the kinematics do not need it);
 * a negative velocity limit is read as its magnitude (with a warning naming the joint); a zero
@@ -15,24 +16,21 @@ reads such a file into URDF text that Pinocchio parses without surprises:
 
 from __future__ import annotations
 
-import contextlib
-import io
 import logging
 import math
 import os
 import re
-import threading
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
 from planner.errors import InputError, PlannerError
+from planner.robot.xacro_guard import expand_guarded
 
 log = logging.getLogger(__name__)
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
-_XACRO_LOCK = threading.Lock()  # xacrodoc keeps its package finder in module state
 
 
 class Description(NamedTuple):
@@ -119,29 +117,18 @@ def read_description(
 
 
 def _expand_xacro(path: Path, dirs: tuple[Path, ...], args: dict[str, str]) -> str:
-    """The URDF text of a xacro file (xacrodoc), with packages found in `dirs`."""
+    """The URDF text of a xacro file (xacrodoc, in a child process with CPU-time and memory
+    limits: :mod:`planner.robot.xacro_guard`), with packages found in `dirs`."""
     try:
-        import xacrodoc
-        from xacrodoc import packages
+        import xacrodoc  # noqa: F401  (only whether it is there: the child process imports it)
     except ImportError:
         raise PlannerError(
             f"urdf: reading {path.name} needs xacrodoc, not installed: "
             "pip install 'planner[xacro]' (or expand it to a .urdf first)"
         ) from None
-    captured = io.StringIO()
-    with _XACRO_LOCK, contextlib.redirect_stderr(captured), contextlib.redirect_stdout(captured):
-        packages.reset()
-        packages.update_package_cache(_packages_in(dirs))
-        try:
-            doc = xacrodoc.XacroDoc.from_file(str(path), subargs=args, resolve_packages=False)
-            text = doc.to_urdf_string(use_protocols=True, pretty=False)
-        except Exception as exc:  # xacro raises its own and plain exceptions; one line each
-            lines = [ln for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
-            raise PlannerError(f"urdf: cannot expand {path.name}: {lines[0]}") from exc
-        finally:
-            packages.reset()
-    if captured.getvalue().strip():
-        log.debug("xacro said, expanding %s: %s", path.name, captured.getvalue().strip())
+    text, said = expand_guarded(path, _packages_in(dirs), args)
+    if said:
+        log.debug("xacro said, expanding %s: %s", path.name, said)
     return text
 
 

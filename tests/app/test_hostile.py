@@ -805,3 +805,35 @@ def test_obstacle_pieces_are_bounded_in_all(
     monkeypatch.setattr(world, "MAX_PIECES", 6)
     code, _, err = run("intervals", *POSE, *GC1, "--scene", str(scene))
     assert code == 0, err
+
+
+@pytest.mark.parametrize(
+    ("expr", "needle"),
+    [
+        ("${10**10**8}", "more than 2 s of CPU time"),  # minutes of big-integer arithmetic
+        ("${len('x' * 10**10)}", "more than 1,024 MB of memory"),  # 10 GB of text
+    ],
+)
+def test_xacro_bomb_is_refused_within_limits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, expr: str, needle: str
+) -> None:
+    """Item 8: xacro evaluates Python expressions; the expansion runs in a child process limited
+    in CPU time and memory, so an expression that would compute or allocate without end is one
+    line, exit 2 (the CPU limit lowered to 2 s here; the child's own usage is asserted)."""
+    import resource
+
+    import planner.robot.xacro_guard as guard
+
+    monkeypatch.setattr(guard, "XACRO_CPU_S", 2)
+    arm = tmp_path / "bomb.urdf.xacro"
+    arm.write_text(
+        '<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="r"><link name="a"><inertial>'
+        f'<mass value="{expr}"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>'
+        "</inertial></link></robot>\n"
+    )
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    code, _, err = run("ik", *POSE, "--psi", "0", *GC1, "--urdf", str(arm))
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert code == 2, err
+    assert_one_line(err, f"urdf: cannot expand bomb.urdf.xacro: it needs {needle}")
+    assert after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime < 2 + 1.5
