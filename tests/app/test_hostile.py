@@ -687,6 +687,7 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
         raise AssertionError("the node tree was built")
 
     monkeypatch.setattr(loader.SceneLoader, "get_single_node", never)
+    monkeypatch.setattr(loader.FULL_LOADER, "get_single_node", never)
     with pytest.raises(YamlLimitError, match=r"^the document holds more than 1,000 values$"):
         try:
             load_yaml_text("obstacles: [" + ", ".join(["1"] * 1100) + "]\n")
@@ -694,10 +695,17 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
             raise YamlLimitError(None, None, exc.problem, None) from None
 
 
-def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
-    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2."""
+def test_obstacle_count_is_bounded(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2, counted in
+    the fast event pass: the YAML tree is never built (20,000 spheres, 1.5 MB, took 21-73 s to
+    be refused, now ~3.5 s)."""
+    import planner.app.scene.yaml_loader as loader
     from planner.app.scene.obstacles import MAX_OBSTACLES
 
+    def never(self: object) -> None:
+        raise AssertionError("the node tree was built")
+
+    monkeypatch.setattr(loader.FULL_LOADER, "get_single_node", never)
     n = MAX_OBSTACLES + 1
     spheres = "".join(
         f"  - {{name: s{i}, type: sphere, radius: 0.01, pose: {{xyz: [5, 0, {i * 1e-3}]}}}}\n"
@@ -710,6 +718,19 @@ def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
     assert code == 2
     assert_one_line(err, f"obstacles: at most {MAX_OBSTACLES:,} obstacles, got {n:,}")
     assert_old_run_intact(out)
+
+
+def test_obstacle_list_count_is_the_schema_count() -> None:
+    """The event pass counts the items of the top-level ``obstacles`` list only (nested lists,
+    mappings and aliases as one item each; an ``obstacles`` key deeper down is not counted)."""
+    limits = {"obstacles": 3}
+    ok = (
+        "x: &a {b: 1}\nobstacles: [[1, 2, 3, 4], {a: [1, 2, 3, 4]}, *a]\n"
+        "c: {obstacles: [1, 2, 3, 4]}\n"
+    )
+    assert len(load_yaml_text(ok, limits)["obstacles"]) == 3
+    with pytest.raises(YamlLimitError, match="obstacles: at most 3 obstacles, got 4"):
+        load_yaml_text("obstacles:\n  - 1\n  - [2]\n  - {a: 3}\n  - null\nother: [1]\n", limits)
 
 
 @pytest.mark.parametrize(

@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from planner.app.scene.obstacles import parse_obstacles
+from planner.app.scene.obstacles import MAX_OBSTACLES, parse_obstacles
 from planner.app.scene.packaged import packaged_scene_path, packaged_scenes
 from planner.app.scene.placement import PlacementSpec, parse_placement
 from planner.app.scene.task import parse_task
@@ -452,7 +452,7 @@ def load_scene(path: Path | str) -> Scene:
     if not p.is_file():
         raise SceneError(f"scene file not found: {p}")
     try:
-        data = load_yaml_file(p)
+        data = load_yaml_file(p, {"obstacles": MAX_OBSTACLES})
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(f"cannot read scene file {p}: {exc}") from None
     except YamlLimitError as exc:

@@ -20,7 +20,7 @@ few hundred bytes that expand to billions of values; recursive aliases are refus
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +28,7 @@ import yaml
 from yaml.constructor import ConstructorError
 
 __all__ = [
+    "FULL_LOADER",
     "MAX_BYTES",
     "MAX_DEPTH",
     "MAX_INT_DIGITS",
@@ -143,6 +144,22 @@ SceneLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
 SceneLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
 SceneLoader.add_constructor("tag:yaml.org,2002:null", _construct_null)
 
+if yaml.__with_libyaml__:
+    from yaml.cyaml import CParser  # type: ignore[attr-defined]
+
+    class CSceneLoader(CParser, SceneLoader):  # type: ignore[misc]
+        """:class:`SceneLoader` with LibYAML's parser and composer (the pure-Python ones took
+        80 s for the 1.5 MB of 20,000 obstacles, 2.5 s here): same resolvers and constructors."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+    FULL_LOADER: type[SceneLoader] = CSceneLoader
+else:  # pragma: no cover - PyYAML wheels bundle LibYAML
+    FULL_LOADER = SceneLoader
+
 
 def yaml_error_line(exc: yaml.YAMLError) -> str:
     """ "line L, column C: problem" of a YAML error (one line), for messages."""
@@ -187,15 +204,26 @@ def _events(text: str) -> Iterator[yaml.Event]:
         return
 
 
-def _check_depth(text: str) -> None:
+def _check_depth(text: str, list_limits: Mapping[str, int] | None = None) -> None:
     """Walk the event stream (iterative, no tree built) and refuse nesting beyond MAX_DEPTH,
-    or more than MAX_NODES values written out (before the slow pure-Python tree is built)."""
-    depth = 0
+    more than MAX_NODES values written out, or a list under a top-level key of `list_limits`
+    longer than its limit (all before the slow tree is built)."""
+    limits = dict(list_limits or {})
+    depth, is_key, key, counted, items = 0, True, None, None, 0
     for n, event in enumerate(_events(text)):
         if n > MAX_NODES + 8:  # the stream's and document's start and end events
             msg = f"the document holds more than {MAX_NODES:,} values"
             raise YamlLimitError(None, None, msg, event.start_mark)  # type: ignore[arg-type]
-        if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+        start = isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent))
+        leaf = isinstance(event, (yaml.ScalarEvent, yaml.AliasEvent))
+        if counted is not None and depth == 2 and (start or leaf):
+            items += 1  # an item of the counted list begins
+        if start:
+            if depth == 1:  # a key or value of the top-level mapping
+                if is_key:
+                    key = None
+                elif key in limits and isinstance(event, yaml.SequenceStartEvent):
+                    counted, items = key, 0
             depth += 1
             if depth > MAX_DEPTH:
                 mark = event.start_mark
@@ -203,6 +231,15 @@ def _check_depth(text: str) -> None:
                 raise YamlLimitError(None, None, msg, mark)  # type: ignore[arg-type]
         elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
             depth -= 1
+            if depth == 1:
+                if counted is not None and items > limits[counted]:
+                    msg = f"{counted}: at most {limits[counted]:,} {counted}, got {items:,}"
+                    raise YamlLimitError(None, None, msg, event.start_mark)  # type: ignore[arg-type]
+                counted, is_key = None, not is_key
+        elif leaf and depth == 1:
+            if is_key:
+                key = event.value if isinstance(event, yaml.ScalarEvent) else None
+            is_key = not is_key
 
 
 def _check_expansion(root: yaml.Node) -> None:
@@ -250,8 +287,10 @@ def _children(node: yaml.Node) -> list[yaml.Node]:
     return []
 
 
-def load_yaml_text(text: str) -> Any:
-    """Parse YAML text with :class:`SceneLoader` within the limits of the module docstring.
+def load_yaml_text(text: str, list_limits: Mapping[str, int] | None = None) -> Any:
+    """Parse YAML text with :class:`SceneLoader` within the limits of the module docstring and
+    `list_limits` (top-level key -> most items of a list written there, counted before the tree
+    is built: ``{"obstacles": 1000}``).
 
     Raises:
         yaml.YAMLError: syntax error, duplicate key, a scalar that its explicit tag refuses, or
@@ -259,10 +298,18 @@ def load_yaml_text(text: str) -> Any:
     """
     if len(text) > MAX_BYTES:
         raise YamlLimitError(None, None, f"longer than {MAX_BYTES:,} characters", None)
-    _check_depth(text)
-    loader = SceneLoader(text)
+    _check_depth(text, list_limits)
+    loader: SceneLoader = FULL_LOADER(text)
     try:
-        root = loader.get_single_node()  # type: ignore[no-untyped-call]
+        try:
+            root = loader.get_single_node()  # type: ignore[no-untyped-call]
+        except yaml.YAMLError:
+            if FULL_LOADER is SceneLoader:
+                raise
+            # LibYAML's own refusals (a lone surrogate escape): PyYAML's parse and message
+            loader.dispose()  # type: ignore[no-untyped-call]
+            loader = SceneLoader(text)
+            root = loader.get_single_node()  # type: ignore[no-untyped-call]
         if root is None:
             return None
         _check_expansion(root)
@@ -271,7 +318,7 @@ def load_yaml_text(text: str) -> Any:
         loader.dispose()  # type: ignore[no-untyped-call]
 
 
-def load_yaml_file(path: Path) -> Any:
+def load_yaml_file(path: Path, list_limits: Mapping[str, int] | None = None) -> Any:
     """Read and parse a YAML file like :func:`load_yaml_text` (at most MAX_BYTES are read).
 
     Raises:
@@ -282,4 +329,4 @@ def load_yaml_file(path: Path) -> Any:
         raw = fh.read(MAX_BYTES + 1)
     if len(raw) > MAX_BYTES:
         raise YamlLimitError(None, None, f"file larger than {MAX_BYTES:,} bytes", None)
-    return load_yaml_text(raw.decode("utf-8"))
+    return load_yaml_text(raw.decode("utf-8"), list_limits)
