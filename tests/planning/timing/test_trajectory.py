@@ -80,3 +80,19 @@ def test_time_law_agrees_with_toppras_const_accel_parametrizer(seed: int) -> Non
     s, sdot, _ = law(t)
     assert np.max(np.abs(s - s_ref)) < 1e-9
     assert np.max(np.abs(sdot - sd_ref)) < 1e-9
+
+
+def test_acceleration_peak_inside_a_piece_is_found() -> None:
+    """Fast twin of the slow brute-force test, for the vertex candidate: one cubic piece
+    q = s³ - s timed from ṡ = 1 to 0.5 in one stage (s̈ = -3/8, x = ṡ² = 1 - 3/4 s) has
+    q̈ = q'' x + q' s̈ = -45/8 s² + 6 s + 3/8, by hand: 3/8 and 3/4 at the ends, 79/40 = 1.975 at
+    the vertex s = 8/15. A check of the ends and of the velocity's roots only reports 0.75."""
+    s = np.array([0.0, 1 / 3, 2 / 3, 1.0])
+    path = CubicSpline(s, (s**3 - s)[:, None], axis=0)
+    law = TimeLaw.from_speeds(np.array([0.0, 1.0]), np.array([1.0, 0.5]))
+    assert float(law.sdd[0]) == pytest.approx(-0.375, abs=1e-15)
+    ss = np.array([0.0, 8 / 15, 1.0])
+    ddq = path(ss, 2)[:, 0] * (1.0 - 0.75 * ss) + path(ss, 1)[:, 0] * -0.375
+    assert ddq == pytest.approx([0.375, 1.975, 0.75], abs=1e-12)  # the hand derivation
+    _, ra = peak_ratios(path, law, np.array([1e6]), np.array([1.0]))
+    assert ra == pytest.approx(1.975, rel=1e-12)
