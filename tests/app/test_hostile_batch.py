@@ -221,8 +221,9 @@ def test_results_table_is_atomic_on_a_full_disk(
     ],
 )
 def test_unusable_batch_folder_is_one_line(tmp_path: Path, setup: str, needle: str) -> None:
-    """Item 9: `batch --out` a file, under /proc, a 300-character name, read-only, or with a
-    folder named results.csv: exit 2, one line, no scene planned."""
+    """Item 9: `batch --out` a file, under /proc, a 300-character name, read-only (as root, where
+    chmod does not stop a write: sysfs's /sys/kernel, which refuses root too), or with a folder
+    named results.csv: exit 2, one line, no scene planned."""
     import os
 
     (tmp_path / "a.yaml").write_text(GOOD)
@@ -234,8 +235,11 @@ def test_unusable_batch_folder_is_one_line(tmp_path: Path, setup: str, needle: s
     if setup == "readonly":
         Path(out).mkdir()
         Path(out).chmod(0o555)
-        if os.access(out, os.W_OK):  # root
-            pytest.skip("running as root: a read-only folder is writable")
+        if os.access(out, os.W_OK):  # root: a folder no one may write in, not even root
+            Path(out).chmod(0o755)
+            out = Path("/sys/kernel")
+            if not out.is_dir():
+                pytest.skip("running as root, and no /sys/kernel to stand for a read-only folder")
     if setup == "results-folder":
         (Path(out) / "results.csv").mkdir(parents=True)
     err = io.StringIO()
@@ -243,7 +247,7 @@ def test_unusable_batch_folder_is_one_line(tmp_path: Path, setup: str, needle: s
     assert code == 2, err.getvalue()
     text = err.getvalue()
     assert text.count("\n") == 1 and needle in text and "Traceback" not in text, text
-    if setup == "readonly":
+    if setup == "readonly" and Path(out).is_relative_to(tmp_path):
         Path(out).chmod(0o755)
 
 
