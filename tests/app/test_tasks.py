@@ -174,3 +174,46 @@ def test_task_yaml_is_parsed_into_segments() -> None:
         parse_scene({"task": {"segments": [{**HOME, "name": "a"}, {**HOME, "name": "a"}]}}, ".")
     with pytest.raises(SceneError, match="not all three"):
         parse_scene({"task": {"goal": GOAL["goal"], "path": line, "segments": [HOME]}}, ".")
+
+
+def _pose(y: float) -> dict[str, list[float]]:
+    return {"xyz": [0.5, y, 0.3], "rpy": [3.141592653589793, 0, 0]}
+
+
+def test_each_path_of_a_task_has_its_own_map_plot(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Test gap: two paths (segments 1 and 3, so a path's index among the paths is not its
+    segment): each map file is drawn from its own path's map and Ψ(s) (the map's path starts at
+    that segment's first pose; Ψ(0) is, to 1e-4 rad, the arm angle where the trajectory enters
+    the segment)."""
+    from planner.app.outputs import plots
+
+    drawn: dict[str, Any] = {}
+    real = plots.plot_feasibility_map
+
+    def record(fmap: Any, out: Path, **kw: Any) -> Path:
+        drawn[Path(out).name] = (fmap, kw["psi_path"])  # a temporary name: .planner-tmp-STEM-*
+        return real(fmap, out, **kw)
+
+    monkeypatch.setattr(plots, "plot_feasibility_map", record)
+    first = {"type": "line", "from": _pose(-0.3), "to": _pose(-0.1)}
+    second = {"type": "line", "from": _pose(0.1), "to": _pose(0.3)}
+    segments = [{"goal": _pose(-0.3)}, {"path": first}, {"goal": _pose(0.1)}, {"path": second}]
+    task = {"start": {"q": START}, "segments": segments}
+    scene = load_scene(_write(tmp_path, task))
+    out = tmp_path / "out"
+    res = plan_scene(scene, out_dir=out)
+    assert [(p.segment, p.kind) for p in res.task.pieces if p.kind == "path"] == [
+        (1, "path"), (3, "path")]  # fmt: skip
+    assert {k for k in res.files if k.startswith("feasibility_map")} == {
+        "feasibility_map", "feasibility_map_3"}  # fmt: skip
+    assert (out / "feasibility_map.png").is_file() and (out / "feasibility_map_3.png").is_file()
+    assert len(drawn) == 2
+    for stem, segment, y0 in (("feasibility_map", 1, -0.3), ("feasibility_map_3", 3, 0.1)):
+        ((fmap, psi_path),) = [v for k, v in drawn.items() if f"-{stem}-" in k]
+        np.testing.assert_allclose(fmap.path.pose(0.0)[:3, 3], [0.5, y0, 0.3], atol=1e-12)
+        k = int(np.flatnonzero(res.segment == segment)[0])
+        psi = res.robot.arm_angle(res.trajectory.q[k])[0]
+        d = (float(psi_path.psi_at(np.array([0.0]))[0]) - psi + np.pi) % (2 * np.pi) - np.pi
+        assert abs(d) < 1e-4, (stem, d)
