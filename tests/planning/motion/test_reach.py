@@ -87,3 +87,23 @@ def test_bad_input(walled: tuple[Robot, CollisionModel]) -> None:
         reach_goal(robot, cm, POSE_B, q_start=[0.0] * 6)
     with pytest.raises(InputError, match="gcs"):
         reach_goal(robot, cm, POSE_B, gcs=[])
+
+
+@pytest.mark.parametrize("psi_start", [0.3, -0.4])
+def test_reach_goal_keeps_the_starts_arm_angle(
+    walled: tuple[Robot, CollisionModel], psi_start: float
+) -> None:
+    """Test gap: not only the start's GC, its arm angle too: where the start's Ψ lies in the
+    middle half of an arc of the goal's feasible set (checked here from the intervals), the goal
+    has exactly that Ψ (its q's arm angle, by the robot's own arm_angle), not an arc's middle."""
+    robot, cm = walled
+    gc = GC(1, -1, 1)
+    q_start = np.asarray(robot.ik(POSE_A, psi_start, gc), dtype=float)
+    assert abs(robot.arm_angle(q_start)[0] - psi_start) < 1e-9
+    arcs = feasible_set(robot, cm, POSE_B, gc).feasible.intervals
+    assert any(lo + 0.25 * (hi - lo) < psi_start < hi - 0.25 * (hi - lo) for lo, hi in arcs)
+    g = reach_goal(robot, cm, POSE_B, q_start=q_start)
+    assert g.gc == gc and abs(g.psi - psi_start) < 1e-12
+    psi, g_gc = robot.arm_angle(g.q)
+    assert g_gc == gc and abs(psi - psi_start) < 1e-9
+    assert max(pose_error(robot.fk(g.q), POSE_B)) < 1e-9
