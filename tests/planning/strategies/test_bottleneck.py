@@ -210,3 +210,42 @@ def test_grid_candidate_plan_is_valid_at_every_joint_path_sample():
     for i in range(0, fol.s.size, 25):  # the tool on the path (Pinocchio FK)
         assert np.allclose(robot.fk(fol.q[i]), path.pose(float(fol.s[i])), atol=1e-9)
     assert fol.objective_value >= 0.8 * fol.objective_optimum > 0
+
+
+def _all_grid_paths(k_n: int, n: int, w: int) -> np.ndarray:
+    """Every path of cells (one per row, each step within w on the circle): (P, k_n)."""
+    paths = np.arange(n, dtype=np.int64)[:, None]
+    for _ in range(k_n - 1):
+        steps = np.arange(-w, w + 1)
+        nxt = (paths[:, -1:] + steps[None, :]) % n
+        paths = np.concatenate([np.repeat(paths, steps.size, axis=0), nxt.reshape(-1, 1)], axis=1)
+    return paths
+
+
+def test_grid_optimum_across_pi_is_one_continuous_psi_path() -> None:
+    """Test gap: a grid optimum whose Ψ crosses ±π (cells 10, 11, 0, 1 of 12 and back), checked
+    against an exact search over every grid path; its Ψ(s) must step by at most w cells, with
+    no 2π jump where the cells wrap (a step taken without wrapping would be 11 cells)."""
+    from planner.planning.strategies.margin.bottleneck import _result, lattice
+    from planner.planning.strategies.margin.lazy_dp import lazy_bottleneck
+
+    lat = lattice(0.1, math.radians(30.0), 6.0)  # 11 rows, 12 cells of 30°, w = 1
+    k_n, n = lat.s.size, lat.grid.size
+    assert (k_n, n, lat.w) == (11, 12, 1)
+    rng = np.random.default_rng(7)
+    m = rng.uniform(0.0, 1.0, (k_n, n))
+    band = np.array([9, 10, 11, 0, 1, 2, 1, 0, 11, 10, 11])  # high values along the wrap
+    m[np.arange(k_n), band] = 1.5 + 0.1 * rng.random(k_n)
+    paths = _all_grid_paths(k_n, n, lat.w)
+    assert paths.shape == (n * 3 ** (k_n - 1), k_n)
+    values = m[np.arange(k_n)[None, :], paths].min(axis=1)
+    best = paths[int(np.argmax(values))]
+    assert np.array_equal(best, band) and np.sum(values == values.max()) == 1  # the premise
+
+    res = lazy_bottleneck(m, lambda r, c: m[r, c], lat.w)
+    b = _result(GC(1, 1, 1), res, lat.s, lat.grid, lat.cell, res.values)
+    assert b.value == pytest.approx(float(values.max()), abs=0.0)
+    wrapped = (b.psi + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(wrapped, lat.grid[band], atol=1e-12)
+    assert np.max(np.abs(np.diff(b.psi))) <= lat.w * lat.cell + 1e-12
+    assert abs(b.psi[3] - b.psi[2]) == pytest.approx(lat.cell, abs=1e-12)  # 11 -> 0: one cell
