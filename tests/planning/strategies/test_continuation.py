@@ -248,6 +248,44 @@ def test_timing_knots_are_the_steps_only_when_their_spline_stays_on_the_path() -
     assert timing_knots(robot, col, path, gc, c.psi_path, s_d, q_d, rows=False)[0] is s_d
 
 
+class _Tighter:
+    """The robot with one joint's upper limit lowered (a stand-in for `timing_knots`)."""
+
+    def __init__(self, robot, joint: int, upper: float) -> None:  # type: ignore[no-untyped-def]
+        self.robot, self.joint, self.upper = robot, joint, upper
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        return getattr(self.robot, name)
+
+    def within_limits(self, q):  # type: ignore[no-untyped-def]
+        q = np.asarray(q, dtype=float)
+        return self.robot.within_limits(q) & (q[..., self.joint] <= self.upper)
+
+
+def test_timing_knots_whose_spline_leaves_a_joint_limit_are_not_used() -> None:
+    """Test gap: the spline through the steps overshoots the knots between them; with a limit
+    between the knots' largest value and the spline's, the knots (inside the limit, on the path,
+    collision-free) must give way to the dense samples."""
+    from planner.planning.strategies.feasible.plan import timing_knots
+    from planner.planning.timing.joint_path import joint_path
+    from planner.planning.timing.parameterize import joint_spline
+
+    _, robot, col, path = _setup("default")
+    gc = GC(1, 1, 1)
+    c = continue_path(robot, col, path, gc, SETTINGS, FEASIBLE)
+    s_d, q_d = joint_path(robot, path, gc, c.psi_path)
+    s_k, q_k = timing_knots(robot, col, path, gc, c.psi_path, s_d, q_d)
+    assert np.array_equal(s_k, c.psi_path.s)  # the knots, with the real limits
+    q_sp = joint_spline(s_k, q_k)(s_d)
+    over = q_sp.max(axis=0) - q_k.max(axis=0)
+    j = int(np.argmax(over))
+    assert over[j] > 1e-9  # the premise: the spline peaks above every knot of joint j
+    tight = _Tighter(robot, j, float(q_k[:, j].max() + 0.5 * over[j]))
+    assert bool(np.all(tight.within_limits(q_k)))
+    got = timing_knots(tight, col, path, gc, c.psi_path, s_d, q_d)
+    assert got is not None and got[0] is s_d and got[1] is q_d
+
+
 class _BandWall:
     """A collision stand-in: configurations whose arm angle lies in (lo, hi) collide."""
 
