@@ -16,9 +16,13 @@ XACRO_CPU_S = 30
 #: Address space of the expanding process [bytes] (``${'x' * 10**10}`` would take 10 GB).
 XACRO_MEMORY_BYTES = 1024**3
 
-# Run by ``python -P -c``: sets its own limits first, imports only xacrodoc, answers in JSON.
+# Run by ``python -c``: leaves the working folder off sys.path (``-P`` needs Python 3.11), sets
+# its own limits first, imports only xacrodoc, answers in JSON.
 _CHILD = r"""
-import contextlib, io, json, resource, sys
+import sys
+if sys.path and sys.path[0] == "":
+    del sys.path[0]
+import contextlib, io, json, resource
 job = json.loads(sys.stdin.read())
 resource.setrlimit(resource.RLIMIT_CPU, (job["cpu"], job["cpu"] + 1))
 resource.setrlimit(resource.RLIMIT_AS, (job["memory"], job["memory"]))
@@ -53,7 +57,7 @@ def expand_guarded(path: Path, packages: dict[str, str], args: dict[str, str]) -
     where = f"urdf: cannot expand {path.name}"
     try:
         run = subprocess.run(
-            [sys.executable, "-P", "-c", _CHILD], input=json.dumps(job), capture_output=True,
+            [sys.executable, "-c", _CHILD], input=json.dumps(job), capture_output=True,
             text=True, timeout=4 * XACRO_CPU_S + 10, check=False,
         )  # fmt: skip
     except subprocess.TimeoutExpired:
