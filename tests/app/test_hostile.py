@@ -687,6 +687,7 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
         raise AssertionError("the node tree was built")
 
     monkeypatch.setattr(loader.SceneLoader, "get_single_node", never)
+    monkeypatch.setattr(loader.FULL_LOADER, "get_single_node", never)
     with pytest.raises(YamlLimitError, match=r"^the document holds more than 1,000 values$"):
         try:
             load_yaml_text("obstacles: [" + ", ".join(["1"] * 1100) + "]\n")
@@ -694,10 +695,17 @@ def test_many_values_are_refused_before_the_tree_is_built(monkeypatch: pytest.Mo
             raise YamlLimitError(None, None, exc.problem, None) from None
 
 
-def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
-    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2."""
+def test_obstacle_count_is_bounded(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Item 8: more than MAX_OBSTACLES obstacles: one line naming the bound, exit 2, counted in
+    the fast event pass: the YAML tree is never built (20,000 spheres, 1.5 MB, took 21-73 s to
+    be refused, now ~3.5 s)."""
+    import planner.app.scene.yaml_loader as loader
     from planner.app.scene.obstacles import MAX_OBSTACLES
 
+    def never(self: object) -> None:
+        raise AssertionError("the node tree was built")
+
+    monkeypatch.setattr(loader.FULL_LOADER, "get_single_node", never)
     n = MAX_OBSTACLES + 1
     spheres = "".join(
         f"  - {{name: s{i}, type: sphere, radius: 0.01, pose: {{xyz: [5, 0, {i * 1e-3}]}}}}\n"
@@ -710,6 +718,19 @@ def test_obstacle_count_is_bounded(tmp_path: Path) -> None:
     assert code == 2
     assert_one_line(err, f"obstacles: at most {MAX_OBSTACLES:,} obstacles, got {n:,}")
     assert_old_run_intact(out)
+
+
+def test_obstacle_list_count_is_the_schema_count() -> None:
+    """The event pass counts the items of the top-level ``obstacles`` list only (nested lists,
+    mappings and aliases as one item each; an ``obstacles`` key deeper down is not counted)."""
+    limits = {"obstacles": 3}
+    ok = (
+        "x: &a {b: 1}\nobstacles: [[1, 2, 3, 4], {a: [1, 2, 3, 4]}, *a]\n"
+        "c: {obstacles: [1, 2, 3, 4]}\n"
+    )
+    assert len(load_yaml_text(ok, limits)["obstacles"]) == 3
+    with pytest.raises(YamlLimitError, match="obstacles: at most 3 obstacles, got 4"):
+        load_yaml_text("obstacles:\n  - 1\n  - [2]\n  - {a: 3}\n  - null\nother: [1]\n", limits)
 
 
 @pytest.mark.parametrize(
@@ -742,3 +763,98 @@ def test_mesh_url_or_junk_is_one_line(
     assert code == 2, err
     assert_one_line(err, needle)
     assert "No module named" not in err and "assimp" not in err.lower()
+
+
+def _triangle_soup_stl(path: Path, n: int, seed: int = 0) -> Path:
+    """A binary STL of `n` small triangles at random places (no two share an edge), 50 n bytes."""
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(-0.1, 0.1, (n, 1, 3))
+    tri = centres + rng.normal(0.0, 0.002, (n, 3, 3))
+    rec = np.zeros(n, dtype=[("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["v"] = tri
+    path.write_bytes(b"\0" * 80 + np.uint32(n).tobytes() + rec.tobytes())
+    return path
+
+
+def test_mesh_of_many_pieces_is_refused_in_bounded_memory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Item 8: 200,000 loose triangles (10 MB) were 200,000 collision objects (> 400 s, 2.4 GB);
+    now one line naming the count and the bound, exit 2, before the mesh is split into pieces,
+    in bounded memory (tracemalloc: numpy's and Python's allocations)."""
+    import planner.sets.collision.world as world
+    from planner.sets.obstacles import MESH_MAX_PIECES
+
+    def never(obstacle: object) -> None:
+        raise AssertionError("the mesh was split into its pieces")
+
+    monkeypatch.setattr(world, "obstacle_parts", never)
+    mesh = _triangle_soup_stl(tmp_path / "soup.stl", 200_000)
+    assert mesh.stat().st_size == 10_000_084
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=f"  - {{name: m, type: mesh, file: {mesh}}}"))
+    out = old_run(tmp_path / "out")
+    tracemalloc.start()
+    try:
+        code, _, err = run("plan", str(scene), "--out", str(out))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert code == 2, err
+    assert_one_line(err, f"has 200,000 separate pieces (at most {MESH_MAX_PIECES:,}")
+    assert peak < 400e6, peak  # measured ~190 MB
+    assert_old_run_intact(out)
+
+
+def test_obstacle_pieces_are_bounded_in_all(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Item 8: meshes under the per-mesh bound still count their pieces toward the world's bound
+    (many copies of one mesh of many pieces); one piece under the bound plans."""
+    import planner.sets.collision.world as world
+
+    monkeypatch.setattr(world, "MAX_PIECES", 5)
+    mesh = _triangle_soup_stl(tmp_path / "three.stl", 3)
+    far = "pose: {xyz: [3, 0, 0]}"
+    obs = "\n".join(f"  - {{name: m{i}, type: mesh, file: {mesh}, {far}}}" for i in range(2))
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(scene_text(obstacles=obs))
+    code, _, err = run("intervals", *POSE, *GC1, "--scene", str(scene))
+    assert code == 2, err
+    assert_one_line(err, "obstacles: more than 5 obstacle pieces in all")
+    assert "6 up to obstacle 'm1'" in err
+    monkeypatch.setattr(world, "MAX_PIECES", 6)
+    code, _, err = run("intervals", *POSE, *GC1, "--scene", str(scene))
+    assert code == 0, err
+
+
+@pytest.mark.parametrize(
+    ("expr", "needle"),
+    [
+        ("${10**10**8}", "more than 2 s of CPU time"),  # minutes of big-integer arithmetic
+        ("${len('x' * 10**10)}", "more than 1,024 MB of memory"),  # 10 GB of text
+    ],
+)
+def test_xacro_bomb_is_refused_within_limits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, expr: str, needle: str
+) -> None:
+    """Item 8: xacro evaluates Python expressions; the expansion runs in a child process limited
+    in CPU time and memory, so an expression that would compute or allocate without end is one
+    line, exit 2 (the CPU limit lowered to 2 s here; the child's own usage is asserted)."""
+    import resource
+
+    import planner.robot.xacro_guard as guard
+
+    monkeypatch.setattr(guard, "XACRO_CPU_S", 2)
+    arm = tmp_path / "bomb.urdf.xacro"
+    arm.write_text(
+        '<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="r"><link name="a"><inertial>'
+        f'<mass value="{expr}"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>'
+        "</inertial></link></robot>\n"
+    )
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    code, _, err = run("ik", *POSE, "--psi", "0", *GC1, "--urdf", str(arm))
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert code == 2, err
+    assert_one_line(err, f"urdf: cannot expand bomb.urdf.xacro: it needs {needle}")
+    assert after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime < 2 + 1.5

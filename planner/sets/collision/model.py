@@ -43,7 +43,7 @@ from planner.sets.collision.world import (
     PerThread,
     QueryScratch,
     is_bvh,
-    obstacle_parts,
+    world_parts,
 )
 
 log = logging.getLogger(__name__)
@@ -113,8 +113,7 @@ class CollisionModel:
         self.margin = float(margin)
         self.self_margin = float(self_margin)
         self.geometries = classify_geometry(robot)
-        keep = reach_ball(robot)
-        self.parts = [p for ob in obstacles for p in obstacle_parts(ob, keep)]
+        self.parts = world_parts(obstacles, reach_ball(robot))
 
         G = len(self.geometries)
         gobj = robot.collision_model.geometryObjects
