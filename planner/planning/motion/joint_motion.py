@@ -6,7 +6,6 @@ The checker and the motion-checking contract (`MOTION_RESOLUTION`) live in
 
 from __future__ import annotations
 
-import gc
 import logging
 from dataclasses import dataclass
 from typing import Any
@@ -252,7 +251,6 @@ def _solve(
         planner.clear()
         pdef.clearSolutionPaths()
         del planner, pdef, validator, si, space, bounds, start, goal
-        gc.collect()
         ou.setLogLevel(old_level)
     if errors:
         raise errors[0]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gc
 import logging
 import math
 import time
@@ -150,7 +149,6 @@ def search_psi(
         found, s_reached = _run_attempts(checker, settings, starts, goal_pieces, goal_samples, t0)
     finally:
         ou.setLogLevel(old_level)
-        gc.collect()
     if checker.error is not None:
         err = checker.error
         checker.error = None
