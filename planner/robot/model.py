@@ -58,6 +58,10 @@ class Robot:
         chain: the URDF's own chain, if it is only near-SRS (None for an exact SRS arm): the
             IK then solves the ideal SRS chain `srs` and polishes each solution on this chain
             (Newton steps), and `fk_batch` / `link_placements` use it.
+        joint_margin: how far `lower` / `upper` lie inside the URDF's limits [rad]: 0 for a
+            loaded robot; a robot with reduced limits
+            (`planner.planning.objectives.objective.with_joint_margin`) carries its margin, and
+            the margin objective measures joint distances to the URDF limits with it.
 
     Immutable: the arrays are read-only copies of those given (writing raises ValueError), and
     `model` / `collision_model` must not be modified. Thread-safe: every method may be called
@@ -78,6 +82,7 @@ class Robot:
     collision_error: str
     _tip_id: int = field(repr=False)
     chain: URDFChain | None = None
+    joint_margin: float = 0.0
     _local: threading.local = field(init=False, repr=False)  # .data: this thread's pin.Data
     _memo: dict[Hashable, Any] = field(init=False, repr=False)
     _memo_lock: threading.Lock = field(init=False, repr=False)

@@ -69,7 +69,8 @@ class Objective:
 
 
 def with_joint_margin(robot: Any, joint_margin: float) -> Any:
-    """The robot with every joint limit moved `joint_margin` [rad] inwards (same model).
+    """The robot with every joint limit moved `joint_margin` [rad] inwards (same model); it
+    carries the margin (`Robot.joint_margin`, added to any it had).
 
     Raises:
         InputError: a negative or non-finite margin, or one that closes a joint's range.
@@ -83,7 +84,9 @@ def with_joint_margin(robot: Any, joint_margin: float) -> Any:
     if np.any(lower >= upper):
         j = int(np.flatnonzero(lower >= upper)[0]) + 1
         raise InputError(f"joint_margin: {m:g} rad closes the range of joint {j}")
-    return dataclasses.replace(robot, lower=lower, upper=upper)
+    return dataclasses.replace(
+        robot, lower=lower, upper=upper, joint_margin=float(robot.joint_margin) + m
+    )
 
 
 def margin_values(
@@ -91,32 +94,26 @@ def margin_values(
     s: ArrayLike,
     psi: ArrayLike,
     objective: Objective,
-    *,
-    joint_margin: float = 0.0,
 ) -> FloatArray:
     """Margin of states (s_i, Ψ_i) (module docstring); -inf where the state is infeasible.
 
     One batch IK and one batch clearance query (`state_margins`).
 
     Args:
-        fmap: the map (its robot's limits are the hard ones: URDF limits less joint_margin).
+        fmap: the map (its robot's limits are the hard ones: URDF limits less the robot's
+            `joint_margin`, which the joint distance adds back: it is measured to the URDF
+            limits).
         s, psi: (N,) states.
         objective: the scales.
-        joint_margin: how far fmap's robot's limits lie inside the URDF limits [rad]; the
-            joint distance is measured to the URDF limits.
     """
-    return state_margins(
-        fmap.robot, fmap.collision, fmap.joints(s, psi), objective, joint_margin=joint_margin
-    )
+    return state_margins(fmap.robot, fmap.collision, fmap.joints(s, psi), objective)
 
 
-def joint_margins(
-    robot: Robot, q: FloatArray, objective: Objective, *, joint_margin: float = 0.0
-) -> FloatArray:
+def joint_margins(robot: Robot, q: FloatArray, objective: Objective) -> FloatArray:
     """The joint term of the margin of joint vectors q (N, 7): an upper bound of the margin.
 
-    (d_joint + joint_margin) / joint_scale, d_joint the distance [rad] of the nearest joint to
-    the robot's (hard) limit; -inf where a joint is outside its limit or the row is NaN
+    (d_joint + robot.joint_margin) / joint_scale, d_joint the distance [rad] of the nearest
+    joint to the robot's (hard) limit; -inf where a joint is outside its limit or the row is NaN
     (unreachable). `state_margins` is the minimum of this and the clearance term.
     """
     from planner.planning.objectives.kernels import joint_term
@@ -124,7 +121,9 @@ def joint_margins(
     qa = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, 7)
     lo = np.ascontiguousarray(robot.lower, dtype=np.float64)
     hi = np.ascontiguousarray(robot.upper, dtype=np.float64)
-    out: FloatArray = joint_term(qa, lo, hi, float(joint_margin), float(objective.joint_scale))
+    out: FloatArray = joint_term(
+        qa, lo, hi, float(robot.joint_margin), float(objective.joint_scale)
+    )
     return out
 
 
@@ -133,8 +132,6 @@ def state_margins(
     collision: Any,
     q: FloatArray,
     objective: Objective,
-    *,
-    joint_margin: float = 0.0,
 ) -> FloatArray:
     """Margin of joint vectors q (N, 7) (NaN rows: unreachable); -inf where infeasible.
 
@@ -143,13 +140,12 @@ def state_margins(
     free, their distances are not needed).
 
     Args:
-        robot: the arm whose limits are the hard ones (URDF limits less joint_margin).
+        robot: the arm whose limits are the hard ones (URDF limits less its joint_margin).
         collision: the collision model, or None (joint term only).
         q: (N, 7) joint vectors [rad].
         objective: the scales.
-        joint_margin: as in `margin_values`.
     """
-    return _margins(robot, collision, q, objective, joint_margin, witness=False)[0]
+    return _margins(robot, collision, q, objective, witness=False)[0]
 
 
 def state_margins_witness(
@@ -157,8 +153,6 @@ def state_margins_witness(
     collision: Any,
     q: FloatArray,
     objective: Objective,
-    *,
-    joint_margin: float = 0.0,
 ) -> tuple[FloatArray, NDArray[np.int64], Witness]:
     """`state_margins` and the witness points of the clearances it asked.
 
@@ -171,7 +165,7 @@ def state_margins_witness(
     """
     if collision is None:
         raise InputError("state_margins_witness: no collision model")
-    out, idx, wit = _margins(robot, collision, q, objective, joint_margin, witness=True)
+    out, idx, wit = _margins(robot, collision, q, objective, witness=True)
     return out, idx, wit
 
 
@@ -180,11 +174,10 @@ def _margins(
     collision: Any,
     q: FloatArray,
     objective: Objective,
-    joint_margin: float,
     *,
     witness: bool,
 ) -> tuple[FloatArray, NDArray[np.int64], Any]:
-    out = joint_margins(robot, q, objective, joint_margin=joint_margin)
+    out = joint_margins(robot, q, objective)
     if collision is None:
         return out, np.zeros(0, dtype=np.int64), None
     idx = np.flatnonzero(np.isfinite(out))
@@ -208,8 +201,6 @@ def margin_at_least(
     q: FloatArray,
     objective: Objective,
     threshold: float,
-    *,
-    joint_margin: float = 0.0,
 ) -> NDArray[np.bool_]:
     """Whether the margin of joint vectors q (N, 7) is at least ``threshold`` (NaN rows: no).
 
@@ -219,7 +210,7 @@ def margin_at_least(
     conservative by ~1e-5 m, so a state within that band of the threshold may be refused, never
     accepted wrongly.
     """
-    ok = joint_margins(robot, q, objective, joint_margin=joint_margin) >= threshold
+    ok = joint_margins(robot, q, objective) >= threshold
     if collision is None or not ok.any():
         return ok
     idx = np.flatnonzero(ok)
@@ -237,7 +228,6 @@ class CorridorOracle:
         con: its connectivity (the corridor; must be joined).
         objective: the margin scales (with `threshold`).
         threshold: smallest accepted margin, or None for feasibility only.
-        joint_margin: as in `margin_values`.
     """
 
     def __init__(
@@ -246,14 +236,12 @@ class CorridorOracle:
         con: Connectivity,
         objective: Objective | None = None,
         threshold: float | None = None,
-        joint_margin: float = 0.0,
     ) -> None:
         if not con.joined:
             raise InputError("CorridorOracle: the map's corridor does not join s = 0 to s = 1")
         self.fmap, self.con = fmap, con
         self.objective = objective or Objective()
         self.threshold = threshold
-        self.joint_margin = float(joint_margin)
 
     def is_valid_batch(self, s: FloatArray, psi: FloatArray) -> NDArray[np.bool_]:
         """Exact test of (N,) states: in the corridor, feasible, margin >= threshold."""
@@ -267,9 +255,7 @@ class CorridorOracle:
             else:
                 fm = self.fmap
                 q = fm.joints(s[idx], psi[idx])
-                t, jm = self.threshold, self.joint_margin
-                ok[idx] = margin_at_least(fm.robot, fm.collision, q, self.objective, t,
-                                          joint_margin=jm)  # fmt: skip
+                ok[idx] = margin_at_least(fm.robot, fm.collision, q, self.objective, self.threshold)
         return ok
 
     def is_valid(self, s: float, psi: float) -> bool:

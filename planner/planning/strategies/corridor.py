@@ -55,7 +55,6 @@ def search_corridor(
     objective: Objective,
     *,
     start_psi: float | None = None,
-    joint_margin: float = 0.0,
     optimum: float = float("nan"),
     seed_path: PsiPath | None = None,
     deadline: float | None = None,
@@ -74,7 +73,6 @@ def search_corridor(
         settings: search options; the time budget is `deadline` (default now + time_limit).
         objective: what to optimise.
         start_psi: Ψ at s = 0 [rad] or None.
-        joint_margin: as in `planner.planning.objectives.objective.margin_values`.
         optimum: the grid optimum of the margin (nan: unknown).
         seed_path: the bottleneck grid path, or None.
         deadline: `time.perf_counter()` value by which to stop.
@@ -92,21 +90,21 @@ def search_corridor(
         return replace(settings, time_limit=max(frac * left, 0.05))
 
     if objective.type == "margin" and optimum > 0.0:
-        high = CorridorOracle(fmap, con, objective, HIGH * optimum, joint_margin)
+        high = CorridorOracle(fmap, con, objective, HIGH * optimum)
         if seed_path is not None:
             got = seeded_path(high, settings, seed_path.s, seed_path.psi, start_psi, "bottleneck")
             if got is not None:
                 return got
-        low = CorridorOracle(fmap, con, objective, LOW * optimum, joint_margin)
+        low = CorridorOracle(fmap, con, objective, LOW * optimum)
         try:
             return search_psi(low, budget(0.5), start_psi=start_psi)
         except NoPlanError:
             log.debug("no path with margin >= %.3f; feasibility alone", LOW * optimum)
-    plain = CorridorOracle(fmap, con, objective, None, joint_margin)
+    plain = CorridorOracle(fmap, con, objective, None)
     try:
         return search_psi(plain, budget(0.5), start_psi=start_psi)
     except NoPlanError:
-        got = _corridor_polyline(fmap, con, settings, objective, start_psi, joint_margin)
+        got = _corridor_polyline(fmap, con, settings, objective, start_psi)
         if got is not None:
             return got
     return search_psi(plain, budget(1.0), start_psi=start_psi)
@@ -118,7 +116,6 @@ def _corridor_polyline(
     settings: SearchSettings,
     objective: Objective,
     start_psi: float | None,
-    joint_margin: float,
 ) -> PsiPath | None:
     """The sweep's corridor polyline (`Connectivity.path`), refined until it passes the exact
     check: slices are added at the middle of every failing segment and the sweep is redone."""
@@ -128,7 +125,7 @@ def _corridor_polyline(
         poly = con.path()
         if poly is None:
             return None
-        oracle = CorridorOracle(fmap, con, objective, None, joint_margin)
+        oracle = CorridorOracle(fmap, con, objective, None)
         s, psi = poly
         if start_psi is not None:
             psi = psi + (start_psi - psi[0])

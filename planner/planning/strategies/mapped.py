@@ -119,7 +119,6 @@ class MapFlow:
                     p.settings,
                     p.objective,
                     start_psi=p.start_psi,
-                    joint_margin=p.joint_margin,
                     optimum=dp.value if dp is not None else float("nan"),
                     seed_path=PsiPath(dp.s, dp.psi) if dp is not None and dp.psi.size else None,
                     deadline=self.deadline,

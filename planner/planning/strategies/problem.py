@@ -48,8 +48,9 @@ class PathProblem:
         start_psi: Ψ at s = 0 [rad], or None to let the strategy choose.
         joint_margin: keep every joint this far inside its limits [rad] (a hard constraint).
         progress: callback (stage label, fraction) for long stages, or None.
-        map_robot: the arm whose limits are the URDF limits less joint_margin: the one place
-            where the margin is applied (maps, screens, programmes and checks use it).
+        map_robot: the arm whose limits are the URDF limits less joint_margin, carrying it
+            (`Robot.joint_margin`): the one place where the margin is applied and held (maps,
+            screens, objectives, programmes and checks use it).
 
     Raises:
         InputError: a joint_margin that is negative or closes a joint's range.
@@ -77,17 +78,7 @@ class PathProblem:
 
     def value(self, q: FloatArray) -> float:
         """The margin of a joint path (N, 7) [rad]: the worst over its samples (hard limits)."""
-        return float(
-            np.min(
-                state_margins(
-                    self.map_robot,
-                    self.collision,
-                    q,
-                    self.objective,
-                    joint_margin=self.joint_margin,
-                )
-            )
-        )
+        return float(np.min(state_margins(self.map_robot, self.collision, q, self.objective)))
 
     def background_map(self, gc: GC) -> FeasibilityMap:
         """The joint-limit map of configuration gc (no collision model): the map plot's

@@ -7,7 +7,12 @@ import pytest
 
 from planner.app.pipeline import robot_for_scene
 from planner.app.scene import load_scene, packaged_scene_path
-from planner.planning.objectives.objective import Objective, margin_at_least, state_margins
+from planner.planning.objectives.objective import (
+    Objective,
+    margin_at_least,
+    state_margins,
+    with_joint_margin,
+)
 from planner.sets.collision import CollisionModel
 
 #: free_q's conservative band [m]: states this close to the threshold may be refused.
@@ -24,11 +29,11 @@ def test_margin_at_least_agrees_with_the_distances(name: str) -> None:
     q[::50] = np.nan  # unreachable rows
     objective = Objective(joint_scale=0.1, clearance_scale=0.02)
     for joint_margin in (0.0, 0.05):
-        margins = state_margins(robot, collision, q, objective, joint_margin=joint_margin)
+        reduced = with_joint_margin(robot, joint_margin)  # it carries the margin
+        margins = state_margins(reduced, collision, q, objective)
         finite = margins[np.isfinite(margins)]
         for t in (-0.5, 0.0, *np.quantile(finite, [0.2, 0.5, 0.8])):
-            got = margin_at_least(robot, collision, q, objective, float(t),
-                                  joint_margin=joint_margin)  # fmt: skip
+            got = margin_at_least(reduced, collision, q, objective, float(t))
             want = margins >= t
             assert not np.any(got & ~want), "a state below the threshold was accepted"
             refused = want & ~got

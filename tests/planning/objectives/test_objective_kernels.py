@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.planning.objectives.objective import Objective, joint_margins
+from planner.planning.objectives.objective import Objective, joint_margins, with_joint_margin
 from planner.robot.model import load_robot
 
 
@@ -20,14 +20,14 @@ def reference(robot, q, objective, joint_margin):
 
 @pytest.mark.parametrize("joint_margin", [0.0, 0.07])
 def test_joint_term_equals_numpy(joint_margin):
-    robot = load_robot()
+    robot = with_joint_margin(load_robot(), joint_margin)  # limits reduced, the margin carried
     rng = np.random.default_rng(4)
     q = rng.uniform(robot.lower - 0.3, robot.upper + 0.3, size=(5000, 7))
     q[rng.random(5000) < 0.1, 3] = np.nan
     q[rng.random(5000) < 0.02, 0] = np.inf
     q[:3] = robot.lower, robot.upper, 0.5 * (robot.lower + robot.upper)  # on the limits
     obj = Objective(joint_scale=0.13)
-    got = joint_margins(robot, q, obj, joint_margin=joint_margin)
+    got = joint_margins(robot, q, obj)
     want = reference(robot, q, obj, joint_margin)
     assert np.array_equal(got, want)
     assert np.isfinite(got).sum() > 100 and np.isneginf(got).sum() > 100

@@ -176,15 +176,16 @@ def test_scene_with_the_feasible_objective_plans_from_the_command_line(tmp_path:
 
 
 def test_step_score_is_the_objective_joint_term_capped_and_thresholded(iiwa) -> None:  # type: ignore[no-untyped-def]
-    from planner.planning.objectives.objective import joint_margins
+    from planner.planning.objectives.objective import joint_margins, with_joint_margin
 
-    _, robot, col, path = _setup("default")
+    _, urdf_robot, col, path = _setup("default")
+    robot = with_joint_margin(urdf_robot, 0.03)
     obj = Objective(type="feasible", joint_scale=0.2)
-    f = continuation._Follower(robot, col, path, GC(1, 1, 1), SETTINGS, obj, 0.03)
+    f = continuation._Follower(robot, col, path, GC(1, 1, 1), SETTINGS, obj)
     rng = np.random.default_rng(7)
     q = rng.uniform(robot.lower - 0.1, robot.upper + 0.1, size=(500, 7))
     q[::50] = np.nan  # unreachable rows
-    ref = joint_margins(robot, q, obj, joint_margin=0.03)
+    ref = joint_margins(robot, q, obj)
     want = np.where(ref >= f.threshold, np.minimum(ref, 1.0), -np.inf)
     got = f._score(q)
     assert np.array_equal(np.isneginf(got), np.isneginf(want))
@@ -271,7 +272,7 @@ def test_a_long_move_is_refused_when_a_state_inside_it_collides() -> None:
     p0 = float(c.psi_path.psi[k - 1])
     step = 3 * continuation.SUB  # candidates are psi_resolution / SUB apart
     wall = _BandWall(robot, p0 + 0.005, p0 + 0.025)  # holds the states 0.01 and 0.02 in
-    f = continuation._Follower(robot, wall, path, gc, SETTINGS, FEASIBLE, 0.0, buffer=0.0)
+    f = continuation._Follower(robot, wall, path, gc, SETTINGS, FEASIBLE, buffer=0.0)
     cand = p0 + f.h * f.offs
     q = f._joints(k, cand)
     across = int(np.flatnonzero(f.offs == step)[0])
@@ -285,7 +286,7 @@ def test_a_long_move_is_refused_when_a_state_inside_it_collides() -> None:
 def test_smoothing_keeps_a_given_start_and_the_bound() -> None:
     _, robot, _, path = _setup("default")
     gc = GC(1, 1, 1)
-    f = continuation._Follower(robot, None, path, gc, SETTINGS, FEASIBLE, 0.0)
+    f = continuation._Follower(robot, None, path, gc, SETTINGS, FEASIBLE)
     c = continue_path(robot, None, path, gc, SETTINGS, FEASIBLE)
     assert c.psi_path is not None
     k = np.arange(f.s.size)

@@ -122,11 +122,10 @@ class _Follower:
         gc: GC,
         settings: SearchSettings,
         objective: Objective,
-        joint_margin: float,
         buffer: float = BUFFER,
     ) -> None:
         self.robot, self.collision, self.path, self.gc = robot, collision, path, gc
-        self.objective, self.joint_margin = objective, float(joint_margin)
+        self.objective, self.joint_margin = objective, float(robot.joint_margin)
         k_n = max(2, math.ceil(SPLIT / settings.s_resolution - 1e-9))
         self.s = np.linspace(0.0, 1.0, k_n + 1)
         self.poses = path.pose(self.s)
@@ -142,8 +141,7 @@ class _Follower:
         # every configuration of the shipped path scenes), and the dense joint path is
         # checked with the true margins afterwards
         self.threshold = float(buffer) / objective.clearance_scale
-        self.oracle = MarginOracle(robot, collision, path, gc, objective, self.threshold,
-                                   joint_margin)  # fmt: skip
+        self.oracle = MarginOracle(robot, collision, path, gc, objective, self.threshold)
         self.need = None if collision is None else collision.margin + float(buffer)
         self.checker = MotionChecker(self.oracle, settings)
         self._sms: dict[int, Any] = {}
@@ -319,13 +317,12 @@ def continue_path(
     objective: Objective,
     *,
     start_psi: float | None = None,
-    joint_margin: float = 0.0,
     buffer: float = BUFFER,
 ) -> Continuation:
     """Follow the path by continuation in configuration gc (module docstring).
 
     Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
+        robot: the arm with the hard limits (URDF limits less its joint_margin).
         collision: the collision model, or None (joint limits only).
         path: the tool path.
         gc: the configuration.
@@ -335,12 +332,11 @@ def continue_path(
         start_psi: Ψ at s = 0 [rad], or None to start from the middle of the longest free
             arc of arm angles that keep the joints joint_scale from their limits (up to STARTS
             such arcs are tried).
-        joint_margin: as in `planner.planning.objectives.objective.margin_values`.
         buffer: clearance [m] every checked state keeps beyond the scene's margin (and the
             joint distance buffer / clearance_scale x joint_scale [rad] beyond the limits); 0
             for passages narrower than that (the caller checks the dense joint path then).
     """
-    f = _Follower(robot, collision, path, gc, settings, objective, joint_margin, buffer)
+    f = _Follower(robot, collision, path, gc, settings, objective, buffer)
     furthest, why = 0.0, Stop.NO_START
     for psi0 in f.starts(start_psi):
         psi, k, reason = f.run(psi0)

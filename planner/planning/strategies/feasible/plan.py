@@ -127,8 +127,7 @@ def _step(
     from planner.planning.strategies.feasible import continuation
 
     c = continuation.continue_path(p.map_robot, p.collision, p.path, g, p.settings,
-                                   p.objective, start_psi=p.start_psi,
-                                   joint_margin=p.joint_margin, buffer=buffer)  # fmt: skip
+                                   p.objective, start_psi=p.start_psi, buffer=buffer)  # fmt: skip
     note = "" if buffer > 0.0 else " (without the clearance buffer)"
     if c.psi_path is None:
         why = c.reason.value if c.reason is not None else ""

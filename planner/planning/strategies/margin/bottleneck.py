@@ -179,7 +179,7 @@ def lazy_programme(
     q = grid_joints(robot, p.path, gc, lat.s, lat.grid, eligible)
     flat = rows * n + cells
     upper = np.full(k_n * n, -np.inf)
-    upper[flat] = joint_margins(robot, q[flat], objective, joint_margin=p.joint_margin)
+    upper[flat] = joint_margins(robot, q[flat], objective)
     upper = upper.reshape(k_n, n)
     start = start_cell(lat.grid, p.start_psi)
     if collision is None:  # the joint term is the margin: every value is known
@@ -192,8 +192,7 @@ def lazy_programme(
         known = eligible & ~np.isnan(prior)
         upper[known] = prior[known]
     rr, rc = witness.FINE_REACH if reach is None else reach
-    wg = WitnessGrid(robot, collision, objective, q, (k_n, n), joint_margin=p.joint_margin,
-                     reach_rows=rr, reach_cells=rc)  # fmt: skip
+    wg = WitnessGrid(robot, collision, objective, q, (k_n, n), reach_rows=rr, reach_cells=rc)
     if seed is not None:
         done = np.isneginf(upper) if known is None else known | np.isneginf(upper)
         wg.seed(seed, lat.s, lat.grid, upper, done)

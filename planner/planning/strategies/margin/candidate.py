@@ -59,13 +59,12 @@ class MarginOracle:
     margin objective at least `threshold` (planner.planning.search.types.FeasibilityOracle).
 
     Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
+        robot: the arm with the hard limits (URDF limits less its joint_margin).
         collision: the collision model, or None.
         path: the tool path.
         gc: the configuration.
         objective: the margin scales.
         threshold: smallest accepted margin.
-        joint_margin: as in `planner.planning.objectives.objective.margin_values`.
     """
 
     def __init__(
@@ -76,12 +75,10 @@ class MarginOracle:
         gc: GC,
         objective: Objective,
         threshold: float,
-        joint_margin: float = 0.0,
     ) -> None:
         self.robot, self.collision, self.path, self.gc = robot, collision, path, gc
         self.objective = objective
         self.threshold = float(threshold)
-        self.joint_margin = float(joint_margin)
 
     def _joints(self, s: FloatArray, psi: FloatArray) -> FloatArray:
         s = np.atleast_1d(np.asarray(s, dtype=float))
@@ -93,15 +90,12 @@ class MarginOracle:
     def margins(self, s: FloatArray, psi: FloatArray) -> FloatArray:
         """Margins of states (s_i, Ψ_i) [rad]; -inf where infeasible."""
         q = self._joints(s, psi)
-        return state_margins(
-            self.robot, self.collision, q, self.objective, joint_margin=self.joint_margin
-        )
+        return state_margins(self.robot, self.collision, q, self.objective)
 
     def is_valid_batch(self, s: FloatArray, psi: FloatArray) -> NDArray[np.bool_]:
         """Exact test of (N,) states: margin >= threshold (`margin_at_least`, no distances)."""
         q = self._joints(s, psi)
-        return margin_at_least(self.robot, self.collision, q, self.objective, self.threshold,
-                               joint_margin=self.joint_margin)  # fmt: skip
+        return margin_at_least(self.robot, self.collision, q, self.objective, self.threshold)
 
     def is_valid(self, s: float, psi: float) -> bool:
         """Exact test of one state."""
@@ -148,8 +142,7 @@ def check_candidate(
     if not (math.isfinite(optimum) and optimum > 0.0) or grid_psi.size < 2:
         return None
     p = problem
-    oracle = MarginOracle(p.map_robot, p.collision, p.path, gc, p.objective, high * optimum,
-                          p.joint_margin)  # fmt: skip
+    oracle = MarginOracle(p.map_robot, p.collision, p.path, gc, p.objective, high * optimum)
     got = seeded_path(oracle, p.settings, grid_s, grid_psi, p.start_psi, "grid candidate")
     if got is None:
         log.info("grid candidate of gc %s fails the exact check; mapping", tuple(gc))

@@ -64,12 +64,11 @@ class WitnessGrid:
     (planner.planning.strategies.margin.lazy_dp).
 
     Args:
-        robot: the arm with the hard limits (URDF limits less joint_margin).
+        robot: the arm with the hard limits (URDF limits less its joint_margin).
         collision: the collision model.
         objective: the margin scales.
         q: (K * N, 7) joint angles of the grid states, row-major (NaN: unreachable).
         shape: (K, N).
-        joint_margin: as in `objective.state_margins`.
         reach_rows, reach_cells: the neighbourhood each witness is applied to.
 
     Attributes:
@@ -84,14 +83,12 @@ class WitnessGrid:
         q: FloatArray,
         shape: tuple[int, int],
         *,
-        joint_margin: float = 0.0,
         reach_rows: int = FINE_REACH[0],
         reach_cells: int = FINE_REACH[1],
     ) -> None:
         self.robot, self.collision, self.objective = robot, collision, objective
         self.q = np.ascontiguousarray(q, dtype=np.float64)
         self.shape = (int(shape[0]), int(shape[1]))
-        self.joint_margin = float(joint_margin)
         self.reach = (int(reach_rows), int(reach_cells))
         self._chain = getattr(collision, "chain", None)
         n_states = self.q.shape[0]
@@ -106,7 +103,7 @@ class WitnessGrid:
         """Exact margins of states (r, c) (`objective.state_margins`); keeps their witnesses."""
         flat = r * self.shape[1] + c
         m, idx, wit = state_margins_witness(
-            self.robot, self.collision, self.q[flat], self.objective, joint_margin=self.joint_margin
+            self.robot, self.collision, self.q[flat], self.objective
         )
         at = flat[idx]
         self._joint[at], self._local[at], self._obstacle[at] = wit.joint, wit.local, wit.obstacle
