@@ -276,7 +276,7 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "sin-touch-dropped",
         _SIN,
-        "        return _canon([(phi, phi)], TOL)\n    k = -c / r",
+        "        return canonical_pieces([(phi, phi)], TOL)\n    k = -c / r",
         "        return ()\n    k = -c / r",
         T_INT,
         "a touching maximum is not a point of the set",

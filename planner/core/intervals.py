@@ -107,7 +107,7 @@ def _split_arc(lo: float, hi: float, length: float, tol: float) -> list[Piece] |
     return [(s, PI), (-PI, e)]
 
 
-def _canon(pieces: list[Piece], tol: float) -> tuple[Piece, ...]:
+def canonical_pieces(pieces: list[Piece], tol: float) -> tuple[Piece, ...]:
     """Canonical form of pieces with -pi <= lo <= hi <= pi (any order, may overlap).
 
     Sorts, merges pieces that overlap or touch within `tol`, snaps ends within `tol` of ±pi
@@ -176,7 +176,7 @@ def _pieces_from_pairs(pairs: Iterable[Any], tol: float) -> tuple[Piece, ...]:
         if split is None:
             return _FULL_P
         raw.extend(split)
-    return _canon(raw, tol)
+    return canonical_pieces(raw, tol)
 
 
 # --------------------------------------------------------------------------------------------
@@ -230,7 +230,7 @@ class IntervalSet:
         object.__setattr__(self, "_arr", None)
 
     @classmethod
-    def _make(cls, p: tuple[Piece, ...]) -> IntervalSet:
+    def from_canonical(cls, p: tuple[Piece, ...]) -> IntervalSet:
         """Wrap already-canonical pieces without checks (internal fast path)."""
         if not p:
             return _EMPTY
@@ -264,7 +264,7 @@ class IntervalSet:
             if s._p is _FULL_P:
                 return _FULL
             pieces.extend(s._p)
-        return cls._make(_canon(pieces, TOL))
+        return cls.from_canonical(canonical_pieces(pieces, TOL))
 
     @classmethod
     def intersect_all(cls, sets: Iterable[IntervalSet]) -> IntervalSet:
@@ -371,7 +371,7 @@ class IntervalSet:
             return self
         if not a or b is _FULL_P:
             return other
-        return IntervalSet._make(_canon(list(a + b), TOL))
+        return IntervalSet.from_canonical(canonical_pieces(list(a + b), TOL))
 
     def intersection(self, other: SetLike) -> IntervalSet:
         """Set intersection (exact; may contain single points)."""
@@ -395,7 +395,7 @@ class IntervalSet:
                 i += 1
             else:
                 j += 1
-        return IntervalSet._make(tuple(out))
+        return IntervalSet.from_canonical(tuple(out))
 
     def complement(self) -> IntervalSet:
         """Closure of the complement on the circle (boundary points are kept on both sides)."""
@@ -414,7 +414,7 @@ class IntervalSet:
             prev = hi
         if prev < PI:
             gaps.append((prev, PI))
-        return IntervalSet._make(_canon(gaps, TOL))
+        return IntervalSet.from_canonical(canonical_pieces(gaps, TOL))
 
     def difference(self, other: SetLike) -> IntervalSet:
         """Closure of ``self \\ other``: ``A - A`` is empty, shared boundary points are kept."""
@@ -448,7 +448,7 @@ class IntervalSet:
                 i += 1
             else:
                 j += 1
-        return IntervalSet._make(_canon(out, TOL))
+        return IntervalSet.from_canonical(canonical_pieces(out, TOL))
 
     def __or__(self, other: object) -> IntervalSet:
         return self.union(other) if isinstance(other, IntervalSet) else NotImplemented
@@ -688,7 +688,7 @@ class IntervalSet:
             else:
                 split = _split_arc(lo + delta, hi - delta, length, TOL)
             pieces.extend(split or ())
-        return IntervalSet._make(_canon(pieces, TOL))
+        return IntervalSet.from_canonical(canonical_pieces(pieces, TOL))
 
     def grow(self, delta: float) -> IntervalSet:
         """Dilate every arc by `delta` [rad] at both ends; a negative `delta` shrinks.
@@ -707,7 +707,7 @@ class IntervalSet:
             if split is None:
                 return _FULL
             pieces.extend(split)
-        return IntervalSet._make(_canon(pieces, TOL))
+        return IntervalSet.from_canonical(canonical_pieces(pieces, TOL))
 
     def sample(self, n: int) -> NDArray[np.float64]:
         """`n` points of the set evenly spaced by arc length, ascending in [-pi, pi].

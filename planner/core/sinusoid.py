@@ -7,8 +7,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-# _canon and IntervalSet._make build sets from pieces already in canonical form (no re-check).
-from planner.core.intervals import PI, TOL, TWO_PI, IntervalSet, Piece, _canon
+# canonical_pieces and IntervalSet.from_canonical build sets from pieces already in canonical
+# form (no re-check).
+from planner.core.intervals import PI, TOL, TWO_PI, IntervalSet, Piece, canonical_pieces
 from planner.errors import InputError
 
 __all__ = ["sinusoid_between", "sinusoid_geq", "sinusoid_geq_batch"]
@@ -25,7 +26,7 @@ def _sinusoid_pieces(
     if c < -r - tol * r:
         return ()
     if c <= -r + tol * r:
-        return _canon([(phi, phi)], TOL)
+        return canonical_pieces([(phi, phi)], TOL)
     k = -c / r
     w = math.atan2(math.sqrt((1.0 - k) * (1.0 + k)), k)  # acos(k), stable near ±1
     lo, hi = phi - w, phi + w
@@ -35,7 +36,7 @@ def _sinusoid_pieces(
         pieces = [(-PI, hi - TWO_PI), (lo, PI)]
     else:
         pieces = [(lo, hi)]
-    return _canon(pieces, TOL)
+    return canonical_pieces(pieces, TOL)
 
 
 def _check_coeffs(a: float, b: float, c: float) -> None:
@@ -73,7 +74,7 @@ def sinusoid_geq(
     a, b, c = float(a), float(b), float(c)
     _check_coeffs(a, b, c)
     p = _sinusoid_pieces(math.hypot(a, b), math.atan2(a, b), c, tol, atol)
-    return IntervalSet.full() if p is None else IntervalSet._make(p)
+    return IntervalSet.full() if p is None else IntervalSet.from_canonical(p)
 
 
 def sinusoid_between(
@@ -104,14 +105,14 @@ def sinusoid_between(
             return IntervalSet.empty()
         p = _sinusoid_pieces(r, phi, c - lo, tol, atol)
         if p is not None:
-            out = IntervalSet._make(p)
+            out = IntervalSet.from_canonical(p)
     if hi != math.inf:
         if hi == -math.inf:
             return IntervalSet.empty()
         # f <= hi  <=>  -a sin(psi) - b cos(psi) + (hi - c) >= 0
         p = _sinusoid_pieces(r, math.atan2(-a, -b), hi - c, tol, atol)
         if p is not None:
-            out = out.intersection(IntervalSet._make(p))
+            out = out.intersection(IntervalSet.from_canonical(p))
     return out
 
 
@@ -147,7 +148,7 @@ def sinusoid_geq_batch(
     lo = phi - w
     hi = phi + w
     out: list[IntervalSet] = []
-    make = IntervalSet._make
+    make = IntervalSet.from_canonical
     for k in range(aa.size):
         if full[k]:
             out.append(IntervalSet.full())
@@ -155,7 +156,7 @@ def sinusoid_geq_batch(
             out.append(IntervalSet.empty())
         elif point[k]:
             ph = float(phi[k])
-            out.append(make(_canon([(ph, ph)], TOL)))
+            out.append(make(canonical_pieces([(ph, ph)], TOL)))
         else:
             lk, hk = float(lo[k]), float(hi[k])
             if lk < -PI:
@@ -164,5 +165,5 @@ def sinusoid_geq_batch(
                 pieces = [(-PI, hk - TWO_PI), (lk, PI)]
             else:
                 pieces = [(lk, hk)]
-            out.append(make(_canon(pieces, TOL)))
+            out.append(make(canonical_pieces(pieces, TOL)))
     return out

@@ -245,7 +245,7 @@ def _interval_set(block: FloatArray) -> IntervalSet:
     if n == 0:
         return IntervalSet.empty()
     v = block[1 : 1 + 2 * n].tolist()
-    return IntervalSet._make(tuple(zip(v[::2], v[1::2], strict=True)))
+    return IntervalSet.from_canonical(tuple(zip(v[::2], v[1::2], strict=True)))
 
 
 class SelfMotion:

@@ -138,32 +138,15 @@ def _offset_about(v: FloatArray, axis: str) -> float:
     return float(o)
 
 
-def derive_srs_map(
-    axes: FloatArray,
-    points: FloatArray,
-    joint_frames: FloatArray,
-    tip: FloatArray,
-    names: list[str],
-    tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
-) -> SRSMap:
-    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
-
-    Args:
-        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
-        points: (7, 3) a point on each axis [m] (the joint frame origin).
-        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
-        tip: (4, 4) tip frame in the root frame at q = 0.
-        names: the seven joint names, for error messages.
-        tolerance: (mm, rad) within which axes count as meeting and as perpendicular. A chain
-            within it is mapped onto the ideal SRS chain nearest to it (`SRSMap.deviation`
-            says how far it is).
+def _axes_meet(
+    axes: FloatArray, points: FloatArray, names: list[str], tol: SRSDeviation
+) -> tuple[dict[tuple[int, int], Any], float, float]:
+    """Where consecutive axes of the shoulder, elbow and wrist meet, and the worst miss [m]
+    and angle from perpendicular [rad] (`derive_srs_map`'s arguments).
 
     Raises:
-        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
-            or consecutive axes are not perpendicular, beyond `tolerance`; names the joints and
-            each miss once.
+        NotSRSError: as `derive_srs_map`.
     """
-    tol = SRSDeviation.coerce(tolerance)
     tol_m, tol_rad = tol.mm * 1e-3, tol.rad
     problems: list[tuple[str, list[str], float]] = []
     worst_m, worst_rad = 0.0, 0.0
@@ -222,6 +205,36 @@ def derive_srs_map(
             joints=joints,
             miss_mm=max(p[2] for p in problems),
         )
+    return meets, worst_m, worst_rad
+
+
+def derive_srs_map(
+    axes: FloatArray,
+    points: FloatArray,
+    joint_frames: FloatArray,
+    tip: FloatArray,
+    names: list[str],
+    tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
+) -> SRSMap:
+    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
+
+    Args:
+        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
+        points: (7, 3) a point on each axis [m] (the joint frame origin).
+        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
+        tip: (4, 4) tip frame in the root frame at q = 0.
+        names: the seven joint names, for error messages.
+        tolerance: (mm, rad) within which axes count as meeting and as perpendicular. A chain
+            within it is mapped onto the ideal SRS chain nearest to it (`SRSMap.deviation`
+            says how far it is).
+
+    Raises:
+        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
+            or consecutive axes are not perpendicular, beyond `tolerance`; names the joints and
+            each miss once.
+    """
+    tol = SRSDeviation.coerce(tolerance)
+    meets, worst_m, worst_rad = _axes_meet(axes, points, names, tol)
     s12, s23, e34, e45, w56, w67 = (
         meets[k] for k in ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6))
     )

@@ -209,6 +209,34 @@ class Connectivity:
         return out
 
 
+def _where_blocked(
+    fmap: FeasibilityMap, fwd: list[IntervalSet], k: int, start_psi: float | None
+) -> tuple[float, float, Blocker | None, float | None]:
+    """(furthest s, closed s, blocker, blocking Ψ) of the forward sweep `fwd` whose last alive
+    slice is k (`Connectivity`'s fields; 1, nan, None, None when it reaches s = 1)."""
+    s = fmap.s
+    blocker: Blocker | None = None
+    blocking_psi: float | None = None
+    if not fwd[-1].is_empty:
+        furthest, closed = 1.0, math.nan
+    elif k < 0:
+        furthest, closed = -math.inf, 0.0
+        blocker = fmap.blockers[0]
+        if blocker is None:  # F(0) non-empty: the start angle is not in it
+            blocker, blocking_psi = explain_blocked(fmap, 0.0, np.array([float(start_psi or 0.0)]))
+    else:
+        furthest, closed = float(s[k]), float(s[k + 1])
+        if fmap.feasible[k + 1].is_empty and fmap.blockers[k + 1] is not None:
+            blocker = fmap.blockers[k + 1]
+        samples = fwd[k].sample(_EXPLAIN_SAMPLES) if fwd[k].measure() > 0 else None
+        if samples is None:
+            samples = np.array([fwd[k].intervals[0][0]])
+        found, blocking_psi = explain_blocked(fmap, closed, np.sort(samples))
+        if blocker is None or found.kind is not BlockerKind.COLLISION:
+            blocker = found
+    return furthest, closed, blocker, blocking_psi
+
+
 def analyse_connectivity(
     fmap: FeasibilityMap,
     max_dpsi_ds: float,
@@ -287,25 +315,7 @@ def analyse_connectivity(
             continue
         break
     joined = not fwd[-1].is_empty
-    blocker: Blocker | None = None
-    blocking_psi: float | None = None
-    if joined:
-        furthest, closed = 1.0, math.nan
-    elif k < 0:
-        furthest, closed = -math.inf, 0.0
-        blocker = fmap.blockers[0]
-        if blocker is None:  # F(0) non-empty: the start angle is not in it
-            blocker, blocking_psi = explain_blocked(fmap, 0.0, np.array([float(start_psi or 0.0)]))
-    else:
-        furthest, closed = float(s[k]), float(s[k + 1])
-        if fmap.feasible[k + 1].is_empty and fmap.blockers[k + 1] is not None:
-            blocker = fmap.blockers[k + 1]
-        samples = fwd[k].sample(_EXPLAIN_SAMPLES) if fwd[k].measure() > 0 else None
-        if samples is None:
-            samples = np.array([fwd[k].intervals[0][0]])
-        found, blocking_psi = explain_blocked(fmap, closed, np.sort(samples))
-        if blocker is None or found.kind is not BlockerKind.COLLISION:
-            blocker = found
+    furthest, closed, blocker, blocking_psi = _where_blocked(fmap, fwd, k, start_psi)
     if joined or k0 >= s.size:
         band_s, band_psi = math.nan, IntervalSet.empty()
     else:

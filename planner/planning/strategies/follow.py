@@ -7,7 +7,6 @@ import logging
 from collections.abc import Sequence
 from typing import Any
 
-from planner.planning.maps.feasibility import Progress
 from planner.planning.objectives.objective import Objective
 from planner.planning.paths.spec import CartesianPath
 from planner.planning.search.types import SearchSettings
@@ -54,13 +53,13 @@ def follow_path(
     *,
     gcs: Sequence[GC] | None = None,
     start_psi: float | None = None,
-    progress: Progress | None = None,
     objective: Objective | None = None,
     joint_margin: float = 0.0,
 ) -> PathFollow:
     """Find a configuration and Ψ(s) that follow the path, and the joint path q(s).
 
-    The arguments make a `PathProblem` (see there); `plan_path` plans it.
+    The arguments make a `PathProblem` (see there; one with a progress callback goes to
+    `plan_path` directly); `plan_path` plans it.
 
     Raises:
         BlockedPathError: (a NoPlanError) no configuration's region joins s = 0 to s = 1.
@@ -70,7 +69,6 @@ def follow_path(
     problem = PathProblem(
         robot, collision, path, settings, gcs=tuple(gcs) if gcs is not None else GC.all(),
         objective=objective or Objective(), start_psi=start_psi, joint_margin=joint_margin,
-        progress=progress,
     )  # fmt: skip
     return plan_path(problem)
 

@@ -29,7 +29,9 @@ from planner.robot.ik import GC
 if TYPE_CHECKING:
     from planner.planning.maps.feasibility import Progress
     from planner.planning.paths.spec import CartesianPath
+    from planner.planning.search.types import SearchSettings
     from planner.planning.strategies.follow import PathFollow
+    from planner.planning.strategies.problem import PathProblem
     from planner.planning.timing.trajectory import Trajectory
     from planner.robot.model import Robot
 
@@ -172,7 +174,7 @@ class _Planner:
 
     def _follow(self, path: CartesianPath) -> PathFollow:
         """Ψ(s) for the path: from the current configuration's GC and Ψ where that works."""
-        from planner.planning.strategies.follow import follow_path
+        from planner.planning.strategies.follow import plan_path
         from planner.sets.feasible import feasible_set
 
         s = self.settings.search
@@ -191,23 +193,30 @@ class _Planner:
                     # search runs until its time limit, and the fallback needs time too
                     half = replace(s, time_limit=0.5 * s.time_limit)
                     try:
-                        fol = follow_path(
-                            self.robot, self.collision, path, half, gcs=(g_q,),
-                            start_psi=float(psi0), progress=self.progress,
-                            objective=self.settings.objective,
-                            joint_margin=self.settings.joint_margin,
-                        )  # fmt: skip
+                        fol = plan_path(self._problem(path, half, (g_q,), float(psi0)))
                         self._count(fol)
                         return fol
                     except NoPlanError as exc:
                         log.info("path from gc %s, psi %.4f failed: %s", tuple(g_q), psi0, exc)
-        fol = follow_path(
-            self.robot, self.collision, path, s, gcs=self.gcs, start_psi=start_psi,
-            progress=self.progress, objective=self.settings.objective,
-            joint_margin=self.settings.joint_margin,
-        )  # fmt: skip
+        fol = plan_path(self._problem(path, s, self.gcs, start_psi))
         self._count(fol)
         return fol
+
+    def _problem(
+        self,
+        path: CartesianPath,
+        search: SearchSettings,
+        gcs: Sequence[GC],
+        start_psi: float | None,
+    ) -> PathProblem:
+        """The path to follow as a `PathProblem` (the task's objective, margin and progress)."""
+        from planner.planning.strategies.problem import PathProblem
+
+        return PathProblem(
+            self.robot, self.collision, path, search, gcs=tuple(gcs),
+            objective=self.settings.objective, start_psi=start_psi,
+            joint_margin=self.settings.joint_margin, progress=self.progress,
+        )  # fmt: skip
 
     def _count(self, fol: PathFollow) -> None:
         self.times["map"] += fol.stage_times["map"]
