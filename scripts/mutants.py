@@ -40,6 +40,8 @@ _IKS = "planner/robot/ik_scalar.py"
 _LIM = "planner/robot/limits.py"
 _SIN = "planner/core/sinusoid.py"
 _INT = "planner/core/intervals.py"
+_PIECES = "planner/core/interval_pieces.py"
+_QUERIES = "planner/core/interval_queries.py"
 _SCAN = "planner/sets/collision/scan/__init__.py"
 _EVAL = "planner/sets/collision/scan/evaluate.py"
 _MOTION = "planner/sets/collision/scan/motion.py"
@@ -300,7 +302,7 @@ MUTANTS: tuple[Mutant, ...] = (
     # ---- interval sets
     _m(
         "int-canon-touch",
-        _INT,
+        _PIECES,
         "if lo <= chi + tol:",
         "if lo < chi:",
         T_INT,
@@ -332,7 +334,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     _m(
         "int-nearly-full",
-        _INT,
+        _PIECES,
         "    if length >= TWO_PI - tol:\n        return None",
         "    if length > TWO_PI:\n        return None",
         T_INT,
@@ -340,7 +342,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     _m(
         "int-contains-open",
-        _INT,
+        _QUERIES,
         "                if lo <= x <= hi:",
         "                if lo <= x < hi:",
         T_INT,

@@ -9,7 +9,9 @@ from numpy.typing import ArrayLike
 
 # canonical_pieces and IntervalSet.from_canonical build sets from pieces already in canonical
 # form (no re-check).
-from planner.core.intervals import PI, TOL, TWO_PI, IntervalSet, Piece, canonical_pieces
+from planner.core.angles import PI, TWO_PI
+from planner.core.interval_pieces import TOL, Piece, canonical_pieces
+from planner.core.intervals import IntervalSet
 from planner.errors import InputError
 
 __all__ = ["sinusoid_between", "sinusoid_geq", "sinusoid_geq_batch"]

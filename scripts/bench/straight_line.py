@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.errors import NoPlanError
 from planner.planning.search.motion_check import MotionChecker
 from planner.planning.search.types import FeasibilityOracle, PsiPath, SearchSettings, check_angle

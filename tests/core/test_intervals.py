@@ -13,11 +13,11 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from planner.core.angles import wrap_angle
 from planner.core.intervals import (
     TOL,
     IntervalSet,
     arc,
-    wrap_angle,
 )
 from planner.core.sinusoid import sinusoid_between, sinusoid_geq, sinusoid_geq_batch
 from planner.errors import InputError, PlannerError

@@ -1,6 +1,6 @@
 """Arm-angle arithmetic on the circle [rad]: polyline subdivision and sets of pieces.
 
-Wrapping is `planner.core.intervals.wrap_angle` (to [-pi, pi), inside values unchanged).
+Wrapping is `planner.core.angles.wrap_angle` (to [-pi, pi), inside values unchanged).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError
 

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.core.intervals import IntervalSet, wrap_angle
+from planner.core.angles import wrap_angle
+from planner.core.intervals import IntervalSet
 from planner.core.types import FloatArray
 from planner.planning.maps.blocking import blocker_phrase, explain_blocked
 from planner.planning.maps.corridor_arrays import CorridorArrays

@@ -16,7 +16,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from planner.core.intervals import IntervalSet, wrap_angle
+from planner.core.angles import wrap_angle
+from planner.core.intervals import IntervalSet
 from planner.core.types import FloatArray
 
 __all__ = ["CorridorArrays"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError
 from planner.planning.search.types import FeasibilityOracle, SearchSettings

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.planning.maps.arcs import distance_to_set
 from planner.planning.search.motion_check import MotionChecker

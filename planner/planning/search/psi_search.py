@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError, NoPlanError
 from planner.planning.maps.arcs import PI, TWO_PI, check_pieces, distance_to_set

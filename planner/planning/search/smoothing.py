@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.planning.search.motion_check import MotionChecker
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.core.intervals import wrap_angle
+from planner.core.angles import wrap_angle
 from planner.core.poses import pose_error
 from planner.core.types import FloatArray
 from planner.errors import NoPlanError, SceneError
