@@ -15,26 +15,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.core.poses import invert_pose
 from planner.core.types import FloatArray
-from planner.errors import InputError, PlannerError
+from planner.errors import InputError
 from planner.robot import ik as _ik
-from planner.robot.description import read_description
 from planner.robot.ik import GC, ChainGeometry
 from planner.robot.limits import LIMIT_SLACK, JointLimits
+from planner.robot.loading import packaged_urdf as packaged_urdf
+from planner.robot.loading import robot_fields
 from planner.robot.polish import URDFChain
 from planner.robot.self_motion import KernelView, SelfMotion, batch_ik, one_shot_ik
-from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap, derive_srs_map
-from planner.robot.urdf import arm_chain, parse_urdf
+from planner.robot.srs import SRS_TOLERANCE, SRSDeviation, SRSMap
 
 log = logging.getLogger(__name__)
 
 _V = TypeVar("_V")
-
-
-def packaged_urdf(name: str = "iiwa14") -> Path:
-    """Path of a robot model shipped with the package (``urdf/<name>.urdf``)."""
-    from planner.core.data import data_path
-
-    return data_path("urdf", f"{name}.urdf")
 
 
 @dataclass(frozen=True, eq=False)
@@ -390,57 +383,12 @@ def load_robot(
             NaN); a negative velocity limit is read as its magnitude (with a warning).
         NotSRSError: the chain to the tip is not 7 revolute joints in SRS arrangement.
     """
-    if urdf is None:
-        path = packaged_urdf()
-    elif isinstance(urdf, str) and "/" not in urdf and not urdf.endswith((".urdf", ".xacro")):
-        path = packaged_urdf(urdf)
-    else:
-        path = Path(urdf)
-    if not path.is_file():
-        raise PlannerError(f"urdf: file not found: {path}")
-    desc = read_description(path, package_paths=package_paths, xacro_args=xacro_args)
-    full = parse_urdf(desc)
-    base_T = np.eye(4) if base is None else _ik.check_pose(base)
-    arm = arm_chain(full, desc, tip)
-    names = list(arm.joint_names)
-    srs = derive_srs_map(arm.axes, arm.points, arm.joint_frames, arm.tip_pose, names, srs_tolerance)
-    log.debug("SRS map of %s: %s", path.name, srs)
-    model = arm.model
-    chain: URDFChain | None = URDFChain.from_model(model, arm.tip_id, arm.axes)
-    if chain is not None and _is_exact(chain, srs, model):
-        chain = None
-    else:
-        log.info(
-            "%s is SRS within %.2g mm and %.2g rad: the IK polishes the ideal chain's solutions",
-            path.name,
-            srs.deviation.mm,
-            srs.deviation.rad,
-        )
-    return Robot(
-        model=model,
-        collision_model=arm.collision_model,
-        urdf_path=path,
-        tip_frame=arm.tip_frame,
-        joint_names=arm.joint_names,
-        lower=np.array(model.lowerPositionLimit, dtype=float),
-        upper=np.array(model.upperPositionLimit, dtype=float),
-        velocity_limits=np.array(model.velocityLimit, dtype=float),
-        base=base_T,
-        srs=srs,
-        collision_error=arm.collision_error,
-        _tip_id=arm.tip_id,
-        chain=chain,
+    fields = robot_fields(
+        urdf,
+        tip=tip,
+        base=base,
+        srs_tolerance=srs_tolerance,
+        package_paths=package_paths,
+        xacro_args=xacro_args,
     )
-
-
-#: Largest difference [m] between the ideal chain's and the URDF's FK for an exact SRS arm.
-EXACT_FK_TOL = 1e-12
-
-
-def _is_exact(chain: URDFChain, srs: SRSMap, model: Any) -> bool:
-    """Whether the ideal SRS chain reproduces the URDF's FK (at seeded random configurations)."""
-    lo = np.maximum(np.asarray(model.lowerPositionLimit), -np.pi)
-    hi = np.minimum(np.asarray(model.upperPositionLimit), np.pi)
-    q = np.random.default_rng(7).uniform(lo, hi, size=(16, 7))
-    ideal = srs.T_root_base @ _ik.canonical_fk(srs.to_canonical(q), srs.geometry) @ srs.T_flange_tip
-    return bool(np.abs(ideal - chain.fk(q)).max() <= EXACT_FK_TOL)
+    return Robot(**fields)
