@@ -35,8 +35,8 @@ FUNCTION_EXCEPTIONS = {
 #: "module:name" of a private name read from another module -> why.
 PRIVATE_EXCEPTIONS = {
     "planner.app.batch:_import_ray": OTHERS,
-    "planner.planning.timing.trajectory:_us": "toppra's parametrizer keeps sdd only as _us",
-    "planner.planning.timing.trajectory:_ts": "toppra's parametrizer keeps t only as _ts",
+    "planner.planning.timing.time_law:_us": "toppra's parametrizer keeps sdd only as _us",
+    "planner.planning.timing.time_law:_ts": "toppra's parametrizer keeps t only as _ts",
 }
 #: module -> why it may be longer than MAX_MODULE_LINES.
 MODULE_EXCEPTIONS = {
@@ -45,7 +45,6 @@ MODULE_EXCEPTIONS = {
     "planner.app.outputs.atomic": OTHERS,
     "planner.sets.collision.model": OTHERS,
     # to be split by moving code (issue 25), one commit each
-    "planner.planning.timing.trajectory": "to split",
     "planner.planning.timing.parameterize": "to split",
     "planner.planning.task.plan": "to split",
 }
