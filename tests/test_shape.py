@@ -45,7 +45,6 @@ MODULE_EXCEPTIONS = {
     "planner.app.outputs.atomic": OTHERS,
     "planner.sets.collision.model": OTHERS,
     # to be split by moving code (issue 25), one commit each
-    "planner.planning.timing.parameterize": "to split",
     "planner.planning.task.plan": "to split",
 }
 
