@@ -44,8 +44,6 @@ MODULE_EXCEPTIONS = {
     "planner.app.placement": OTHERS,
     "planner.app.outputs.atomic": OTHERS,
     "planner.sets.collision.model": OTHERS,
-    # to be split by moving code (issue 25), one commit each
-    "planner.planning.task.plan": "to split",
 }
 
 
