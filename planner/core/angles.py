@@ -1,4 +1,8 @@
-"""The angle wrap of the package: angles to [-pi, pi), values inside unchanged."""
+"""The angle wrap of the package: angles to [-pi, pi), values inside unchanged.
+
+Numba kernels use its compiled twin, `planner.core.angle_kernels.wrap_angle_kernel` (equal bit
+for bit: tests/core/test_angles.py).
+"""
 
 from __future__ import annotations
 
