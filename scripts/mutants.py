@@ -123,8 +123,8 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "ik-euler-branch",
         _IK,
-        "c = wrap(np.where(r22 >= 0, summ - a, a - diff))",
-        "c = wrap(np.where(r22 > 0, summ - a, a - diff))",
+        "c = wrap_angle(np.where(r22 >= 0, summ - a, a - diff))",
+        "c = wrap_angle(np.where(r22 > 0, summ - a, a - diff))",
         T_IK,
         "<= vs <: the cos b = 0 case takes the other formula",
     ),
@@ -229,8 +229,8 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "limits-q4-sign",
         _LIM,
-        "q4 = float(_ik.wrap(limits.sign[3] * (terms.q4 - limits.offset[3])))",
-        "q4 = float(_ik.wrap(terms.q4 - limits.offset[3]))",
+        "q4 = wrap_angle(float(limits.sign[3] * (terms.q4 - limits.offset[3])))",
+        "q4 = wrap_angle(float(terms.q4 - limits.offset[3]))",
         T_LIM,
         "q4 mapped to the URDF without the axis sign (Drake's reversed joint 4)",
     ),

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.angles import wrap_angle
 from planner.core.types import FloatArray
 from planner.errors import InputError, UnreachableError
 
@@ -118,11 +119,6 @@ def rot_x(q: ArrayLike) -> FloatArray:
     c, s = np.cos(q), np.sin(q)
     o, z = np.ones_like(q), np.zeros_like(q)
     return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape((*q.shape, 3, 3))
-
-
-def wrap(q: ArrayLike) -> FloatArray:
-    """Wrap angles to [-pi, pi)."""
-    return (np.asarray(q, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def check_pose(T: ArrayLike) -> FloatArray:
@@ -263,7 +259,7 @@ def _euler_zyz(R: FloatArray, sign: int) -> tuple[FloatArray, FloatArray, FloatA
     if np.any(aligned):
         # b = 0: R = Rz(a + c); b = ±pi: R = Rz(a - c) Ry(pi). Split the sum / difference evenly.
         a = np.where(aligned, np.where(r22 > 0, summ, diff) / 2.0, a)
-    c = wrap(np.where(r22 >= 0, summ - a, a - diff))
+    c = wrap_angle(np.where(r22 >= 0, summ - a, a - diff))
     return a, b, c
 
 

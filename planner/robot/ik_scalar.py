@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from planner.core.angles import wrap_angle
 from planner.errors import UnreachableError
 from planner.robot.ik import ALIGN_TOL, REACH_TOL, ChainGeometry
 
@@ -118,7 +119,7 @@ def _euler_scalar(R: Mat3, sign: int) -> tuple[float, float, float]:
     else:
         a = math.atan2(sign * r12, sign * r02)
     c = summ - a if r22 >= 0 else a - diff
-    c = (c + math.pi) % (2.0 * math.pi) - math.pi
+    c = wrap_angle(c)
     return a, b, c
 
 

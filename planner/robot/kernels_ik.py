@@ -18,12 +18,10 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from planner.core.angle_kernels import wrap_angle_kernel
 from planner.robot.ik import ALIGN_TOL, REACH_TOL
 from planner.robot.kernels_layout import D_SW, EXCESS, MAP, MAP_SIZE, ROW, STATUS
 from planner.robot.limits import LIMIT_SLACK
-
-_PI = math.pi
-_TAU = 2.0 * math.pi
 
 
 def entry_point(kernel: Any, *example: Any) -> Any:
@@ -37,12 +35,6 @@ def entry_point(kernel: Any, *example: Any) -> Any:
 
 
 _ORTHO_FAST = 1e-13  # as Robot.canonical_pose_rows: within it the pose is used unprojected
-
-
-@njit(cache=True)
-def _wrap(v: float) -> float:
-    """v wrapped to [-pi, pi) as `ik_scalar` / `Robot.ik` do it (bit for bit)."""
-    return (v + _PI) % _TAU - _PI
 
 
 @njit(cache=True)
@@ -194,7 +186,7 @@ def _euler(
     else:
         a = math.atan2(sign * r12, sign * r02)
     c = summ - a if r22 >= 0 else a - diff
-    return a, b, _wrap(c)
+    return a, b, wrap_angle_kernel(c)
 
 
 @njit(cache=True)
@@ -232,7 +224,7 @@ def _joints_into(
     snap = P[r, MAP + 28] != 0.0
     e = LIMIT_SLACK
     for j in range(7):
-        v = _wrap(P[r, MAP + j] * (out[j] - P[r, MAP + 7 + j]))
+        v = wrap_angle_kernel(P[r, MAP + j] * (out[j] - P[r, MAP + 7 + j]))
         if snap:
             lo, hi = P[r, MAP + 14 + j], P[r, MAP + 21 + j]
             if lo - e <= v < lo:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.core.angle_kernels import wrap_angle_kernel
 from planner.core.intervals import TOL
 from planner.robot.kernels_layout import MAX_ARCS, MAX_PIECES, SET_W, STATUS
 from planner.robot.limits import LIMIT_SLACK
@@ -324,7 +325,7 @@ def joint_limit_sets(
             _set_full(o)
         elif kind == 1.0:
             d = L[j, 3] * (P[r, 0] - L[j, 4])
-            q4 = (d + _PI) % _TWO_PI - _PI
+            q4 = wrap_angle_kernel(d)
             if L[j, 1] - LIMIT_SLACK <= q4 <= L[j, 2] + LIMIT_SLACK:
                 _set_full(o)
             else:

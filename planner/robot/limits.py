@@ -25,9 +25,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from planner.core.angles import wrap_angle
 from planner.core.intervals import IntervalSet, arc
 from planner.core.sinusoid import sinusoid_between, sinusoid_geq
-from planner.robot import ik as _ik
 from planner.robot.ik import GC
 from planner.robot.ik_scalar import ScalarTerms
 
@@ -145,7 +145,7 @@ def joint_limit_sets(limits: JointLimits, terms: ScalarTerms, gc: GC) -> dict[in
         if lim is None:
             out[j + 1] = IntervalSet.full()
         elif j == 3:
-            q4 = float(_ik.wrap(limits.sign[3] * (terms.q4 - limits.offset[3])))
+            q4 = wrap_angle(float(limits.sign[3] * (terms.q4 - limits.offset[3])))
             ok = limits.lower[3] - LIMIT_SLACK <= q4 <= limits.upper[3] + LIMIT_SLACK
             out[4] = IntervalSet.full() if ok else IntervalSet.empty()
         else:

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from planner.core.angles import wrap_angle
 from planner.core.poses import invert_pose
 from planner.core.types import FloatArray
 from planner.errors import InputError
@@ -340,7 +341,7 @@ class Robot:
             Tw = _ik.check_pose(T)
             if q.ndim > Tw.ndim - 1:  # N arm angles per pose
                 Tw = Tw[..., None, :, :]
-            q = _ik.wrap(self.chain.polish(self._root_from_world @ Tw, q))
+            q = wrap_angle(self.chain.polish(self._root_from_world @ Tw, q))
         e = LIMIT_SLACK
         lo, hi = self.lower, self.upper
         q = np.where((q < lo) & (q >= lo - e), lo, q)

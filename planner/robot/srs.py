@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.core.angles import wrap_angle
 from planner.core.poses import invert_pose, make_pose
 from planner.core.types import FloatArray
 from planner.errors import InputError, NotSRSError
@@ -108,7 +109,7 @@ class SRSMap:
 
     def from_canonical(self, qc: ArrayLike) -> FloatArray:
         """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
-        return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
+        return wrap_angle(self.sign * (np.asarray(qc, dtype=float) - self.offset))
 
 
 def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
@@ -134,7 +135,7 @@ def _offset_about(v: FloatArray, axis: str) -> float:
     """
     o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
     if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
-        o = _ik.wrap(o + np.pi)
+        o = wrap_angle(o + np.pi)
     return float(o)
 
 

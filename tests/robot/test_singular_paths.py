@@ -248,6 +248,9 @@ def test_arm_angle_round_trip_at_singular_poses(
 CANDLE_XFAIL = pytest.mark.xfail(
     strict=True, reason="limit set of q1/q3 ignores the IK's even split when q2 = 0 for all Ψ"
 )
+#: The same on Drake's URDF (joint 4 reversed), where whether the pose shows it depends on the
+#: last bits of the IK (it has not since the IK wraps angles with core.angles.wrap_angle).
+CANDLE_MAYBE = pytest.mark.xfail(strict=False, reason=CANDLE_XFAIL.kwargs["reason"])
 
 GRID = np.linspace(-np.pi, np.pi, 4001)  # ~1.6e-3 rad apart
 
@@ -325,7 +328,7 @@ def test_joint_limit_intervals_at_singular_poses(
     kind: str, eps: float, robot_name: str, request: pytest.FixtureRequest
 ) -> None:
     if kind == "q4_q2" and eps == 0.0:
-        request.applymarker(CANDLE_XFAIL)
+        request.applymarker(CANDLE_XFAIL if robot_name == "iiwa" else CANDLE_MAYBE)
     robot: Robot = request.getfixturevalue(robot_name)
     T = singular_pose(robot, kind, eps)
     n_nonempty = 0

@@ -13,16 +13,12 @@ import math
 import numba
 import numpy as np
 
+from planner.core.angle_kernels import wrap_angle_kernel as _wrap
 from planner.core.types import FloatArray
 from planner.robot.ik import ALIGN_TOL
 from planner.sets.collision.scan.motion import COS2_MARGIN, HUGE
 
 _TWO_PI = 2.0 * math.pi
-
-
-@numba.njit(cache=True)
-def _wrap(x: float) -> float:
-    return (x + math.pi) % _TWO_PI - math.pi
 
 
 @numba.njit(cache=True)
