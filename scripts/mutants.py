@@ -40,6 +40,8 @@ _IKS = "planner/robot/ik_scalar.py"
 _LIM = "planner/robot/limits.py"
 _SIN = "planner/core/sinusoid.py"
 _INT = "planner/core/intervals.py"
+_PIECES = "planner/core/interval_pieces.py"
+_QUERIES = "planner/core/interval_queries.py"
 _SCAN = "planner/sets/collision/scan/__init__.py"
 _EVAL = "planner/sets/collision/scan/evaluate.py"
 _MOTION = "planner/sets/collision/scan/motion.py"
@@ -121,8 +123,8 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "ik-euler-branch",
         _IK,
-        "c = wrap(np.where(r22 >= 0, summ - a, a - diff))",
-        "c = wrap(np.where(r22 > 0, summ - a, a - diff))",
+        "c = wrap_angle(np.where(r22 >= 0, summ - a, a - diff))",
+        "c = wrap_angle(np.where(r22 > 0, summ - a, a - diff))",
         T_IK,
         "<= vs <: the cos b = 0 case takes the other formula",
     ),
@@ -227,8 +229,8 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "limits-q4-sign",
         _LIM,
-        "q4 = float(_ik.wrap(limits.sign[3] * (terms.q4 - limits.offset[3])))",
-        "q4 = float(_ik.wrap(terms.q4 - limits.offset[3]))",
+        "q4 = wrap_angle(float(limits.sign[3] * (terms.q4 - limits.offset[3])))",
+        "q4 = wrap_angle(float(terms.q4 - limits.offset[3]))",
         T_LIM,
         "q4 mapped to the URDF without the axis sign (Drake's reversed joint 4)",
     ),
@@ -276,7 +278,7 @@ MUTANTS: tuple[Mutant, ...] = (
     _m(
         "sin-touch-dropped",
         _SIN,
-        "        return _canon([(phi, phi)], TOL)\n    k = -c / r",
+        "        return canonical_pieces([(phi, phi)], TOL)\n    k = -c / r",
         "        return ()\n    k = -c / r",
         T_INT,
         "a touching maximum is not a point of the set",
@@ -300,7 +302,7 @@ MUTANTS: tuple[Mutant, ...] = (
     # ---- interval sets
     _m(
         "int-canon-touch",
-        _INT,
+        _PIECES,
         "if lo <= chi + tol:",
         "if lo < chi:",
         T_INT,
@@ -332,7 +334,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     _m(
         "int-nearly-full",
-        _INT,
+        _PIECES,
         "    if length >= TWO_PI - tol:\n        return None",
         "    if length > TWO_PI:\n        return None",
         T_INT,
@@ -340,7 +342,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     _m(
         "int-contains-open",
-        _INT,
+        _QUERIES,
         "                if lo <= x <= hi:",
         "                if lo <= x < hi:",
         T_INT,

@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.core.angles import wrap_angle
 from planner.core.poses import invert_pose, make_pose
 from planner.core.types import FloatArray
 from planner.errors import InputError, NotSRSError
@@ -108,7 +109,7 @@ class SRSMap:
 
     def from_canonical(self, qc: ArrayLike) -> FloatArray:
         """Canonical joint angles (..., 7) -> URDF joint angles, wrapped to [-pi, pi)."""
-        return _ik.wrap(self.sign * (np.asarray(qc, dtype=float) - self.offset))
+        return wrap_angle(self.sign * (np.asarray(qc, dtype=float) - self.offset))
 
 
 def _line_meet(p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray) -> tuple[float, Any]:
@@ -134,36 +135,19 @@ def _offset_about(v: FloatArray, axis: str) -> float:
     """
     o = np.arctan2(-v[0], v[1]) if axis == "z" else np.arctan2(v[0], v[2])
     if o > np.pi / 2 + 1e-12 or o <= -np.pi / 2 + 1e-12:
-        o = _ik.wrap(o + np.pi)
+        o = wrap_angle(o + np.pi)
     return float(o)
 
 
-def derive_srs_map(
-    axes: FloatArray,
-    points: FloatArray,
-    joint_frames: FloatArray,
-    tip: FloatArray,
-    names: list[str],
-    tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
-) -> SRSMap:
-    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
-
-    Args:
-        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
-        points: (7, 3) a point on each axis [m] (the joint frame origin).
-        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
-        tip: (4, 4) tip frame in the root frame at q = 0.
-        names: the seven joint names, for error messages.
-        tolerance: (mm, rad) within which axes count as meeting and as perpendicular. A chain
-            within it is mapped onto the ideal SRS chain nearest to it (`SRSMap.deviation`
-            says how far it is).
+def _axes_meet(
+    axes: FloatArray, points: FloatArray, names: list[str], tol: SRSDeviation
+) -> tuple[dict[tuple[int, int], Any], float, float]:
+    """Where consecutive axes of the shoulder, elbow and wrist meet, and the worst miss [m]
+    and angle from perpendicular [rad] (`derive_srs_map`'s arguments).
 
     Raises:
-        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
-            or consecutive axes are not perpendicular, beyond `tolerance`; names the joints and
-            each miss once.
+        NotSRSError: as `derive_srs_map`.
     """
-    tol = SRSDeviation.coerce(tolerance)
     tol_m, tol_rad = tol.mm * 1e-3, tol.rad
     problems: list[tuple[str, list[str], float]] = []
     worst_m, worst_rad = 0.0, 0.0
@@ -222,6 +206,36 @@ def derive_srs_map(
             joints=joints,
             miss_mm=max(p[2] for p in problems),
         )
+    return meets, worst_m, worst_rad
+
+
+def derive_srs_map(
+    axes: FloatArray,
+    points: FloatArray,
+    joint_frames: FloatArray,
+    tip: FloatArray,
+    names: list[str],
+    tolerance: SRSDeviation | tuple[float, float] = SRS_TOLERANCE,
+) -> SRSMap:
+    """Derive the canonical-chain map from the joint axes at the URDF's zero configuration.
+
+    Args:
+        axes: (7, 3) unit joint axes in the URDF root frame at q = 0.
+        points: (7, 3) a point on each axis [m] (the joint frame origin).
+        joint_frames: (7, 4, 4) joint (= child link) frames in the root frame at q = 0.
+        tip: (4, 4) tip frame in the root frame at q = 0.
+        names: the seven joint names, for error messages.
+        tolerance: (mm, rad) within which axes count as meeting and as perpendicular. A chain
+            within it is mapped onto the ideal SRS chain nearest to it (`SRSMap.deviation`
+            says how far it is).
+
+    Raises:
+        NotSRSError: axes 1-3 or 5-7 do not meet in a point, axes 3-4-5 do not meet at the elbow,
+            or consecutive axes are not perpendicular, beyond `tolerance`; names the joints and
+            each miss once.
+    """
+    tol = SRSDeviation.coerce(tolerance)
+    meets, worst_m, worst_rad = _axes_meet(axes, points, names, tol)
     s12, s23, e34, e45, w56, w67 = (
         meets[k] for k in ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6))
     )
