@@ -17,16 +17,13 @@ MAX_BODY_LINES = 100  # from the first statement after the docstring to the end
 MAX_MODULES_PER_FOLDER = 15
 MAX_MODULE_LINES = 400
 
-#: Others edit these now (app/ and the collision model are not the planning layer's issue).
-OTHERS = "others' modules, edited on other branches"
+#: Public entry points whose options are keyword-only, each documented, with defaults.
+KEYWORD_OPTIONS = "public API: keyword-only options with defaults, each in the docstring"
 #: "module:function" -> why it may have more parameters or lines.
 FUNCTION_EXCEPTIONS = {
-    "planner.app.batch:run_batch": OTHERS,
-    "planner.app.batch:_run": OTHERS,
-    "planner.app.batch.runner:_run_pool": OTHERS,
-    "planner.app.pipeline:plan_scene": OTHERS,
-    "planner.app.placement:place_base": OTHERS,
-    "planner.sets.collision.scan.evaluate:evaluate_samples": OTHERS,
+    "planner.app.batch:run_batch": KEYWORD_OPTIONS,
+    "planner.app.pipeline:plan_scene": KEYWORD_OPTIONS,
+    "planner.app.placement:place_base": KEYWORD_OPTIONS,
     "planner.planning.timing.parameterize:time_parameterize": (
         "public timing API: toppra's inputs (limits, position bounds, grid, jerk), "
         "called so by scripts/bench"
@@ -34,17 +31,11 @@ FUNCTION_EXCEPTIONS = {
 }
 #: "module:name" of a private name read from another module -> why.
 PRIVATE_EXCEPTIONS = {
-    "planner.app.batch:_import_ray": OTHERS,
     "planner.planning.timing.time_law:_us": "toppra's parametrizer keeps sdd only as _us",
     "planner.planning.timing.time_law:_ts": "toppra's parametrizer keeps t only as _ts",
 }
 #: module -> why it may be longer than MAX_MODULE_LINES.
-MODULE_EXCEPTIONS = {
-    "planner.app.scene": OTHERS,
-    "planner.app.placement": OTHERS,
-    "planner.app.outputs.atomic": OTHERS,
-    "planner.sets.collision.model": OTHERS,
-}
+MODULE_EXCEPTIONS: dict[str, str] = {}
 
 
 def _module_name(path: Path) -> str:
@@ -195,6 +186,18 @@ def private_name_violations() -> list[str]:
 
 def test_functions_are_short_with_few_parameters() -> None:
     assert function_shape_violations() == []
+
+
+def test_every_function_exception_is_still_needed() -> None:
+    """An exception whose function is gone or now within the bounds is removed, not kept."""
+    found = {}
+    for mod, _, tree in _modules():
+        for fn, method in _functions(tree):
+            found[f"{mod}:{fn.name}"] = (_n_params(fn, method), _body_lines(fn))
+    for key in FUNCTION_EXCEPTIONS:
+        assert key in found, f"{key}: no such function"
+        n, lines = found[key]
+        assert n > MAX_PARAMS or lines > MAX_BODY_LINES, f"{key}: within the bounds now"
 
 
 def test_no_module_reads_another_modules_private_names() -> None:

@@ -10,7 +10,7 @@ better paid up front, e.g. a container build step::
 The wheel build does the same (``hatch_build.py``) and ships the cache it writes. Not covered:
 the scan kernels of `planner.sets.collision.scan.kernels`, used only by robot models with geometry
 on a general carrier (never by the packaged iiwa), and the point-cloud distance kernel of
-`planner.sets.collision.cloud_kernels` (scenes with ``pointcloud`` obstacles); they compile on
+`planner.sets.collision.cloud.kernels` (scenes with ``pointcloud`` obstacles); they compile on
 first use.
 """
 

@@ -1,14 +1,14 @@
 """Robot-obstacle and self-collision distances per arm angle, and certified collision-free Ψ sets.
 
-Modules, each importing only those before it: `memo` (the per-robot cache), `cloud_kernels` and
-`cloud` (point-cloud obstacles as balls about voxel centres: a compiled branch and bound),
+Modules, each importing only those before it: `memo` (the per-robot cache), `cloud` (point-cloud
+obstacles as balls about voxel centres: a compiled branch and bound, in `cloud.kernels`),
 `world` (obstacles as coal pieces, coal query helpers, per-thread scratch objects), `geometry`
 (how each robot geometry moves with Ψ: carriers), `srdf` (disabled pairs from an SRDF), `pairs`
 (which pairs are checked), `checker` (distances over joint vectors), `motion` (per-pair Ψ speed
 bounds: relative twists, joint-rate windows), `radii` (set speeds of shapes about lines), `pose`
 (per-pose context, placements at any Ψ), `kernels` (compiled placements and speed tables for
 general carriers, loaded only for them), `evaluate` (one level of samples of the scan), `scan`
-(the certified Ψ scan), `cloud_check` (yes/no checks of the cloud pairs, compiled), `pin_world`
+(the certified Ψ scan), `cloud.check` (yes/no checks of the cloud pairs, compiled), `pin_world`
 (the scene as a Pinocchio GeometryModel: yes/no checks of joint vectors in C++), `tables`
 (the pairs' index tables and the frozen data the queries read), `model` (`CollisionModel`, the
 static data of a scene).

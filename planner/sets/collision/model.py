@@ -30,7 +30,7 @@ from planner.sets.collision.checker import (
 from planner.sets.collision.checker import clearance_q as _clearance_q
 from planner.sets.collision.checker import obstacle_clearance_q as _obstacle_clearance_q
 from planner.sets.collision.cloud import reach_ball
-from planner.sets.collision.cloud_check import CloudCheck
+from planner.sets.collision.cloud.check import CloudCheck
 from planner.sets.collision.geometry import classify_geometry
 from planner.sets.collision.pairs import SELF_SAMPLES, Pair, PairError, build_pairs, self_pairs
 from planner.sets.collision.pin_world import PinWorld
@@ -245,7 +245,7 @@ class CollisionModel:
             raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
         qa = check_joints(q)
         free = self._pin.free(qa, margin)
-        if self._cloud:  # robot-cloud pairs, compiled (`cloud_check`)
+        if self._cloud:  # robot-cloud pairs, compiled (`cloud.check`)
             rows = np.flatnonzero(free)
             if rows.size:
                 X = placements_q(self.data, qa[rows])[1]

@@ -70,7 +70,7 @@ _Pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager
 
 def _coal_geometry(geometry: Any) -> Any:
     """The coal geometry of an obstacle piece; a point cloud (`cloud.CloudShape`) is held by a
-    stand-in: its pairs are left to `cloud_check` (the model passes none here)."""
+    stand-in: its pairs are left to `cloud.check` (the model passes none here)."""
     return getattr(geometry, "stand_in", geometry)
 
 

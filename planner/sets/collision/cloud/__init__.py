@@ -18,7 +18,7 @@ placement with the speed of the shape's points, so the certified Ψ scan's speed
 bound the robot shape, `scan.radii`) hold unchanged.
 
 The yes/no checks of joint vectors (`CollisionModel.free_q`) decide robot-cloud pairs over the
-same balls, compiled (`cloud_check`); the C++ checks (`pin_world`) decide the other pairs.
+same balls, compiled (`cloud.check`); the C++ checks (`pin_world`) decide the other pairs.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ import coal
 import numpy as np
 
 from planner.core.types import FloatArray
-from planner.sets.collision.cloud_kernels import BOX, CAPSULE, CYLINDER, SPHERE, build_tree
-from planner.sets.collision.cloud_kernels import nearest_world as _nearest_world
+from planner.sets.collision.cloud.kernels import BOX, CAPSULE, CYLINDER, SPHERE, build_tree
+from planner.sets.collision.cloud.kernels import nearest_world as _nearest_world
 from planner.sets.voxels import BALL_FACTOR
 
 log = logging.getLogger(__name__)
@@ -137,7 +137,7 @@ class CloudShape:
 
     @property
     def tree(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The balls' tree (`cloud_kernels.build_tree`): centres, node box lows and highs."""
+        """The balls' tree (`cloud.kernels.build_tree`): centres, node box lows and highs."""
         return self._pts, self._lo, self._hi
 
     @property
@@ -151,7 +151,7 @@ class CloudShape:
     @property
     def stand_in(self) -> Any:
         """A coal sphere (radius `ball`, at the cloud frame's origin) holding the cloud's place
-        in the C++ checks' geometry model (`pin_world`): no pair uses it, `cloud_check`
+        in the C++ checks' geometry model (`pin_world`): no pair uses it, `cloud.check`
         decides the cloud's pairs."""
         return self._sphere
 

@@ -2,7 +2,7 @@
 
 The C++ checks (`pin_world`) decide the primitive and mesh pairs; the pairs of a robot geometry
 and a point cloud are decided here, over the same balls every distance query sees
-(`cloud.CloudShape`), by `cloud_kernels.rows_clear`: per configuration and robot shape a
+(`cloud.CloudShape`), by `cloud.kernels.rows_clear`: per configuration and robot shape a
 branch and bound that stops at the first ball within the required clearance. As in `pin_world`,
 a pair counts as clear only when its distance exceeds the required clearance by `FREE_SLACK`,
 so a configuration called free has every cloud pair above it.
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from planner.core.types import FloatArray
 from planner.sets.collision.cloud import CloudShape, shape_params
-from planner.sets.collision.cloud_kernels import rows_clear
+from planner.sets.collision.cloud.kernels import rows_clear
 from planner.sets.collision.pairs import Pair
 
 #: Extra clearance [m] demanded of every cloud pair (as `pin_world.FREE_SLACK`).
