@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from planner.core.angles import wrap_angle
+
 
 def _pyplot() -> Any:
     import matplotlib
@@ -77,7 +79,7 @@ def plot_feasibility_map(
         fig.colorbar(mesh, ax=ax, label="margin (joint / joint_scale, clearance / scale)")
     if psi_path is not None:
         ss = np.linspace(0.0, 1.0, 1000)
-        psi = (psi_path.psi_at(ss) + np.pi) % (2 * np.pi) - np.pi
+        psi = wrap_angle(np.asarray(psi_path.psi_at(ss), dtype=float))
         jumps = np.flatnonzero(np.abs(np.diff(psi)) > np.pi)
         psi[jumps] = np.nan
         ax.plot(ss, psi, color="black", lw=1.8, label="planned Ψ(s)")
