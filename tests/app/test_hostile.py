@@ -815,7 +815,7 @@ def test_obstacle_pieces_are_bounded_in_all(
 
     monkeypatch.setattr(world, "MAX_PIECES", 5)
     mesh = _triangle_soup_stl(tmp_path / "three.stl", 3)
-    far = "pose: {xyz: [3, 0, 0]}"
+    far = "pose: {xyz: [1.5, 0, 0]}"  # out of the arm's reach, within the model's 1 m slack
     obs = "\n".join(f"  - {{name: m{i}, type: mesh, file: {mesh}, {far}}}" for i in range(2))
     scene = tmp_path / "scene.yaml"
     scene.write_text(scene_text(obstacles=obs))

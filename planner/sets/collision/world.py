@@ -27,7 +27,7 @@ import numpy as np
 
 from planner.core.types import FloatArray
 from planner.errors import SceneError
-from planner.sets.collision.cloud import CloudShape, cloud_shape
+from planner.sets.collision.cloud import CROP_SLACK_M, CloudShape, cloud_shape
 
 log = logging.getLogger(__name__)
 
@@ -131,13 +131,32 @@ def obstacle_parts(
     Args:
         obstacle: has ``name``, ``placement`` (4, 4) and ``geometry()``; a mesh obstacle may
             also carry ``vertices`` (V, 3) and ``faces`` (F, 3) (as `sets.obstacles.Obstacle`).
-        keep: the robot's reach ball (`cloud.reach_ball`): a cloud's points beyond it are
-            dropped; None keeps them all.
+        keep: the robot's reach ball (`cloud.reach_ball`): a cloud's points and the pieces
+            lying wholly farther than `cloud.CROP_SLACK_M` beyond it are dropped; None keeps
+            them all.
     """
     if getattr(obstacle, "type", None) == "pointcloud":
         shape = cloud_shape(obstacle, keep)
         placement = np.asarray(obstacle.placement, dtype=float)
         return [] if shape is None else [ObstaclePart(obstacle.name, shape, placement, False)]
+    parts = _pieces(obstacle)
+    if keep is None:
+        return parts
+    near = [p for p in parts if _gap(p, keep[0]) <= keep[1] + CROP_SLACK_M]
+    if len(near) < len(parts):
+        log.info("obstacle %s: %d of %d pieces beyond the robot's reach left out",
+                 obstacle.name, len(parts) - len(near), len(parts))  # fmt: skip
+    return near
+
+
+def _gap(part: ObstaclePart, centre: FloatArray) -> float:
+    """Distance [m] from `centre` (3,) to the piece's world axis-aligned box (0 inside)."""
+    lo, hi = world_aabb(part.geometry, part.placement)
+    return float(np.linalg.norm(np.maximum(np.maximum(lo - centre, centre - hi), 0.0)))
+
+
+def _pieces(obstacle: Any) -> list[ObstaclePart]:
+    """The coal pieces of a primitive or mesh obstacle (see `obstacle_parts`)."""
     name = str(obstacle.name)
     placement = np.asarray(obstacle.placement, dtype=float)
     vertices = getattr(obstacle, "vertices", None)
