@@ -5,8 +5,8 @@ RRT / RRT-Connect, a Cartesian planner) pins its own Pinocchio, toppra and matpl
 gets a venv of its own as mplib does. The benchmark (``bench.pyroboplan_peer``) starts this file
 with the venv's interpreter and exchanges one JSON object per line: a request on stdin, its
 answer on the protocol stream (the original stdout; everything pyroboplan prints goes to
-stderr). This file imports only the standard library, numpy, pinocchio, coal and pyroboplan:
-never ``planner`` or ``bench``.
+stderr). This file imports only the standard library, numpy, pinocchio, coal, pyroboplan and its
+sibling ``json_lines_server`` (the server loop): never ``planner`` or ``bench``.
 
 Requests (``op``) and answers:
 
@@ -40,13 +40,11 @@ answered ``{ok: false, error}``; the server goes on.
 
 from __future__ import annotations
 
-import json
-import os
-import sys
 import time
 from typing import Any
 
 import numpy as np
+from json_lines_server import run  # this folder: the script's own (see its docstring)
 
 _SCENES: dict[str, dict[str, Any]] = {}
 
@@ -235,33 +233,9 @@ _OPS = {
 }
 
 
-def serve(requests: Any, answers: Any) -> None:
-    """Answer one JSON request per line until ``quit`` or the end of the input."""
-    for line in requests:
-        if not line.strip():
-            continue
-        try:
-            req = json.loads(line)
-            op = req.get("op")
-            if op == "quit":
-                answer: dict[str, Any] = {"ok": True, "bye": True}
-            elif op in _OPS:
-                answer = _OPS[op](req)
-            else:
-                answer = {"ok": False, "error": f"unknown op {op!r}"}
-        except Exception as exc:  # every failure is an answer: the benchmark reports it
-            answer = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
-        answers.write(json.dumps(answer) + "\n")
-        answers.flush()
-        if answer.get("bye"):
-            return
-
-
 def main() -> None:
-    # The protocol keeps the original stdout; pyroboplan's prints go to stderr.
-    answers = os.fdopen(os.dup(sys.stdout.fileno()), "w")
-    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    serve(sys.stdin, answers)
+    # The protocol keeps the original stdout; the peer's prints go to stderr.
+    run(_OPS)
 
 
 if __name__ == "__main__":

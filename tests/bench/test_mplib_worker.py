@@ -40,17 +40,18 @@ SUITE = REPO / "configs" / "benchmarks" / "default.yaml"
 
 #: What the worker may import: the standard library, numpy and mplib, never the project.
 ALLOWED = {"__future__", "json", "os", "sys", "time", "typing", "platform", "importlib"}
+ALLOWED |= {"collections", "json_lines_server"}  # the sibling server loop: stdlib only
 ALLOWED |= {"numpy", "mplib"}
 
 
 def test_worker_imports_no_project_code() -> None:
-    tree = ast.parse(WORKER.read_text())
     names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
+    for path in (WORKER, WORKER.with_name("json_lines_server.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names.add(node.module.split(".")[0])
     assert names and names <= ALLOWED, names - ALLOWED
 
 
