@@ -122,7 +122,7 @@ def _path_array(answer: dict[str, Any]) -> FloatArray | None:
     return q
 
 
-def _common_checks(ctx: TaskContext, q: FloatArray | None, q_start: FloatArray) -> str:
+def common_checks(ctx: TaskContext, q: FloatArray | None, q_start: FloatArray) -> str:
     """ "" if the joint path starts at q_start and stays in the limits, else why not."""
     if q is None:
         return "mplib result: the path is not an (M, 7) array of finite joint angles"
@@ -158,7 +158,7 @@ def reach_outcome(ctx: TaskContext, answer: dict[str, Any]) -> Outcome:
         out.reason = f"mplib: {answer.get('status', 'no status')}"
         return out
     q = _path_array(answer)
-    out.reason = _common_checks(ctx, q, ctx.q_start)
+    out.reason = common_checks(ctx, q, ctx.q_start)
     if out.reason or q is None:
         return out
     out.waypoints = int(q.shape[0])
@@ -201,7 +201,7 @@ def screw_goals(path: Any, settings: ScrewSettings = SCREW) -> FloatArray:
         n += 1
 
 
-def _nearest_s(path: Any, T: FloatArray, a: float, b: float, settings: ScrewSettings) -> float:
+def nearest_s(path: Any, T: FloatArray, a: float, b: float, settings: ScrewSettings) -> float:
     """The s in [a, b] where the path's pose is nearest T (errors scaled by the tolerances)."""
     from scipy.optimize import minimize_scalar
 
@@ -253,8 +253,6 @@ def screw_outcome(
     the path's end. The waypoints are timed along those s by the project's toppra; `measure`
     then checks every control step as for the other path followers.
     """
-    from planner.core.poses import pose_error
-
     out = _outcome(answer)
     n_goals = len(goals_s) - 1
     out.fraction = float(goals_s[min(int(answer.get("reached", 0)), n_goals)])
@@ -266,7 +264,7 @@ def screw_outcome(
         )
         return out
     q = _path_array(answer)
-    out.reason = _common_checks(ctx, q, q_start)
+    out.reason = common_checks(ctx, q, q_start)
     if out.reason or q is None:
         return out
     out.waypoints = int(q.shape[0])
@@ -279,21 +277,33 @@ def screw_outcome(
     i = 1
     for k, m in enumerate(segments):
         for _ in range(m):
-            s[i] = _nearest_s(ctx.path, fk[i], float(goals_s[k]), float(goals_s[k + 1]), settings)
+            s[i] = nearest_s(ctx.path, fk[i], float(goals_s[k]), float(goals_s[k + 1]), settings)
             i += 1
+    return judge_on_path(ctx, out, q, s, "mplib", settings)
+
+
+def judge_on_path(
+    ctx: TaskContext, out: Outcome, q: FloatArray, s: FloatArray, label: str,
+    settings: ScrewSettings = SCREW,
+) -> Outcome:  # fmt: skip
+    """A peer's joint path `q` (M, 7) read at path parameters `s` (M,): the tool within the
+    tolerances at every waypoint (the last against the path's end), moving forward, then
+    timed by the project's toppra (`out` filled in: reason, or success and its trajectory)."""
+    from planner.core.poses import pose_error
+
     s[-1] = 1.0  # the last waypoint is judged against the path's end
-    pe, re = pose_error(fk, ctx.path.pose(s))
+    pe, re = pose_error(ctx.robot.fk_batch(q), ctx.path.pose(s))
     off = np.flatnonzero((pe > settings.tol_m) | (re > settings.tol_rad))
     if off.size:
         k = int(off[0])
         out.reason = (
-            f"mplib result: the tool is {1e3 * pe[k]:.2f} mm / {re[k]:.4f} rad off the path at "
+            f"{label} result: the tool is {1e3 * pe[k]:.2f} mm / {re[k]:.4f} rad off the path at "
             f"waypoint {k} of {q.shape[0]} (s = {s[k]:.3f}; tolerance {1e3 * settings.tol_m:g} "
             f"mm / {settings.tol_rad:g} rad)"
         )
         return out
     if np.any(np.diff(s) <= 0.0):
-        out.reason = "mplib result: the tool does not move forward along the path"
+        out.reason = f"{label} result: the tool does not move forward along the path"
         return out
     try:
         out.traj = time_joint_path(ctx, s, q)

@@ -42,12 +42,18 @@ from typing import Any
 
 import numpy as np
 
-from bench.context import Outcome, TaskContext, time_joint_path
+from bench.context import Outcome, TaskContext
 from bench.mplib_peer import MplibPeer, PeerError
-from bench.mplib_runners import SCREW, _common_checks, _nearest_s, reach_outcome, screw_start
+from bench.mplib_runners import (
+    SCREW,
+    common_checks,
+    judge_on_path,
+    nearest_s,
+    reach_outcome,
+    screw_start,
+)
 from bench.mplib_shapes import grown_shapes
 from bench.suite import Suite, suite_error
-from planner.errors import NoPlanError, PlannerError
 
 __all__ = [
     "PYROBOPLAN_RUNNERS",
@@ -169,7 +175,6 @@ def cartesian_poses_s(path: Any) -> Any:
 
 def run_cartesian(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     """pyroboplan's CartesianPlanner along the task's path (see the module docstring)."""
-    from planner.core.poses import pose_error
 
     if ctx.path is None:
         raise suite_error(f"task {ctx.task.name}", "pyroboplan-cartesian needs a path task")
@@ -199,7 +204,7 @@ def run_cartesian(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     except (KeyError, TypeError, ValueError):
         q, segment = np.zeros((0, 7)), np.zeros(0, dtype=int)
     ok = q.ndim == 2 and q.shape[1:] == (7,) and segment.shape == (q.shape[0],)
-    out.reason = _common_checks(ctx, q if ok else None, q_start).replace("mplib", "pyroboplan")
+    out.reason = common_checks(ctx, q if ok else None, q_start).replace("mplib", "pyroboplan")
     if out.reason:
         return out
     out.waypoints = int(q.shape[0])
@@ -207,30 +212,11 @@ def run_cartesian(ctx: TaskContext, suite: Suite, seed: int) -> Outcome:
     s = np.zeros(q.shape[0])
     for i in range(1, q.shape[0]):
         k = int(np.clip(segment[i], 0, len(goals_s) - 2))
-        s[i] = _nearest_s(ctx.path, fk[i], float(goals_s[k]), float(goals_s[k + 1]), SCREW)
-    t0 = time.perf_counter()
-    s[-1] = 1.0  # the last sample is judged against the path's end
-    pe, re = pose_error(fk, ctx.path.pose(s))
-    off = np.flatnonzero((pe > SCREW.tol_m) | (re > SCREW.tol_rad))
-    if off.size:
-        k = int(off[0])
-        out.reason = (
-            f"pyroboplan result: the tool is {1e3 * pe[k]:.2f} mm / {re[k]:.4f} rad off the path "
-            f"at sample {k} of {q.shape[0]} (s = {s[k]:.3f})"
-        )
-        return out
-    if np.any(np.diff(s) <= 0.0):
-        out.reason = "pyroboplan result: the tool does not move forward along the path"
-        return out
-    try:
-        out.traj = time_joint_path(ctx, s, q)
-    except (NoPlanError, PlannerError) as exc:
-        out.reason = f"timing: {exc}"
-        return out
-    finally:  # pyroboplan's own timing is not used: the project's toppra (and s) count instead
-        out.time_s += time.perf_counter() - t0
-    out.success, out.fraction = True, 1.0
-    return out
+        s[i] = nearest_s(ctx.path, fk[i], float(goals_s[k]), float(goals_s[k + 1]), SCREW)
+    t0 = time.perf_counter()  # pyroboplan's own timing is not used: the project's counts
+    judged = judge_on_path(ctx, out, q, s, "pyroboplan")
+    judged.time_s += time.perf_counter() - t0
+    return judged
 
 
 PYROBOPLAN_RUNNERS = {
