@@ -26,7 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 TESTS = [
     "tests/core", "tests/robot", "tests/sets", "tests/planning", "tests/app/test_plan.py",
     "tests/app/test_scene.py", "tests/app/test_hostile.py", "tests/app/test_ros_bag.py",
-    "tests/app/test_jerk_scenes.py", "tests/app/test_view.py",
+    "tests/app/test_jerk_scenes.py", "tests/app/test_view.py", "tests/app/test_pointcloud_files.py",
+    "tests/app/test_pointcloud_plan.py", "tests/app/test_hostile_paths.py",
 ]  # fmt: skip
 TOOLS = ["pytest", "pytest-xdist", "hypothesis", "example-robot-data", "xacrodoc"]
 

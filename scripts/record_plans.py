@@ -65,6 +65,23 @@ def run(scene_name: str, kind: str) -> dict[str, Any]:
     }
 
 
+#: The libraries whose floating point a plan goes through (its last digits move with them).
+NUMERIC_LIBRARIES = ("numpy", "scipy", "pin", "coal", "toppra", "numba", "ompl")
+
+
+def numeric_versions() -> dict[str, str]:
+    """The installed version of each of `NUMERIC_LIBRARIES` (and Python's)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": ".".join(map(str, sys.version_info[:3]))}
+    for name in NUMERIC_LIBRARIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "missing"
+    return out
+
+
 def record(scenes: list[str], out: Path) -> None:
     """Plan every scene x objective type and write them to ``out`` (npz, compressed)."""
     arrays: dict[str, np.ndarray] = {}
@@ -79,6 +96,7 @@ def record(scenes: list[str], out: Path) -> None:
                     arrays[f"{key}/{field}"] = r[field]
             print(key, json.dumps(meta[key]), file=sys.stderr)
     arrays["meta"] = np.array(json.dumps(meta, sort_keys=True))
+    arrays["versions"] = np.array(json.dumps(numeric_versions(), sort_keys=True))
     out.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out, **arrays)  # type: ignore[arg-type]
 

@@ -5,7 +5,12 @@ it only for an intended change of behaviour). The plans are re-made the same way
 in a fresh process: two such runs (different hash seeds) agree bit for bit, but a plan can
 depend on what the process planned before at the 1e-11 level (paper_fig27 with the length
 objective after test_follow's plan of the same scene), so the comparison does not re-plan inside
-the test process. The runs have a 60 s search time limit (`record_plans.TIME_LIMIT`): with the
+the test process. The last digits of a plan move with the numerical libraries (at the declared
+lower bounds, numpy 2.2, scipy 1.14.1 and toppra 0.6.3, the default scene's duration moves by
+5e-9 s): with the versions the reference was recorded with (`record_plans.numeric_versions`)
+plans must agree to 1e-12, with others to 1e-6, still far below any change of behaviour (the
+angle-wrap change moved the shelf margin plan's duration by 0.07 s). The runs have a 60 s
+search time limit (`record_plans.TIME_LIMIT`): with the
 scenes' 5 s, the default scene's length objective ran out of time on a loaded machine (load 6 on
 two cores), and the same seed with more time gives the same plan.
 """
@@ -21,21 +26,32 @@ from typing import Any
 
 import numpy as np
 import pytest
-from record_plans import scene_names  # scripts/, on sys.path by tests/conftest.py
+from record_plans import numeric_versions, scene_names  # scripts/, on sys.path by conftest
 
 import planner
 from planner.planning.search.types import OBJECTIVE_TYPES
 from tests.conftest import DATA, REPO
 
 REFERENCE = DATA / "reference_plans.npz"
-TOL = 1e-12
+#: Agreement with the reference under the recorded library versions, and under any others.
+TOL_SAME, TOL_OTHER = 1e-12, 1e-6
 Plans = tuple[dict[str, Any], dict[str, np.ndarray]]
 
 
 def _load(path: Path) -> Plans:
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
+    arrays.pop("versions", None)
     return json.loads(str(arrays.pop("meta"))), arrays
+
+
+def _tolerance() -> float:
+    with np.load(REFERENCE) as data:
+        recorded = json.loads(str(data["versions"])) if "versions" in data.files else None
+    return TOL_SAME if recorded == numeric_versions() else TOL_OTHER
+
+
+TOL = _tolerance()
 
 
 @pytest.fixture(scope="module")
