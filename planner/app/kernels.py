@@ -33,7 +33,8 @@ def compile_all() -> dict[str, float]:
     joint-limit sets), ``programme`` (`planner.planning.strategies.margin.lazy_dp.dp_solve`: the
     bottleneck
     programme's forward pass and read-back), ``corridor`` (`CorridorArrays.contains`),
-    ``margin`` (the margin objective's joint term, bounds, placements and witness bounds).
+    ``margin`` (the margin objective's joint term, bounds, placements and witness bounds),
+    ``broad`` (the collision broad phase, `planner.sets.collision.broad.kernels.decided_rows`).
     """
     from planner.robot.self_motion import compile_kernels
 
@@ -54,6 +55,9 @@ def compile_all() -> dict[str, float]:
     t0 = time.perf_counter()
     _compile_margin_kernels()
     out["margin"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _compile_broad_kernels()
+    out["broad"] = time.perf_counter() - t0
     for name, seconds in out.items():
         log.info("kernels %s: %.2f s", name, seconds)
     return out
@@ -86,6 +90,20 @@ def _compile_margin_kernels() -> None:
             i1, i1, i1, np.zeros((1, 3)), np.ones((1, 3)), 1, 1, 0.0, 0.02, 1e-6,
             np.zeros((k_n * n, 8, 3, 4)), np.zeros(k_n * n, dtype=bool),
             base, placements, axes)  # fmt: skip
+
+
+def _compile_broad_kernels() -> None:
+    """The broad phase of the yes/no collision checks on a tiny input of the product's types
+    (a chain's arrays read-only, the tables writable)."""
+    from planner.sets.collision.broad.kernels import decided_rows
+
+    base = _ro(np.hstack([np.eye(3), np.zeros((3, 1))]))
+    placements = _ro(np.repeat(np.eye(4)[None, :3], 7, axis=0))
+    axes = _ro(np.tile([0.0, 0.0, 1.0], (7, 1)))
+    i1, i2 = np.zeros(1, dtype=np.int64), np.array([0, 1], dtype=np.int64)
+    decided_rows(base, placements, axes, np.zeros((2, 7)), i1, np.zeros((1, 3)), np.ones(1),
+                 i1, i1 + 1, i1, np.eye(4)[None].copy(), i1, np.zeros((1, 5)), np.ones(1),
+                 i2 * 0, np.zeros((1, 15)), i2 * 0, i2 * 0, 1, 0.0, 0.0)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,6 +20,7 @@ from planner.core.intervals import IntervalSet
 from planner.core.types import FloatArray
 from planner.errors import InputError, SceneError
 from planner.robot.ik import GC
+from planner.sets.collision.broad import BroadPhase, supported
 from planner.sets.collision.chain import Chain, chain_of
 from planner.sets.collision.checker import (
     Clearance,
@@ -47,6 +48,10 @@ from planner.sets.collision.world import (
 )
 
 log = logging.getLogger(__name__)
+
+#: Whether new models decide configurations clear by far with the compiled broad phase
+#: (`broad`) before the C++ check; the answers are the same either way.
+BROAD_PHASE = True
 
 
 class CollisionModel:
@@ -151,6 +156,10 @@ class CollisionModel:
             chain=self.chain,
             scratch=self._scratch.get,
         )
+        #: the compiled broad phase of the yes/no checks (`broad.BroadPhase`), or None
+        self.broad: BroadPhase | None = None
+        if BROAD_PHASE and supported(self.data):
+            self.broad = BroadPhase(self.data, in_cloud)
         log.debug(
             "collision model: %d geometries (%d moving, %d general), %d obstacle pieces, "
             "%d pairs (%d vary with psi)",
@@ -244,7 +253,13 @@ class CollisionModel:
         if margin is not None and not (math.isfinite(margin) and margin >= 0.0):
             raise InputError(f"margin: expected a finite clearance >= 0 [m], got {margin!r}")
         qa = check_joints(q)
-        free = self._pin.free(qa, margin)
+        if self.broad is None:
+            free = self._pin.free(qa, margin)
+        else:  # configurations clear by far skip the C++ check (`broad`): the same answer
+            free = self.broad.decided(qa, margin)
+            rest = np.flatnonzero(~free)
+            if rest.size:
+                free[rest] = self._pin.free(qa[rest], margin)
         if self._cloud:  # robot-cloud pairs, compiled (`cloud.check`)
             rows = np.flatnonzero(free)
             if rows.size:
@@ -264,7 +279,12 @@ class CollisionModel:
             InputError: q is not (N, 7) (or (7,)) finite joint angles.
         """
         qa = check_joints(q)
-        k = self._pin.first_collision(qa)
+        if self.broad is None:
+            k = self._pin.first_collision(qa)
+        else:  # decided rows are free (`broad`): the first collision is among the others
+            rest = np.flatnonzero(~self.broad.decided(qa))
+            j = self._pin.first_collision(qa[rest]) if rest.size else -1
+            k = -1 if j < 0 else int(rest[j])
         if self._cloud:  # robot-cloud pairs, compiled, up to the first C++ collision
             upto = qa if k < 0 else qa[:k]
             if len(upto):
