@@ -235,10 +235,12 @@ class CollisionModel:
         """(N,) whether joint vectors q (N, 7) [rad] (or one (7,)) are collision-free.
 
         Free means obstacle clearance >= margin and self clearance >= self_margin, as
-        ``clearance_q(q).free``, decided in C++ by Pinocchio and coal (`pin_world.PinWorld`),
-        conservatively: a configuration called free has every pair above its required
-        clearance; one whose every pair is more than ``pin_world.FREE_SLACK +
-        pin_world.BOUNDARY_TOL`` (12 um) above it is called free.
+        ``clearance_q(q).free``, decided in C++ by Pinocchio and coal (`pin_world.PinWorld`)
+        for the configurations the compiled broad phase (`broad`, attribute ``broad``) does not
+        already know to be free by far (the answer is the same either way), conservatively: a
+        configuration called free has every pair above its required clearance; one whose every
+        pair is more than ``pin_world.FREE_SLACK + pin_world.BOUNDARY_TOL`` (12 um) above it is
+        called free.
 
         Args:
             q: joint vectors [rad].

@@ -51,10 +51,10 @@ def _samples(shape: coal.CollisionGeometry, n: int, rng: np.random.Generator) ->
             p[cap] = ends[cap] + r * d[cap]
         return p
     if isinstance(shape, coal.Box):
-        h = np.asarray(shape.halfSide, dtype=float)
-        p = u * h
+        half = np.asarray(shape.halfSide, dtype=float)
+        p = u * half
         axis = rng.integers(0, 3, n)
-        p[edge, axis[edge]] = np.sign(u[edge, axis[edge]]) * h[axis[edge]]
+        p[edge, axis[edge]] = np.sign(u[edge, axis[edge]]) * half[axis[edge]]
         return p
     pts = np.asarray(shape.points(), dtype=float)  # convex: convex combinations of vertices
     w = rng.dirichlet(np.full(len(pts), 0.3), size=n)
@@ -167,7 +167,7 @@ def test_broad_phase_only_skips_work_on_the_shipped_scenes(name: str) -> None:
     for margin in (0.05, 0.0, None):
         decided = _same_with_and_without(model, q, margin)
     assert decided.mean() > 0.1  # at the scene's margin: the broad phase decides something
-    rows = np.flatnonzero(model.broad.decided(q))[:150]
+    rows = np.flatnonzero(decided)[:150]
     assert _brute_force(model, q[rows], model.margin).all()
     clear = model.clearance_q(q[rows])
     assert (clear.obstacle_distance > model.margin + SLACK).all()
