@@ -10,7 +10,7 @@ import coal
 import numpy as np
 import pytest
 
-from planner.robot.model import load_robot
+from planner.robot.model import Robot, load_robot
 from planner.sets.collision import CollisionModel
 from planner.sets.collision.broad import SLACK
 from planner.sets.collision.broad.kernels import lower_distance
@@ -247,3 +247,20 @@ def test_broad_phase_only_skips_work_on_grazing_obstacles() -> None:
             n_decided, n_rows = n_decided + int(decided.sum()), n_rows + len(Q)
             _same_with_and_without(model, Q, margin + 1e-3)
     assert 0.1 * n_rows < n_decided < 0.9 * n_rows
+
+
+def test_broad_phase_only_skips_work_on_the_drake_model(
+    drake_robot: Robot, obstacles3: list[Obstacle]
+) -> None:
+    """Drake's iiwa (cylinders off the joint axes): balls contain its shapes, answers equal."""
+    rng = np.random.default_rng(RNG_SEED)
+    for go in drake_robot.collision_model.geometryObjects:
+        c, r = shape_balls(go.geometry)
+        assert _covered(_samples(go.geometry, 20_000, rng), c, r).all(), go.name
+    model = CollisionModel(drake_robot, obstacles3, margin=0.01)
+    q = random_configs(drake_robot, 2000, RNG_SEED)
+    for margin in (0.05, None):
+        decided = _same_with_and_without(model, q, margin)
+    assert decided.any()
+    rows = np.flatnonzero(decided)[:100]
+    assert _brute_force(model, q[rows], model.margin).all()
