@@ -119,13 +119,13 @@ def read_description(
 def _expand_xacro(path: Path, dirs: tuple[Path, ...], args: dict[str, str]) -> str:
     """The URDF text of a xacro file (xacrodoc, in a child process with CPU-time and memory
     limits: :mod:`planner.robot.xacro_guard`), with packages found in `dirs`."""
-    try:
-        import xacrodoc  # noqa: F401  (only whether it is there: the child process imports it)
-    except ImportError:
+    import importlib.util
+
+    if importlib.util.find_spec("xacrodoc") is None:  # the child process imports it, not we
         raise PlannerError(
             f"urdf: reading {path.name} needs xacrodoc, not installed: "
             "pip install 'planner[xacro]' (or expand it to a .urdf first)"
-        ) from None
+        )
     text, said = expand_guarded(path, _packages_in(dirs), args)
     if said:
         log.debug("xacro said, expanding %s: %s", path.name, said)

@@ -138,11 +138,7 @@ def _read_ply(path: Path) -> FloatArray:
     v = np.asarray(getattr(obj, "vertices", np.zeros((0, 3))), dtype=float)
     if v.ndim != 2 or v.shape[1] != 3:
         raise InputError(f"point cloud {path.name}: the PLY vertices are not x, y, z")
-    if v.shape[0] != n:
-        raise InputError(
-            f"point cloud {path.name}: the header announces {n:,} vertices, the data holds "
-            f"{v.shape[0]:,}"
-        )
+    _check_count(path, n, v, "vertices")
     return v
 
 
@@ -206,12 +202,17 @@ def _read_pcd(path: Path) -> FloatArray:
         )
     else:
         raise InputError(f"point cloud {name}: unknown PCD DATA {data!r}")
+    _check_count(path, n, pts, "points")
+    return pts
+
+
+def _check_count(path: Path, n: int, pts: FloatArray, what: str) -> None:
+    """Refuse data holding another number of rows than the header's `n`."""
     if pts.shape[0] != n:
         raise InputError(
-            f"point cloud {name}: the header announces {n:,} points, the data holds "
+            f"point cloud {path.name}: the header announces {n:,} {what}, the data holds "
             f"{pts.shape[0]:,}"
         )
-    return pts
 
 
 def _count_lines(path: Path, offset: int = 0) -> int:
